@@ -1,0 +1,114 @@
+"""The guidance-law interface and what every law shares.
+
+A law is a frozen dataclass of parameters (SI units) with a pure, vectorised method
+`bank_command(errors, kinematics) -> bank_cmd` on arrays of shape (N,). A law that needs memory
+(an integrator) overrides `initial_memory` and `command`, which return the next memory
+explicitly; the engine always calls `command`.
+
+Scenario keys: each dataclass field carries its scenario key, display unit scale, bounds and a
+one-line doc (`law_param`), so the scenario schema, the docs and the CLI help are generated from
+the law itself.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from fwguide.paths.base import PathErrors
+from fwguide.plants.kinematic import Kinematics
+
+MIN_CRAB_COSINE = 0.1
+"""cos N is floored here when converting a course rate to bank: beyond a crab of ~84° (wind
+nearly as fast as the airspeed, across the track) the conversion would blow up."""
+
+
+def law_param(default: float, *, key: str, doc: str, scale: float = 1.0, gt=None, ge=None, lt=None, le=None):
+    """A law parameter. `default` and the bounds are in scenario units; the field holds SI
+    (scenario value × `scale`, e.g. π/180 for a `*_deg` key)."""
+    metadata = {"key": key, "doc": doc, "scale": scale, "gt": gt, "ge": ge, "lt": lt, "le": le, "default": default}
+    return dataclasses.field(default=default * scale, metadata=metadata)
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One scenario key of a law, in scenario units."""
+
+    field_name: str
+    key: str
+    default: float
+    doc: str
+    scale: float
+    bounds: dict[str, float]
+
+
+def bank_for_course_rate(course_rate_rps, kinematics: Kinematics):
+    """Bank that gives the ground course the rate χ̇, clipped to ±φ_max.
+
+    With steady wind, χ̇ = ψ̇·v_a·cos N / v_g and ψ̇ = (g/v_a)·tan φ, so
+    tan φ = χ̇·v_g / (g·cos N) = χ̇·v_g² / (g·v_g cos N) — THESIS (1.21)'s u = u₁ + u₂ + u₃ with
+    the crab-rate term u₃ folded in exactly. v_g·cos N is the ground velocity projected on the
+    nose, floored at MIN_CRAB_COSINE·v_g (and above 0) to stay finite.
+    """
+    ground_speed = kinematics.ground_speed_mps
+    along_nose = kinematics.ground_north_mps * kinematics.cos_heading + kinematics.ground_east_mps * kinematics.sin_heading
+    along_nose = np.maximum(along_nose, MIN_CRAB_COSINE * ground_speed + 1e-9)
+    tan_bank = course_rate_rps * (ground_speed * ground_speed) / (kinematics.gravity_mps2 * along_nose)
+    limit = kinematics.bank_limit_rad
+    return np.clip(np.arctan(tan_bank), -limit, limit)
+
+
+@dataclass(frozen=True)
+class GuidanceLaw(abc.ABC):
+    """Base of every lateral guidance law: `command` maps errors and kinematics (and the law's
+    memory, if any) to bank commands (N,) and the next memory."""
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+
+    def initial_memory(self, count: int) -> np.ndarray | None:
+        return None
+
+    @abc.abstractmethod
+    def command(self, errors: PathErrors, kinematics: Kinematics, memory, dt_s: float):
+        """(bank_cmd (N,), next memory)."""
+
+    @classmethod
+    def parameter_specs(cls) -> list[ParamSpec]:
+        specs = []
+        for f in dataclasses.fields(cls):
+            meta = f.metadata
+            if "key" not in meta:
+                continue
+            bounds = {k: meta[k] for k in ("gt", "ge", "lt", "le") if meta[k] is not None}
+            specs.append(ParamSpec(f.name, meta["key"], meta["default"], meta["doc"], meta["scale"], bounds))
+        return specs
+
+    @classmethod
+    def from_scenario_values(cls, values: dict[str, Any]):
+        """Build from scenario keys (already validated against `parameter_specs`)."""
+        kwargs = {}
+        for spec in cls.parameter_specs():
+            if spec.key in values and values[spec.key] is not None:
+                kwargs[spec.field_name] = float(values[spec.key]) * spec.scale
+        return cls(**kwargs)
+
+
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class StatelessLaw(GuidanceLaw):
+    """A law without memory: implement `bank_command(errors, kinematics) -> (N,)`."""
+
+    @abc.abstractmethod
+    def bank_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray:
+        """Bank commands (N,), radians, within ±φ_max."""
+
+    def command(self, errors, kinematics, memory, dt_s):
+        return self.bank_command(errors, kinematics), memory

@@ -1,0 +1,44 @@
+"""Straight line through a point with a course, THESIS (2.22)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fwguide.frames import wrap_angle
+from fwguide.paths.base import PathErrors
+
+
+@dataclass(frozen=True)
+class LinePath:
+    """Infinite straight line through (north_m, east_m) flown along `course_rad`."""
+
+    north_m: float
+    east_m: float
+    course_rad: float
+
+    min_radius_m = math.inf
+
+    def errors(self, north_m, east_m, ground_north_mps, ground_east_mps, course_rad) -> PathErrors:
+        """y_e = −(x − x_i) sin χ_p + (y − y_i) cos χ_p, χ_e = χ − χ_p, THESIS (2.22)."""
+        sin_p, cos_p = math.sin(self.course_rad), math.cos(self.course_rad)
+        d_north = north_m - self.north_m
+        d_east = east_m - self.east_m
+        return PathErrors(
+            cross_track_m=d_east * cos_p - d_north * sin_p,
+            cross_track_rate_mps=ground_east_mps * cos_p - ground_north_mps * sin_p,
+            course_error_rad=wrap_angle(course_rad - self.course_rad),
+            path_course_rad=self.course_rad,
+            curvature_1pm=0.0,
+            path_course_rate_rps=0.0,
+            along_track_m=d_north * cos_p + d_east * sin_p,
+        )
+
+    def sample(self, north_m, east_m, margin_m: float = 50.0):
+        """Points of the line spanning the projections of the given positions (for plots)."""
+        sin_p, cos_p = math.sin(self.course_rad), math.cos(self.course_rad)
+        along = (np.asarray(north_m) - self.north_m) * cos_p + (np.asarray(east_m) - self.east_m) * sin_p
+        s = np.linspace(float(np.min(along)) - margin_m, float(np.max(along)) + margin_m, 2)
+        return self.north_m + s * cos_p, self.east_m + s * sin_p

@@ -1,0 +1,147 @@
+"""Kinematic constant-altitude, constant-airspeed plant, THESIS §1 (1.19)–(1.21).
+
+State per UAV: north, east, heading ψ, bank φ (altitude constant). Heading rate
+ψ̇ = (g/v_a)·tan φ; ground velocity = v_a·[cos ψ, sin ψ] + w. The inner loop makes φ follow the
+bank command either ideally or as a first-order lag with time constant τ_φ, optionally
+rate-limited; the command is first clipped to ±φ_max.
+
+Integration (fixed step dt): the bank is advanced exactly (ideal: φ₁ = φ_c; lag:
+φ₁ = φ_c + (φ₀ − φ_c)·e^(−dt/τ); then the rate limit clips φ₁ − φ₀ to ±φ̇_max·dt). The heading
+advances by (g/v_a)·dt·tan φ₁ (ideal) or by the trapezoid (g/v_a)·dt·(tan φ₀ + tan φ₁)/2, and the
+position by the exact chord of a constant-rate arc, v_a·dt·sinc(Δψ/2) along ψ₀ + Δψ/2, plus
+w·dt. A constant-bank turn is therefore exact to rounding, and the wind drift is exactly w·dt.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fwguide.frames import GRAVITY_MPS2, sin_cos, sinc_half, wrap_angle
+
+
+
+@dataclass(frozen=True)
+class UAVState:
+    """Plain state message, arrays of shape (N,). Angles in radians, wrapped to (−π, π]."""
+
+    north_m: np.ndarray
+    east_m: np.ndarray
+    heading_rad: np.ndarray
+    bank_rad: np.ndarray
+    altitude_m: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.north_m.shape[0])
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """What a guidance law may know about the UAVs' motion, arrays of shape (N,) (or scalars
+    broadcasting to it): ground velocity, course χ, ground speed v_g, heading ψ, bank φ, and the
+    plant's airspeed v_a, bank limit φ_max and gravity."""
+
+    ground_north_mps: np.ndarray
+    ground_east_mps: np.ndarray
+    ground_speed_mps: np.ndarray
+    course_rad: np.ndarray
+    heading_rad: np.ndarray
+    cos_heading: np.ndarray
+    sin_heading: np.ndarray
+    bank_rad: np.ndarray
+    airspeed_mps: np.ndarray | float
+    bank_limit_rad: np.ndarray | float
+    gravity_mps2: float
+
+    @property
+    def crab_rad(self) -> np.ndarray:
+        """Signed crab angle N = χ − ψ."""
+        return wrap_angle(self.course_rad - self.heading_rad)
+
+
+@dataclass(frozen=True)
+class KinematicPlant:
+    """Kinematic fixed-wing model, THESIS §1. Parameters may be scalars or arrays of shape (N,)
+    (one value per UAV, e.g. for sweeps)."""
+
+    airspeed_mps: float | np.ndarray
+    bank_limit_rad: float | np.ndarray
+    roll_time_constant_s: float = 0.0
+    bank_rate_limit_rps: float | None = None
+    wind_north_mps: float | np.ndarray = 0.0
+    wind_east_mps: float | np.ndarray = 0.0
+    gravity_mps2: float = GRAVITY_MPS2
+
+    def __post_init__(self) -> None:
+        if np.any(np.asarray(self.airspeed_mps) <= 0.0):
+            raise ValueError(f"airspeed_mps must be > 0, got {self.airspeed_mps!r}")
+        limit = np.asarray(self.bank_limit_rad)
+        if np.any((limit <= 0.0) | (limit >= math.radians(89.0))):
+            raise ValueError(f"bank_limit_rad must be in (0, 89°), got {self.bank_limit_rad!r}")
+        if self.roll_time_constant_s < 0.0:
+            raise ValueError(f"roll_time_constant_s must be ≥ 0, got {self.roll_time_constant_s!r}")
+        if self.bank_rate_limit_rps is not None and self.bank_rate_limit_rps <= 0.0:
+            raise ValueError(f"bank_rate_limit_rps must be > 0, got {self.bank_rate_limit_rps!r}")
+
+    @property
+    def min_turn_radius_m(self):
+        """r_min = v_a²/(g·tan φ_max), THESIS (1.19)."""
+        return np.asarray(self.airspeed_mps) ** 2 / (self.gravity_mps2 * np.tan(self.bank_limit_rad))
+
+    def initial_state(self, north_m, east_m, heading_rad, altitude_m=100.0, bank_rad=0.0) -> UAVState:
+        """A state of N UAVs from (N,) arrays or scalars (broadcast to the longest)."""
+        arrays = np.broadcast_arrays(
+            *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (north_m, east_m, heading_rad, altitude_m, bank_rad))
+        )
+        north, east, heading, altitude, bank = (np.array(a, dtype=float) for a in arrays)
+        if not all(np.all(np.isfinite(a)) for a in (north, east, heading, altitude, bank)):
+            raise ValueError("initial state must be finite")
+        bank = np.clip(bank, -self.bank_limit_rad, self.bank_limit_rad)
+        return UAVState(north, east, wrap_angle(heading), bank, altitude)
+
+    def kinematics(self, state: UAVState) -> Kinematics:
+        sin_heading, cos_heading = sin_cos(state.heading_rad)
+        ground_north = self.airspeed_mps * cos_heading + self.wind_north_mps
+        ground_east = self.airspeed_mps * sin_heading + self.wind_east_mps
+        return Kinematics(
+            ground_north_mps=ground_north,
+            ground_east_mps=ground_east,
+            ground_speed_mps=np.sqrt(ground_north * ground_north + ground_east * ground_east),
+            course_rad=np.arctan2(ground_east, ground_north),
+            heading_rad=state.heading_rad,
+            cos_heading=cos_heading,
+            sin_heading=sin_heading,
+            bank_rad=state.bank_rad,
+            airspeed_mps=self.airspeed_mps,
+            bank_limit_rad=self.bank_limit_rad,
+            gravity_mps2=self.gravity_mps2,
+        )
+
+    def step(self, state: UAVState, bank_cmd_rad: np.ndarray, dt_s: float) -> UAVState:
+        """Advance every UAV by dt with the bank commands (N,) held over the step."""
+        bank_target = np.clip(bank_cmd_rad, -self.bank_limit_rad, self.bank_limit_rad)
+        lagged = self.roll_time_constant_s > 0.0
+        if lagged:
+            decay = math.exp(-dt_s / self.roll_time_constant_s)
+            bank_next = bank_target + (state.bank_rad - bank_target) * decay
+        else:
+            bank_next = bank_target
+        if self.bank_rate_limit_rps is not None:
+            max_change = self.bank_rate_limit_rps * dt_s
+            bank_next = state.bank_rad + np.clip(bank_next - state.bank_rad, -max_change, max_change)
+            lagged = True
+        turn_per_tan = self.gravity_mps2 / self.airspeed_mps * dt_s
+        if lagged:
+            heading_change = turn_per_tan * 0.5 * (np.tan(state.bank_rad) + np.tan(bank_next))
+        else:
+            heading_change = turn_per_tan * np.tan(bank_next)
+        half_change = 0.5 * heading_change
+        mid_heading = state.heading_rad + half_change
+        chord = (self.airspeed_mps * dt_s) * sinc_half(half_change)
+        sin_mid, cos_mid = sin_cos(mid_heading)
+        north = state.north_m + chord * cos_mid + self.wind_north_mps * dt_s
+        east = state.east_m + chord * sin_mid + self.wind_east_mps * dt_s
+        return UAVState(north, east, wrap_angle(state.heading_rad + heading_change), bank_next, state.altitude_m)

@@ -1,0 +1,115 @@
+"""The engine: N UAVs stepped in lock-step with NumPy.
+
+Each step: plant kinematics → path errors → guidance law → plant step. Metrics accumulate at
+every step; the trace is recorded every `record_every` steps (and always at the last one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fwguide.sim.heap import reserve_heap
+from fwguide.sim.metrics import MetricsAccumulator
+
+TRACE_FIELDS = (
+    "north_m",
+    "east_m",
+    "heading_rad",
+    "course_rad",
+    "bank_rad",
+    "bank_cmd_rad",
+    "cross_track_m",
+    "course_error_rad",
+    "ground_speed_mps",
+    "altitude_m",
+)
+
+
+@dataclass(frozen=True)
+class Trace:
+    """Recorded samples: `time_s` (T,), and every TRACE_FIELDS entry as an array (T, N)."""
+
+    time_s: np.ndarray
+    fields: dict[str, np.ndarray]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.fields[name]
+
+    def column(self, name: str, uav: int) -> np.ndarray:
+        return self.fields[name][:, uav]
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    trace: Trace | None
+    metrics: dict[str, np.ndarray]
+    final_state: object
+    steps: int
+
+
+def step_count(duration_s: float, dt_s: float) -> int:
+    """Number of fixed steps that cover the duration (rounded, at least 1)."""
+    return max(1, int(round(duration_s / dt_s)))
+
+
+def simulate(
+    plant,
+    path,
+    law,
+    initial_state,
+    *,
+    duration_s: float,
+    dt_s: float,
+    record_every: int = 1,
+    reach_band_m: float = 1.0,
+    record: bool = True,
+) -> SimulationResult:
+    """Fly every UAV of `initial_state` along `path` with `law` on `plant`.
+
+    The path and law are shared by all N UAVs; their parameters may be (N,) arrays.
+    """
+    if record_every < 1:
+        raise ValueError(f"record_every must be ≥ 1, got {record_every}")
+    reserve_heap()
+    steps = step_count(duration_s, dt_s)
+    count = initial_state.count
+    metrics = MetricsAccumulator(count, steps * dt_s, dt_s, reach_band_m)
+    record_steps = list(range(0, steps + 1, record_every))
+    if record_steps[-1] != steps:
+        record_steps.append(steps)
+    samples = len(record_steps) if record else 0
+    buffers = {name: np.empty((samples, count)) for name in TRACE_FIELDS}
+    times = np.empty(samples)
+    memory = law.initial_memory(count)
+    state = initial_state
+    sample = 0
+    for k in range(steps + 1):
+        time_s = k * dt_s
+        kinematics = plant.kinematics(state)
+        errors = path.errors(
+            state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps, kinematics.course_rad
+        )
+        bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
+        metrics.update(time_s, errors.cross_track_m, state.bank_rad, bank_cmd, last=k == steps)
+        if record and sample < samples and record_steps[sample] == k:
+            times[sample] = time_s
+            for name, values in (
+                ("north_m", state.north_m),
+                ("east_m", state.east_m),
+                ("heading_rad", state.heading_rad),
+                ("course_rad", kinematics.course_rad),
+                ("bank_rad", state.bank_rad),
+                ("bank_cmd_rad", bank_cmd),
+                ("cross_track_m", errors.cross_track_m),
+                ("course_error_rad", errors.course_error_rad),
+                ("ground_speed_mps", kinematics.ground_speed_mps),
+                ("altitude_m", state.altitude_m),
+            ):
+                buffers[name][sample] = values
+            sample += 1
+        if k < steps:
+            state = plant.step(state, bank_cmd, dt_s)
+    trace = Trace(times, buffers) if record else None
+    return SimulationResult(trace, metrics.result(), state, steps)
