@@ -1,0 +1,109 @@
+"""The `fwguide` command line. Thin: parse, call the experiment, print."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from fwguide import __version__
+
+app = typer.Typer(
+    name="fwguide",
+    help="Guidance (outer-loop) laws for fixed-wing UAVs: fly scenarios on a kinematic plant, "
+    "report path-following metrics. Scenario files are TOML; see README.md for the reference.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console()
+error_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def fail(message: str, code: int = 2) -> None:
+    """One line on stderr, no traceback, exit code 2 (bad input)."""
+    error_console.print(f"error: {message}", markup=False)
+    raise typer.Exit(code)
+
+
+def warn(message: str) -> None:
+    error_console.print(f"warning: {message}", markup=False)
+
+
+def _check_out_dir(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        fail(f"--out {out}: exists and is not a directory")
+
+
+@app.callback(invoke_without_command=True)
+def _root(version: bool = typer.Option(False, "--version", help="Print the version and exit.")) -> None:
+    if version:
+        console.print(f"fwguide {__version__}")
+        raise typer.Exit(0)
+
+
+@app.command()
+def run(
+    scenario: Path = typer.Argument(..., help="Scenario TOML file.", show_default=False),
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+) -> None:
+    """Fly one UAV through SCENARIO and write metrics.json, trajectory.parquet and trajectory.png to OUT.
+
+    Invalid scenarios exit with code 2 and a one-line message; nothing is written then.
+    Warnings (e.g. a path tighter than the UAV can turn) go to stderr and to metrics.json.
+    """
+    from fwguide.experiments.single import run_to
+    from fwguide.scenario import ScenarioError, feasibility_warnings, load_scenario
+
+    try:
+        config = load_scenario(scenario)
+    except ScenarioError as exc:
+        fail(str(exc))
+    _check_out_dir(out)
+    for message in feasibility_warnings(config):
+        warn(message)
+    result, written = run_to(config, out)
+    table = Table(title=f"{result.metrics['law']} on {result.metrics['path_type']}", show_header=True)
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key, value in result.metrics.items():
+        if key == "warnings":
+            continue
+        table.add_row(key, _format_value(value))
+    console.print(table)
+    console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
+
+
+@app.command()
+def laws() -> None:
+    """List the guidance laws and their scenario keys ([guidance] law = NAME plus these keys)."""
+    from fwguide.guidance import LAWS
+
+    for name, law in LAWS.items():
+        console.print(f"[bold]{name}[/bold] — {law.summary}")
+        for spec in law.parameter_specs():
+            bounds = ", ".join(f"{k} {v:g}" for k, v in spec.bounds.items())
+            console.print(f"    {spec.key} = {spec.default:g}    {spec.doc} ({bounds})", markup=False)
+
+
+def _format_value(value) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def main() -> None:
+    try:
+        app()
+    except KeyboardInterrupt:
+        error_console.print("interrupted")
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

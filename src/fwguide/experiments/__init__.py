@@ -1,0 +1,1 @@
+"""Experiments: one module per job a command runs (a single run, comparisons, sweeps, ...)."""

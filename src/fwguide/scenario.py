@@ -1,0 +1,287 @@
+"""Scenario files (TOML), validated with pydantic v2, and their translation into engine objects.
+
+Every table rejects unknown keys; values are strict (a string is never read as a number) and
+finite. `load_scenario` raises `ScenarioError` with a one-line message naming the field, the
+value and what is allowed. Degrees appear only here, in keys named `*_deg`.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+
+from fwguide.frames import GRAVITY_MPS2
+from fwguide.guidance import LAWS, GuidanceLaw
+from fwguide.paths import LinePath, OrbitPath
+from fwguide.plants import KinematicPlant, UAVState
+
+MAX_STEPS = 10_000_000
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be flown; the message is one line, fit for a CLI."""
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+
+
+class SimulationConfig(_Table):
+    duration_s: float = Field(gt=0.0, le=86400.0, description="simulated time, s, in (0, 86400]")
+    dt_s: float = Field(gt=0.0, le=0.1, description="integration step, s, in (0, 0.1]")
+    record_every: int = Field(1, ge=1, description="record every k-th step in the trace (metrics use every step)")
+    seed: int = Field(0, ge=0, description="every random element of a run derives from it")
+
+    @model_validator(mode="after")
+    def _bounded_steps(self) -> "SimulationConfig":
+        if self.duration_s / self.dt_s > MAX_STEPS:
+            raise ValueError(
+                f"duration_s/dt_s = {self.duration_s / self.dt_s:.6g} steps; at most {MAX_STEPS:.0e} allowed"
+            )
+        return self
+
+
+class UAVConfig(_Table):
+    airspeed_mps: float = Field(gt=0.0, description="constant airspeed v_a, m/s")
+    bank_limit_deg: float = Field(gt=0.0, lt=80.0, description="bank limit φ_max, degrees, in (0, 80)")
+    roll_time_constant_s: float = Field(0.0, ge=0.0, description="inner-loop time constant τ_φ, s; 0 = ideal")
+    bank_rate_limit_dps: float | None = Field(None, gt=0.0, description="bank-rate limit, deg/s; absent = unlimited")
+    north_m: float = Field(description="start position north, m")
+    east_m: float = Field(description="start position east, m")
+    heading_deg: float = Field(description="start heading, degrees clockwise from north")
+    altitude_m: float = Field(100.0, description="altitude, m (held constant)")
+
+
+class WindConfig(_Table):
+    north_mps: float = Field(0.0, description="air-mass velocity towards north, m/s")
+    east_mps: float = Field(0.0, description="air-mass velocity towards east, m/s")
+
+
+class MetricsConfig(_Table):
+    reach_band_m: float = Field(1.0, gt=0.0, description="|cross-track| band that counts as reached, m")
+
+
+class LinePathConfig(_Table):
+    type: Literal["line"]
+    north_m: float = Field(description="a point on the line, north, m")
+    east_m: float = Field(description="a point on the line, east, m")
+    course_deg: float = Field(description="direction of travel, degrees clockwise from north")
+
+
+class OrbitPathConfig(_Table):
+    type: Literal["orbit"]
+    north_m: float = Field(description="centre, north, m")
+    east_m: float = Field(description="centre, east, m")
+    radius_m: float = Field(gt=0.0, description="radius R, m")
+    direction: Literal["cw", "ccw"] = Field("cw", description="cw (clockwise seen from above) or ccw")
+
+
+PathConfig = Annotated[Union[LinePathConfig, OrbitPathConfig], Field(discriminator="type")]
+
+
+def _guidance_model(law: type[GuidanceLaw]) -> type[BaseModel]:
+    """The [guidance] table of one law, generated from the law's own parameter specs."""
+    fields: dict[str, Any] = {"law": (Literal[law.name], Field(description="guidance law"))}
+    for spec in law.parameter_specs():
+        fields[spec.key] = (float, Field(spec.default, description=spec.doc, **spec.bounds))
+    return create_model(f"Guidance_{law.name.replace('-', '_')}", __base__=_Table, **fields)
+
+
+GUIDANCE_MODELS = {name: _guidance_model(law) for name, law in LAWS.items()}
+GuidanceConfig = Annotated[Union[tuple(GUIDANCE_MODELS.values())], Field(discriminator="law")]  # type: ignore[valid-type]
+
+
+class Scenario(_Table):
+    simulation: SimulationConfig
+    uav: UAVConfig
+    wind: WindConfig = WindConfig()
+    metrics: MetricsConfig = MetricsConfig()
+    path: PathConfig
+    guidance: GuidanceConfig
+
+
+TAGGED_TABLES = {"path": "type", "guidance": "law"}
+
+
+def _format_location(loc: tuple) -> tuple[str, str | None]:
+    """('uav', 'airspeed_mps') → ('[uav] airspeed_mps', None); drops union tags from the path."""
+    parts = [str(p) for p in loc]
+    if not parts:
+        return "scenario", None
+    table = parts[0]
+    rest = parts[1:]
+    tag = None
+    if table in TAGGED_TABLES and rest and rest[0] not in ("type", "law"):
+        tag, rest = rest[0], rest[1:]
+    where = f"[{table}]" + (f" {'.'.join(rest)}" if rest else "")
+    return where, tag
+
+
+def _allowed_keys(table: str, tag: str | None) -> list[str]:
+    if table == "path" and tag is not None:
+        model = {"line": LinePathConfig, "orbit": OrbitPathConfig}.get(tag)
+    elif table == "guidance" and tag is not None:
+        model = GUIDANCE_MODELS.get(tag)
+    else:
+        model = {"simulation": SimulationConfig, "uav": UAVConfig, "wind": WindConfig, "metrics": MetricsConfig}.get(table)
+    return list(model.model_fields) if model is not None else []
+
+
+def _describe(error: dict) -> str:
+    kind = error["type"]
+    loc = error["loc"]
+    where, tag = _format_location(loc)
+    value = error.get("input")
+    message = str(error["msg"]).replace("Input should be", "must be").replace("Value error, ", "")
+    table = str(loc[0]) if loc else ""
+    if kind == "missing":
+        return f"{where} is missing (required)"
+    if kind == "extra_forbidden":
+        if len(loc) == 1:
+            return f"[{table}] is not a known table (allowed: {', '.join(Scenario.model_fields)})"
+        allowed = ", ".join(_allowed_keys(table, tag))
+        owner = f" of {TAGGED_TABLES[table]} '{tag}'" if tag else ""
+        return f"{where} = {value!r} is not a key{owner} (allowed: {allowed})"
+    if kind == "union_tag_invalid":
+        return f"{where} {TAGGED_TABLES.get(table, '')} = {error['ctx']['tag']!r}: must be one of {error['ctx']['expected_tags']}"
+    if kind == "union_tag_not_found":
+        return f"{where} {TAGGED_TABLES.get(table, '')} is missing (required)"
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return f"{where} must be a table, got {value!r}"
+    if kind == "value_error" and isinstance(value, dict):
+        return f"{where}: {message}"
+    return f"{where} = {value!r}: {message}"
+
+
+def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Scenario:
+    """Validate a parsed scenario; ScenarioError (one line) on any problem."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        first = _describe(errors[0])
+        more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
+        raise ScenarioError(_one_line(f"{source}: {first}{more}")) from None
+
+
+def parse_scenario_text(text: str, source: str = "scenario") -> Scenario:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(_one_line(f"{source}: not valid TOML: {exc}")) from None
+    return scenario_from_mapping(data, source)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{path}: is a directory, expected a TOML scenario file") from None
+    except OSError as exc:
+        raise ScenarioError(_one_line(f"{path}: cannot read: {exc.strerror}")) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    return parse_scenario_text(text, str(path))
+
+
+def _one_line(message: str) -> str:
+    return " ".join(message.split())
+
+
+# --- from a validated scenario to engine objects ------------------------------------------
+
+
+@dataclass(frozen=True)
+class FlightSetup:
+    """Everything the engine needs for one scenario (N = 1 unless replicated)."""
+
+    plant: KinematicPlant
+    path: LinePath | OrbitPath
+    law: GuidanceLaw
+    initial_state: UAVState
+    duration_s: float
+    dt_s: float
+    record_every: int
+    reach_band_m: float
+    warnings: tuple[str, ...]
+
+
+def build_path(config) -> LinePath | OrbitPath:
+    if config.type == "line":
+        return LinePath(config.north_m, config.east_m, math.radians(config.course_deg))
+    return OrbitPath(config.north_m, config.east_m, config.radius_m, 1 if config.direction == "cw" else -1)
+
+
+def build_law(config) -> GuidanceLaw:
+    values = config.model_dump()
+    return LAWS[values.pop("law")].from_scenario_values(values)
+
+
+def feasibility_warnings(scenario: Scenario) -> list[str]:
+    """Warnings a user should see before trusting a run's numbers."""
+    uav, wind = scenario.uav, scenario.wind
+    warnings = []
+    wind_speed = math.hypot(wind.north_mps, wind.east_mps)
+    tan_limit = math.tan(math.radians(uav.bank_limit_deg))
+    r_min = uav.airspeed_mps**2 / (GRAVITY_MPS2 * tan_limit)
+    if wind_speed >= uav.airspeed_mps:
+        warnings.append(
+            f"wind {wind_speed:.3g} m/s is not below the airspeed {uav.airspeed_mps:.3g} m/s: "
+            "some courses cannot be flown and the UAV drifts downwind"
+        )
+    if scenario.path.type == "orbit":
+        radius = scenario.path.radius_m
+        worst = (uav.airspeed_mps + wind_speed) ** 2 / (GRAVITY_MPS2 * tan_limit)
+        if radius < r_min:
+            warnings.append(
+                f"path: orbit radius {radius:.4g} m is tighter than the minimum turn radius "
+                f"{r_min:.4g} m at bank limit {uav.bank_limit_deg:g} deg; the orbit cannot be held"
+            )
+        elif radius < worst:
+            warnings.append(
+                f"path: orbit radius {radius:.4g} m is tighter than the downwind turn radius "
+                f"{worst:.4g} m (ground speed {uav.airspeed_mps + wind_speed:.3g} m/s); expect "
+                "cross-track error on the downwind side"
+            )
+    return warnings
+
+
+def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
+    """Engine objects for `count` identical UAVs of the scenario."""
+    uav, wind = scenario.uav, scenario.wind
+    rate = None if uav.bank_rate_limit_dps is None else math.radians(uav.bank_rate_limit_dps)
+    plant = KinematicPlant(
+        airspeed_mps=uav.airspeed_mps,
+        bank_limit_rad=math.radians(uav.bank_limit_deg),
+        roll_time_constant_s=uav.roll_time_constant_s,
+        bank_rate_limit_rps=rate,
+        wind_north_mps=wind.north_mps,
+        wind_east_mps=wind.east_mps,
+    )
+    ones = np.ones(count)
+    state = plant.initial_state(
+        uav.north_m * ones, uav.east_m * ones, math.radians(uav.heading_deg) * ones, uav.altitude_m * ones
+    )
+    sim = scenario.simulation
+    return FlightSetup(
+        plant=plant,
+        path=build_path(scenario.path),
+        law=build_law(scenario.guidance),
+        initial_state=state,
+        duration_s=sim.duration_s,
+        dt_s=sim.dt_s,
+        record_every=sim.record_every,
+        reach_band_m=scenario.metrics.reach_band_m,
+        warnings=tuple(feasibility_warnings(scenario)),
+    )

@@ -1,0 +1,84 @@
+"""Results of one run: the flat metrics object, the trajectory table and the run's plot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from fwguide.atomic import write_atomic, write_json_atomic
+from fwguide.sim.engine import SimulationResult
+
+ANGLE_FIELDS = {"heading_rad": "heading_deg", "course_rad": "course_deg", "bank_rad": "bank_deg",
+                "bank_cmd_rad": "bank_cmd_deg", "course_error_rad": "course_error_deg"}
+TRAJECTORY_COLUMNS = ("time_s", "north_m", "east_m", "altitude_m", "heading_deg", "course_deg", "bank_deg",
+                      "bank_cmd_deg", "cross_track_m", "course_error_deg", "ground_speed_mps")
+
+
+def trajectory_table(result: SimulationResult, uav: int = 0) -> pa.Table:
+    """One UAV's recorded trace, degrees at this edge."""
+    trace = result.trace
+    columns: dict[str, np.ndarray] = {"time_s": trace.time_s}
+    for name, values in trace.fields.items():
+        column = values[:, uav]
+        if name in ANGLE_FIELDS:
+            columns[ANGLE_FIELDS[name]] = np.degrees(column)
+        else:
+            columns[name] = column
+    return pa.table({name: columns[name] for name in TRAJECTORY_COLUMNS})
+
+
+def metrics_of(result: SimulationResult, uav: int = 0) -> dict[str, float | None]:
+    return {name: float(values[uav]) for name, values in result.metrics.items()}
+
+
+def write_run(out_dir: Path, metrics: dict[str, Any], result: SimulationResult, path, title: str) -> list[Path]:
+    """metrics.json, trajectory.parquet and trajectory.png, each written atomically."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = [
+        write_json_atomic(out_dir / "metrics.json", metrics),
+        write_atomic(out_dir / "trajectory.parquet", lambda tmp: pq.write_table(trajectory_table(result), tmp)),
+        write_atomic(out_dir / "trajectory.png", lambda tmp: plot_run(result, path, title, tmp)),
+    ]
+    return written
+
+
+def plot_run(result: SimulationResult, path, title: str, target: Path) -> None:
+    """Ground track with the path; cross-track and bank against time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    trace = result.trace
+    time_s = trace.time_s
+    north, east = trace.column("north_m", 0), trace.column("east_m", 0)
+    fig = plt.figure(figsize=(11, 6.5), constrained_layout=True)
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1.0])
+    track = fig.add_subplot(grid[:, 0])
+    path_north, path_east = path.sample(north, east)
+    track.plot(path_east, path_north, "k--", lw=1, label="path")
+    track.plot(east, north, "C0", lw=1.5, label="UAV")
+    track.plot(east[0], north[0], "C0o", label="start")
+    track.set_xlabel("east [m]")
+    track.set_ylabel("north [m]")
+    track.set_aspect("equal", adjustable="datalim")
+    track.legend(loc="best")
+    track.set_title(title)
+    cross = fig.add_subplot(grid[0, 1])
+    cross.plot(time_s, trace.column("cross_track_m", 0), "C0")
+    cross.axhline(0.0, color="k", lw=0.5)
+    cross.set_ylabel("cross-track [m]")
+    cross.grid(alpha=0.3)
+    bank = fig.add_subplot(grid[1, 1], sharex=cross)
+    bank.plot(time_s, np.degrees(trace.column("bank_cmd_rad", 0)), "C1", lw=1, label="command")
+    bank.plot(time_s, np.degrees(trace.column("bank_rad", 0)), "C0", lw=1, label="bank")
+    bank.set_xlabel("time [s]")
+    bank.set_ylabel("bank [deg]")
+    bank.legend(loc="best")
+    bank.grid(alpha=0.3)
+    fig.savefig(target, format="png", dpi=110)
+    plt.close(fig)
