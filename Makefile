@@ -20,7 +20,7 @@ demo: $(STAMP)
 	@echo "Demo results are in $(abspath $(DEMO_OUT))/ (metrics.json, trajectory.parquet, trajectory.png)"
 
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/engine.py

@@ -39,13 +39,14 @@ class OrbitPath:
 
         ẏ_e = −λ·ḋ and χ̇_p = γ̇ = (Δn·v_e − Δe·v_n)/d² come from the ground velocity; χ_e is the
         angle from the path tangent λ·(−Δe, Δn)/d to the ground velocity. Within
-        CENTRE_FLOOR_FRACTION·R of the centre the UAV is treated as that far due north of it
-        (γ = 0), so every output stays finite there.
+        CENTRE_FLOOR_FRACTION·R of the centre the directions and rates are taken as if the UAV
+        were that far due north of it (γ = 0), so every output stays finite; y_e stays exact.
         """
         lam = self.direction
         d_north = north_m - self.north_m
         d_east = east_m - self.east_m
         distance = np.sqrt(d_north * d_north + d_east * d_east)
+        cross_track = lam * (self.radius_m - distance)
         floor = CENTRE_FLOOR_FRACTION * self.radius_m
         near_centre = distance < floor
         if np.any(near_centre):
@@ -60,7 +61,7 @@ class OrbitPath:
             tangent_north * ground_north_mps + tangent_east * ground_east_mps,
         )
         return PathErrors(
-            cross_track_m=lam * (self.radius_m - distance),
+            cross_track_m=cross_track,
             cross_track_rate_mps=-lam * (d_north * ground_north_mps + d_east * ground_east_mps) * inverse_distance,
             course_error_rad=course_error,
             path_course_rad=np.arctan2(tangent_east, tangent_north),

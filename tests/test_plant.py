@@ -1,0 +1,110 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fwguide.plants import KinematicPlant
+
+from conftest import G, finite
+
+
+def fly_constant_bank(plant, bank, duration, dt, heading=0.0):
+    state = plant.initial_state(0.0, 0.0, heading)
+    north, east = [0.0], [0.0]
+    for _ in range(int(round(duration / dt))):
+        state = plant.step(state, np.array([bank]), dt)
+        north.append(float(state.north_m[0]))
+        east.append(float(state.east_m[0]))
+    return np.array(north), np.array(east), state
+
+
+@pytest.mark.parametrize("bank_deg,tau", [(30.0, 0.0), (-20.0, 0.0), (10.0, 0.0)])
+def test_constant_bank_closes_circle_of_physical_radius(bank_deg, tau):
+    v = 20.0
+    plant = KinematicPlant(v, math.radians(45.0), roll_time_constant_s=tau)
+    bank = math.radians(bank_deg)
+    radius = v**2 / (G * math.tan(abs(bank)))
+    period = 2 * math.pi * radius / v
+    dt = 0.01
+    north, east, _ = fly_constant_bank(plant, bank, period, dt)
+    # centre is to the right for a right bank (heading north → centre due east)
+    centre_east = math.copysign(radius, bank)
+    distance = np.hypot(north, east - centre_east)
+    assert np.max(np.abs(distance - radius)) / radius < 1e-3
+    # after one period (to the nearest step) it is back at the start
+    assert math.hypot(north[-1], east[-1]) < 1e-3 * radius + v * dt
+
+
+def test_lagged_bank_reaches_63_percent_after_tau():
+    plant = KinematicPlant(20.0, math.radians(40.0), roll_time_constant_s=0.5)
+    state = plant.initial_state(0.0, 0.0, 0.0)
+    target = math.radians(30.0)
+    for _ in range(50):  # 0.5 s at 0.01 s
+        state = plant.step(state, np.array([target]), 0.01)
+    assert math.isclose(float(state.bank_rad[0]), target * (1 - math.exp(-1)), rel_tol=1e-9)
+
+
+def test_bank_rate_limit_and_bank_limit():
+    plant = KinematicPlant(20.0, math.radians(30.0), bank_rate_limit_rps=math.radians(10.0))
+    state = plant.initial_state(0.0, 0.0, 0.0)
+    for _ in range(100):  # 1 s at 10 deg/s
+        state = plant.step(state, np.array([math.radians(80.0)]), 0.01)
+    assert math.isclose(math.degrees(float(state.bank_rad[0])), 10.0, rel_tol=1e-9)
+    for _ in range(500):
+        state = plant.step(state, np.array([math.radians(80.0)]), 0.01)
+    assert math.isclose(math.degrees(float(state.bank_rad[0])), 30.0, rel_tol=1e-12)
+
+
+@pytest.mark.parametrize("heading_deg,bank_deg", [(0.0, 0.0), (73.0, 0.0), (0.0, 25.0)])
+def test_wind_drift_is_wind_times_time(heading_deg, bank_deg):
+    wind = (3.0, -4.5)
+    calm = KinematicPlant(20.0, math.radians(30.0))
+    windy = KinematicPlant(20.0, math.radians(30.0), wind_north_mps=wind[0], wind_east_mps=wind[1])
+    duration, dt = 37.0, 0.01
+    n0, e0, _ = fly_constant_bank(calm, math.radians(bank_deg), duration, dt, math.radians(heading_deg))
+    n1, e1, _ = fly_constant_bank(windy, math.radians(bank_deg), duration, dt, math.radians(heading_deg))
+    assert abs((n1[-1] - n0[-1]) - wind[0] * duration) < 1e-8
+    assert abs((e1[-1] - e0[-1]) - wind[1] * duration) < 1e-8
+
+
+def test_batch_matches_single_uavs():
+    plant = KinematicPlant(20.0, math.radians(30.0), roll_time_constant_s=0.3, wind_east_mps=2.0)
+    starts = [(0.0, 0.0, 0.0), (100.0, -50.0, 2.0), (-30.0, 10.0, -1.0)]
+    batch = plant.initial_state(*(np.array(c) for c in zip(*starts)))
+    singles = [plant.initial_state(*s) for s in starts]
+    commands = np.array([0.3, -0.2, 0.5])
+    for _ in range(200):
+        batch = plant.step(batch, commands, 0.01)
+        singles = [plant.step(s, commands[i : i + 1], 0.01) for i, s in enumerate(singles)]
+    for i, s in enumerate(singles):
+        assert batch.north_m[i] == s.north_m[0] and batch.heading_rad[i] == s.heading_rad[0]
+
+
+finite_coord = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
+any_angle = st.floats(min_value=-1e4, max_value=1e4, allow_nan=False)
+
+
+@settings(max_examples=300, deadline=None)
+@given(finite_coord, finite_coord, any_angle, st.floats(-10.0, 10.0), st.floats(-60.0, 60.0), st.floats(-60.0, 60.0),
+       st.floats(0.5, 100.0), st.floats(0.0, 2.0), st.sampled_from([None, 0.1, 2.0]))
+def test_step_finite_for_any_finite_state(north, east, heading, bank_cmd, wn, we, airspeed, tau, rate):
+    plant = KinematicPlant(airspeed, math.radians(35.0), roll_time_constant_s=tau, bank_rate_limit_rps=rate,
+                           wind_north_mps=wn, wind_east_mps=we)
+    state = plant.initial_state(north, east, heading)
+    for dt in (0.001, 0.1):
+        nxt = plant.step(state, np.array([bank_cmd]), dt)
+        kin = plant.kinematics(nxt)
+        assert finite(nxt.north_m, nxt.east_m, nxt.heading_rad, nxt.bank_rad, kin.course_rad, kin.ground_speed_mps)
+        assert np.all(np.abs(nxt.bank_rad) <= math.radians(35.0) + 1e-15)
+        assert np.all(nxt.heading_rad > -math.pi) and np.all(nxt.heading_rad <= math.pi)
+
+
+def test_invalid_plant_parameters():
+    with pytest.raises(ValueError, match="airspeed"):
+        KinematicPlant(0.0, 0.5)
+    with pytest.raises(ValueError, match="bank_limit"):
+        KinematicPlant(20.0, math.radians(89.5))
+    with pytest.raises(ValueError, match="finite"):
+        KinematicPlant(20.0, 0.5).initial_state(float("nan"), 0.0, 0.0)
