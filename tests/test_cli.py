@@ -1,0 +1,122 @@
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+from typer.testing import CliRunner
+
+from fwguide.cli import app
+
+from conftest import to_toml
+from test_scenario import BROKEN, LINE, with_changes
+
+ROOT = Path(__file__).parent.parent
+runner = CliRunner()
+
+REQUIRED_COLUMNS = {"time_s", "north_m", "east_m", "heading_deg", "course_deg", "bank_deg", "bank_cmd_deg",
+                    "cross_track_m", "course_error_deg", "ground_speed_mps"}
+REQUIRED_METRICS = {"law", "path_type", "min_turn_radius_m", "reach_time_s", "overshoot_m", "rms_cross_track_m",
+                    "max_abs_bank_deg", "bank_total_variation_deg", "control_effort_rad2s", "warnings"}
+
+
+def short(data, duration=20.0):
+    return with_changes(data, "simulation", duration_s=duration)
+
+
+def write(tmp_path, data, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(to_toml(data), encoding="utf-8")
+    return path
+
+
+def test_run_writes_metrics_trajectory_and_plot(tmp_path):
+    scenario = write(tmp_path, short(LINE, 60.0))
+    out = tmp_path / "out"
+    result = runner.invoke(app, ["run", str(scenario), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert REQUIRED_METRICS <= metrics.keys()
+    assert metrics["law"] == "vector-field" and metrics["path_type"] == "line" and metrics["warnings"] == []
+    assert math.isclose(metrics["min_turn_radius_m"], 20.0**2 / (9.80665 * math.tan(math.radians(30.0))))
+    assert metrics["reach_time_s"] is not None and 0 < metrics["reach_time_s"] < 60.0
+    table = pq.read_table(out / "trajectory.parquet")
+    assert REQUIRED_COLUMNS <= set(table.column_names)
+    assert table.num_rows == 6001
+    assert table.column("east_m")[0].as_py() == 200.0
+    assert (out / "trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
+    assert str(out) in result.output
+
+
+def test_tight_orbit_warns_on_stderr_and_in_metrics(tmp_path):
+    data = short(LINE, 5.0)
+    data["path"] = {"type": "orbit", "north_m": 0.0, "east_m": 0.0, "radius_m": 40.0, "direction": "ccw"}
+    out = tmp_path / "out"
+    result = subprocess.run([sys.executable, "-m", "fwguide.cli", "run", str(write(tmp_path, data)), "--out", str(out)],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "warning: path: orbit radius 40 m is tighter than the minimum turn radius" in result.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert len(metrics["warnings"]) == 1 and "tighter" in metrics["warnings"][0]
+
+
+@pytest.mark.parametrize("data,fragments", BROKEN[:8] + BROKEN[8:])
+def test_invalid_scenario_exits_2_with_one_line_and_no_output(tmp_path, data, fragments):
+    out = tmp_path / "never"
+    result = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(out)])
+    assert result.exit_code == 2
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: ")
+    assert all(f in lines[0] for f in fragments)
+    assert not out.exists()
+
+
+def test_missing_file_and_out_is_a_file(tmp_path):
+    result = runner.invoke(app, ["run", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2 and "no such scenario file" in result.stderr
+    blocker = tmp_path / "blocker"
+    blocker.write_text("x")
+    result = runner.invoke(app, ["run", str(write(tmp_path, short(LINE, 1.0))), "--out", str(blocker)])
+    assert result.exit_code == 2 and "not a directory" in result.stderr
+    assert blocker.read_text() == "x"
+
+
+def test_console_script_bad_input_has_no_traceback(tmp_path):
+    exe = shutil.which("fwguide", path=str(Path(sys.executable).parent))
+    assert exe, "console script fwguide is installed beside the interpreter"
+    bad = write(tmp_path, with_changes(LINE, "uav", bank_limit_deg=95.0))
+    result = subprocess.run([exe, "run", str(bad), "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    assert result.stderr.strip() == f"error: {bad}: [uav] bank_limit_deg = 95.0: must be less than 80"
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("args", [["--help"], ["run", "--help"], ["laws", "--help"]])
+def test_help_is_complete(args):
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0
+    text = result.output
+    if args == ["--help"]:
+        assert "run" in text and "laws" in text
+    if args[0] == "run":
+        assert "SCENARIO" in text and "--out" in text and "metrics.json" in text
+
+
+def test_laws_lists_every_key():
+    result = runner.invoke(app, ["laws"])
+    assert result.exit_code == 0
+    for key in ("vector-field", "entry_angle_deg", "line_gain_per_m", "orbit_gain", "course_gain_per_s"):
+        assert key in result.output
+
+
+@pytest.mark.parametrize("example", sorted((ROOT / "examples").glob("*.toml")), ids=lambda p: p.name)
+def test_examples_run(tmp_path, example):
+    result = runner.invoke(app, ["run", str(example), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert metrics["reach_time_s"] is not None  # every shipped example is captured
