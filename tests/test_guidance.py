@@ -54,7 +54,7 @@ def test_steady_orbit_bank_is_the_physical_one():
         path = OrbitPath(0.0, 0.0, radius, direction)
         heading = direction * math.pi / 2  # at the north point, cw flies east, ccw west
         kin = kinematics_for(plant, radius, 0.0, heading)
-        err = path.errors(np.array([radius]), np.array([0.0]), kin.ground_north_mps, kin.ground_east_mps, kin.course_rad)
+        err = path.errors(np.array([radius]), np.array([0.0]), kin.ground_north_mps, kin.ground_east_mps)
         bank = VectorFieldLaw().bank_command(err, kin)
         assert math.isclose(bank[0], direction * math.atan(v**2 / (G * radius)), rel_tol=1e-9)
 
@@ -66,7 +66,7 @@ def test_on_line_in_crosswind_commands_zero_bank():
     heading, _ = heading_for_course(0.0, 20.0, 0.0, 7.0)
     kin = kinematics_for(plant, 50.0, 0.0, heading)
     err = LinePath(0.0, 0.0, 0.0).errors(np.array([50.0]), np.array([0.0]), kin.ground_north_mps,
-                                         kin.ground_east_mps, kin.course_rad)
+                                         kin.ground_east_mps)
     assert abs(VectorFieldLaw().bank_command(err, kin)[0]) < 1e-12
 
 
@@ -79,7 +79,7 @@ def test_every_law_is_finite_and_within_bank_limit(name, north, east, heading, w
     plant = KinematicPlant(20.0, BANK_LIMIT, wind_north_mps=wind * math.cos(wind_dir), wind_east_mps=wind * math.sin(wind_dir))
     path = OrbitPath(0.0, 0.0, 150.0, -1) if orbit else LinePath(0.0, 0.0, 0.3)
     kin = kinematics_for(plant, north, east, heading)
-    err = path.errors(np.array([north]), np.array([east]), kin.ground_north_mps, kin.ground_east_mps, kin.course_rad)
+    err = path.errors(np.array([north]), np.array([east]), kin.ground_north_mps, kin.ground_east_mps)
     bank, _ = law.command(err, kin, law.initial_memory(1), 0.01)
     assert finite(bank) and np.all(np.abs(bank) <= BANK_LIMIT)
 
@@ -93,7 +93,7 @@ def test_singular_geometry(name):
                                        (OrbitPath(0.0, 0.0, 150.0, 1), 0.0, 0.0, 0.0),
                                        (OrbitPath(0.0, 0.0, 150.0, -1), 150.0, 0.0, math.pi / 2)):
         kin = kinematics_for(plant, north, east, heading)
-        err = path.errors(np.array([north]), np.array([east]), kin.ground_north_mps, kin.ground_east_mps, kin.course_rad)
+        err = path.errors(np.array([north]), np.array([east]), kin.ground_north_mps, kin.ground_east_mps)
         bank, _ = law.command(err, kin, law.initial_memory(1), 0.01)
         assert finite(bank) and abs(bank[0]) <= BANK_LIMIT
 

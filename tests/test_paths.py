@@ -13,7 +13,7 @@ from conftest import finite
 def errors_at(path, north, east, course=0.0, speed=20.0):
     n, e = np.atleast_1d(float(north)), np.atleast_1d(float(east))
     vn, ve = speed * np.cos([course]), speed * np.sin([course])
-    return path.errors(n, e, vn, ve, np.array([course]))
+    return path.errors(n, e, vn, ve)
 
 
 @pytest.mark.parametrize("course_deg", [0.0, 90.0, 180.0, -90.0, 37.0, -143.0])

@@ -79,14 +79,20 @@ def run(
 
 @app.command()
 def laws() -> None:
-    """List the guidance laws and their scenario keys ([guidance] law = NAME plus these keys)."""
+    """List the guidance laws and their scenario keys (\\[guidance] law = NAME plus these keys)."""
     from fwguide.guidance import LAWS
 
+    symbols = {"gt": ">", "ge": "≥", "lt": "<", "le": "≤"}
     for name, law in LAWS.items():
-        console.print(f"[bold]{name}[/bold] — {law.summary}")
+        table = Table(title=f"law = \"{name}\" — {law.summary}", title_justify="left", show_lines=False)
+        table.add_column("key")
+        table.add_column("default", justify="right")
+        table.add_column("allowed")
+        table.add_column("meaning")
         for spec in law.parameter_specs():
-            bounds = ", ".join(f"{k} {v:g}" for k, v in spec.bounds.items())
-            console.print(f"    {spec.key} = {spec.default:g}    {spec.doc} ({bounds})", markup=False)
+            allowed = ", ".join(f"{symbols[k]} {v:g}" for k, v in spec.bounds.items())
+            table.add_row(spec.key, f"{spec.default:g}", allowed, spec.doc)
+        console.print(table)
 
 
 def _format_value(value) -> str:

@@ -23,6 +23,8 @@ def wrap_angle(angle_rad):
     np.mod is ~70× slower here and this runs several times per step.
     """
     angle = np.asarray(angle_rad, dtype=float)
+    if np.ndim(angle) and angle.size and angle.max() <= np.pi and angle.min() > -np.pi:
+        return angle  # already wrapped: two reductions are cheaper than the arithmetic
     wrapped = angle - TWO_PI * np.ceil((angle - np.pi) * (1.0 / TWO_PI))
     # Rounding of the quotient can leave a value a hair outside (−π, π] for large |x|: fold back.
     if np.ndim(wrapped) == 0:

@@ -24,8 +24,9 @@ from fwguide.paths.base import PathErrors
 from fwguide.plants.kinematic import Kinematics
 
 MIN_CRAB_COSINE = 0.1
-"""cos N is floored here when converting a course rate to bank: beyond a crab of ~84° (wind
-nearly as fast as the airspeed, across the track) the conversion would blow up."""
+"""The ground velocity along the nose, v_g·cos N, is floored at this fraction of v_a when a course
+rate is turned into bank: with wind nearly as fast as the airspeed it can approach 0 and the
+conversion would blow up."""
 
 
 def law_param(default: float, *, key: str, doc: str, scale: float = 1.0, gt=None, ge=None, lt=None, le=None):
@@ -53,12 +54,12 @@ def bank_for_course_rate(course_rate_rps, kinematics: Kinematics):
     With steady wind, χ̇ = ψ̇·v_a·cos N / v_g and ψ̇ = (g/v_a)·tan φ, so
     tan φ = χ̇·v_g / (g·cos N) = χ̇·v_g² / (g·v_g cos N) — THESIS (1.21)'s u = u₁ + u₂ + u₃ with
     the crab-rate term u₃ folded in exactly. v_g·cos N is the ground velocity projected on the
-    nose, floored at MIN_CRAB_COSINE·v_g (and above 0) to stay finite.
+    nose (v_a plus the wind along the nose), floored at MIN_CRAB_COSINE·v_a so it stays finite and
+    positive when the wind is nearly as fast as the airspeed.
     """
-    ground_speed = kinematics.ground_speed_mps
     along_nose = kinematics.ground_north_mps * kinematics.cos_heading + kinematics.ground_east_mps * kinematics.sin_heading
-    along_nose = np.maximum(along_nose, MIN_CRAB_COSINE * ground_speed + 1e-9)
-    tan_bank = course_rate_rps * (ground_speed * ground_speed) / (kinematics.gravity_mps2 * along_nose)
+    along_nose = np.maximum(along_nose, MIN_CRAB_COSINE * kinematics.airspeed_mps)
+    tan_bank = course_rate_rps * kinematics.ground_speed_squared / (kinematics.gravity_mps2 * along_nose)
     limit = kinematics.bank_limit_rad
     return np.clip(np.arctan(tan_bank), -limit, limit)
 

@@ -1,6 +1,6 @@
 """Paths and the errors of a UAV to them (THESIS §3).
 
-Every path answers `errors(north, east, course, ground_speed) -> PathErrors` on arrays (N,),
+Every path answers `errors(north, east, ground_north, ground_east) -> PathErrors` on arrays (N,),
 `sample()` for plots, and `min_radius_m` for feasibility checks.
 """
 

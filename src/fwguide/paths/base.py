@@ -1,7 +1,7 @@
 """The message every path produces for the guidance laws.
 
-Every path implements `errors(north_m, east_m, ground_north_mps, ground_east_mps, course_rad)`:
-positions, ground velocity and course of N UAVs in, PathErrors out. Rates come from the ground
+Every path implements `errors(north_m, east_m, ground_north_mps, ground_east_mps)`: positions
+and ground velocities of N UAVs in, PathErrors out. Rates come from the ground
 velocity components directly (no trigonometry), which keeps the engine's step cheap.
 """
 

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.frames import wrap_angle
 from fwguide.paths.base import PathErrors
 
 
@@ -21,15 +20,27 @@ class LinePath:
 
     min_radius_m = math.inf
 
-    def errors(self, north_m, east_m, ground_north_mps, ground_east_mps, course_rad) -> PathErrors:
-        """y_e = −(x − x_i) sin χ_p + (y − y_i) cos χ_p, χ_e = χ − χ_p, THESIS (2.22)."""
+    def errors(self, north_m, east_m, ground_north_mps, ground_east_mps) -> PathErrors:
+        """y_e = −(x − x_i) sin χ_p + (y − y_i) cos χ_p, χ_e = χ − χ_p, THESIS (2.22).
+
+        χ_e is the angle of the ground velocity in path axes, atan2(ẏ_e, ṡ): the same as
+        wrap(χ − χ_p) without needing χ.
+        """
         sin_p, cos_p = math.sin(self.course_rad), math.cos(self.course_rad)
         d_north = north_m - self.north_m
         d_east = east_m - self.east_m
+        cross_rate = ground_east_mps * cos_p - ground_north_mps * sin_p
+        along_rate = ground_north_mps * cos_p + ground_east_mps * sin_p
+        course_error = np.arctan2(cross_rate, along_rate)
+        if np.ndim(course_error):
+            # atan2 returns −π for (−0, negative); the project's convention is (−π, π]
+            np.putmask(course_error, course_error == -math.pi, math.pi)
+        elif course_error == -math.pi:
+            course_error = math.pi
         return PathErrors(
             cross_track_m=d_east * cos_p - d_north * sin_p,
-            cross_track_rate_mps=ground_east_mps * cos_p - ground_north_mps * sin_p,
-            course_error_rad=wrap_angle(course_rad - self.course_rad),
+            cross_track_rate_mps=cross_rate,
+            course_error_rad=course_error,
             path_course_rad=self.course_rad,
             curvature_1pm=0.0,
             path_course_rate_rps=0.0,

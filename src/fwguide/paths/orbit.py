@@ -34,7 +34,7 @@ class OrbitPath:
     def min_radius_m(self) -> float:
         return self.radius_m
 
-    def errors(self, north_m, east_m, ground_north_mps, ground_east_mps, course_rad) -> PathErrors:
+    def errors(self, north_m, east_m, ground_north_mps, ground_east_mps) -> PathErrors:
         """d = |p − c|, γ = bearing c→p, χ_p = γ + λπ/2, y_e = λ(R − d), THESIS §3.
 
         ẏ_e = −λ·ḋ and χ̇_p = γ̇ = (Δn·v_e − Δe·v_n)/d² come from the ground velocity; χ_e is the
@@ -60,6 +60,7 @@ class OrbitPath:
             tangent_north * ground_east_mps - tangent_east * ground_north_mps,
             tangent_north * ground_north_mps + tangent_east * ground_east_mps,
         )
+        np.putmask(course_error, course_error == -math.pi, math.pi)  # (−π, π] convention
         return PathErrors(
             cross_track_m=cross_track,
             cross_track_rate_mps=-lam * (d_north * ground_north_mps + d_east * ground_east_mps) * inverse_distance,

@@ -14,6 +14,7 @@ w·dt. A constant-bank turn is therefore exact to rounding, and the wind drift i
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -41,13 +42,12 @@ class UAVState:
 @dataclass(frozen=True)
 class Kinematics:
     """What a guidance law may know about the UAVs' motion, arrays of shape (N,) (or scalars
-    broadcasting to it): ground velocity, course χ, ground speed v_g, heading ψ, bank φ, and the
-    plant's airspeed v_a, bank limit φ_max and gravity."""
+    broadcasting to it): ground velocity, heading ψ (with its sine and cosine), bank φ, and the
+    plant's airspeed v_a, bank limit φ_max and gravity. Course χ and ground speed v_g are
+    derived on first use (many laws and paths never need them in the hot loop)."""
 
     ground_north_mps: np.ndarray
     ground_east_mps: np.ndarray
-    ground_speed_mps: np.ndarray
-    course_rad: np.ndarray
     heading_rad: np.ndarray
     cos_heading: np.ndarray
     sin_heading: np.ndarray
@@ -55,6 +55,19 @@ class Kinematics:
     airspeed_mps: np.ndarray | float
     bank_limit_rad: np.ndarray | float
     gravity_mps2: float
+
+    @functools.cached_property
+    def ground_speed_squared(self) -> np.ndarray:
+        return self.ground_north_mps * self.ground_north_mps + self.ground_east_mps * self.ground_east_mps
+
+    @functools.cached_property
+    def ground_speed_mps(self) -> np.ndarray:
+        return np.sqrt(self.ground_speed_squared)
+
+    @functools.cached_property
+    def course_rad(self) -> np.ndarray:
+        """χ = atan2(v_e, v_n); 0 where the ground speed is 0."""
+        return np.arctan2(self.ground_east_mps, self.ground_north_mps)
 
     @property
     def crab_rad(self) -> np.ndarray:
@@ -109,8 +122,6 @@ class KinematicPlant:
         return Kinematics(
             ground_north_mps=ground_north,
             ground_east_mps=ground_east,
-            ground_speed_mps=np.sqrt(ground_north * ground_north + ground_east * ground_east),
-            course_rad=np.arctan2(ground_east, ground_north),
             heading_rad=state.heading_rad,
             cos_heading=cos_heading,
             sin_heading=sin_heading,

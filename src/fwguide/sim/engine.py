@@ -89,7 +89,7 @@ def simulate(
         time_s = k * dt_s
         kinematics = plant.kinematics(state)
         errors = path.errors(
-            state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps, kinematics.course_rad
+            state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps
         )
         bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
         metrics.update(time_s, errors.cross_track_m, state.bank_rad, bank_cmd, last=k == steps)

@@ -1,0 +1,127 @@
+"""Engine throughput: agent-steps per second of the vectorised engine for N = 1, 100, 10 000,
+against the same plant and law written for one UAV in plain Python (floats and `math`), measured
+side by side in this one run.
+
+    python benchmarks/engine.py [--seconds S]
+
+The scalar loop is the exact per-UAV transcription of KinematicPlant (ideal inner loop) and
+VectorFieldLaw on a line, so both sides do the same work per agent-step; it is checked against
+the engine before timing. The last line printed is JSON for N = 10 000.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+from fwguide.guidance import VectorFieldLaw
+from fwguide.paths import LinePath
+from fwguide.plants import KinematicPlant
+from fwguide.sim import simulate
+
+G = 9.80665
+AIRSPEED = 20.0
+BANK_LIMIT = math.radians(30.0)
+DT = 0.01
+
+
+def scalar_run(north, east, heading, steps, law: VectorFieldLaw):
+    """One UAV, plain floats: the fastest per-UAV Python (the `math` module, no NumPy)."""
+    chi_inf, k_line, k_chi = law.entry_angle_rad, law.line_gain_per_m, law.course_gain_per_s
+    scale = chi_inf * 2.0 / math.pi
+    turn_per_tan = G / AIRSPEED * DT
+    bank = 0.0
+    two_pi = 2.0 * math.pi
+    for _ in range(steps):
+        gn = AIRSPEED * math.cos(heading)
+        ge = AIRSPEED * math.sin(heading)
+        vg = math.sqrt(gn * gn + ge * ge)
+        course = math.atan2(ge, gn)
+        # line through the origin, course 0: y_e = east, ẏ_e = v_e, χ_e = χ
+        y = east
+        y_rate = ge
+        chi_e = course - two_pi * math.ceil((course - math.pi) / two_pi)
+        scaled = k_line * y
+        offset = -scale * math.atan(scaled)
+        slope = -scale * k_line / (1.0 + scaled * scaled)
+        error = offset - chi_e
+        error -= two_pi * math.ceil((error - math.pi) / two_pi)
+        rate = slope * y_rate + k_chi * error
+        along_nose = max(gn * math.cos(heading) + ge * math.sin(heading), 0.1 * vg + 1e-9)
+        bank_cmd = min(max(math.atan(rate * vg * vg / (G * along_nose)), -BANK_LIMIT), BANK_LIMIT)
+        bank = min(max(bank_cmd, -BANK_LIMIT), BANK_LIMIT)
+        change = turn_per_tan * math.tan(bank)
+        half = 0.5 * change
+        chord = AIRSPEED * DT * (math.sin(half) / half if half != 0.0 else 1.0)
+        mid = heading + half
+        north += chord * math.cos(mid)
+        east += chord * math.sin(mid)
+        heading += change
+        heading -= two_pi * math.ceil((heading - math.pi) / two_pi)
+    return north, east, heading
+
+
+def engine_rate(count: int, seconds: float, rng) -> float:
+    plant = KinematicPlant(AIRSPEED, BANK_LIMIT)
+    state = plant.initial_state(rng.uniform(-500, 500, count), rng.uniform(-500, 500, count), rng.uniform(-3, 3, count))
+    law, path = VectorFieldLaw(), LinePath(0.0, 0.0, 0.0)
+    steps = 50
+    while True:  # grow the run until it lasts long enough to time
+        start = time.perf_counter()
+        result = simulate(plant, path, law, state, duration_s=steps * DT, dt_s=DT, record=False)
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds or steps >= 10**6:
+            return count * result.steps / elapsed
+        steps = int(steps * max(2.0, 1.2 * seconds / max(elapsed, 1e-6)))
+
+
+def scalar_rate(seconds: float) -> float:
+    law = VectorFieldLaw()
+    steps = 1000
+    while True:
+        start = time.perf_counter()
+        scalar_run(0.0, 200.0, 0.5, steps, law)
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return steps / elapsed
+        steps *= 2
+
+
+def check_scalar_matches_engine() -> float:
+    plant = KinematicPlant(AIRSPEED, BANK_LIMIT)
+    result = simulate(plant, LinePath(0.0, 0.0, 0.0), VectorFieldLaw(), plant.initial_state(0.0, 200.0, 0.5),
+                      duration_s=30.0, dt_s=DT, record=False)
+    north, east, _ = scalar_run(0.0, 200.0, 0.5, result.steps, VectorFieldLaw())
+    return math.hypot(north - result.final_state.north_m[0], east - result.final_state.east_m[0])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=2.0, help="minimum timed duration per measurement")
+    args = parser.parse_args(argv)
+    mismatch = check_scalar_matches_engine()
+    print(f"scalar loop vs engine after 30 s of flight: {mismatch:.2e} m apart")
+    if mismatch > 1e-6:
+        print("scalar transcription disagrees with the engine", file=sys.stderr)
+        return 1
+    rng = np.random.default_rng(0)
+    scalar = scalar_rate(args.seconds)
+    print(f"{'N':>7} {'agent-steps/s':>15} {'vs scalar':>10}")
+    print(f"{'scalar':>7} {scalar:15.4g} {1.0:10.2f}")
+    figures = {}
+    for count in (1, 100, 10_000):
+        rate = engine_rate(count, args.seconds, rng)
+        figures[count] = rate
+        print(f"{count:>7} {rate:15.4g} {rate / scalar:10.2f}")
+    print(json.dumps({"agent_steps_per_s": round(figures[10_000]), "ratio_vs_scalar": round(figures[10_000] / scalar, 2),
+                      "scalar_steps_per_s": round(scalar), "n": 10_000}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
