@@ -57,8 +57,9 @@ def bank_for_course_rate(course_rate_rps, kinematics: Kinematics):
     nose (v_a plus the wind along the nose), floored at MIN_CRAB_COSINE·v_a so it stays finite and
     positive when the wind is nearly as fast as the airspeed.
     """
-    along_nose = kinematics.ground_north_mps * kinematics.cos_heading + kinematics.ground_east_mps * kinematics.sin_heading
-    along_nose = np.maximum(along_nose, MIN_CRAB_COSINE * kinematics.airspeed_mps)
+    along_nose = kinematics.along_nose_mps
+    if not kinematics.still_air:
+        along_nose = np.maximum(along_nose, MIN_CRAB_COSINE * kinematics.airspeed_mps)
     tan_bank = course_rate_rps * kinematics.ground_speed_squared / (kinematics.gravity_mps2 * along_nose)
     limit = kinematics.bank_limit_rad
     return np.clip(np.arctan(tan_bank), -limit, limit)

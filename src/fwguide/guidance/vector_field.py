@@ -67,9 +67,9 @@ class VectorFieldLaw(StatelessLaw):
         field_scale = far_angle * (2.0 / math.pi)
         course_offset = -field_scale * np.arctan(scaled)
         offset_slope = -field_scale * gain / (1.0 + scaled * scaled)
-        course_rate = (
-            errors.path_course_rate_rps
-            + offset_slope * errors.cross_track_rate_mps
-            + self.course_gain_per_s * wrap_angle(course_offset - errors.course_error_rad)
+        course_rate = offset_slope * errors.cross_track_rate_mps + self.course_gain_per_s * wrap_angle(
+            course_offset - errors.course_error_rad
         )
+        if np.ndim(errors.path_course_rate_rps) or errors.path_course_rate_rps != 0.0:
+            course_rate = course_rate + errors.path_course_rate_rps
         return bank_for_course_rate(course_rate, kinematics)

@@ -55,9 +55,25 @@ class Kinematics:
     airspeed_mps: np.ndarray | float
     bank_limit_rad: np.ndarray | float
     gravity_mps2: float
+    wind_north_mps: np.ndarray | float = 0.0
+    wind_east_mps: np.ndarray | float = 0.0
 
     @functools.cached_property
-    def ground_speed_squared(self) -> np.ndarray:
+    def still_air(self) -> bool:
+        return np.ndim(self.wind_north_mps) == 0 and np.ndim(self.wind_east_mps) == 0 \
+            and self.wind_north_mps == 0.0 and self.wind_east_mps == 0.0
+
+    @functools.cached_property
+    def along_nose_mps(self) -> np.ndarray | float:
+        """v_g·cos N = v_a + w·(cos ψ, sin ψ): the ground velocity along the nose."""
+        if self.still_air:
+            return self.airspeed_mps
+        return self.airspeed_mps + self.wind_north_mps * self.cos_heading + self.wind_east_mps * self.sin_heading
+
+    @functools.cached_property
+    def ground_speed_squared(self) -> np.ndarray | float:
+        if self.still_air:
+            return self.airspeed_mps * self.airspeed_mps
         return self.ground_north_mps * self.ground_north_mps + self.ground_east_mps * self.ground_east_mps
 
     @functools.cached_property
@@ -99,6 +115,10 @@ class KinematicPlant:
         if self.bank_rate_limit_rps is not None and self.bank_rate_limit_rps <= 0.0:
             raise ValueError(f"bank_rate_limit_rps must be > 0, got {self.bank_rate_limit_rps!r}")
 
+    @functools.cached_property
+    def _windy(self) -> bool:
+        return bool(np.any(np.asarray(self.wind_north_mps) != 0.0) or np.any(np.asarray(self.wind_east_mps) != 0.0))
+
     @property
     def min_turn_radius_m(self):
         """r_min = v_a²/(g·tan φ_max), THESIS (1.19)."""
@@ -117,8 +137,11 @@ class KinematicPlant:
 
     def kinematics(self, state: UAVState) -> Kinematics:
         sin_heading, cos_heading = sin_cos(state.heading_rad)
-        ground_north = self.airspeed_mps * cos_heading + self.wind_north_mps
-        ground_east = self.airspeed_mps * sin_heading + self.wind_east_mps
+        ground_north = self.airspeed_mps * cos_heading
+        ground_east = self.airspeed_mps * sin_heading
+        if self._windy:
+            ground_north = ground_north + self.wind_north_mps
+            ground_east = ground_east + self.wind_east_mps
         return Kinematics(
             ground_north_mps=ground_north,
             ground_east_mps=ground_east,
@@ -129,6 +152,8 @@ class KinematicPlant:
             airspeed_mps=self.airspeed_mps,
             bank_limit_rad=self.bank_limit_rad,
             gravity_mps2=self.gravity_mps2,
+            wind_north_mps=self.wind_north_mps,
+            wind_east_mps=self.wind_east_mps,
         )
 
     def step(self, state: UAVState, bank_cmd_rad: np.ndarray, dt_s: float) -> UAVState:
@@ -153,6 +178,9 @@ class KinematicPlant:
         mid_heading = state.heading_rad + half_change
         chord = (self.airspeed_mps * dt_s) * sinc_half(half_change)
         sin_mid, cos_mid = sin_cos(mid_heading)
-        north = state.north_m + chord * cos_mid + self.wind_north_mps * dt_s
-        east = state.east_m + chord * sin_mid + self.wind_east_mps * dt_s
+        north = state.north_m + chord * cos_mid
+        east = state.east_m + chord * sin_mid
+        if self._windy:
+            north = north + self.wind_north_mps * dt_s
+            east = east + self.wind_east_mps * dt_s
         return UAVState(north, east, wrap_angle(state.heading_rad + heading_change), bank_next, state.altitude_m)
