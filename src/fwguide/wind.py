@@ -19,34 +19,25 @@ def ground_velocity(airspeed_mps, heading_rad, wind_north_mps, wind_east_mps):
     )
 
 
+def _third_side(side_a, side_b, angle_rad, sign: float):
+    """sqrt(a² + b² ± 2ab·cos θ): the law of cosines every side of the wind triangle follows."""
+    squared = np.square(side_a) + np.square(side_b) + sign * 2.0 * side_a * side_b * np.cos(angle_rad)
+    return np.sqrt(np.maximum(squared, 0.0))
+
+
 def ground_speed(airspeed_mps, heading_rad, wind_speed_mps, wind_towards_rad):
     """v_g = sqrt(v_a² + v_w² + 2 v_a v_w cos(ψ − ψ_w)), THESIS (1.4)."""
-    squared = (
-        np.square(airspeed_mps)
-        + np.square(wind_speed_mps)
-        + 2.0 * airspeed_mps * wind_speed_mps * np.cos(heading_rad - wind_towards_rad)
-    )
-    return np.sqrt(np.maximum(squared, 0.0))
+    return _third_side(airspeed_mps, wind_speed_mps, heading_rad - wind_towards_rad, 1.0)
 
 
 def airspeed_from_ground(ground_speed_mps, course_rad, wind_speed_mps, wind_towards_rad):
     """v_a = sqrt(v_g² + v_w² − 2 v_g v_w cos(χ − ψ_w)), THESIS (1.5)."""
-    squared = (
-        np.square(ground_speed_mps)
-        + np.square(wind_speed_mps)
-        - 2.0 * ground_speed_mps * wind_speed_mps * np.cos(course_rad - wind_towards_rad)
-    )
-    return np.sqrt(np.maximum(squared, 0.0))
+    return _third_side(ground_speed_mps, wind_speed_mps, course_rad - wind_towards_rad, -1.0)
 
 
 def wind_speed_from_triangle(ground_speed_mps, airspeed_mps, course_rad, heading_rad):
     """v_w = sqrt(v_g² + v_a² − 2 v_g v_a cos(χ − ψ)), THESIS (1.6)."""
-    squared = (
-        np.square(ground_speed_mps)
-        + np.square(airspeed_mps)
-        - 2.0 * ground_speed_mps * airspeed_mps * np.cos(course_rad - heading_rad)
-    )
-    return np.sqrt(np.maximum(squared, 0.0))
+    return _third_side(ground_speed_mps, airspeed_mps, course_rad - heading_rad, -1.0)
 
 
 def crab_angle_magnitude(ground_speed_mps, airspeed_mps, wind_speed_mps):
