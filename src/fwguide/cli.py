@@ -91,7 +91,8 @@ def laws() -> None:
         table.add_column("meaning")
         for spec in law.parameter_specs():
             allowed = ", ".join(f"{symbols[k]} {v:g}" for k, v in spec.bounds.items())
-            table.add_row(spec.key, f"{spec.default:g}", allowed, spec.doc)
+            default = "derived" if spec.default is None else f"{spec.default:g}"
+            table.add_row(spec.key, default, allowed, spec.doc)
         console.print(table)
 
 

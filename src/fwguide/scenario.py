@@ -89,7 +89,8 @@ def _guidance_model(law: type[GuidanceLaw]) -> type[BaseModel]:
     """The [guidance] table of one law, generated from the law's own parameter specs."""
     fields: dict[str, Any] = {"law": (Literal[law.name], Field(description="guidance law"))}
     for spec in law.parameter_specs():
-        fields[spec.key] = (float, Field(spec.default, description=spec.doc, **spec.bounds))
+        kind = float if spec.default is not None else float | None
+        fields[spec.key] = (kind, Field(spec.default, description=spec.doc, **spec.bounds))
     return create_model(f"Guidance_{law.name.replace('-', '_')}", __base__=_Table, **fields)
 
 

@@ -29,11 +29,12 @@ rate is turned into bank: with wind nearly as fast as the airspeed it can approa
 conversion would blow up."""
 
 
-def law_param(default: float, *, key: str, doc: str, scale: float = 1.0, gt=None, ge=None, lt=None, le=None):
+def law_param(default: float | None, *, key: str, doc: str, scale: float = 1.0, gt=None, ge=None, lt=None, le=None):
     """A law parameter. `default` and the bounds are in scenario units; the field holds SI
-    (scenario value × `scale`, e.g. π/180 for a `*_deg` key)."""
+    (scenario value × `scale`, e.g. π/180 for a `*_deg` key). A default of None means "derived
+    from the aircraft at run time" (the doc says how)."""
     metadata = {"key": key, "doc": doc, "scale": scale, "gt": gt, "ge": ge, "lt": lt, "le": le, "default": default}
-    return dataclasses.field(default=default * scale, metadata=metadata)
+    return dataclasses.field(default=None if default is None else default * scale, metadata=metadata)
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class ParamSpec:
 
     field_name: str
     key: str
-    default: float
+    default: float | None
     doc: str
     scale: float
     bounds: dict[str, float]
@@ -63,6 +64,16 @@ def bank_for_course_rate(course_rate_rps, kinematics: Kinematics):
     tan_bank = course_rate_rps * kinematics.ground_speed_squared / (kinematics.gravity_mps2 * along_nose)
     limit = kinematics.bank_limit_rad
     return np.clip(np.arctan(tan_bank), -limit, limit)
+
+
+def max_turn_rate(kinematics: Kinematics):
+    """ω_max = g·tan φ_max / v_a, the largest heading rate (THESIS (1.19))."""
+    return kinematics.gravity_mps2 * np.tan(kinematics.bank_limit_rad) / kinematics.airspeed_mps
+
+
+def min_turn_radius_of(kinematics: Kinematics):
+    """r_min = v_a² / (g·tan φ_max), THESIS (1.19)."""
+    return kinematics.airspeed_mps / max_turn_rate(kinematics)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ class PathErrors:
 
     cross_track_m      y_e, positive when the UAV is right of the path direction
     cross_track_rate_mps  ẏ_e = v_g·sin χ_e, THESIS (1.21)
+    along_path_speed_mps  v_g·cos χ_e, the ground speed along the path direction
     course_error_rad   χ_e = wrap(χ − χ_p), in (−π, π]
     path_course_rad    χ_p, the path's course at the UAV's projection
     curvature_1pm      κ of the path at the projection, positive for a right (clockwise) turn
@@ -29,6 +30,7 @@ class PathErrors:
 
     cross_track_m: np.ndarray
     cross_track_rate_mps: np.ndarray
+    along_path_speed_mps: np.ndarray
     course_error_rad: np.ndarray
     path_course_rad: np.ndarray | float
     curvature_1pm: np.ndarray | float

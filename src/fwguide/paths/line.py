@@ -40,6 +40,7 @@ class LinePath:
         return PathErrors(
             cross_track_m=d_east * cos_p - d_north * sin_p,
             cross_track_rate_mps=cross_rate,
+            along_path_speed_mps=along_rate,
             course_error_rad=course_error,
             path_course_rad=self.course_rad,
             curvature_1pm=0.0,

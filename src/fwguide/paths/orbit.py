@@ -56,14 +56,15 @@ class OrbitPath:
         inverse_distance = 1.0 / distance
         tangent_north = -lam * d_east
         tangent_east = lam * d_north
+        along_speed = (tangent_north * ground_north_mps + tangent_east * ground_east_mps) * inverse_distance
         course_error = np.arctan2(
-            tangent_north * ground_east_mps - tangent_east * ground_north_mps,
-            tangent_north * ground_north_mps + tangent_east * ground_east_mps,
+            (tangent_north * ground_east_mps - tangent_east * ground_north_mps) * inverse_distance, along_speed
         )
         np.putmask(course_error, course_error == -math.pi, math.pi)  # (−π, π] convention
         return PathErrors(
             cross_track_m=cross_track,
             cross_track_rate_mps=-lam * (d_north * ground_north_mps + d_east * ground_east_mps) * inverse_distance,
+            along_path_speed_mps=along_speed,
             course_error_rad=course_error,
             path_course_rad=np.arctan2(tangent_east, tangent_north),
             curvature_1pm=lam / self.radius_m,

@@ -1,0 +1,168 @@
+"""The time-optimal capture of a straight line by a Dubins car: the physical limit every
+path-following law is measured against (issue: "reach_ratio").
+
+Problem: from cross-track y₀ and course error χ₀, reach y = 0 with χ = 0 (any along-track
+position) in least time, with ẏ = v·sin χ, χ̇ = u, |u| ≤ v/r (r = r_min). Pontryagin: the
+Hamiltonian is H = 1 + λ_y·v·sin χ + λ_χ·u with λ_y constant and λ̇_χ = −λ_y·v·cos χ, so u is
+bang-bang (±v/r, full bank) except on singular arcs, where λ_χ ≡ 0 forces cos χ = 0: straight
+segments can only be perpendicular to the line. The candidates are therefore turn sequences
+(C C, C C C, alternating directions) and C S⊥ C (turn to face the line, fly straight at it, turn
+onto it). Each family is solved in closed form for its turn angles, the terminal condition
+y = 0 by root finding on a fine grid; the shortest candidate wins.
+
+Arc of direction d (+1 right, −1 left) through angle a: χ₁ = χ₀ + d·a,
+y₁ = y₀ + d·r·(cos χ₀ − cos χ₁).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+TWO_PI = 2.0 * math.pi
+GRID = 2048
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of the optimal path: an arc (direction ±1, angle rad) or a straight (0, length m)."""
+
+    direction: int
+    amount: float
+
+    def length(self, radius_m: float) -> float:
+        return self.amount * radius_m if self.direction else self.amount
+
+
+@dataclass(frozen=True)
+class OptimalCapture:
+    segments: tuple[Segment, ...]
+    radius_m: float
+    speed_mps: float
+    start_cross_track_m: float
+    start_course_error_rad: float
+
+    @property
+    def time_s(self) -> float:
+        """Time to reach y = 0, χ = 0 exactly."""
+        return sum(s.length(self.radius_m) for s in self.segments) / self.speed_mps
+
+    def sample(self, dt_s: float = 1e-3):
+        """(t, y, χ) along the path at step dt (the last sample is the end point)."""
+        times, ys, chis = [0.0], [self.start_cross_track_m], [self.start_course_error_rad]
+        t, y, chi = 0.0, self.start_cross_track_m, self.start_course_error_rad
+        r, v = self.radius_m, self.speed_mps
+        for seg in self.segments:
+            duration = seg.length(r) / v
+            local = np.arange(dt_s, duration, dt_s)
+            local = np.append(local, duration) if duration > 0 else local
+            if seg.direction:
+                chi_t = chi + seg.direction * v / r * local
+                y_t = y + seg.direction * r * (math.cos(chi) - np.cos(chi_t))
+            else:
+                chi_t = np.full(local.shape, chi)
+                y_t = y + v * local * math.sin(chi)
+            if local.size:
+                times.extend(t + local)
+                ys.extend(y_t)
+                chis.extend(chi_t)
+                t, y, chi = t + duration, float(y_t[-1]), float(chi_t[-1])
+        return np.array(times), np.array(ys), np.array(chis)
+
+    def bank_total_variation(self, bank_limit_rad: float) -> float:
+        """Σ|Δφ| of the bang-bang bank sequence, starting and ending wings level."""
+        banks = [0.0] + [s.direction * bank_limit_rad for s in self.segments if s.amount > 0] + [0.0]
+        return float(np.sum(np.abs(np.diff(banks))))
+
+
+def _arc(y, chi, direction, angle, radius):
+    end = chi + direction * angle
+    return y + direction * radius * (np.cos(chi) - np.cos(end)), end
+
+
+def _angle_to(chi_from, chi_to, direction):
+    """Turn angle in [0, 2π) from χ_from to χ_to turning in `direction`."""
+    return np.mod(direction * (chi_to - chi_from), TWO_PI)
+
+
+def _roots(function, grid):
+    """Roots of a function on a grid, where it is continuous: sign changes refined by brentq."""
+    values = function(grid)
+    finite = np.isfinite(values)
+    change = (np.sign(values[:-1]) != np.sign(values[1:])) & finite[:-1] & finite[1:]
+    roots = [grid[i] for i in np.nonzero(values == 0.0)[0]]
+    for i in np.nonzero(change)[0]:
+        try:
+            roots.append(brentq(lambda x: float(function(np.array([x]))[0]), grid[i], grid[i + 1], xtol=1e-13))
+        except ValueError:
+            continue
+    return roots
+
+
+def _two_arc_residual(y0, chi0, d1, radius):
+    """y at the end of C(d1, a1) C(−d1, to χ = 0), as a function of a1; NaN where a2 wraps."""
+
+    def residual(a1):
+        y1, chi1 = _arc(y0, chi0, d1, a1, radius)
+        a2 = _angle_to(chi1, 0.0, -d1)
+        y2, _ = _arc(y1, chi1, -d1, a2, radius)
+        # a2 jumps from 2π to 0 where χ₁ passes 0: mask the neighbourhood of the jump
+        return np.where(np.minimum(a2, TWO_PI - a2) < 1e-9, np.where(np.abs(y2) < 1e-9, 0.0, np.nan), y2)
+
+    return residual
+
+
+def time_optimal_capture(y0: float, chi0: float, speed_mps: float, radius_m: float) -> OptimalCapture:
+    """The least-time path from (y₀, χ₀) onto the line (y = 0, χ = 0) with turn radius r."""
+    r = float(radius_m)
+    chi0 = float(math.remainder(chi0, TWO_PI))
+    best: tuple[float, tuple[Segment, ...]] = (math.inf, ())
+
+    def consider(segments):
+        nonlocal best
+        length = sum(s.length(r) for s in segments)
+        if length < best[0] - 1e-12:
+            best = (length, tuple(segments))
+
+    if abs(y0) < 1e-12 and abs(chi0) < 1e-12:
+        return OptimalCapture((), r, speed_mps, y0, chi0)
+    grid = np.linspace(0.0, TWO_PI, GRID + 1)
+    for d1 in (1, -1):
+        # C C (and C alone, when the second angle is 0)
+        for a1 in _roots(_two_arc_residual(y0, chi0, d1, r), grid):
+            _, chi1 = _arc(y0, chi0, d1, a1, r)
+            consider([Segment(d1, a1), Segment(-d1, float(_angle_to(chi1, 0.0, -d1)))])
+        # C S⊥ C: turn to face the line, straight, quarter turn onto it
+        toward = -math.copysign(0.5 * math.pi, y0) if y0 != 0.0 else None
+        if toward is not None:
+            a1 = float(_angle_to(chi0, toward, d1))
+            y1, _ = _arc(y0, chi0, d1, a1, r)
+            straight = abs(y1) - r
+            if straight >= 0.0 and math.copysign(1.0, y1) == math.copysign(1.0, y0):
+                consider([Segment(d1, a1), Segment(0, straight), Segment(int(math.copysign(1.0, y0)), 0.5 * math.pi)])
+        # C C C: scan the first angle, solve the second
+        for a1 in np.linspace(0.0, TWO_PI, 361)[:-1]:
+            y1, chi1 = _arc(y0, chi0, d1, a1, r)
+            for a2 in _roots(_two_arc_residual(float(y1), float(chi1), -d1, r), np.linspace(0.0, TWO_PI, 361)):
+                y2, chi2 = _arc(y1, chi1, -d1, a2, r)
+                a3 = float(_angle_to(chi2, 0.0, d1))
+                consider([Segment(d1, float(a1)), Segment(-d1, float(a2)), Segment(d1, a3)])
+    if not best[1]:
+        raise ArithmeticError(f"no time-optimal capture found from y0={y0}, chi0={chi0}")
+    return OptimalCapture(best[1], r, speed_mps, y0, chi0)
+
+
+def reach_in_band(capture: OptimalCapture, band_m: float, dt_s: float = 1e-3) -> tuple[float, float]:
+    """(time after which |y| ≤ band to the end, overshoot past the line after the first
+    crossing) of the optimal path, with the engine's metric definitions."""
+    t, y, _ = capture.sample(dt_s)
+    outside = np.nonzero(np.abs(y) > band_m)[0]
+    reach = 0.0 if outside.size == 0 else float(t[min(outside[-1] + 1, t.size - 1)])
+    nonzero = np.nonzero(y)[0]
+    side = np.sign(y[nonzero[0]]) if nonzero.size else 0.0
+    past = y * side < 0.0
+    overshoot = float(np.max(np.abs(y[past]))) if past.any() else 0.0
+    return reach, overshoot
