@@ -29,10 +29,13 @@ riding the surface needs at most `SURFACE_TURN_FRACTION` of ω_max:
   dubins  δ = −sgn(e₁)·arccos(1 − |e₁|/r), e₁ = sat(y_e, r), rate on it v/r   → r = r_min/f
 
 Turn direction. Wrapping s alone turns by the smaller angle, which from some starts (large
-course error close to the path) is the slower way. When |s| > 90° each UAV predicts, for both
-turn directions, a full-rate turn until it meets the surface (on a 48-point grid of turn angles)
-plus the time to ride the Dubins surface from there, picks the faster, and keeps that choice
-(in the law's memory) until |s| < 45°.
+course error close to the path) is the slower way, or overshoots the path by up to 2·r_min. When
+|s| > 90° each UAV predicts, on a 48-point grid of turn angles, (1) for both directions a
+full-rate turn until it meets the surface plus the time to ride the Dubins surface from there,
+and (2) a turn away from the path until it meets the mirror branch χ_e = sgn(y_e)·arccos(1 −
+|y_e|/r_min), followed by the full-rate turn of more than 180° that lands on the path — the last
+arc of the time-optimal capture from such starts (paths/dubins.py). It picks the fastest and
+keeps the choice in the law's memory until |s| < 45°.
 
 Finite everywhere: the Dubins slope is infinite at y_e = 0 (within 0.01·r the surface is replaced
 by its chord, see CHORD_BAND_FRACTION) and the mixed surface's at its edge; the feed-forward term is clipped to ±ω_max, and the command
@@ -71,6 +74,12 @@ DECIDE_ABOVE_RAD = 0.5 * math.pi
 RELEASE_BELOW_RAD = 0.25 * math.pi
 
 
+def mirror_branch(cross_track_m, radius_m):
+    """χ_e = sgn(y_e)·arccos(1 − |y_e|/r) (|y_e| ≤ 2r): the states heading away from the path
+    from which one full-rate turn of 2π − |χ_e| towards it ends on the path with χ_e = 0."""
+    return np.sign(cross_track_m) * np.arccos(np.clip(1.0 - np.abs(cross_track_m) / radius_m, -1.0, 1.0))
+
+
 def dubins_surface_time(cross_track_m, radius_m, speed_mps):
     """Time to ride the Dubins surface of radius r from y_e to the path, THESIS (3.64):
     r·arccos(1 − |y|/r)/v inside r, plus the straight (|y| − r)/v and a quarter circle outside."""
@@ -84,11 +93,11 @@ class SlidingModeLaw(GuidanceLaw):
     """Shared machinery of the four surfaces; subclasses give δ(y_e) and δ'(y_e)."""
 
     course_gain_per_s: float = law_param(
-        2.0, key="course_gain_per_s", gt=0.0,
+        4.0, key="course_gain_per_s", gt=0.0,
         doc="K/Φ: the reaching law's gain inside its boundary layer, 1/s",
     )
     reaching_fraction: float = law_param(
-        1.0, key="reaching_fraction", gt=0.0, le=2.0,
+        2.0, key="reaching_fraction", gt=0.0, le=4.0,
         doc="K/ω_max: reaching-law amplitude as a share of the maximum turn rate",
     )
 
@@ -105,47 +114,76 @@ class SlidingModeLaw(GuidanceLaw):
         offset, slope = self.surface(y, kinematics)
         s = wrap_angle(errors.course_error_rad - offset)
         memory = self._turn_direction(s, y, errors.course_error_rad, offset, kinematics, memory)
-        if np.any(memory):
-            # The latched direction d asks for χ̇ with sign d, i.e. s of sign −d: go the other way round.
-            against = (memory != 0.0) & (np.sign(s) == memory)
-            s = np.where(against, s - 2.0 * math.pi * memory, s)
-        feed_forward = np.clip(slope * errors.cross_track_rate_mps, -omega_max, omega_max)
         reach = self.reaching_fraction * omega_max
+        feed_forward = np.clip(slope * errors.cross_track_rate_mps, -omega_max, omega_max)
+        if np.any(memory):
+            latched = np.abs(memory) == 1.0
+            # The latched direction d asks for χ̇ with sign d, i.e. s of sign −d: go the other way round.
+            against = latched & (np.sign(s) == memory)
+            s = np.where(against, s - 2.0 * math.pi * memory, s)
         course_rate = errors.path_course_rate_rps + feed_forward - np.clip(self.course_gain_per_s * s, -reach, reach)
+        if np.any(np.abs(memory) == 2.0):
+            # Turning away onto the mirror branch: full rate, no surface terms.
+            course_rate = np.where(np.abs(memory) == 2.0, np.sign(memory) * reach, course_rate)
         return bank_for_course_rate(course_rate, kinematics), memory
 
     def _turn_direction(self, s, y, course_error, offset, kinematics, memory):
-        """Latch, release and decide the turn direction of UAVs with a large surface error."""
+        """Latch, release and decide the turn of UAVs with a large surface error.
+
+        memory per UAV: 0 free; ±1 turn right/left the long way if need be, until |s| < 45°;
+        ±2 turn right/left (away from the path) until the mirror branch
+        χ_e = sgn(y_e)·arccos(1 − |y_e|/r_min) is met, then ∓1 (a full-rate turn of more than
+        180° that ends on the path: the last arc of the time-optimal capture).
+        """
+        radius_all = np.broadcast_to(min_turn_radius_of(kinematics), y.shape)
+        away = np.abs(memory) == 2.0
+        if np.any(away):
+            branch = mirror_branch(y, radius_all)
+            met = away & (np.sign(memory) * (course_error - branch) >= 0.0) | (away & (np.abs(y) > 2.0 * radius_all))
+            memory = np.where(met, -np.sign(memory), memory)
         abs_s = np.abs(s)
-        memory = np.where(abs_s < RELEASE_BELOW_RAD, 0.0, memory)
+        memory = np.where((abs_s < RELEASE_BELOW_RAD) & (np.abs(memory) == 1.0), 0.0, memory)
         undecided = (abs_s > DECIDE_ABOVE_RAD) & (memory == 0.0)
         if not np.any(undecided):
             return memory
         index = np.nonzero(undecided)[0]
-        radius = np.broadcast_to(min_turn_radius_of(kinematics), y.shape)[index]
+        radius = radius_all[index]
         speed = np.broadcast_to(kinematics.airspeed_mps, y.shape)[index]
         dubins_r = self.direction_radius(radius)
-        best_time, best_direction = None, None
+        y0, chi0 = y[index][:, None], course_error[index][:, None]
+        theta = TURN_GRID[None, :]
+        rows = np.arange(index.size)
+        best_time = np.full(index.size, np.inf)
+        best_choice = np.zeros(index.size)
         for direction in (1.0, -1.0):
+            # 1) turn now, until the surface is met, then ride it
             s_start = s[index]
             s_start = np.where(np.sign(s_start) == direction, s_start - 2.0 * math.pi * direction, s_start)
-            theta = TURN_GRID[None, :]
-            chi0 = course_error[index][:, None]
-            y_arc = y[index][:, None] + direction * radius[:, None] * (np.cos(chi0) - np.cos(chi0 + direction * theta))
+            y_arc = y0 + direction * radius[:, None] * (np.cos(chi0) - np.cos(chi0 + direction * theta))
             offset_arc, _ = self.surface(y_arc, kinematics)
             s_arc = s_start[:, None] + direction * theta - (offset_arc - offset[index][:, None])
             met = direction * s_arc >= 0.0
             first = np.where(met.any(axis=1), met.argmax(axis=1), TURN_GRID.size - 1)
-            rows = np.arange(index.size)
             time = TURN_GRID[first] * radius / speed + dubins_surface_time(y_arc[rows, first], dubins_r, speed)
-            if best_time is None:
-                best_time, best_direction = time, np.full(index.size, direction)
-            else:
-                better = time < best_time
-                best_direction = np.where(better, direction, best_direction)
-                best_time = np.minimum(time, best_time)
+            better = time < best_time
+            best_choice = np.where(better, direction, best_choice)
+            best_time = np.where(better, time, best_time)
+            # 2) turn away (this direction) onto the mirror branch, then the long full-rate turn back
+            final = -direction
+            chi_arc = chi0 + direction * theta
+            branch = mirror_branch(y_arc, radius[:, None])
+            reachable = (np.abs(y_arc) <= 2.0 * radius[:, None]) & (np.sign(y_arc) == final)
+            on_branch = reachable & (direction * (wrap_angle(chi_arc) - branch) >= 0.0)
+            on_branch &= (np.sign(y0) == final) & (final * chi0 > final * mirror_branch(y0, radius[:, None]))
+            found = on_branch.any(axis=1)
+            first = on_branch.argmax(axis=1)
+            final_turn = 2.0 * math.pi - np.abs(branch[rows, first])
+            time = (TURN_GRID[first] + final_turn) * radius / speed
+            better = found & (time < best_time)
+            best_choice = np.where(better, 2.0 * direction, best_choice)
+            best_time = np.where(better, time, best_time)
         memory = memory.copy()
-        memory[index] = best_direction
+        memory[index] = best_choice
         return memory
 
     def direction_radius(self, min_radius_m):

@@ -1,0 +1,137 @@
+"""PX4's nonlinear path following guidance, NPFG (src/lib/npfg; Stastny & Siegwart, IROS 2019;
+Stastny, ETH thesis 2020), at constant airspeed, re-derived on the path errors.
+
+Track-error bound e_b = v_g·T·ζ (ground speeds below 1 m/s use 0.5·T·ζ·(v_g² + 1)); normalised
+error ê = sat(|y_e|/e_b, 0, 1); look-ahead angle θ = (π/2)(ê − 1)²; bearing
+b = cos θ·(unit vector towards the path) + sin θ·(path tangent). Bearing feasibility
+f = sin²((π/2)·sat((v_a − |w × b|)/1.5 m/s, 0, 1)) (|w| when the wind has a component against
+b). The reference air velocity solves the wind triangle onto b at the airspeed (feasible), or,
+when the wind is too strong, points the nose to limit the run-away: √(|w|² − v_a²)·b − w,
+scaled to v_a. Lateral acceleration: p·(v_a × v_ref)/|v_ref| (±p·v_a beyond 90° of heading
+error) with p = 4πζ/T, plus the curvature feed-forward v_a·(1 + w·t/√(v_a² − (w×t)²))·κ_e·v_t,
+κ_e = κ/max(1 − κ·y_e, |κ|·0.5 m), ramped in by sin²θ and by the feasibilities.
+
+Period adaptation, as PX4 with both bounds on: the lower bound π·τ/ζ (straight, calm) or
+4π·τ·ζ (curved in wind, blended by feasibility), times 1.5; the upper bound 4πζ/(|κ|·v_a·w_f·f)
+with w_f = 2(1 − √(1 − min(1, |w|/v_a))), ramped in by track proximity. PX4 evaluates the bound
+with the previous call's time constant; this stateless version uses the current one.
+
+No airspeed modulation (the plant holds airspeed), so PX4's minimum-ground-speed and
+track-keeping increments are off: this is NPFG with wind-excess regulation disabled.
+Bank: φ = atan(a/g), clipped to ±φ_max.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fwguide.frames import sin_cos
+from fwguide.guidance.base import StatelessLaw, law_param
+
+EPSILON = 1e-6
+MIN_RADIUS_M = 0.5
+AIRSPEED_BUFFER_MPS = 1.5
+PERIOD_SAFETY_FACTOR = 1.5
+
+
+def _sat01(x):
+    return np.clip(x, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class NPFGLaw(StatelessLaw):
+    name = "npfg"
+    summary = "PX4 NPFG: track-error bound, look-ahead bearing, curvature feed-forward, wind feasibility"
+
+    period_s: float = law_param(10.0, key="period_s", gt=0.0, doc="T: nominal period (PX4 NPFG_PERIOD), s")
+    damping: float = law_param(0.7071, key="damping", gt=0.0, le=1.0, doc="ζ: damping (NPFG_DAMPING)")
+    roll_time_constant_s: float = law_param(
+        0.5, key="roll_time_constant_s", ge=0.0, doc="τ assumed for the period's lower bound (NPFG_ROLL_TC), s",
+    )
+
+    def _track_error_bound(self, ground_speed, time_constant):
+        return np.where(ground_speed > 1.0, ground_speed * time_constant, 0.5 * time_constant * (ground_speed * ground_speed + 1.0))
+
+    @staticmethod
+    def _feasibility(wind_cross, wind_dot, airspeed, wind_speed):
+        effective = np.where(wind_dot < 0.0, wind_speed, np.abs(wind_cross))
+        return np.sin(0.5 * math.pi * _sat01((airspeed - effective) / AIRSPEED_BUFFER_MPS)) ** 2
+
+    def bank_command(self, errors, kinematics):
+        y = errors.cross_track_m
+        kappa = errors.curvature_1pm
+        vn, ve = kinematics.ground_north_mps, kinematics.ground_east_mps
+        wn, we = kinematics.wind_north_mps, kinematics.wind_east_mps
+        ground_speed = kinematics.ground_speed_mps
+        airspeed = kinematics.airspeed_mps
+        air_n, air_e = airspeed * kinematics.cos_heading, airspeed * kinematics.sin_heading
+        wind_speed = np.sqrt(wn * wn + we * we)
+        t_e, t_n = sin_cos(errors.path_course_rad)
+        wind_cross_t = wn * t_e - we * t_n
+        wind_dot_t = wn * t_n + we * t_e
+        feas_on_track = self._feasibility(wind_cross_t, wind_dot_t, airspeed, wind_speed)
+
+        period = self._adapted_period(y, kappa, ground_speed, airspeed, wind_speed, feas_on_track)
+        p_gain = 4.0 * math.pi * self.damping / period
+        time_constant = period * self.damping
+        bound = self._track_error_bound(ground_speed, time_constant)
+        normalised = _sat01(np.abs(y) / bound)
+        look_ahead = 0.5 * math.pi * (normalised - 1.0) ** 2
+        sin_la, cos_la = sin_cos(look_ahead)
+        # unit vector towards the path: −sgn(y)·(right-hand normal), normal = (−t_e, t_n)
+        towards = -np.where(y < 0.0, -1.0, 1.0)
+        b_n = cos_la * towards * (-t_e) + sin_la * t_n
+        b_e = cos_la * towards * t_n + sin_la * t_e
+        proximity = sin_la * sin_la
+        wind_cross_b = wn * b_e - we * b_n
+        wind_dot_b = wn * b_n + we * b_e
+        feas = self._feasibility(wind_cross_b, wind_dot_b, airspeed, wind_speed)
+
+        feasible = (np.abs(wind_cross_b) < airspeed) & ((wind_dot_b > 0.0) | (wind_speed < airspeed))
+        along = np.sqrt(np.maximum(airspeed * airspeed - wind_cross_b * wind_cross_b, 0.0))
+        ref_n = np.where(feasible, along * b_n - wind_cross_b * b_e, 0.0)
+        ref_e = np.where(feasible, wind_cross_b * b_n + along * b_e, 0.0)
+        excess = np.sqrt(np.maximum(wind_speed * wind_speed - airspeed * airspeed, 0.0))
+        mit_n, mit_e = excess * b_n - wn, excess * b_e - we
+        mit_norm = np.maximum(np.sqrt(mit_n * mit_n + mit_e * mit_e), EPSILON)
+        ref_n = np.where(feasible, ref_n, mit_n / mit_norm * airspeed)
+        ref_e = np.where(feasible, ref_e, mit_e / mit_norm * airspeed)
+        ref_speed = np.maximum(np.sqrt(ref_n * ref_n + ref_e * ref_e), EPSILON)
+
+        dot = air_n * ref_n + air_e * ref_e
+        cross = air_n * ref_e - air_e * ref_n
+        lateral = np.where(dot < 0.0, p_gain * np.where(cross < 0.0, -airspeed, airspeed), p_gain * cross / ref_speed)
+
+        frame_curvature = kappa / np.maximum(1.0 - kappa * y, np.abs(kappa) * MIN_RADIUS_M + EPSILON)
+        tangent_speed = np.maximum(vn * t_n + ve * t_e, 0.0)
+        speed_ratio = 1.0 + wind_dot_t / np.maximum(np.sqrt(np.maximum(airspeed * airspeed - wind_cross_t * wind_cross_t, 0.0)), EPSILON)
+        feed_forward = airspeed * speed_ratio * frame_curvature * tangent_speed
+        acceleration = lateral + feas * feas_on_track * proximity * feed_forward
+        limit = kinematics.bank_limit_rad
+        return np.clip(np.arctan(acceleration / kinematics.gravity_mps2), -limit, limit)
+
+    def _adapted_period(self, y, kappa, ground_speed, airspeed, wind_speed, feas_on_track):
+        zeta, tau = self.damping, self.roll_time_constant_s
+        air_turn_rate = np.abs(kappa * airspeed)
+        ratio = np.minimum(1.0, wind_speed / np.maximum(airspeed, EPSILON))
+        wind_factor = np.where(wind_speed > airspeed, 2.0, 2.0 * (1.0 - np.sqrt(1.0 - ratio)))
+        straight_lb = math.pi * tau / zeta
+        curved = air_turn_rate * wind_factor >= EPSILON
+        if zeta < 0.5:
+            period_lb = np.zeros_like(air_turn_rate * wind_factor) + straight_lb
+        else:
+            period_lb = np.where(curved, 4.0 * math.pi * tau * zeta * feas_on_track + (1.0 - feas_on_track) * straight_lb, straight_lb)
+        period = np.maximum(period_lb * PERIOD_SAFETY_FACTOR, self.period_s)
+        denominator = air_turn_rate * wind_factor * feas_on_track
+        period_ub = np.where(denominator > EPSILON, 4.0 * math.pi * zeta / np.maximum(denominator, EPSILON), np.inf)
+        shorten = np.isfinite(period_ub) & (period > period_ub)
+        if not np.any(shorten):
+            return period
+        adapted = np.maximum(period_lb * PERIOD_SAFETY_FACTOR, period_ub)
+        bound = self._track_error_bound(ground_speed, period * zeta)
+        normalised = _sat01(np.abs(y) / bound)
+        proximity = np.sin(0.5 * math.pi * (normalised - 1.0) ** 2) ** 2
+        return np.where(shorten, adapted * proximity + (1.0 - proximity) * period, period)
