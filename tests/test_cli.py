@@ -96,7 +96,7 @@ def test_console_script_bad_input_has_no_traceback(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("args", [["--help"], ["run", "--help"], ["laws", "--help"]])
+@pytest.mark.parametrize("args", [["--help"], ["run", "--help"], ["compare", "--help"], ["laws", "--help"]])
 def test_help_is_complete(args):
     result = runner.invoke(app, args)
     assert result.exit_code == 0
@@ -107,11 +107,15 @@ def test_help_is_complete(args):
         assert "SCENARIO" in text and "--out" in text and "metrics.json" in text
 
 
-def test_laws_lists_every_key():
-    result = runner.invoke(app, ["laws"])
+def test_laws_lists_every_law_and_key():
+    from fwguide.guidance import LAWS
+
+    result = runner.invoke(app, ["laws"], terminal_width=200)
     assert result.exit_code == 0
-    for key in ("vector-field", "entry_angle_deg", "line_gain_per_m", "orbit_gain", "course_gain_per_s"):
-        assert key in result.output
+    for name, law in LAWS.items():
+        assert f'law = "{name}"' in result.output
+        for spec in law.parameter_specs():
+            assert spec.key in result.output
 
 
 @pytest.mark.parametrize("example", sorted((ROOT / "examples").glob("*.toml")), ids=lambda p: p.name)
@@ -120,3 +124,42 @@ def test_examples_run(tmp_path, example):
     assert result.exit_code == 0, result.output
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert metrics["reach_time_s"] is not None  # every shipped example is captured
+
+
+def test_compare_writes_rows_per_law(tmp_path):
+    scenario = write(tmp_path, short(LINE, 40.0))
+    out = tmp_path / "cmp"
+    result = runner.invoke(app, ["compare", str(scenario), "--laws", "smc-dubins,vector-field,l1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    import csv
+
+    rows = list(csv.DictReader((out / "comparison.csv").open()))
+    assert [r["law"] for r in rows] == ["smc-dubins", "vector-field", "l1"]
+    assert {"reach_time_s", "reach_ratio", "dubins_optimal_time_s", "optimal_overshoot_m", "rms_cross_track_m"} <= rows[0].keys()
+    ratios = {r["law"]: float(r["reach_ratio"]) for r in rows}
+    assert ratios["smc-dubins"] < ratios["vector-field"]
+    assert (out / "comparison.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_compare_orbit_has_no_limit_and_bad_law_exits_2(tmp_path):
+    data = short(LINE, 10.0)
+    data["path"] = {"type": "orbit", "north_m": 0.0, "east_m": 0.0, "radius_m": 150.0, "direction": "cw"}
+    out = tmp_path / "cmp"
+    result = runner.invoke(app, ["compare", str(write(tmp_path, data)), "--laws", "npfg", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    import csv
+
+    row = next(csv.DictReader((out / "comparison.csv").open()))
+    assert row["reach_ratio"] == "" and row["dubins_optimal_time_s"] == ""
+    result = runner.invoke(app, ["compare", str(write(tmp_path, data)), "--laws", "npfg,warp", "--out", str(tmp_path / "x")])
+    assert result.exit_code == 2 and "unknown law 'warp'" in result.stderr and not (tmp_path / "x").exists()
+
+
+def test_run_line_reports_the_limit(tmp_path):
+    out = tmp_path / "o"
+    data = with_changes(short(LINE, 60.0), "guidance", law="smc-dubins")
+    result = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert 1.0 <= metrics["reach_ratio"] <= 1.15
+    assert metrics["dubins_optimal_time_s"] > 0 and metrics["optimal_overshoot_m"] >= 0

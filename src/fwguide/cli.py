@@ -72,9 +72,62 @@ def run(
     for key, value in result.metrics.items():
         if key == "warnings":
             continue
-        table.add_row(key, _format_value(value))
+        table.add_row(key, _format_value(_nullable(value)))
     console.print(table)
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
+
+
+@app.command()
+def compare(
+    scenario: Path = typer.Argument(..., help="Scenario TOML file.", show_default=False),
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    laws: str = typer.Option("", "--laws", help="Comma-separated law names (default: every law; see `fwguide laws`)."),
+) -> None:
+    """Fly SCENARIO with each law and write comparison.csv (one row per law, every metric) and
+    comparison.png (overlaid ground tracks; cross-track and bank against time) to OUT.
+
+    The scenario's own [guidance] keys apply to its own law; the other laws use their defaults.
+    """
+    from rich.progress import Progress
+
+    from fwguide.experiments.compare import compare as run_compare, unknown_laws, write_comparison
+    from fwguide.guidance import LAWS
+    from fwguide.scenario import ScenarioError, feasibility_warnings, load_scenario
+
+    names = [n.strip() for n in laws.split(",") if n.strip()] if laws else list(LAWS)
+    bad = unknown_laws(names)
+    if bad:
+        fail(f"--laws: unknown law {bad[0]!r}; allowed: {', '.join(LAWS)}")
+    if len(set(names)) != len(names):
+        fail(f"--laws: a law is named twice in {laws!r}")
+    try:
+        config = load_scenario(scenario)
+    except ScenarioError as exc:
+        fail(str(exc))
+    _check_out_dir(out)
+    for message in feasibility_warnings(config):
+        warn(message)
+    with Progress(console=error_console, transient=True) as progress:
+        task = progress.add_task("flying", total=len(names))
+        runs = run_compare(config, names, progress=lambda name: progress.advance(task))
+    written = write_comparison(out, runs, f"{config.path.type} — {scenario.name}")
+    shown = {"reach_time_s": "reach [s]", "reach_ratio": "ratio", "overshoot_m": "overshoot [m]",
+             "rms_cross_track_m": "rms y_e [m]", "max_abs_bank_deg": "max bank [°]",
+             "bank_total_variation_deg": "bank TV [°]"}
+    table = Table(title=f"comparison on {scenario.name} (all metrics in comparison.csv)")
+    table.add_column("law", no_wrap=True)
+    for heading in shown.values():
+        table.add_column(heading, justify="right")
+    for run in runs:
+        table.add_row(run.metrics["law"], *(_format_short(_nullable(run.metrics[c])) for c in shown))
+    console.print(table)
+    console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
+
+
+def _nullable(value):
+    if isinstance(value, float) and value != value:
+        return None
+    return value
 
 
 @app.command()
@@ -94,6 +147,12 @@ def laws() -> None:
             default = "derived" if spec.default is None else f"{spec.default:g}"
             table.add_row(spec.key, default, allowed, spec.doc)
         console.print(table)
+
+
+def _format_short(value) -> str:
+    if value is None:
+        return "–"
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
 def _format_value(value) -> str:

@@ -1,13 +1,19 @@
-"""`fwguide run`: fly one UAV through a scenario and report its metrics."""
+"""`fwguide run`: fly one UAV through a scenario and report its metrics (also the building block
+of `fwguide compare`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
+
 from fwguide.frames import min_turn_radius
-from fwguide.scenario import Scenario, build_setup
+from fwguide.guidance import LAWS, GuidanceLaw
+from fwguide.scenario import FlightSetup, Scenario, build_setup
 from fwguide.sim.engine import SimulationResult, simulate
+from fwguide.sim.limit import limit_metrics
 from fwguide.sim.results import metrics_of, write_run
 
 
@@ -19,13 +25,14 @@ class SingleRun:
     warnings: tuple[str, ...]
 
 
-def fly(scenario: Scenario) -> SingleRun:
-    setup = build_setup(scenario, count=1)
-    result = simulate(
-        setup.plant, setup.path, setup.law, setup.initial_state,
-        duration_s=setup.duration_s, dt_s=setup.dt_s, record_every=setup.record_every,
-        reach_band_m=setup.reach_band_m,
-    )
+def limit_applies(scenario: Scenario) -> bool:
+    """The time-optimal limit is defined for line paths in still air."""
+    wind = scenario.wind
+    return scenario.path.type == "line" and wind.north_mps == 0.0 and wind.east_mps == 0.0
+
+
+def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult, uav: int = 0) -> dict:
+    """The flat metrics object of one UAV's run."""
     metrics = {
         "law": setup.law.name,
         "path_type": scenario.path.type,
@@ -33,10 +40,39 @@ def fly(scenario: Scenario) -> SingleRun:
         "reach_band_m": setup.reach_band_m,
         "duration_s": result.steps * setup.dt_s,
         "dt_s": setup.dt_s,
-        **metrics_of(result),
-        "warnings": list(setup.warnings),
+        **metrics_of(result, uav),
     }
-    return SingleRun(metrics, result, setup.path, setup.warnings)
+    applicable = limit_applies(scenario)
+    start = setup.initial_state
+    kinematics = setup.plant.kinematics(start)
+    errors = setup.path.errors(start.north_m, start.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps)
+    limits = limit_metrics(
+        errors.cross_track_m[uav : uav + 1], errors.course_error_rad[uav : uav + 1],
+        result.metrics["reach_time_s"][uav : uav + 1], speed_mps=float(setup.plant.airspeed_mps),
+        bank_limit_rad=float(setup.plant.bank_limit_rad), reach_band_m=setup.reach_band_m, applicable=applicable,
+    )
+    metrics.update({name: float(values[0]) for name, values in limits.items()})
+    metrics["warnings"] = list(setup.warnings)
+    return metrics
+
+
+def law_for(scenario: Scenario, name: str) -> GuidanceLaw:
+    """The scenario's own law (with its keys) if it is `name`, else `name` with its defaults."""
+    if scenario.guidance.law == name:
+        return build_setup(scenario).law
+    return LAWS[name]()
+
+
+def fly(scenario: Scenario, law: GuidanceLaw | None = None) -> SingleRun:
+    setup = build_setup(scenario, count=1)
+    if law is not None:
+        setup = replace(setup, law=law)
+    result = simulate(
+        setup.plant, setup.path, setup.law, setup.initial_state,
+        duration_s=setup.duration_s, dt_s=setup.dt_s, record_every=setup.record_every,
+        reach_band_m=setup.reach_band_m,
+    )
+    return SingleRun(run_metrics(scenario, setup, result), result, setup.path, setup.warnings)
 
 
 def run_to(scenario: Scenario, out_dir: Path) -> tuple[SingleRun, list[Path]]:

@@ -1,0 +1,91 @@
+"""THESIS §5 claims C1–C4 as tests that can fail, on the kinematic plant with every law's defaults."""
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+from fwguide.guidance import LAWS, DubinsSMC
+from fwguide.paths import LinePath, OrbitPath
+from fwguide.plants import KinematicPlant
+from fwguide.sim import simulate
+from fwguide.sim.limit import limit_metrics
+
+SMC = ["smc-linear", "smc-mixed", "smc-arctan", "smc-dubins"]
+V, BANK = 20.0, math.radians(30.0)
+R_MIN = V**2 / (9.80665 * math.tan(BANK))
+
+
+def line_grid(plant):
+    y0 = np.repeat([-500.0, -100.0, -10.0, 10.0, 50.0, 200.0, 500.0], 12)
+    chi0 = np.tile(np.radians(np.arange(-150, 181, 30)), 7)
+    return y0, chi0, plant.initial_state(0.0 * y0, y0, chi0)
+
+
+@pytest.mark.parametrize("name", SMC)
+@pytest.mark.parametrize("path", [LinePath(0.0, 0.0, 0.0), OrbitPath(0.0, 0.0, 200.0, 1), OrbitPath(0.0, 0.0, 200.0, -1)],
+                         ids=["line", "orbit-cw", "orbit-ccw"])
+def test_c1_every_surface_converges(name, path):
+    plant = KinematicPlant(V, BANK)
+    if isinstance(path, LinePath):
+        _, _, state = line_grid(plant)
+    else:
+        radius = np.repeat([0.0, 50.0, 190.0, 210.0, 400.0, 900.0], 8)  # centre, inside, near, outside, far
+        bearing = np.tile(np.radians(np.arange(0, 360, 45)), 6)
+        heading = np.tile(np.radians([0, 135, -90, 180, 45, -45, 90, -135]), 6)
+        state = plant.initial_state(radius * np.cos(bearing), radius * np.sin(bearing), heading)
+    result = simulate(plant, path, LAWS[name](), state, duration_s=100.0, dt_s=0.01, record=False)
+    assert np.all(np.isfinite(result.metrics["reach_time_s"])), name
+    assert np.max(result.metrics["rms_cross_track_m"]) < 0.05
+
+
+@functools.lru_cache(maxsize=None)
+def reach_times(name):
+    plant = KinematicPlant(V, BANK)
+    y, chi, state = line_grid(plant)
+    result = simulate(plant, LinePath(0.0, 0.0, 0.0), LAWS[name](), state, duration_s=90.0, dt_s=0.01, record=False)
+    assert np.all(np.isfinite(result.metrics["reach_time_s"])), name
+    return y, chi, result.metrics["reach_time_s"]
+
+
+def test_c2_arctan_reaches_faster_than_linear():
+    _, _, arctan = reach_times("smc-arctan")
+    _, _, linear = reach_times("smc-linear")
+    assert np.median(arctan) < np.median(linear)
+    assert np.mean(arctan <= linear + 0.05) > 0.9  # faster (or equal) from nearly every start
+
+
+def test_c3_dubins_fastest_of_the_sliding_modes_and_rank_among_all():
+    medians = {name: float(np.median(reach_times(name)[2])) for name in LAWS}
+    smc_rank = sorted(SMC, key=medians.get)
+    assert smc_rank[0] == "smc-dubins", medians
+    overall = sorted(medians, key=medians.get)
+    # measured rank among all eleven laws: first (benchmarks/pathfollow.py reports the table)
+    assert overall.index("smc-dubins") == 0, overall
+
+
+@pytest.mark.parametrize("epsilon", [1.0, 2.0])
+def test_c4_reach_time_from_the_dubins_surface(epsilon):
+    r = R_MIN / 0.9
+    plant = KinematicPlant(V, BANK)
+    y = np.array([5.0, 20.0, 45.0, 70.0, -5.0, -20.0, -45.0, -70.0])
+    chi0 = -np.sign(y) * np.arccos(1.0 - np.abs(y) / r)  # points on the surface s = 0
+    state = plant.initial_state(0.0 * y, y, chi0)
+    result = simulate(plant, LinePath(0.0, 0.0, 0.0), DubinsSMC(), state, duration_s=8.0, dt_s=0.001,
+                      reach_band_m=epsilon, record=False)
+    predicted = r * (np.arccos(1.0 - np.abs(y) / r) - math.acos(1.0 - epsilon / r)) / V
+    np.testing.assert_array_less(np.abs(result.metrics["reach_time_s"] - predicted), 0.02 * predicted + 0.002)
+
+
+def test_dubins_meets_the_time_optimal_limit_on_a_grid():
+    plant = KinematicPlant(V, BANK)
+    y0 = np.repeat([10.0, 100.0, 500.0], 6)
+    chi0 = np.tile(np.radians([-150.0, -60.0, 0.0, 60.0, 150.0, 180.0]), 3)
+    state = plant.initial_state(0.0 * y0, y0, chi0)
+    result = simulate(plant, LinePath(0.0, 0.0, 0.0), DubinsSMC(), state, duration_s=80.0, dt_s=0.01, record=False)
+    limit = limit_metrics(y0, chi0, result.metrics["reach_time_s"], speed_mps=V, bank_limit_rad=BANK, reach_band_m=1.0)
+    ratio = limit["reach_ratio"]
+    assert np.all(ratio >= 0.999)  # nothing beats the time-optimal path (checks the solver too)
+    assert np.median(ratio) <= 1.05 and np.max(ratio) <= 1.15
+    assert np.all(result.metrics["overshoot_m"] <= limit["optimal_overshoot_m"] + 0.5)
