@@ -20,6 +20,8 @@ from fwguide.frames import GRAVITY_MPS2
 from fwguide.guidance import LAWS, GuidanceLaw
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.plants import KinematicPlant, UAVState
+from fwguide.sensing import NavigationNoise
+from fwguide.turbulence import DrydenTurbulence
 
 MAX_STEPS = 10_000_000
 
@@ -61,6 +63,15 @@ class UAVConfig(_Table):
 class WindConfig(_Table):
     north_mps: float = Field(0.0, description="air-mass velocity towards north, m/s")
     east_mps: float = Field(0.0, description="air-mass velocity towards east, m/s")
+    turbulence: Literal["none", "light", "moderate", "severe"] = Field(
+        "none", description="Dryden gusts (MIL-HDBK-1797), seeded from [simulation] seed"
+    )
+
+
+class NavigationConfig(_Table):
+    position_sigma_m: float = Field(0.0, ge=0.0, description="navigation position error σ per axis, m")
+    course_sigma_deg: float = Field(0.0, ge=0.0, le=180.0, description="navigation course error σ, degrees")
+    correlation_time_s: float = Field(0.0, ge=0.0, description="Gauss–Markov correlation time; 0 = white")
 
 
 class MetricsConfig(_Table):
@@ -102,6 +113,7 @@ class Scenario(_Table):
     simulation: SimulationConfig
     uav: UAVConfig
     wind: WindConfig = WindConfig()
+    navigation: NavigationConfig = NavigationConfig()
     metrics: MetricsConfig = MetricsConfig()
     path: PathConfig
     guidance: GuidanceConfig
@@ -130,7 +142,8 @@ def _allowed_keys(table: str, tag: str | None) -> list[str]:
     elif table == "guidance" and tag is not None:
         model = GUIDANCE_MODELS.get(tag)
     else:
-        model = {"simulation": SimulationConfig, "uav": UAVConfig, "wind": WindConfig, "metrics": MetricsConfig}.get(table)
+        model = {"simulation": SimulationConfig, "uav": UAVConfig, "wind": WindConfig, "metrics": MetricsConfig,
+                 "navigation": NavigationConfig}.get(table)
     return list(model.model_fields) if model is not None else []
 
 
@@ -216,6 +229,8 @@ class FlightSetup:
     record_every: int
     reach_band_m: float
     warnings: tuple[str, ...]
+    seed: int = 0
+    navigation: NavigationNoise | None = None
 
 
 def build_path(config) -> LinePath | OrbitPath:
@@ -262,6 +277,9 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
     """Engine objects for `count` identical UAVs of the scenario."""
     uav, wind = scenario.uav, scenario.wind
     rate = None if uav.bank_rate_limit_dps is None else math.radians(uav.bank_rate_limit_dps)
+    turbulence = None
+    if wind.turbulence != "none":
+        turbulence = DrydenTurbulence(wind.turbulence, uav.altitude_m, uav.airspeed_mps)
     plant = KinematicPlant(
         airspeed_mps=uav.airspeed_mps,
         bank_limit_rad=math.radians(uav.bank_limit_deg),
@@ -269,12 +287,18 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
         bank_rate_limit_rps=rate,
         wind_north_mps=wind.north_mps,
         wind_east_mps=wind.east_mps,
-    )
-    ones = np.ones(count)
-    state = plant.initial_state(
-        uav.north_m * ones, uav.east_m * ones, math.radians(uav.heading_deg) * ones, uav.altitude_m * ones
+        turbulence=turbulence,
     )
     sim = scenario.simulation
+    ones = np.ones(count)
+    # The gusts' starting draw has its own stream, so it does not depend on the engine's streams.
+    start_rng = np.random.default_rng(np.random.SeedSequence([sim.seed, 1]))
+    state = plant.initial_state(
+        uav.north_m * ones, uav.east_m * ones, math.radians(uav.heading_deg) * ones, uav.altitude_m * ones,
+        rng=start_rng,
+    )
+    nav = scenario.navigation
+    navigation = NavigationNoise(nav.position_sigma_m, math.radians(nav.course_sigma_deg), nav.correlation_time_s)
     return FlightSetup(
         plant=plant,
         path=build_path(scenario.path),
@@ -285,4 +309,6 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
         record_every=sim.record_every,
         reach_band_m=scenario.metrics.reach_band_m,
         warnings=tuple(feasibility_warnings(scenario)),
+        seed=sim.seed,
+        navigation=navigation if navigation.active else None,
     )

@@ -28,7 +28,7 @@ class SingleRun:
 def limit_applies(scenario: Scenario) -> bool:
     """The time-optimal limit is defined for line paths in still air."""
     wind = scenario.wind
-    return scenario.path.type == "line" and wind.north_mps == 0.0 and wind.east_mps == 0.0
+    return scenario.path.type == "line" and wind.north_mps == 0.0 and wind.east_mps == 0.0 and wind.turbulence == "none"
 
 
 def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult, uav: int = 0) -> dict:
@@ -70,7 +70,7 @@ def fly(scenario: Scenario, law: GuidanceLaw | None = None) -> SingleRun:
     result = simulate(
         setup.plant, setup.path, setup.law, setup.initial_state,
         duration_s=setup.duration_s, dt_s=setup.dt_s, record_every=setup.record_every,
-        reach_band_m=setup.reach_band_m,
+        reach_band_m=setup.reach_band_m, seed=setup.seed, navigation=setup.navigation,
     )
     return SingleRun(run_metrics(scenario, setup, result), result, setup.path, setup.warnings)
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fwguide.frames import GRAVITY_MPS2, sin_cos, sinc_half, wrap_angle
+from fwguide.turbulence import DrydenTurbulence
 
 
 
@@ -33,6 +34,8 @@ class UAVState:
     heading_rad: np.ndarray
     bank_rad: np.ndarray
     altitude_m: np.ndarray
+    gust: np.ndarray | None = None
+    """Turbulence filter states (3, N) when the plant has turbulence, else None."""
 
     @property
     def count(self) -> int:
@@ -103,6 +106,9 @@ class KinematicPlant:
     wind_north_mps: float | np.ndarray = 0.0
     wind_east_mps: float | np.ndarray = 0.0
     gravity_mps2: float = GRAVITY_MPS2
+    turbulence: DrydenTurbulence | None = None
+    """Gusts on top of the steady wind. The laws are told the steady wind only (what a wind
+    estimator reports); the aircraft flies in steady wind plus gust."""
 
     def __post_init__(self) -> None:
         if np.any(np.asarray(self.airspeed_mps) <= 0.0):
@@ -124,8 +130,9 @@ class KinematicPlant:
         """r_min = v_a²/(g·tan φ_max), THESIS (1.19)."""
         return np.asarray(self.airspeed_mps) ** 2 / (self.gravity_mps2 * np.tan(self.bank_limit_rad))
 
-    def initial_state(self, north_m, east_m, heading_rad, altitude_m=100.0, bank_rad=0.0) -> UAVState:
-        """A state of N UAVs from (N,) arrays or scalars (broadcast to the longest)."""
+    def initial_state(self, north_m, east_m, heading_rad, altitude_m=100.0, bank_rad=0.0, rng=None) -> UAVState:
+        """A state of N UAVs from (N,) arrays or scalars (broadcast to the longest). With
+        turbulence, the gust filters start from their stationary distribution drawn from `rng`."""
         arrays = np.broadcast_arrays(
             *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (north_m, east_m, heading_rad, altitude_m, bank_rad))
         )
@@ -133,7 +140,15 @@ class KinematicPlant:
         if not all(np.all(np.isfinite(a)) for a in (north, east, heading, altitude, bank)):
             raise ValueError("initial state must be finite")
         bank = np.clip(bank, -self.bank_limit_rad, self.bank_limit_rad)
-        return UAVState(north, east, wrap_angle(heading), bank, altitude)
+        gust = None
+        if self.turbulence is not None:
+            gust = self.turbulence.initial_state(north.size, rng if rng is not None else np.random.default_rng(0), 0.01)
+        return UAVState(north, east, wrap_angle(heading), bank, altitude, gust)
+
+    def gust_ned(self, state: UAVState, sin_heading, cos_heading):
+        """(north, east) gust velocity of each UAV, from its body-axis gust and heading."""
+        u, v = self.turbulence.gust_body(state.gust)
+        return u * cos_heading - v * sin_heading, u * sin_heading + v * cos_heading
 
     def kinematics(self, state: UAVState) -> Kinematics:
         sin_heading, cos_heading = sin_cos(state.heading_rad)
@@ -142,6 +157,10 @@ class KinematicPlant:
         if self._windy:
             ground_north = ground_north + self.wind_north_mps
             ground_east = ground_east + self.wind_east_mps
+        if state.gust is not None:
+            gust_north, gust_east = self.gust_ned(state, sin_heading, cos_heading)
+            ground_north = ground_north + gust_north
+            ground_east = ground_east + gust_east
         return Kinematics(
             ground_north_mps=ground_north,
             ground_east_mps=ground_east,
@@ -156,8 +175,9 @@ class KinematicPlant:
             wind_east_mps=self.wind_east_mps,
         )
 
-    def step(self, state: UAVState, bank_cmd_rad: np.ndarray, dt_s: float) -> UAVState:
-        """Advance every UAV by dt with the bank commands (N,) held over the step."""
+    def step(self, state: UAVState, bank_cmd_rad: np.ndarray, dt_s: float, rng=None) -> UAVState:
+        """Advance every UAV by dt with the bank commands (N,) held over the step (and the gust,
+        which then moves on with fresh noise from `rng`)."""
         bank_target = np.clip(bank_cmd_rad, -self.bank_limit_rad, self.bank_limit_rad)
         lagged = self.roll_time_constant_s > 0.0
         if lagged:
@@ -183,4 +203,13 @@ class KinematicPlant:
         if self._windy:
             north = north + self.wind_north_mps * dt_s
             east = east + self.wind_east_mps * dt_s
-        return UAVState(north, east, wrap_angle(state.heading_rad + heading_change), bank_next, state.altitude_m)
+        gust = state.gust
+        if gust is not None:
+            sin_heading, cos_heading = sin_cos(state.heading_rad)
+            gust_north, gust_east = self.gust_ned(state, sin_heading, cos_heading)
+            north = north + gust_north * dt_s
+            east = east + gust_east * dt_s
+            if rng is None:
+                raise ValueError("a plant with turbulence needs a seeded rng for its step")
+            gust = self.turbulence.step(gust, rng, dt_s)
+        return UAVState(north, east, wrap_angle(state.heading_rad + heading_change), bank_next, state.altitude_m, gust)

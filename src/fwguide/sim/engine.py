@@ -65,10 +65,14 @@ def simulate(
     record_every: int = 1,
     reach_band_m: float = 1.0,
     record: bool = True,
+    seed: int = 0,
+    navigation=None,
 ) -> SimulationResult:
     """Fly every UAV of `initial_state` along `path` with `law` on `plant`.
 
-    The path and law are shared by all N UAVs; their parameters may be (N,) arrays.
+    The path and law are shared by all N UAVs; their parameters may be (N,) arrays. Every
+    random element (turbulence, navigation noise) draws from streams derived from `seed`. With
+    `navigation` (a NavigationNoise) the law sees noisy positions and course; metrics use the truth.
     """
     if record_every < 1:
         raise ValueError(f"record_every must be ≥ 1, got {record_every}")
@@ -84,6 +88,9 @@ def simulate(
     times = np.empty(samples)
     memory = law.initial_memory(count)
     state = initial_state
+    plant_rng, navigation_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    noisy = navigation is not None and navigation.active
+    nav_errors = navigation.initial_state(count, navigation_rng) if noisy else None
     sample = 0
     for k in range(steps + 1):
         time_s = k * dt_s
@@ -91,7 +98,13 @@ def simulate(
         errors = path.errors(
             state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps
         )
-        bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
+        if noisy:
+            seen_north, seen_east, seen = navigation.observe(state.north_m, state.east_m, kinematics, nav_errors)
+            seen_errors = path.errors(seen_north, seen_east, seen.ground_north_mps, seen.ground_east_mps)
+            bank_cmd, memory = law.command(seen_errors, seen, memory, dt_s)
+            nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
+        else:
+            bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
         metrics.update(time_s, errors.cross_track_m, state.bank_rad, bank_cmd, last=k == steps)
         if record and sample < samples and record_steps[sample] == k:
             times[sample] = time_s
@@ -110,6 +123,6 @@ def simulate(
                 buffers[name][sample] = values
             sample += 1
         if k < steps:
-            state = plant.step(state, bank_cmd, dt_s)
+            state = plant.step(state, bank_cmd, dt_s, plant_rng)
     trace = Trace(times, buffers) if record else None
     return SimulationResult(trace, metrics.result(), state, steps)
