@@ -89,3 +89,24 @@ def test_dubins_meets_the_time_optimal_limit_on_a_grid():
     assert np.all(ratio >= 0.999)  # nothing beats the time-optimal path (checks the solver too)
     assert np.median(ratio) <= 1.05 and np.max(ratio) <= 1.15
     assert np.all(result.metrics["overshoot_m"] <= limit["optimal_overshoot_m"] + 0.5)
+
+
+def test_inner_loop_tau_reaches_the_laws_that_model_it():
+    from fwguide.guidance import make_law
+
+    assert make_law("smc-dubins", roll_time_constant_s=0.5).roll_time_constant_s == 0.5
+    assert make_law("npfg", roll_time_constant_s=0.5).roll_time_constant_s == 0.5
+    assert make_law("smc-dubins", {"roll_time_constant_s": 0.1}, roll_time_constant_s=0.5).roll_time_constant_s == 0.1
+    assert not hasattr(make_law("vector-field", roll_time_constant_s=0.5), "roll_time_constant_s")
+
+
+@pytest.mark.parametrize("name", SMC)
+def test_sliding_modes_settle_with_a_lagged_inner_loop(name):
+    from fwguide.guidance import make_law
+
+    plant = KinematicPlant(V, BANK, roll_time_constant_s=0.5)
+    _, _, state = line_grid(plant)
+    result = simulate(plant, LinePath(0.0, 0.0, 0.0), make_law(name, roll_time_constant_s=0.5), state,
+                      duration_s=120.0, dt_s=0.01, record=False)
+    assert np.all(np.isfinite(result.metrics["reach_time_s"]))
+    assert np.max(result.metrics["rms_cross_track_m"]) < 0.1

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
 
 from fwguide.frames import GRAVITY_MPS2
-from fwguide.guidance import LAWS, GuidanceLaw
+from fwguide.guidance import LAWS, GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.plants import KinematicPlant, UAVState
 from fwguide.sensing import NavigationNoise
@@ -239,9 +239,9 @@ def build_path(config) -> LinePath | OrbitPath:
     return OrbitPath(config.north_m, config.east_m, config.radius_m, 1 if config.direction == "cw" else -1)
 
 
-def build_law(config) -> GuidanceLaw:
+def build_law(config, roll_time_constant_s: float = 0.0) -> GuidanceLaw:
     values = config.model_dump()
-    return LAWS[values.pop("law")].from_scenario_values(values)
+    return make_law(values.pop("law"), values, roll_time_constant_s=roll_time_constant_s)
 
 
 def feasibility_warnings(scenario: Scenario) -> list[str]:
@@ -302,7 +302,7 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
     return FlightSetup(
         plant=plant,
         path=build_path(scenario.path),
-        law=build_law(scenario.guidance),
+        law=build_law(scenario.guidance, uav.roll_time_constant_s),
         initial_state=state,
         duration_s=sim.duration_s,
         dt_s=sim.dt_s,

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from fwguide.frames import min_turn_radius
-from fwguide.guidance import LAWS, GuidanceLaw
+from fwguide.guidance import GuidanceLaw, make_law
 from fwguide.scenario import FlightSetup, Scenario, build_setup
 from fwguide.sim.engine import SimulationResult, simulate
 from fwguide.sim.limit import limit_metrics
@@ -57,10 +57,11 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
 
 
 def law_for(scenario: Scenario, name: str) -> GuidanceLaw:
-    """The scenario's own law (with its keys) if it is `name`, else `name` with its defaults."""
+    """The scenario's own law (with its keys) if it is `name`, else `name` with its defaults
+    (and the plant's τ_φ where the law models the inner loop)."""
     if scenario.guidance.law == name:
         return build_setup(scenario).law
-    return LAWS[name]()
+    return make_law(name, roll_time_constant_s=scenario.uav.roll_time_constant_s)
 
 
 def fly(scenario: Scenario, law: GuidanceLaw | None = None) -> SingleRun:

@@ -16,5 +16,20 @@ LAWS: dict[str, type[GuidanceLaw]] = {
 """Every law the scenario's `[guidance] law = ...` can name: the thesis's four sliding-mode laws,
 the five it surveys, ArduPilot's L1 and PX4's NPFG."""
 
-__all__ = ["LAWS", "ArctanSMC", "DubinsSMC", "GuidanceLaw", "LinearSMC", "MixedSMC", "ParamSpec", "VectorFieldLaw",
+INNER_LOOP_KEY = "roll_time_constant_s"
+
+
+def make_law(name: str, values: dict | None = None, *, roll_time_constant_s: float = 0.0) -> GuidanceLaw:
+    """Law `name` from scenario-unit `values`. Laws that model the inner loop (a
+    `roll_time_constant_s` key: the sliding-mode laws, npfg) take the plant's τ_φ unless `values`
+    sets it — the way an autopilot integrator configures PX4's NPFG_ROLL_TC."""
+    law = LAWS[name]
+    values = dict(values or {})
+    keys = {spec.key for spec in law.parameter_specs()}
+    if INNER_LOOP_KEY in keys and values.get(INNER_LOOP_KEY) is None:
+        values[INNER_LOOP_KEY] = roll_time_constant_s
+    return law.from_scenario_values(values)
+
+
+__all__ = ["LAWS", "make_law", "ArctanSMC", "DubinsSMC", "GuidanceLaw", "LinearSMC", "MixedSMC", "ParamSpec", "VectorFieldLaw",
            "bank_for_course_rate"]

@@ -66,6 +66,12 @@ def bank_for_course_rate(course_rate_rps, kinematics: Kinematics):
     return np.clip(np.arctan(tan_bank), -limit, limit)
 
 
+def course_rate_of_bank(kinematics: Kinematics):
+    """χ̇ the current bank gives: the inverse of `bank_for_course_rate`, χ̇ = g·tan φ·(v_g cos N)/v_g²."""
+    along_nose = kinematics.along_nose_mps
+    return kinematics.gravity_mps2 * np.tan(kinematics.bank_rad) * along_nose / np.maximum(kinematics.ground_speed_squared, 1e-9)
+
+
 def max_turn_rate(kinematics: Kinematics):
     """ω_max = g·tan φ_max / v_a, the largest heading rate (THESIS (1.19))."""
     return kinematics.gravity_mps2 * np.tan(kinematics.bank_limit_rad) / kinematics.airspeed_mps

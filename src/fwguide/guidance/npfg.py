@@ -48,8 +48,9 @@ class NPFGLaw(StatelessLaw):
 
     period_s: float = law_param(10.0, key="period_s", gt=0.0, doc="T: nominal period (PX4 NPFG_PERIOD), s")
     damping: float = law_param(0.7071, key="damping", gt=0.0, le=1.0, doc="ζ: damping (NPFG_DAMPING)")
-    roll_time_constant_s: float = law_param(
-        0.5, key="roll_time_constant_s", ge=0.0, doc="τ assumed for the period's lower bound (NPFG_ROLL_TC), s",
+    roll_time_constant_s: float | None = law_param(
+        None, key="roll_time_constant_s", ge=0.0,
+        doc="τ assumed for the period's lower bound (NPFG_ROLL_TC), s; default: the plant's τ_φ",
     )
 
     def _track_error_bound(self, ground_speed, time_constant):
@@ -114,7 +115,7 @@ class NPFGLaw(StatelessLaw):
         return np.clip(np.arctan(acceleration / kinematics.gravity_mps2), -limit, limit)
 
     def _adapted_period(self, y, kappa, ground_speed, airspeed, wind_speed, feas_on_track):
-        zeta, tau = self.damping, self.roll_time_constant_s
+        zeta, tau = self.damping, self.roll_time_constant_s or 0.0
         air_turn_rate = np.abs(kappa * airspeed)
         ratio = np.minimum(1.0, wind_speed / np.maximum(airspeed, EPSILON))
         wind_factor = np.where(wind_speed > airspeed, 2.0, 2.0 * (1.0 - np.sqrt(1.0 - ratio)))

@@ -18,6 +18,12 @@ that would end in finite time ends with an exponential tail; with the default K/
 tail to a 1 m band is a few tenths of a second (benchmarks/pathfollow.py measures it as the
 reach ratio against the time-optimal path).
 
+Inner-loop lag: a bank that follows its command with time constant τ makes the boundary-layer
+loop ring (from half the grid starts the Dubins surface never settled with τ = 0.5 s). The law
+is told τ (`roll_time_constant_s`, by default the plant's) and applies the reaching law to s
+predicted τ ahead, s + τ·(χ̇ − χ̇_eq), χ̇ the turn rate of the current bank: a lead that cancels
+the lag's phase.
+
 No per-case tuning: every default is relative to the aircraft's own limits (r_min, ω_max), so the
 same defaults serve any airspeed and bank limit. Each surface's gain is the largest for which
 riding the surface needs at most `SURFACE_TURN_FRACTION` of ω_max:
@@ -54,6 +60,7 @@ from fwguide.frames import wrap_angle
 from fwguide.guidance.base import (
     GuidanceLaw,
     bank_for_course_rate,
+    course_rate_of_bank,
     law_param,
     max_turn_rate,
     min_turn_radius_of,
@@ -100,6 +107,11 @@ class SlidingModeLaw(GuidanceLaw):
         2.0, key="reaching_fraction", gt=0.0, le=4.0,
         doc="K/ω_max: reaching-law amplitude as a share of the maximum turn rate",
     )
+    roll_time_constant_s: float | None = law_param(
+        None, key="roll_time_constant_s", ge=0.0,
+        doc="τ of the inner (bank) loop as the designer knows it, s; default: the plant's τ_φ. The reaching "
+            "law acts on s predicted τ ahead",
+    )
 
     @abc.abstractmethod
     def surface(self, cross_track_m, kinematics):
@@ -121,7 +133,12 @@ class SlidingModeLaw(GuidanceLaw):
             # The latched direction d asks for χ̇ with sign d, i.e. s of sign −d: go the other way round.
             against = latched & (np.sign(s) == memory)
             s = np.where(against, s - 2.0 * math.pi * memory, s)
-        course_rate = errors.path_course_rate_rps + feed_forward - np.clip(self.course_gain_per_s * s, -reach, reach)
+        equivalent = errors.path_course_rate_rps + feed_forward
+        if self.roll_time_constant_s:
+            # The bank lags the command by τ: act on s predicted τ ahead from the turn rate the
+            # aircraft has now, ṡ ≈ χ̇ − χ̇_eq (a lead that cancels the lag's phase).
+            s = s + self.roll_time_constant_s * (course_rate_of_bank(kinematics) - equivalent)
+        course_rate = equivalent - np.clip(self.course_gain_per_s * s, -reach, reach)
         if np.any(np.abs(memory) == 2.0):
             # Turning away onto the mirror branch: full rate, no surface terms.
             course_rate = np.where(np.abs(memory) == 2.0, np.sign(memory) * reach, course_rate)
