@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench bench-pathfollow clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,9 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/engine.py
+
+bench-pathfollow: $(STAMP)
+	$(BIN)/python benchmarks/pathfollow.py --out docs/results/pathfollow.md
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .hypothesis

@@ -127,7 +127,7 @@ def excess_wind(duration):
         drift = (trace["east_m"][half][-1] - trace["east_m"][half][0]) / (t[-1] - t[0])
         bounded = bool(np.all(np.isfinite(trace["bank_cmd_rad"])))
         rows.append([name, fmt(math.degrees(off), 3), fmt(float(np.max(drift)), 3), fmt(float(np.min(drift)), 3), "yes" if bounded else "no"])
-    headers = ["law", "max |heading − into-wind| [deg], last half", "max downwind drift [m/s]", "min downwind drift [m/s]", "finite commands"]
+    headers = ["law", "max heading off into-wind [deg], last half", "max downwind drift [m/s]", "min downwind drift [m/s]", "finite commands"]
     return table(headers, rows)
 
 
