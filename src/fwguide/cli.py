@@ -38,6 +38,20 @@ def _check_out_dir(out: Path) -> None:
         fail(f"--out {out}: exists and is not a directory")
 
 
+def _load_for_run(scenario: Path, out: Path):
+    """The validated scenario (or exit 2 before anything is written), its warnings on stderr."""
+    from fwguide.scenario import ScenarioError, feasibility_warnings, load_scenario
+
+    try:
+        config = load_scenario(scenario)
+    except ScenarioError as exc:
+        fail(str(exc))
+    _check_out_dir(out)
+    for message in feasibility_warnings(config):
+        warn(message)
+    return config
+
+
 @app.callback(invoke_without_command=True)
 def _root(version: bool = typer.Option(False, "--version", help="Print the version and exit.")) -> None:
     if version:
@@ -56,15 +70,8 @@ def run(
     Warnings (e.g. a path tighter than the UAV can turn) go to stderr and to metrics.json.
     """
     from fwguide.experiments.single import run_to
-    from fwguide.scenario import ScenarioError, feasibility_warnings, load_scenario
 
-    try:
-        config = load_scenario(scenario)
-    except ScenarioError as exc:
-        fail(str(exc))
-    _check_out_dir(out)
-    for message in feasibility_warnings(config):
-        warn(message)
+    config = _load_for_run(scenario, out)
     result, written = run_to(config, out)
     table = Table(title=f"{result.metrics['law']} on {result.metrics['path_type']}", show_header=True)
     table.add_column("metric")
@@ -92,7 +99,6 @@ def compare(
 
     from fwguide.experiments.compare import compare as run_compare, unknown_laws, write_comparison
     from fwguide.guidance import LAWS
-    from fwguide.scenario import ScenarioError, feasibility_warnings, load_scenario
 
     names = [n.strip() for n in laws.split(",") if n.strip()] if laws else list(LAWS)
     bad = unknown_laws(names)
@@ -100,13 +106,7 @@ def compare(
         fail(f"--laws: unknown law {bad[0]!r}; allowed: {', '.join(LAWS)}")
     if len(set(names)) != len(names):
         fail(f"--laws: a law is named twice in {laws!r}")
-    try:
-        config = load_scenario(scenario)
-    except ScenarioError as exc:
-        fail(str(exc))
-    _check_out_dir(out)
-    for message in feasibility_warnings(config):
-        warn(message)
+    config = _load_for_run(scenario, out)
     with Progress(console=error_console, transient=True) as progress:
         task = progress.add_task("flying", total=len(names))
         runs = run_compare(config, names, progress=lambda name: progress.advance(task))
