@@ -14,11 +14,12 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, create_model, model_validator
 
 from fwguide.frames import GRAVITY_MPS2
 from fwguide.guidance import LAWS, GuidanceLaw, make_law
-from fwguide.paths import LinePath, OrbitPath
+from fwguide.paths import LinePath, OrbitPath, shapes
+from fwguide.paths.frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
 from fwguide.sensing import NavigationNoise
 from fwguide.turbulence import DrydenTurbulence
@@ -93,12 +94,88 @@ class OrbitPathConfig(_Table):
     direction: Literal["cw", "ccw"] = Field("cw", description="cw (clockwise seen from above) or ccw")
 
 
-PathConfig = Annotated[Union[LinePathConfig, OrbitPathConfig], Field(discriminator="type")]
+class _CurveBase(_Table):
+    type: Literal["curve"]
+    north_m: float = Field(0.0, description="centre (or offset of the points), north, m")
+    east_m: float = Field(0.0, description="centre (or offset of the points), east, m")
+
+
+class _Oriented(_CurveBase):
+    direction: Literal["cw", "ccw"] = Field("cw", description="cw (clockwise seen from above) or ccw")
+
+
+class EllipseConfig(_Oriented):
+    shape: Literal["ellipse"]
+    semi_major_m: float = Field(gt=0.0, description="semi-axis along north, m")
+    semi_minor_m: float = Field(gt=0.0, description="semi-axis along east, m")
+
+
+class LemniscateConfig(_Oriented):
+    shape: Literal["lemniscate"]
+    size_m: float = Field(gt=0.0, description="half-width A of the figure-eight (along north), m")
+
+
+class SpiralConfig(_Oriented):
+    shape: Literal["spiral"]
+    radius_m: float = Field(gt=0.0, description="starting radius R0, m")
+    growth_m_per_turn: float = Field(gt=0.0, description="radius gained per turn, m")
+    turns: float = Field(gt=0.0, le=50.0, description="number of turns")
+
+
+class VaryingLoopConfig(_Oriented):
+    shape: Literal["varying-radius-loop"]
+    radius_m: float = Field(gt=0.0, description="mean radius R0, m")
+    amplitude: float = Field(ge=0.0, lt=1.0, description="a in r(θ) = R0·(1 + a·sin kθ)")
+    lobes: int = Field(ge=1, le=50, description="k, whole lobes per loop")
+
+
+Point = Annotated[list[float], Field(min_length=2, max_length=2)]
+
+
+class SplineConfig(_CurveBase):
+    shape: Literal["spline"]
+    points_m: list[Point] = Field(min_length=3, description="[[north, east], ...] the curve passes through, m")
+    closed: bool = Field(True, description="closed loop (periodic) or open")
+
+
+class WaypointsConfig(_Table):
+    type: Literal["waypoints"]
+    points_m: list[Point] = Field(min_length=2, description="[[north, east], ...] waypoints, m")
+    turn_radius_m: float = Field(gt=0.0, description="radius of the fillet turns joining the legs, m")
+    loop: bool = Field(False, description="fly back to the first waypoint and repeat")
+
+
+CURVE_SHAPES = {"ellipse": EllipseConfig, "lemniscate": LemniscateConfig, "spiral": SpiralConfig,
+                "varying-radius-loop": VaryingLoopConfig, "spline": SplineConfig}
+PATH_MODELS = {"line": LinePathConfig, "orbit": OrbitPathConfig, "waypoints": WaypointsConfig,
+               **{f"curve/{name}": model for name, model in CURVE_SHAPES.items()}}
+
+
+def _path_tag(value) -> str | None:
+    if isinstance(value, dict):
+        kind, shape = value.get("type"), value.get("shape")
+    else:
+        kind, shape = getattr(value, "type", None), getattr(value, "shape", None)
+    if kind == "curve":
+        return f"curve/{shape}" if isinstance(shape, str) else "curve/?"
+    return kind if isinstance(kind, str) else None
+
+
+PathConfig = Annotated[
+    Union[tuple(Annotated[model, Tag(tag)] for tag, model in PATH_MODELS.items())],  # type: ignore[valid-type]
+    Discriminator(_path_tag, custom_error_type="path_type",
+                  custom_error_message="unknown path type or curve shape",
+                  custom_error_context={"allowed": "line, orbit, waypoints, curve (shape = " + ", ".join(CURVE_SHAPES) + ")"}),
+]
 
 
 def _guidance_model(law: type[GuidanceLaw]) -> type[BaseModel]:
     """The [guidance] table of one law, generated from the law's own parameter specs."""
-    fields: dict[str, Any] = {"law": (Literal[law.name], Field(description="guidance law"))}
+    fields: dict[str, Any] = {
+        "law": (Literal[law.name], Field(description="guidance law")),
+        "frame": (Literal["projection", "serret-frenet"], Field("projection", description="where errors are measured")),
+        "virtual_point_gain_per_s": (float, Field(1.0, gt=0.0, description="k of the Serret–Frenet virtual point")),
+    }
     for spec in law.parameter_specs():
         kind = float if spec.default is not None else float | None
         fields[spec.key] = (kind, Field(spec.default, description=spec.doc, **spec.bounds))
@@ -130,7 +207,7 @@ def _format_location(loc: tuple) -> tuple[str, str | None]:
     table = parts[0]
     rest = parts[1:]
     tag = None
-    if table in TAGGED_TABLES and rest and rest[0] not in ("type", "law"):
+    if table in TAGGED_TABLES and rest and (rest[0] in PATH_MODELS or rest[0] in LAWS):
         tag, rest = rest[0], rest[1:]
     where = f"[{table}]" + (f" {'.'.join(rest)}" if rest else "")
     return where, tag
@@ -138,7 +215,7 @@ def _format_location(loc: tuple) -> tuple[str, str | None]:
 
 def _allowed_keys(table: str, tag: str | None) -> list[str]:
     if table == "path" and tag is not None:
-        model = {"line": LinePathConfig, "orbit": OrbitPathConfig}.get(tag)
+        model = PATH_MODELS.get(tag)
     elif table == "guidance" and tag is not None:
         model = GUIDANCE_MODELS.get(tag)
     else:
@@ -166,6 +243,10 @@ def _describe(error: dict) -> str:
         return f"{where} {TAGGED_TABLES.get(table, '')} = {error['ctx']['tag']!r}: must be one of {error['ctx']['expected_tags']}"
     if kind == "union_tag_not_found":
         return f"{where} {TAGGED_TABLES.get(table, '')} is missing (required)"
+    if kind == "path_type":
+        shown = {k: value.get(k) for k in ("type", "shape") if isinstance(value, dict) and k in value}
+        got = ", ".join(f"{k} = {v!r}" for k, v in shown.items()) or "no type"
+        return f"[path] {got}: allowed: {error['ctx']['allowed']}"
     if kind in ("model_type", "model_attributes_type", "dict_type"):
         return f"{where} must be a table, got {value!r}"
     if kind == "value_error" and isinstance(value, dict):
@@ -221,7 +302,7 @@ class FlightSetup:
     """Everything the engine needs for one scenario (N = 1 unless replicated)."""
 
     plant: KinematicPlant
-    path: LinePath | OrbitPath
+    path: object  # a path, or a frame around one (SerretFrenetFrame)
     law: GuidanceLaw
     initial_state: UAVState
     duration_s: float
@@ -233,14 +314,38 @@ class FlightSetup:
     navigation: NavigationNoise | None = None
 
 
-def build_path(config) -> LinePath | OrbitPath:
-    if config.type == "line":
-        return LinePath(config.north_m, config.east_m, math.radians(config.course_deg))
-    return OrbitPath(config.north_m, config.east_m, config.radius_m, 1 if config.direction == "cw" else -1)
+def build_path(config):
+    """The path object of a [path] table; ScenarioError (one line) when its geometry is impossible."""
+    try:
+        if config.type == "line":
+            return LinePath(config.north_m, config.east_m, math.radians(config.course_deg))
+        if config.type == "orbit":
+            return OrbitPath(config.north_m, config.east_m, config.radius_m, 1 if config.direction == "cw" else -1)
+        if config.type == "waypoints":
+            return shapes.waypoints(0.0, 0.0, config.points_m, config.turn_radius_m, config.loop)
+        cw = getattr(config, "direction", "cw") == "cw"
+        if config.shape == "ellipse":
+            return shapes.ellipse(config.north_m, config.east_m, config.semi_major_m, config.semi_minor_m, cw)
+        if config.shape == "lemniscate":
+            return shapes.lemniscate(config.north_m, config.east_m, config.size_m, cw)
+        if config.shape == "spiral":
+            return shapes.spiral(config.north_m, config.east_m, config.radius_m, config.growth_m_per_turn, config.turns, cw)
+        if config.shape == "varying-radius-loop":
+            return shapes.varying_radius_loop(config.north_m, config.east_m, config.radius_m, config.amplitude,
+                                              config.lobes, cw)
+        return shapes.spline(config.north_m, config.east_m, config.points_m, config.closed)
+    except ValueError as exc:
+        raise ScenarioError(_one_line(f"[path] {exc}")) from None
+
+
+def build_frame(path, guidance):
+    if guidance.frame == "serret-frenet":
+        return SerretFrenetFrame(path, guidance.virtual_point_gain_per_s)
+    return path
 
 
 def build_law(config, roll_time_constant_s: float = 0.0) -> GuidanceLaw:
-    values = config.model_dump()
+    values = config.model_dump(exclude={"frame", "virtual_point_gain_per_s"})
     return make_law(values.pop("law"), values, roll_time_constant_s=roll_time_constant_s)
 
 
@@ -256,17 +361,24 @@ def feasibility_warnings(scenario: Scenario) -> list[str]:
             f"wind {wind_speed:.3g} m/s is not below the airspeed {uav.airspeed_mps:.3g} m/s: "
             "some courses cannot be flown and the UAV drifts downwind"
         )
-    if scenario.path.type == "orbit":
-        radius = scenario.path.radius_m
+    path = scenario.path
+    if path.type != "line":
+        if path.type == "orbit":
+            radius, where = path.radius_m, ""
+        else:
+            built = build_path(path)
+            radius, north, east, arc = built.tightest()
+            where = f" at north {north:.0f} m, east {east:.0f} m ({arc:.0f} m along it)"
         worst = (uav.airspeed_mps + wind_speed) ** 2 / (GRAVITY_MPS2 * tan_limit)
+        kind = "orbit radius" if path.type == "orbit" else "tightest radius"
         if radius < r_min:
             warnings.append(
-                f"path: orbit radius {radius:.4g} m is tighter than the minimum turn radius "
-                f"{r_min:.4g} m at bank limit {uav.bank_limit_deg:g} deg; the orbit cannot be held"
+                f"path: {kind} {radius:.4g} m{where} is tighter than the minimum turn radius "
+                f"{r_min:.4g} m at bank limit {uav.bank_limit_deg:g} deg ({radius / r_min:.2f}·r_min); not flyable there"
             )
         elif radius < worst:
             warnings.append(
-                f"path: orbit radius {radius:.4g} m is tighter than the downwind turn radius "
+                f"path: {kind} {radius:.4g} m{where} is tighter than the downwind turn radius "
                 f"{worst:.4g} m (ground speed {uav.airspeed_mps + wind_speed:.3g} m/s); expect "
                 "cross-track error on the downwind side"
             )
@@ -301,7 +413,7 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
     navigation = NavigationNoise(nav.position_sigma_m, math.radians(nav.course_sigma_deg), nav.correlation_time_s)
     return FlightSetup(
         plant=plant,
-        path=build_path(scenario.path),
+        path=build_frame(build_path(scenario.path), scenario.guidance),
         law=build_law(scenario.guidance, uav.roll_time_constant_s),
         initial_state=state,
         duration_s=sim.duration_s,

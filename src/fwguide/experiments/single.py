@@ -35,7 +35,8 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
     """The flat metrics object of one UAV's run."""
     metrics = {
         "law": setup.law.name,
-        "path_type": scenario.path.type,
+        "frame": scenario.guidance.frame,
+        "path_type": scenario.path.type if scenario.path.type != "curve" else f"curve/{scenario.path.shape}",
         "min_turn_radius_m": float(min_turn_radius(setup.plant.airspeed_mps, setup.plant.bank_limit_rad)),
         "reach_band_m": setup.reach_band_m,
         "duration_s": result.steps * setup.dt_s,
@@ -45,7 +46,8 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
     applicable = limit_applies(scenario)
     start = setup.initial_state
     kinematics = setup.plant.kinematics(start)
-    errors = setup.path.errors(start.north_m, start.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps)
+    path = getattr(setup.path, "path", setup.path)  # the path inside a Serret–Frenet frame
+    errors = path.errors(start.north_m, start.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps)
     limits = limit_metrics(
         errors.cross_track_m[uav : uav + 1], errors.course_error_rad[uav : uav + 1],
         result.metrics["reach_time_s"][uav : uav + 1], speed_mps=float(setup.plant.airspeed_mps),
@@ -54,6 +56,12 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
     metrics.update({name: float(values[0]) for name, values in limits.items()})
     metrics["warnings"] = list(setup.warnings)
     return metrics
+
+
+def with_frame(scenario: Scenario, frame: str) -> Scenario:
+    """The scenario with [guidance] frame replaced."""
+    guidance = scenario.guidance.model_copy(update={"frame": frame})
+    return scenario.model_copy(update={"guidance": guidance})
 
 
 def law_for(scenario: Scenario, name: str) -> GuidanceLaw:

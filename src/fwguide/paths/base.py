@@ -26,6 +26,10 @@ class PathErrors:
     path_course_rate_rps  χ̇_p = κ·v_g·cos χ_e / (1 − κ·y_e), the rate at which the projected
                        path course turns as the UAV moves (THESIS (1.21) feed-forward u₂)
     along_track_m      arc length of the projection from the path's reference point
+    along_track_error_m   x_s, the UAV's distance ahead of its reference point along the tangent
+                       (0 for a projection; the Serret–Frenet frame drives it to 0)
+    reference_north_m, reference_east_m   the reference point (projection or virtual point) where
+                       a frame computes it, else None (lines and orbits skip it in the hot loop)
     """
 
     cross_track_m: np.ndarray
@@ -36,3 +40,45 @@ class PathErrors:
     curvature_1pm: np.ndarray | float
     path_course_rate_rps: np.ndarray | float
     along_track_m: np.ndarray
+    along_track_error_m: np.ndarray | float = 0.0
+    reference_north_m: np.ndarray | None = None
+    reference_east_m: np.ndarray | None = None
+
+
+def errors_in_frame(arc_m, reference, north_m, east_m, ground_north_mps, ground_east_mps,
+                    point_speed_mps=None) -> PathErrors:
+    """Errors of UAVs in the frame of reference points P(s) = (north, east, course χ_p, κ).
+
+    x (along the tangent) and y (to the right) locate the UAV relative to P. With the reference
+    point moving along the path at ṡ (`point_speed_mps`, the Serret–Frenet virtual point), the
+    frame turns at κ·ṡ: χ̇_p = κ·ṡ and ẏ = v_g·sin χ_e − κ·ṡ·x. Without it (a projection)
+    χ̇_p = κ·v_g·cos χ_e/(1 − κ·y), with 1 − κ·y floored at 0.05 so it stays finite near the
+    centre of curvature.
+    """
+    n, e, chi, kappa = reference
+    sin_p, cos_p = np.sin(chi), np.cos(chi)
+    dn, de = north_m - n, east_m - e
+    along_error = dn * cos_p + de * sin_p
+    cross = de * cos_p - dn * sin_p
+    cross_rate = ground_east_mps * cos_p - ground_north_mps * sin_p
+    along_speed = ground_north_mps * cos_p + ground_east_mps * sin_p
+    course_error = np.arctan2(cross_rate, along_speed)
+    np.putmask(course_error, course_error == -np.pi, np.pi)
+    if point_speed_mps is None:
+        path_rate = kappa * along_speed / np.maximum(1.0 - kappa * cross, 0.05)
+    else:
+        path_rate = kappa * point_speed_mps
+        cross_rate = cross_rate - kappa * point_speed_mps * along_error
+    return PathErrors(
+        cross_track_m=cross,
+        cross_track_rate_mps=cross_rate,
+        along_path_speed_mps=along_speed,
+        course_error_rad=course_error,
+        path_course_rad=np.mod(chi + np.pi, 2.0 * np.pi) - np.pi,
+        curvature_1pm=kappa,
+        path_course_rate_rps=path_rate,
+        along_track_m=np.asarray(arc_m, dtype=float) + 0.0 * cross,
+        along_track_error_m=along_error,
+        reference_north_m=n,
+        reference_east_m=e,
+    )

@@ -48,6 +48,17 @@ class LinePath:
             along_track_m=d_north * cos_p + d_east * sin_p,
         )
 
+    period_m = None
+
+    def at(self, arc_m):
+        """(north, east, course, curvature) of the point at arc length s from the reference point."""
+        s = np.asarray(arc_m, dtype=float)
+        return (self.north_m + s * math.cos(self.course_rad), self.east_m + s * math.sin(self.course_rad),
+                np.full(s.shape, self.course_rad), np.zeros(s.shape))
+
+    def nearest_arc(self, north_m, east_m):
+        return (np.asarray(north_m) - self.north_m) * math.cos(self.course_rad) + (np.asarray(east_m) - self.east_m) * math.sin(self.course_rad)
+
     def sample(self, north_m, east_m, margin_m: float = 50.0):
         """Points of the line spanning the projections of the given positions (for plots)."""
         sin_p, cos_p = math.sin(self.course_rad), math.cos(self.course_rad)

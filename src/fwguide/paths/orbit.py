@@ -72,6 +72,22 @@ class OrbitPath:
             along_track_m=np.arctan2(d_east, d_north) * (lam * self.radius_m),
         )
 
+    @property
+    def period_m(self) -> float:
+        return 2.0 * math.pi * self.radius_m
+
+    def at(self, arc_m):
+        """(north, east, course, curvature) at arc length s, measured from the circle's northern
+        point in the direction of travel."""
+        bearing = self.direction * np.asarray(arc_m, dtype=float) / self.radius_m
+        return (self.north_m + self.radius_m * np.cos(bearing), self.east_m + self.radius_m * np.sin(bearing),
+                bearing + self.direction * 0.5 * math.pi, np.full(bearing.shape, self.direction / self.radius_m))
+
+    def nearest_arc(self, north_m, east_m):
+        """Arc length of the projection (at the centre: the northern point)."""
+        bearing = np.arctan2(np.asarray(east_m) - self.east_m, np.asarray(north_m) - self.north_m)
+        return np.mod(self.direction * bearing * self.radius_m, self.period_m)
+
     def sample(self, north_m=None, east_m=None, points: int = 361):
         angle = np.linspace(0.0, 2.0 * math.pi, points)
         return self.north_m + self.radius_m * np.cos(angle), self.east_m + self.radius_m * np.sin(angle)

@@ -24,6 +24,9 @@ TRACE_FIELDS = (
     "course_error_rad",
     "ground_speed_mps",
     "altitude_m",
+    "reference_north_m",
+    "reference_east_m",
+    "along_track_error_m",
 )
 
 
@@ -84,27 +87,44 @@ def simulate(
     if record_steps[-1] != steps:
         record_steps.append(steps)
     samples = len(record_steps) if record else 0
-    buffers = {name: np.empty((samples, count)) for name in TRACE_FIELDS}
+    buffers = {name: np.full((samples, count), np.nan) for name in TRACE_FIELDS}
     times = np.empty(samples)
     memory = law.initial_memory(count)
     state = initial_state
     plant_rng, navigation_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     noisy = navigation is not None and navigation.active
     nav_errors = navigation.initial_state(count, navigation_rng) if noisy else None
+    moving_frame = hasattr(path, "frame_errors")
+    frame_arc = path.initial_frame_memory(initial_state) if moving_frame else None
+    progress = ProgressAccumulator(getattr(path, "period_m", None))
     sample = 0
     for k in range(steps + 1):
         time_s = k * dt_s
         kinematics = plant.kinematics(state)
-        errors = path.errors(
-            state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps
-        )
-        if noisy:
-            seen_north, seen_east, seen = navigation.observe(state.north_m, state.east_m, kinematics, nav_errors)
-            seen_errors = path.errors(seen_north, seen_east, seen.ground_north_mps, seen.ground_east_mps)
-            bank_cmd, memory = law.command(seen_errors, seen, memory, dt_s)
-            nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
+        if moving_frame:
+            # The virtual point is where the law looks; it moves on the navigation solution.
+            frame_north, frame_east, frame_kin = state.north_m, state.east_m, kinematics
+            if noisy:
+                frame_north, frame_east, frame_kin = navigation.observe(state.north_m, state.east_m, kinematics, nav_errors)
+            seen_errors, point_speed = path.frame_errors(frame_north, frame_east, frame_kin.ground_north_mps,
+                                                         frame_kin.ground_east_mps, frame_arc)
+            errors = seen_errors if not noisy else path.frame_errors(
+                state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps, frame_arc)[0]
+            bank_cmd, memory = law.command(seen_errors, frame_kin, memory, dt_s)
+            if noisy:
+                nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
         else:
-            bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
+            errors = path.errors(
+                state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps
+            )
+            if noisy:
+                seen_north, seen_east, seen = navigation.observe(state.north_m, state.east_m, kinematics, nav_errors)
+                seen_errors = path.errors(seen_north, seen_east, seen.ground_north_mps, seen.ground_east_mps)
+                bank_cmd, memory = law.command(seen_errors, seen, memory, dt_s)
+                nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
+            else:
+                bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
+        progress.update(errors.along_track_m)
         metrics.update(time_s, errors.cross_track_m, state.bank_rad, bank_cmd, last=k == steps)
         if record and sample < samples and record_steps[sample] == k:
             times[sample] = time_s
@@ -122,7 +142,35 @@ def simulate(
             ):
                 buffers[name][sample] = values
             sample += 1
+        if record and errors.reference_north_m is not None and sample > 0 and record_steps[sample - 1] == k:
+            buffers["reference_north_m"][sample - 1] = errors.reference_north_m
+            buffers["reference_east_m"][sample - 1] = errors.reference_east_m
+            buffers["along_track_error_m"][sample - 1] = errors.along_track_error_m
         if k < steps:
             state = plant.step(state, bank_cmd, dt_s, plant_rng)
+            if moving_frame:
+                frame_arc = frame_arc + point_speed * dt_s
     trace = Trace(times, buffers) if record else None
-    return SimulationResult(trace, metrics.result(), state, steps)
+    result = metrics.result()
+    result["path_progress_m"] = progress.total
+    return SimulationResult(trace, result, state, steps)
+
+
+class ProgressAccumulator:
+    """Arc length travelled by each UAV's reference point, unwrapped on closed paths."""
+
+    def __init__(self, period_m: float | None) -> None:
+        self.period_m = period_m
+        self.previous = None
+        self.total = 0.0
+
+    def update(self, along_track_m) -> None:
+        along = np.asarray(along_track_m, dtype=float)
+        if self.previous is not None:
+            step = along - self.previous
+            if self.period_m:
+                step = step - self.period_m * np.round(step / self.period_m)
+            self.total = self.total + step
+        else:
+            self.total = np.zeros_like(along)
+        self.previous = along

@@ -11,6 +11,9 @@ Definitions (all per UAV):
     bank_total_variation_deg      Σ|Δφ| of the aircraft's bank (the chattering measure)
     bank_cmd_total_variation_deg  Σ|Δφ_c| of the commanded bank (chattering before the lag)
     control_effort_rad2s  ∫ φ² dt (left Riemann sum over the steps)
+    max_abs_cross_track_after_reach_m  largest |y_e| after the first entry into the reach band
+                          (excursions after a first capture, e.g. on a curve's tight part); NaN if
+                          the band is never entered
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ METRIC_NAMES = (
     "bank_total_variation_deg",
     "bank_cmd_total_variation_deg",
     "control_effort_rad2s",
+    "max_abs_cross_track_after_reach_m",
 )
 
 
@@ -40,6 +44,7 @@ class MetricsAccumulator:
         self.last_outside_s = np.full(count, -math.inf)
         self.start_side = np.zeros(count)
         self.sides_decided = False
+        self.all_entered = False
         self.overshoot_m = np.zeros(count)
         self.steady_sum_sq = np.zeros(count)
         self.steady_samples = 0
@@ -47,13 +52,22 @@ class MetricsAccumulator:
         self.bank_variation = np.zeros(count)
         self.bank_cmd_variation = np.zeros(count)
         self.effort = np.zeros(count)
+        self.entered = np.zeros(count, dtype=bool)
+        self.max_after_entry = np.zeros(count)
         self.previous_bank: np.ndarray | None = None
         self.previous_bank_cmd: np.ndarray | None = None
         self.final_time_s = 0.0
 
     def update(self, time_s: float, cross_track_m, bank_rad, bank_cmd_rad, last: bool = False) -> None:
         abs_y = np.abs(cross_track_m)
-        np.putmask(self.last_outside_s, abs_y > self.reach_band_m, time_s)
+        outside = abs_y > self.reach_band_m
+        np.putmask(self.last_outside_s, outside, time_s)
+        if not self.all_entered:
+            self.entered |= ~outside
+            self.all_entered = bool(self.entered.all())
+            np.maximum(self.max_after_entry, abs_y * self.entered, out=self.max_after_entry)
+        else:
+            np.maximum(self.max_after_entry, abs_y, out=self.max_after_entry)
         if not self.sides_decided:
             self.start_side = np.where(self.start_side == 0.0, np.sign(cross_track_m), self.start_side)
             self.sides_decided = bool(np.all(self.start_side != 0.0))
@@ -88,4 +102,5 @@ class MetricsAccumulator:
             "bank_total_variation_deg": np.degrees(self.bank_variation),
             "bank_cmd_total_variation_deg": np.degrees(self.bank_cmd_variation),
             "control_effort_rad2s": self.effort * self.dt_s,
+            "max_abs_cross_track_after_reach_m": np.where(self.entered, self.max_after_entry, np.nan),
         }

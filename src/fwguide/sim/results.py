@@ -63,6 +63,11 @@ def plot_run(result: SimulationResult, path, title: str, target: Path) -> None:
     track.plot(path_east, path_north, "k--", lw=1, label="path")
     track.plot(east, north, "C0", lw=1.5, label="UAV")
     track.plot(east[0], north[0], "C0o", label="start")
+    reference_north = trace.column("reference_north_m", 0)
+    if np.any(np.isfinite(reference_north)):
+        reference_east = trace.column("reference_east_m", 0)
+        track.plot(reference_east, reference_north, color="C3", lw=0.8, alpha=0.6, label="reference point")
+        track.plot(reference_east[-1], reference_north[-1], "C3s", ms=5)
     track.set_xlabel("east [m]")
     track.set_ylabel("north [m]")
     track.set_aspect("equal", adjustable="datalim")
