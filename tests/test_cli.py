@@ -163,3 +163,56 @@ def test_run_line_reports_the_limit(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert 1.0 <= metrics["reach_ratio"] <= 1.15
     assert metrics["dubins_optimal_time_s"] > 0 and metrics["optimal_overshoot_m"] >= 0
+
+
+def curve_scenario(duration=30.0):
+    data = short(LINE, duration)
+    data["path"] = {"type": "curve", "shape": "varying-radius-loop", "radius_m": 282.6, "amplitude": 0.15, "lobes": 3}
+    data["uav"] = dict(data["uav"], north_m=0.0, east_m=0.0)
+    return data
+
+
+def test_compare_rows_per_law_and_frame(tmp_path):
+    import csv
+
+    out = tmp_path / "cmp"
+    result = runner.invoke(app, ["compare", str(write(tmp_path, curve_scenario())), "--laws", "smc-dubins,npfg",
+                                 "--frames", "projection,serret-frenet", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    rows = list(csv.DictReader((out / "comparison.csv").open()))
+    assert [(r["law"], r["frame"]) for r in rows] == [("smc-dubins", "projection"), ("npfg", "projection"),
+                                                     ("smc-dubins", "serret-frenet"), ("npfg", "serret-frenet")]
+    assert all(r["path_type"] == "curve/varying-radius-loop" for r in rows)
+    # from the loop's centre the projection's reference point jumps backwards while the UAV flies
+    # out (negative progress); the virtual point moves on
+    assert all(float(r["path_progress_m"]) > 200.0 for r in rows if r["frame"] == "serret-frenet")
+    assert all(float(r["path_progress_m"]) < 0.0 for r in rows if r["frame"] == "projection")
+    bad = runner.invoke(app, ["compare", str(write(tmp_path, curve_scenario())), "--frames", "frenet", "--out", str(tmp_path / "x")])
+    assert bad.exit_code == 2 and "unknown frame 'frenet'" in bad.stderr and not (tmp_path / "x").exists()
+
+
+def test_run_curve_in_serret_frenet_and_warn_where_too_tight(tmp_path):
+    data = curve_scenario(20.0)
+    data["guidance"] = {"law": "smc-dubins", "frame": "serret-frenet"}
+    out = tmp_path / "sf"
+    result = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["frame"] == "serret-frenet" and metrics["path_progress_m"] > 0
+    assert metrics["reach_ratio"] is None and "max_abs_cross_track_after_reach_m" in metrics
+    tight = curve_scenario(5.0)
+    tight["path"] = dict(tight["path"], radius_m=211.9, amplitude=0.3)
+    result = runner.invoke(app, ["run", str(write(tmp_path, tight, "t.toml")), "--out", str(tmp_path / "t")])
+    assert result.exit_code == 0
+    assert "0.73·r_min" in result.stderr and "north" in result.stderr
+    assert "0.73·r_min" in json.loads((tmp_path / "t" / "metrics.json").read_text())["warnings"][0]
+
+
+def test_waypoint_mission_runs_and_short_leg_exits_2(tmp_path):
+    data = short(LINE, 20.0)
+    data["path"] = {"type": "waypoints", "points_m": [[0.0, 0.0], [600.0, 0.0], [600.0, 600.0]], "turn_radius_m": 100.0}
+    result = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(tmp_path / "w")])
+    assert result.exit_code == 0, result.output
+    data["path"]["points_m"] = [[0.0, 0.0], [50.0, 0.0], [50.0, 600.0]]
+    result = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(tmp_path / "w2")])
+    assert result.exit_code == 2 and "leg 1" in result.stderr and not (tmp_path / "w2").exists()

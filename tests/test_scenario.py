@@ -66,7 +66,7 @@ BROKEN = [
     (with_changes(LINE, "simulation", record_every=0), ["[simulation] record_every", "0"]),
     (with_changes(LINE, "simulation", duration_s=float("inf")), ["[simulation] duration_s", "inf", "finite"]),
     (with_changes(LINE, "path", radius_m=150.0), ["[path] radius_m", "not a key of type 'line'", "course_deg"]),
-    (with_changes(LINE, "path", type="spiral"), ["[path]", "'spiral'", "'line', 'orbit'"]),
+    (with_changes(LINE, "path", type="spiral"), ["[path]", "'spiral'", "allowed: line, orbit, waypoints, curve"]),
     (with_changes(LINE, "guidance", law="nope"), ["[guidance]", "'nope'", "'vector-field'"]),
     (with_changes(LINE, "guidance", line_gain_per_m=-0.1), ["[guidance] line_gain_per_m", "-0.1", "greater than 0"]),
     (with_changes(LINE, "guidance", gain=1.0), ["[guidance] gain", "not a key of law 'vector-field'"]),
@@ -196,3 +196,38 @@ def test_fuzz_loader_each_file_runs_or_fails_with_one_line(data):
     run = fly(scenario)
     assert np.isfinite(run.result.trace["bank_cmd_rad"]).all()
     assert np.isfinite(run.result.trace["north_m"]).all()
+
+
+CURVES = [
+    {"type": "curve", "shape": "ellipse", "semi_major_m": 300.0, "semi_minor_m": 200.0, "direction": "ccw"},
+    {"type": "curve", "shape": "lemniscate", "size_m": 500.0},
+    {"type": "curve", "shape": "spiral", "radius_m": 150.0, "growth_m_per_turn": 80.0, "turns": 2.0},
+    {"type": "curve", "shape": "varying-radius-loop", "radius_m": 282.6, "amplitude": 0.15, "lobes": 3},
+    {"type": "curve", "shape": "spline", "points_m": [[0.0, 0.0], [300.0, 100.0], [200.0, 400.0]], "closed": True},
+    {"type": "waypoints", "points_m": [[0.0, 0.0], [500.0, 0.0], [500.0, 500.0]], "turn_radius_m": 100.0, "loop": True},
+]
+
+
+@pytest.mark.parametrize("path", CURVES, ids=lambda p: p.get("shape", p["type"]))
+def test_curve_and_waypoint_tables_build(path):
+    data = with_changes(LINE, "path")
+    data["path"] = path
+    setup = build_setup(parse_scenario_text(to_toml(data)))
+    assert setup.path.length_m > 0
+
+
+@pytest.mark.parametrize("path,fragment", [
+    ({"type": "curve", "shape": "ellipse", "semi_major_m": 300.0, "semi_minor_m": 200.0, "lobes": 3},
+     "[path] lobes = 3 is not a key of type 'curve/ellipse'"),
+    ({"type": "curve", "shape": "circle"}, "shape = 'circle': allowed: line, orbit, waypoints, curve"),
+    ({"type": "curve", "shape": "varying-radius-loop", "radius_m": 100.0, "amplitude": 1.5, "lobes": 3},
+     "[path] amplitude = 1.5: must be less than 1"),
+    ({"type": "waypoints", "points_m": [[0.0, 0.0]], "turn_radius_m": 50.0}, "[path] points_m"),
+    ({"type": "curve", "shape": "spline", "points_m": [[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]]}, "spline points must be distinct"),
+])
+def test_invalid_curves(path, fragment):
+    data = with_changes(LINE, "path")
+    data["path"] = path
+    with pytest.raises(ScenarioError) as info:
+        build_setup(parse_scenario_text(to_toml(data), "s.toml"))
+    assert fragment in str(info.value), str(info.value)

@@ -89,9 +89,12 @@ def compare(
     scenario: Path = typer.Argument(..., help="Scenario TOML file.", show_default=False),
     out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
     laws: str = typer.Option("", "--laws", help="Comma-separated law names (default: every law; see `fwguide laws`)."),
+    frames: str = typer.Option("", "--frames", help="Comma-separated frames: projection, serret-frenet "
+                               "(default: the scenario's [guidance] frame)."),
 ) -> None:
-    """Fly SCENARIO with each law and write comparison.csv (one row per law, every metric) and
-    comparison.png (overlaid ground tracks; cross-track and bank against time) to OUT.
+    """Fly SCENARIO with each law (and each frame) and write comparison.csv (one row per law ×
+    frame, every metric, columns law and frame) and comparison.png (overlaid ground tracks;
+    cross-track and bank against time) to OUT.
 
     The scenario's own [guidance] keys apply to its own law; the other laws use their defaults.
     """
@@ -106,20 +109,27 @@ def compare(
         fail(f"--laws: unknown law {bad[0]!r}; allowed: {', '.join(LAWS)}")
     if len(set(names)) != len(names):
         fail(f"--laws: a law is named twice in {laws!r}")
+    from fwguide.paths.frames import FRAMES
+
+    frame_names = [f.strip() for f in frames.split(",") if f.strip()] if frames else None
+    for frame in frame_names or []:
+        if frame not in FRAMES:
+            fail(f"--frames: unknown frame {frame!r}; allowed: {', '.join(FRAMES)}")
     config = _load_for_run(scenario, out)
     with Progress(console=error_console, transient=True) as progress:
-        task = progress.add_task("flying", total=len(names))
-        runs = run_compare(config, names, progress=lambda name: progress.advance(task))
+        task = progress.add_task("flying", total=len(names) * len(frame_names or [None]))
+        runs = run_compare(config, names, progress=lambda name: progress.advance(task), frames=frame_names)
     written = write_comparison(out, runs, f"{config.path.type} — {scenario.name}")
     shown = {"reach_time_s": "reach [s]", "reach_ratio": "ratio", "overshoot_m": "overshoot [m]",
              "rms_cross_track_m": "rms y_e [m]", "max_abs_bank_deg": "max bank [°]",
              "bank_total_variation_deg": "bank TV [°]"}
     table = Table(title=f"comparison on {scenario.name} (all metrics in comparison.csv)")
     table.add_column("law", no_wrap=True)
+    table.add_column("frame", no_wrap=True)
     for heading in shown.values():
         table.add_column(heading, justify="right")
     for run in runs:
-        table.add_row(run.metrics["law"], *(_format_short(_nullable(run.metrics[c])) for c in shown))
+        table.add_row(run.metrics["law"], run.metrics["frame"], *(_format_short(_nullable(run.metrics[c])) for c in shown))
     console.print(table)
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 

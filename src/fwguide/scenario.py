@@ -255,14 +255,19 @@ def _describe(error: dict) -> str:
 
 
 def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Scenario:
-    """Validate a parsed scenario; ScenarioError (one line) on any problem."""
+    """Validate a parsed scenario, its path's geometry included; ScenarioError (one line) on any problem."""
     try:
-        return Scenario.model_validate(data)
+        scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         errors = exc.errors(include_url=False)
         first = _describe(errors[0])
         more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
         raise ScenarioError(_one_line(f"{source}: {first}{more}")) from None
+    try:
+        build_path(scenario.path)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    return scenario
 
 
 def parse_scenario_text(text: str, source: str = "scenario") -> Scenario:

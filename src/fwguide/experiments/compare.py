@@ -12,19 +12,23 @@ import numpy as np
 from fwguide.atomic import write_atomic
 from fwguide.guidance import LAWS
 from fwguide.scenario import Scenario
-from fwguide.experiments.single import SingleRun, fly, law_for
+from fwguide.experiments.single import SingleRun, fly, law_for, with_frame
 
 
 def unknown_laws(names: Sequence[str]) -> list[str]:
     return [n for n in names if n not in LAWS]
 
 
-def compare(scenario: Scenario, laws: Sequence[str], progress: Callable[[str], None] | None = None) -> list[SingleRun]:
+def compare(scenario: Scenario, laws: Sequence[str], progress: Callable[[str], None] | None = None,
+            frames: Sequence[str] | None = None) -> list[SingleRun]:
+    """One run per law × frame (frames default to the scenario's own)."""
     runs = []
-    for name in laws:
-        runs.append(fly(scenario, law_for(scenario, name)))
-        if progress is not None:
-            progress(name)
+    for frame in frames or [scenario.guidance.frame]:
+        framed = with_frame(scenario, frame)
+        for name in laws:
+            runs.append(fly(framed, law_for(framed, name)))
+            if progress is not None:
+                progress(name)
     return runs
 
 
@@ -69,7 +73,7 @@ def plot_comparison(runs: Sequence[SingleRun], title: str, target: Path) -> None
     colours = plt.get_cmap("tab20")(np.linspace(0, 1, max(len(runs), 2)))
     for colour, run in zip(colours, runs):
         trace = run.result.trace
-        label = run.metrics["law"]
+        label = f"{run.metrics['law']} ({run.metrics['frame']})"
         track.plot(trace.column("east_m", 0), trace.column("north_m", 0), color=colour, lw=1.2, label=label)
         cross.plot(trace.time_s, trace.column("cross_track_m", 0), color=colour, lw=1)
         bank.plot(trace.time_s, np.degrees(trace.column("bank_rad", 0)), color=colour, lw=1)

@@ -11,7 +11,7 @@ import numpy as np
 
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import GuidanceLaw, make_law
-from fwguide.scenario import FlightSetup, Scenario, build_setup
+from fwguide.scenario import FlightSetup, Scenario, build_law, build_setup
 from fwguide.sim.engine import SimulationResult, simulate
 from fwguide.sim.limit import limit_metrics
 from fwguide.sim.results import metrics_of, write_run
@@ -68,7 +68,7 @@ def law_for(scenario: Scenario, name: str) -> GuidanceLaw:
     """The scenario's own law (with its keys) if it is `name`, else `name` with its defaults
     (and the plant's τ_φ where the law models the inner loop)."""
     if scenario.guidance.law == name:
-        return build_setup(scenario).law
+        return build_law(scenario.guidance, scenario.uav.roll_time_constant_s)
     return make_law(name, roll_time_constant_s=scenario.uav.roll_time_constant_s)
 
 

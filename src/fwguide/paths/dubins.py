@@ -50,14 +50,22 @@ class OptimalCapture:
         """Time to reach y = 0, χ = 0 exactly."""
         return sum(s.length(self.radius_m) for s in self.segments) / self.speed_mps
 
-    def sample(self, dt_s: float = 1e-3):
-        """(t, y, χ) along the path at step dt (the last sample is the end point)."""
+    def sample(self, dt_s: float = 1e-3, band_m: float | None = None):
+        """(t, y, χ) along the path: arcs at step dt; a straight segment (y linear in t) by its end
+        points and, with `band_m`, the exact instants where |y| = band — so a capture from
+        thousands of kilometres costs no more than one from a hundred metres."""
         times, ys, chis = [0.0], [self.start_cross_track_m], [self.start_course_error_rad]
         t, y, chi = 0.0, self.start_cross_track_m, self.start_course_error_rad
         r, v = self.radius_m, self.speed_mps
         for seg in self.segments:
             duration = seg.length(r) / v
-            local = np.arange(dt_s, duration, dt_s)
+            if seg.direction:
+                local = np.arange(dt_s, duration, dt_s)
+            else:
+                rate = v * math.sin(chi)
+                crossings = [] if band_m is None or rate == 0.0 else \
+                    [(level - y) / rate for level in (band_m, -band_m) if 0.0 < (level - y) / rate < duration]
+                local = np.array(sorted(crossings))
             local = np.append(local, duration) if duration > 0 else local
             if seg.direction:
                 chi_t = chi + seg.direction * v / r * local
@@ -158,8 +166,8 @@ def time_optimal_capture(y0: float, chi0: float, speed_mps: float, radius_m: flo
 def reach_in_band(capture: OptimalCapture, band_m: float, dt_s: float = 1e-3) -> tuple[float, float]:
     """(time after which |y| ≤ band to the end, overshoot past the line after the first
     crossing) of the optimal path, with the engine's metric definitions."""
-    t, y, _ = capture.sample(dt_s)
-    outside = np.nonzero(np.abs(y) > band_m)[0]
+    t, y, _ = capture.sample(dt_s, band_m)
+    outside = np.nonzero(np.abs(y) > band_m * (1.0 + 1e-12))[0]
     reach = 0.0 if outside.size == 0 else float(t[min(outside[-1] + 1, t.size - 1)])
     nonzero = np.nonzero(y)[0]
     side = np.sign(y[nonzero[0]]) if nonzero.size else 0.0
