@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from fwguide.guidance import DubinsSMC, VectorFieldLaw
+from fwguide.guidance import DubinsSMC
 from fwguide.paths import LinePath
 from fwguide.plants import KinematicPlant
 from fwguide.sensing import NavigationNoise

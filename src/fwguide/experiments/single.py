@@ -3,11 +3,9 @@ of `fwguide compare`)."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
 
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import GuidanceLaw, make_law
