@@ -283,14 +283,12 @@ class DubinsSMC(SlidingModeLaw):
     )
 
     def radius(self, kinematics):
-        if self.dubins_radius_m is not None:
-            return self.dubins_radius_m
-        return min_turn_radius_of(kinematics) / SURFACE_TURN_FRACTION
+        return self.direction_radius(min_turn_radius_of(kinematics))
 
     def direction_radius(self, min_radius_m):
         if self.dubins_radius_m is not None:
             return self.dubins_radius_m
-        return min_radius_m / SURFACE_TURN_FRACTION
+        return super().direction_radius(min_radius_m)
 
     def surface(self, cross_track_m, kinematics):
         r = self.radius(kinematics)

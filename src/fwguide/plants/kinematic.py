@@ -88,11 +88,6 @@ class Kinematics:
         """χ = atan2(v_e, v_n); 0 where the ground speed is 0."""
         return np.arctan2(self.ground_east_mps, self.ground_north_mps)
 
-    @property
-    def crab_rad(self) -> np.ndarray:
-        """Signed crab angle N = χ − ψ."""
-        return wrap_angle(self.course_rad - self.heading_rad)
-
 
 @dataclass(frozen=True)
 class KinematicPlant:
