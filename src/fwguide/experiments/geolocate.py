@@ -1,0 +1,162 @@
+"""`fwguide geolocate`: a telemetry CSV of camera frames → target coordinates and velocities.
+
+Input columns (header row, any order, extra columns ignored): time_s, lat_deg, lon_deg, alt_m
+(UAV, WGS-84 ellipsoidal height), roll_deg, pitch_deg, yaw_deg, pan_deg, tilt_deg, pixel_u,
+pixel_v (both empty where the target was not detected). Output, one row per input row: time_s,
+status (measured | predicted | no-detection | no-intersection), target_lat_deg, target_lon_deg,
+target_alt_m, target_north_mps, target_east_mps, sigma_north_m, sigma_east_m.
+
+Filtering runs in the NED tangent plane at the first fix; velocities and sigmas are in it.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fwguide.atomic import write_atomic
+from fwguide.sensing.camera import CameraAttitude, PinholeCamera
+from fwguide.sensing.camera_noise import CameraNoise, fix_covariance
+from fwguide.sensing.estimation import MEASURED, PREDICTED, TargetFilter, finite_difference
+from fwguide.sensing.geolocation import CameraFrames, FixStatus, Geolocator
+
+INPUT_COLUMNS = ("time_s", "lat_deg", "lon_deg", "alt_m", "roll_deg", "pitch_deg", "yaw_deg",
+                 "pan_deg", "tilt_deg", "pixel_u", "pixel_v")
+OUTPUT_COLUMNS = ("time_s", "status", "target_lat_deg", "target_lon_deg", "target_alt_m",
+                  "target_north_mps", "target_east_mps", "sigma_north_m", "sigma_east_m")
+FILTERS = ("none", "fd", "kalman")
+ANGLE_RANGES = {"lat_deg": (-90.0, 90.0), "lon_deg": (-180.0, 360.0), "roll_deg": (-180.0, 180.0),
+                "pitch_deg": (-90.0, 90.0), "tilt_deg": (-180.0, 180.0)}
+
+
+class TelemetryError(ValueError):
+    """Bad telemetry: the message names the line, the column, the value and what is allowed."""
+
+
+def read_telemetry(path: str | Path, camera: PinholeCamera) -> CameraFrames:
+    """Parse and validate a telemetry CSV into geodetic CameraFrames (angles in radians)."""
+    path = Path(path)
+    try:
+        handle = path.open(newline="", encoding="utf-8-sig")
+    except OSError as exc:
+        raise TelemetryError(f"{path}: cannot read ({exc.strerror})") from None
+    with handle:
+        reader = csv.DictReader(handle)
+        header = [name.strip() for name in (reader.fieldnames or [])]
+        missing = [name for name in INPUT_COLUMNS if name not in header]
+        if missing:
+            raise TelemetryError(f"{path}: missing column {missing[0]!r}; required: {', '.join(INPUT_COLUMNS)}")
+        reader.fieldnames = header
+        values = {name: [] for name in INPUT_COLUMNS}
+        for row in reader:
+            line = reader.line_num
+            for name in INPUT_COLUMNS:
+                values[name].append(_cell(row.get(name), line, name, camera))
+            if math.isnan(values["pixel_u"][-1]) != math.isnan(values["pixel_v"][-1]):
+                raise TelemetryError(f"{path}: line {line}: pixel_u and pixel_v must both be given or both be empty")
+    data = {name: np.asarray(column, dtype=float) for name, column in values.items()}
+    if data["time_s"].size == 0:
+        raise TelemetryError(f"{path}: no data rows")
+    steps = np.diff(data["time_s"])
+    if steps.size and (steps <= 0).any():
+        bad = int(np.flatnonzero(steps <= 0)[0]) + 1
+        raise TelemetryError(f"{path}: line {bad + 2}, column 'time_s': {data['time_s'][bad]!r} is not after "
+                             f"{data['time_s'][bad - 1]!r}; time must be strictly increasing")
+    rad = np.radians
+    attitude = CameraAttitude(rad(data["roll_deg"]), rad(data["pitch_deg"]), rad(data["yaw_deg"]),
+                              rad(data["pan_deg"]), rad(data["tilt_deg"]))
+    position = np.stack([data["lat_deg"], data["lon_deg"], data["alt_m"]], axis=-1)
+    return CameraFrames(data["time_s"], position, attitude, data["pixel_u"], data["pixel_v"], geodetic=True)
+
+
+def _cell(text, line: int, name: str, camera: PinholeCamera) -> float:
+    text = "" if text is None else text.strip()
+    if text == "":
+        if name in ("pixel_u", "pixel_v"):
+            return math.nan
+        raise TelemetryError(f"line {line}, column {name!r}: empty; a number is required")
+    try:
+        value = float(text)
+    except ValueError:
+        raise TelemetryError(f"line {line}, column {name!r}: {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise TelemetryError(f"line {line}, column {name!r}: {text!r}; must be finite")
+    low, high = ANGLE_RANGES.get(name, (-math.inf, math.inf))
+    if name == "pixel_u":
+        low, high = 0.0, float(camera.width_px)
+    elif name == "pixel_v":
+        low, high = 0.0, float(camera.height_px)
+    if not low <= value <= high:
+        raise TelemetryError(f"line {line}, column {name!r}: {value:g} is outside [{low:g}, {high:g}]")
+    return value
+
+
+@dataclass(frozen=True)
+class GeolocationRun:
+    frames: CameraFrames
+    status: list[str]
+    target_geodetic: np.ndarray  # (N, 3) lat_deg, lon_deg, h_m; NaN where unknown
+    velocity_ned: np.ndarray  # (N, 3), NaN where unknown
+    sigma_ne: np.ndarray  # (N, 2), NaN where unknown
+
+
+def geolocate_frames(frames: CameraFrames, geolocator: Geolocator, noise: CameraNoise,
+                     filter_name: str = "kalman", target_filter: TargetFilter | None = None) -> GeolocationRun:
+    """Fixes, then `none` (fixes as they are), `fd` (thesis 3.20) or `kalman` per frame."""
+    import pymap3d
+
+    if filter_name not in FILTERS:
+        raise ValueError(f"filter = {filter_name!r}: must be one of {', '.join(FILTERS)}")
+    count = len(frames)
+    fixes = geolocator.locate(frames)
+    has_fix = fixes.ok
+    status = np.where(fixes.status == FixStatus.NO_DETECTION, "no-detection",
+                      np.where(has_fix, "measured", "no-intersection")).astype(object)
+    target = np.full((count, 3), np.nan)
+    velocity = np.full((count, 3), np.nan)
+    sigma = np.full((count, 2), np.nan)
+    if not has_fix.any():
+        return GeolocationRun(frames, list(status), target, velocity, sigma)
+    origin = fixes.points[np.flatnonzero(has_fix)[0]]
+
+    def to_ned(points):
+        return np.stack(pymap3d.geodetic2ned(points[:, 0], points[:, 1], points[:, 2], *origin), axis=-1)
+
+    local = to_ned(fixes.points)
+    covariance = fix_covariance(geolocator, frames, noise, to_frame=to_ned)
+    if filter_name == "kalman":
+        track = (target_filter or TargetFilter()).run(frames.time_s, local, has_fix, covariance)
+        known = (track.status == MEASURED) | (track.status == PREDICTED)
+        status[track.status == PREDICTED] = "predicted"
+    else:
+        track = finite_difference(frames.time_s, local, has_fix, covariance)
+        known = has_fix
+        if filter_name == "none":
+            track = type(track)(track.position, np.full((count, 3), np.nan), track.position_covariance, track.status)
+    index = np.flatnonzero(known)
+    target[index] = np.stack(pymap3d.ned2geodetic(*track.position[index].T, *origin), axis=-1)
+    velocity[index] = track.velocity[index]
+    diagonal = np.diagonal(track.position_covariance, axis1=1, axis2=2)
+    sigma[index] = np.sqrt(np.maximum(diagonal[index, :2], 0.0))
+    return GeolocationRun(frames, list(status), target, velocity, sigma)
+
+
+def write_geolocation_csv(out: str | Path, run: GeolocationRun) -> Path:
+    def number(value, digits):
+        return "" if not math.isfinite(value) else f"{value:.{digits}f}"
+
+    def writer(tmp: Path) -> None:
+        with tmp.open("w", newline="", encoding="utf-8") as handle:
+            sink = csv.writer(handle)
+            sink.writerow(OUTPUT_COLUMNS)
+            for k in range(len(run.frames)):
+                lat, lon, alt = run.target_geodetic[k]
+                sink.writerow([repr(float(run.frames.time_s[k])), run.status[k], number(lat, 10), number(lon, 10),
+                               number(alt, 4), number(run.velocity_ned[k, 0], 4), number(run.velocity_ned[k, 1], 4),
+                               number(run.sigma_ne[k, 0], 4), number(run.sigma_ne[k, 1], 4)])
+
+    return write_atomic(out, writer)

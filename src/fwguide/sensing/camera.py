@@ -1,0 +1,105 @@
+"""Pinhole camera on a pan-tilt gimbal: world point → pixel and pixel → ray, THESIS (3.1)–(3.3).
+
+Pixel coordinates are continuous with the image's top-left corner at (0, 0):
+u = c_u + f·y_c/x_c, v = c_v + f·z_c/x_c, the thesis's (3.1) with ε = u − c_u, η = v − c_v.
+A pixel is in view when the point is in front of the camera (x_c > 0) and 0 ≤ u ≤ W, 0 ≤ v ≤ H.
+Frames and angle conventions: `fwguide.rotations`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fwguide.rotations import apply, apply_transpose, camera_to_ned
+
+
+@dataclass(frozen=True)
+class PinholeCamera:
+    """Focal length f in pixels, image W × H pixels, principal point (c_u, c_v) (default centre)."""
+
+    focal_px: float
+    width_px: int
+    height_px: int
+    principal_u_px: float | None = None
+    principal_v_px: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("focal_px", "width_px", "height_px"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}: must be a finite number > 0")
+        for name, limit in (("principal_u_px", self.width_px), ("principal_v_px", self.height_px)):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and 0.0 <= value <= limit):
+                raise ValueError(f"{name} = {value!r}: must lie in the image, [0, {limit}]")
+
+    @property
+    def principal_u(self) -> float:
+        return 0.5 * self.width_px if self.principal_u_px is None else float(self.principal_u_px)
+
+    @property
+    def principal_v(self) -> float:
+        return 0.5 * self.height_px if self.principal_v_px is None else float(self.principal_v_px)
+
+    @property
+    def half_fov_horizontal_rad(self) -> float:
+        return math.atan(max(self.principal_u, self.width_px - self.principal_u) / self.focal_px)
+
+    @property
+    def half_fov_vertical_rad(self) -> float:
+        return math.atan(max(self.principal_v, self.height_px - self.principal_v) / self.focal_px)
+
+    def project_camera(self, points_camera: np.ndarray):
+        """(u, v, in_view) for (N, 3) points in camera axes; u = v = NaN behind the camera."""
+        x, y, z = points_camera[:, 0], points_camera[:, 1], points_camera[:, 2]
+        in_front = x > 0.0
+        safe_x = np.where(in_front, x, 1.0)
+        u = np.where(in_front, self.principal_u + self.focal_px * y / safe_x, np.nan)
+        v = np.where(in_front, self.principal_v + self.focal_px * z / safe_x, np.nan)
+        with np.errstate(invalid="ignore"):
+            in_view = in_front & (u >= 0.0) & (u <= self.width_px) & (v >= 0.0) & (v <= self.height_px)
+        return u, v, in_view
+
+    def ray_camera(self, pixel_u, pixel_v) -> np.ndarray:
+        """(N, 3) unit rays in camera axes through pixels (u, v): ∝ (f, u − c_u, v − c_v)."""
+        eps = np.asarray(pixel_u, dtype=float) - self.principal_u
+        eta = np.asarray(pixel_v, dtype=float) - self.principal_v
+        rays = np.stack([np.full_like(eps, self.focal_px), eps, eta], axis=-1)
+        return rays / np.linalg.norm(rays, axis=-1, keepdims=True)
+
+
+@dataclass(frozen=True)
+class CameraAttitude:
+    """UAV Euler angles and gimbal angles, arrays of shape (N,), radians."""
+
+    roll_rad: np.ndarray
+    pitch_rad: np.ndarray
+    yaw_rad: np.ndarray
+    pan_rad: np.ndarray
+    tilt_rad: np.ndarray
+
+    def camera_to_ned(self) -> np.ndarray:
+        """(N, 3, 3) R_nc; T_NED^C of thesis (3.3) is its transpose."""
+        return camera_to_ned(self.roll_rad, self.pitch_rad, self.yaw_rad, self.pan_rad, self.tilt_rad)
+
+    def shifted(self, **offsets) -> "CameraAttitude":
+        """A copy with `offsets` (e.g. yaw_rad=δ) added to the named angles."""
+        values = {name: getattr(self, name) for name in ("roll_rad", "pitch_rad", "yaw_rad", "pan_rad", "tilt_rad")}
+        for name, delta in offsets.items():
+            values[name] = values[name] + delta
+        return CameraAttitude(**values)
+
+
+def project(camera: PinholeCamera, attitude: CameraAttitude, line_of_sight_ned: np.ndarray):
+    """Forward model: (u, v, in_view) of points at `line_of_sight_ned` = p_T − p_u (N, 3), in the
+    local NED at the UAV; thesis (3.1)–(3.3)."""
+    points_camera = apply_transpose(attitude.camera_to_ned(), np.asarray(line_of_sight_ned, dtype=float))
+    return camera.project_camera(points_camera)
+
+
+def pixel_ray_ned(camera: PinholeCamera, attitude: CameraAttitude, pixel_u, pixel_v) -> np.ndarray:
+    """(N, 3) unit rays in the local NED at the UAV through pixels (u, v): R_nc·(f, ε, η)/‖·‖."""
+    return apply(attitude.camera_to_ned(), camera.ray_camera(pixel_u, pixel_v))
