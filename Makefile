@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test bench bench-pathfollow clean
+.PHONY: demo test bench bench-pathfollow bench-geolocation clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,9 @@ bench: $(STAMP)
 
 bench-pathfollow: $(STAMP)
 	$(BIN)/python benchmarks/pathfollow.py --out docs/results/pathfollow.md
+
+bench-geolocation: $(STAMP)
+	$(BIN)/python benchmarks/geolocation.py --out docs/results/geolocation.md
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .hypothesis

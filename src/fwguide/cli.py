@@ -148,7 +148,7 @@ def geolocate(
     filter_name: str = typer.Option("kalman", "--filter", help="none | fd (finite differences, thesis 3.20) | kalman."),
     model: str = typer.Option("imm", "--model", help="Kalman model: cv | ca | imm (quiet + manoeuvring CV)."),
     acceleration_psd: float = typer.Option(0.01, "--acceleration-psd", help="Target acceleration PSD q [m²/s³] of the CV model (imm: of its quiet model)."),
-    manoeuvre_psd: float = typer.Option(20.0, "--manoeuvre-psd", help="imm: acceleration PSD of the manoeuvring model [m²/s³]."),
+    manoeuvre_psd: float = typer.Option(3.0, "--manoeuvre-psd", help="imm: acceleration PSD of the manoeuvring model [m²/s³]."),
     position_sigma_m: float = typer.Option(2.0, "--position-sigma-m", help="GPS horizontal σ per axis [m]."),
     vertical_sigma_m: float = typer.Option(3.0, "--vertical-sigma-m", help="GPS vertical σ [m]."),
     attitude_sigma_deg: float = typer.Option(1.0, "--attitude-sigma-deg", help="Attitude σ per Euler angle [°]."),

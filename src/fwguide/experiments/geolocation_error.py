@@ -81,11 +81,14 @@ def orbit_frames(scenario: OrbitScenario, camera: PinholeCamera = REFERENCE_CAME
 def to_geodetic(frames: CameraFrames, target_ned: np.ndarray, camera: PinholeCamera,
                 origin=(47.3, 8.5, 400.0)) -> tuple[CameraFrames, np.ndarray]:
     """Exact geodetic telemetry for the same geometry: the NED frame becomes the tangent plane at
-    `origin`; each frame's gimbal angles and pixel are recomputed in the local NED at its UAV."""
+    `origin`; the target is put on the ellipsoidal height it had at the origin (the tangent plane
+    rises above the ellipsoid by ≈ d²/2R away from it); each frame's gimbal angles and pixel are
+    recomputed in the local NED at its UAV."""
     import pymap3d
 
     uav = np.stack(pymap3d.ned2geodetic(*frames.position.T, *origin), axis=-1)
     target = np.stack(pymap3d.ned2geodetic(*target_ned.T, *origin), axis=-1)
+    target[:, 2] = origin[2] - target_ned[:, 2]
     los = np.stack(pymap3d.geodetic2ned(*target.T, *uav.T), axis=-1)
     a = frames.attitude
     pan, tilt = Gimbal().ideal_angles(a.roll_rad, a.pitch_rad, a.yaw_rad, los, np.zeros(len(frames)))
@@ -135,14 +138,18 @@ def _filtered_final(runs, geolocator, noise, target_filter):
     return finals
 
 
-def stationary_analysis(runs_count: int = 100, seed: int = 1, yaw_bias_deg: float = 1.0) -> dict:
-    """Monte Carlo over `runs_count` seeded runs of one orbit each (random start phase)."""
+def stationary_analysis(runs_count: int = 100, seed: int = 1, yaw_bias_deg: float = 1.0,
+                        correlation_time_s: float = 20.0) -> dict:
+    """Monte Carlo over `runs_count` seeded runs of one orbit each (random start phase): the
+    reference noise, with a yaw bias, and with GPS/attitude errors correlated over
+    `correlation_time_s` (as real navigation errors are; white noise averages out far faster)."""
     camera, noise = REFERENCE_CAMERA, REFERENCE_NOISE
     geolocator = Geolocator(camera, FlatTerrain(0.0))
     rng = np.random.default_rng(seed)
     out = {}
-    for label, bias in (("no_bias", 0.0), ("yaw_bias", math.radians(yaw_bias_deg))):
-        biased = replace(noise, attitude_bias_rad=(0.0, 0.0, bias))
+    cases = (("no_bias", noise), ("yaw_bias", replace(noise, attitude_bias_rad=(0.0, 0.0, math.radians(yaw_bias_deg)))),
+             ("correlated", replace(noise, correlation_time_s=correlation_time_s)))
+    for label, biased in cases:
         runs = []
         for _ in range(runs_count):
             frames, truth = orbit_frames(OrbitScenario(), camera, phase_rad=rng.uniform(0, 2 * math.pi))
@@ -169,15 +176,15 @@ def stationary_analysis(runs_count: int = 100, seed: int = 1, yaw_bias_deg: floa
     return out
 
 
-STATIONARY_FILTER = TargetFilter(acceleration_psd=0.0, initial_speed_sigma_mps=0.0)
+STATIONARY_FILTER = TargetFilter(model="cv", acceleration_psd=0.0, initial_speed_sigma_mps=0.0)
 """Velocity known to be zero: the covariance-weighted mean of all fixes."""
 
 MOVING_FILTERS = {
-    "cv q=0.01": TargetFilter(acceleration_psd=0.01),
-    "cv q=0.1": TargetFilter(acceleration_psd=0.1),
-    "cv q=0.5": TargetFilter(acceleration_psd=0.5),
+    "cv q=0.01": TargetFilter(model="cv", acceleration_psd=0.01),
+    "cv q=0.1": TargetFilter(model="cv", acceleration_psd=0.1),
+    "cv q=0.5": TargetFilter(model="cv", acceleration_psd=0.5),
     "ca q_j=0.01": TargetFilter(model="ca", jerk_psd=0.01),
-    "imm q=0.01/20 (CLI default)": TargetFilter(model="imm", acceleration_psd=0.01),
+    "imm q=0.01/3 (CLI default)": TargetFilter(model="imm", acceleration_psd=0.01),
 }
 
 
@@ -210,3 +217,28 @@ def moving_analysis(runs_count: int = 50, seed: int = 2, target_speed_mps: float
     exact_error = float(np.nanmax(np.abs(fd_exact.velocity[1:, :2] - truth_velocity)))
     return {"velocity_rms_mps": rms, "fd_exact_max_error_mps": exact_error, "runs": runs_count,
             "settle_s": settle_s, "target_speed_mps": target_speed_mps}
+
+
+def error_budget(runs_count: int = 20, seed: int = 3) -> dict:
+    """Single-frame CEP on the reference orbit with one error source at a time."""
+    camera = REFERENCE_CAMERA
+    sources = {
+        "GPS 2 m horizontal, 3 m vertical": CameraNoise(position_sigma_m=2.0, vertical_sigma_m=3.0),
+        "attitude 1° per axis": CameraNoise(attitude_sigma_rad=math.radians(1.0)),
+        "gimbal 0.5°": CameraNoise(gimbal_sigma_rad=math.radians(0.5)),
+        "pixel 2 px": CameraNoise(pixel_sigma_px=2.0),
+        "terrain height 5 m": CameraNoise(terrain_sigma_m=5.0),
+        "yaw bias 1° (no noise)": CameraNoise(attitude_bias_rad=(0.0, 0.0, math.radians(1.0))),
+        "all of the reference noise": REFERENCE_NOISE,
+    }
+    rng = np.random.default_rng(seed)
+    out = {}
+    for name, noise in sources.items():
+        errors = []
+        for _ in range(runs_count):
+            frames, truth = orbit_frames(OrbitScenario(), camera, phase_rad=rng.uniform(0, 2 * math.pi))
+            noisy, terrain_error = noise.corrupt(frames, rng)
+            fixes = Geolocator(camera, FlatTerrain(terrain_error)).locate(noisy)
+            errors.append(horizontal_error(fixes.points, truth))
+        out[name] = cep(np.concatenate(errors))
+    return out

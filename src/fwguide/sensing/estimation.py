@@ -7,7 +7,8 @@
   sight). Models: "cv" — constant velocity, white acceleration of power spectral density q
   (m²/s³) per axis, Q = q·[[dt³/3, dt²/2], [dt²/2, dt]]; "ca" — constant acceleration, white
   jerk of PSD q_j (m²/s⁵); "imm" — interacting multiple model (Blom & Bar-Shalom) mixing a quiet
-  and a manoeuvring CV model. With q = 0 and a stationary target the CV filter is the
+  and a manoeuvring CV model, switching as a Poisson process of rate `switch_rate_hz` (so the
+  per-step probability 1 − exp(−rate·dt) does not depend on the frame rate). With q = 0 and a stationary target the CV filter is the
   covariance-weighted least-squares mean of all fixes so far, which is what makes an orbit
   average out an attitude bias (its error rotates with the line of sight).
 """
@@ -91,8 +92,8 @@ class TargetFilter:
     model: str = "imm"
     acceleration_psd: float = 0.01
     jerk_psd: float = 0.5
-    manoeuvre_acceleration_psd: float = 20.0
-    switch_probability: float = 0.02
+    manoeuvre_acceleration_psd: float = 3.0
+    switch_rate_hz: float = 0.02
     initial_speed_sigma_mps: float = 15.0
     initial_acceleration_sigma_mps2: float = 3.0
 
@@ -104,8 +105,8 @@ class TargetFilter:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} = {value!r}: must be finite and ≥ 0")
-        if not 0.0 <= self.switch_probability < 1.0:
-            raise ValueError(f"switch_probability = {self.switch_probability!r}: must be in [0, 1)")
+        if not (math.isfinite(self.switch_rate_hz) and self.switch_rate_hz >= 0.0):
+            raise ValueError(f"switch_rate_hz = {self.switch_rate_hz!r}: must be finite and ≥ 0")
 
     def _dimension(self) -> int:
         return 9 if self.model == "ca" else 6
@@ -137,14 +138,15 @@ class TargetFilter:
         covariance = np.zeros((count, 3, 3))
         status = np.full(count, NO_ESTIMATE, dtype=np.int8)
         models = 2 if self.model == "imm" else 1
-        stay = 1.0 - self.switch_probability
-        transition = np.array([[stay, 1.0 - stay], [1.0 - stay, stay]])[:models, :models]
         weights = np.full(models, 1.0 / models)
         states = None
         last_time = None
         for k in range(count):  # sequential in time by nature
             if states is not None:
                 dt = times[k] - last_time
+                # Mode switches as a Poisson process: the per-step probability scales with dt.
+                switch = -math.expm1(-self.switch_rate_hz * dt)
+                transition = np.array([[1.0 - switch, switch], [switch, 1.0 - switch]])
                 mixed = _mix(states, weights, transition) if models > 1 else states
                 predicted_weights = transition.T @ weights if models > 1 else weights
                 states = [(f @ x, f @ p @ f.T + q) for (x, p), (f, q) in zip(mixed, self._predict_matrices(dt))]
