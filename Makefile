@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test bench bench-pathfollow bench-geolocation clean
+.PHONY: demo test bench bench-pathfollow bench-geolocation bench-jsbsim clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,9 @@ bench: $(STAMP)
 
 bench-pathfollow: $(STAMP)
 	$(BIN)/python benchmarks/pathfollow.py --out docs/results/pathfollow.md
+
+bench-jsbsim: $(STAMP)
+	$(BIN)/python benchmarks/jsbsim.py --out docs/results/jsbsim.md
 
 bench-geolocation: $(STAMP)
 	$(BIN)/python benchmarks/geolocation.py --out docs/results/geolocation.md

@@ -71,8 +71,13 @@ def run(
     """
     from fwguide.experiments.single import run_to
 
+    from fwguide.scenario import ScenarioError
+
     config = _load_for_run(scenario, out)
-    result, written = run_to(config, out)
+    try:
+        result, written = run_to(config, out)
+    except ScenarioError as exc:
+        fail(str(exc))
     table = Table(title=f"{result.metrics['law']} on {result.metrics['path_type']}", show_header=True)
     table.add_column("metric")
     table.add_column("value", justify="right")
@@ -91,6 +96,8 @@ def compare(
     laws: str = typer.Option("", "--laws", help="Comma-separated law names (default: every law; see `fwguide laws`)."),
     frames: str = typer.Option("", "--frames", help="Comma-separated frames: projection, serret-frenet "
                                "(default: the scenario's [guidance] frame)."),
+    plants: str = typer.Option("", "--plants", help="Comma-separated plants: kinematic, jsbsim (default: the "
+                               "scenario's; kinematic of a JSBSim scenario uses the identified τ_φ)."),
 ) -> None:
     """Fly SCENARIO with each law (and each frame) and write comparison.csv (one row per law ×
     frame, every metric, columns law and frame) and comparison.png (overlaid ground tracks;
@@ -115,22 +122,71 @@ def compare(
     for frame in frame_names or []:
         if frame not in FRAMES:
             fail(f"--frames: unknown frame {frame!r}; allowed: {', '.join(FRAMES)}")
+    from fwguide.experiments.single import PLANTS
+
+    plant_names = [p.strip() for p in plants.split(",") if p.strip()] if plants else None
+    for plant in plant_names or []:
+        if plant not in PLANTS:
+            fail(f"--plants: unknown plant {plant!r}; allowed: {', '.join(PLANTS)}")
     config = _load_for_run(scenario, out)
+    if plant_names and "jsbsim" in plant_names and config.plant.type != "jsbsim":
+        fail("--plants jsbsim: the scenario must name its aircraft ([plant] type = \"jsbsim\", aircraft = ...)")
+    from fwguide.scenario import ScenarioError
+
     with Progress(console=error_console, transient=True) as progress:
-        task = progress.add_task("flying", total=len(names) * len(frame_names or [None]))
-        runs = run_compare(config, names, progress=lambda name: progress.advance(task), frames=frame_names)
+        task = progress.add_task("flying", total=len(names) * len(frame_names or [None]) * len(plant_names or [None]))
+        try:
+            runs = run_compare(config, names, progress=lambda name: progress.advance(task), frames=frame_names,
+                               plants=plant_names)
+        except ScenarioError as exc:
+            fail(str(exc))
     written = write_comparison(out, runs, f"{config.path.type} — {scenario.name}")
     shown = {"reach_time_s": "reach [s]", "reach_ratio": "ratio", "overshoot_m": "overshoot [m]",
              "rms_cross_track_m": "rms y_e [m]", "max_abs_bank_deg": "max bank [°]",
              "bank_total_variation_deg": "bank TV [°]"}
     table = Table(title=f"comparison on {scenario.name} (all metrics in comparison.csv)")
     table.add_column("law", no_wrap=True)
+    table.add_column("plant", no_wrap=True)
     table.add_column("frame", no_wrap=True)
     for heading in shown.values():
         table.add_column(heading, justify="right")
     for run in runs:
-        table.add_row(run.metrics["law"], run.metrics["frame"], *(_format_short(_nullable(run.metrics[c])) for c in shown))
+        table.add_row(run.metrics["law"], run.metrics["plant"], run.metrics["frame"], *(_format_short(_nullable(run.metrics[c])) for c in shown))
     console.print(table)
+    console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
+
+
+@app.command()
+def identify(
+    aircraft: str = typer.Option(..., "--aircraft", help="JSBSim aircraft (see README).", show_default=False),
+    airspeed_mps: float = typer.Option(None, "--airspeed-mps", help="True airspeed [m/s] (default: the aircraft's cruise)."),
+    step_deg: float = typer.Option(20.0, "--step-deg", help="Bank step [°]."),
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+) -> None:
+    """Measure the JSBSim bank loop's step response (t63, overshoot, settling) and write
+    DIR/identification.json with the matching roll_time_constant_s for the kinematic plant, and
+    DIR/identification.png (the response beside the fitted first-order lag)."""
+    import math
+
+    from fwguide.experiments.identify import identify_to
+    from fwguide.plants.aircraft import AIRCRAFT
+
+    if aircraft not in AIRCRAFT:
+        fail(f"--aircraft: unknown aircraft {aircraft!r}; allowed: {', '.join(AIRCRAFT)}")
+    model = AIRCRAFT[aircraft]
+    speed = model.cruise_airspeed_mps if airspeed_mps is None else airspeed_mps
+    low, high = model.airspeed_range_mps
+    if not (math.isfinite(speed) and low <= speed <= high):
+        fail(f"--airspeed-mps: {speed!r} is outside {aircraft}'s envelope [{low:g}, {high:g}] m/s")
+    if not (math.isfinite(step_deg) and 1.0 <= step_deg <= model.max_bank_deg - 1.0):
+        fail(f"--step-deg: {step_deg!r}; allowed: [1, {model.max_bank_deg - 1.0:g}]")
+    _check_out_dir(out)
+    try:
+        result, written = identify_to(aircraft, speed, step_deg, out)
+    except ValueError as exc:
+        fail(str(exc))
+    for key, value in result.summary().items():
+        console.print(f"{key:>22}: {_format_value(value)}")
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 
 

@@ -21,6 +21,7 @@ from fwguide.guidance import LAWS, GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
+from fwguide.plants.aircraft import AIRCRAFT
 from fwguide.sensing import NavigationNoise
 from fwguide.turbulence import DrydenTurbulence
 
@@ -77,6 +78,23 @@ class NavigationConfig(_Table):
 
 class MetricsConfig(_Table):
     reach_band_m: float = Field(1.0, gt=0.0, description="|cross-track| band that counts as reached, m")
+
+
+class PlantConfig(_Table):
+    type: Literal["kinematic", "jsbsim"] = Field("kinematic", description="kinematic (THESIS §1) or jsbsim (6-DOF)")
+    aircraft: str | None = Field(None, description="JSBSim aircraft, type = jsbsim only: " + ", ".join(AIRCRAFT))
+    guidance_rate_hz: float = Field(20.0, gt=0.0, le=1000.0,
+                                    description="guidance-law rate, Hz, jsbsim only (physics runs at [simulation] dt_s)")
+
+    @model_validator(mode="after")
+    def _aircraft_for_jsbsim(self) -> "PlantConfig":
+        if self.type == "jsbsim":
+            if self.aircraft not in AIRCRAFT:
+                got = "missing" if self.aircraft is None else repr(self.aircraft)
+                raise ValueError(f"aircraft {got}: type = 'jsbsim' needs one of {', '.join(AIRCRAFT)}")
+        elif self.aircraft is not None:
+            raise ValueError("aircraft is set but type = 'kinematic'; set type = 'jsbsim' or drop aircraft")
+        return self
 
 
 class LinePathConfig(_Table):
@@ -192,8 +210,38 @@ class Scenario(_Table):
     wind: WindConfig = WindConfig()
     navigation: NavigationConfig = NavigationConfig()
     metrics: MetricsConfig = MetricsConfig()
+    plant: PlantConfig = PlantConfig()
     path: PathConfig
     guidance: GuidanceConfig
+
+    @model_validator(mode="after")
+    def _jsbsim_envelope(self) -> "Scenario":
+        if self.plant.type != "jsbsim":
+            return self
+        model = AIRCRAFT[self.plant.aircraft]
+        dt, period = self.simulation.dt_s, 1.0 / self.plant.guidance_rate_hz
+        low, high = model.airspeed_range_mps
+        problems = [
+            (not 1.0 / 1000.0 <= dt <= 1.0 / 50.0,
+             f"[simulation] dt_s = {dt!r}: JSBSim physics needs 1/1000 … 1/50 s (e.g. 1/120)"),
+            (abs(period / dt - round(period / dt)) > 1e-6 or round(period / dt) < 1,
+             f"[plant] guidance_rate_hz = {self.plant.guidance_rate_hz!r}: its period must be a whole number of "
+             f"[simulation] dt_s = {dt!r}"),
+            (not low <= self.uav.airspeed_mps <= high,
+             f"[uav] airspeed_mps = {self.uav.airspeed_mps!r}: outside {model.name}'s envelope [{low:g}, {high:g}] m/s"),
+            (self.uav.bank_limit_deg > model.max_bank_deg,
+             f"[uav] bank_limit_deg = {self.uav.bank_limit_deg!r}: {model.name} allows at most {model.max_bank_deg:g}"),
+            (self.uav.altitude_m < model.min_altitude_m,
+             f"[uav] altitude_m = {self.uav.altitude_m!r}: {model.name} needs at least {model.min_altitude_m:g} m"),
+            (self.wind.turbulence != "none", "[wind] turbulence: not available on the jsbsim plant yet; use 'none'"),
+            (self.uav.roll_time_constant_s != 0.0 or self.uav.bank_rate_limit_dps is not None,
+             "[uav] roll_time_constant_s / bank_rate_limit_dps describe the kinematic plant's inner loop; "
+             "the jsbsim plant has its own (drop them)"),
+        ]
+        for failed, message in problems:
+            if failed:
+                raise ValueError(message)
+        return self
 
 
 TAGGED_TABLES = {"path": "type", "guidance": "law"}
@@ -220,7 +268,7 @@ def _allowed_keys(table: str, tag: str | None) -> list[str]:
         model = GUIDANCE_MODELS.get(tag)
     else:
         model = {"simulation": SimulationConfig, "uav": UAVConfig, "wind": WindConfig, "metrics": MetricsConfig,
-                 "navigation": NavigationConfig}.get(table)
+                 "navigation": NavigationConfig, "plant": PlantConfig}.get(table)
     return list(model.model_fields) if model is not None else []
 
 
@@ -390,14 +438,19 @@ def feasibility_warnings(scenario: Scenario) -> list[str]:
     return warnings
 
 
-def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
-    """Engine objects for `count` identical UAVs of the scenario."""
+def build_plant(scenario: Scenario):
+    """The plant of a scenario: KinematicPlant, or JSBSimPlant (physics at [simulation] dt_s)."""
     uav, wind = scenario.uav, scenario.wind
+    if scenario.plant.type == "jsbsim":
+        from fwguide.plants.jsbsim_plant import JSBSimPlant
+
+        return JSBSimPlant(scenario.plant.aircraft, uav.airspeed_mps, math.radians(uav.bank_limit_deg),
+                           wind.north_mps, wind.east_mps, physics_dt_s=scenario.simulation.dt_s)
     rate = None if uav.bank_rate_limit_dps is None else math.radians(uav.bank_rate_limit_dps)
     turbulence = None
     if wind.turbulence != "none":
         turbulence = DrydenTurbulence(wind.turbulence, uav.altitude_m, uav.airspeed_mps)
-    plant = KinematicPlant(
+    return KinematicPlant(
         airspeed_mps=uav.airspeed_mps,
         bank_limit_rad=math.radians(uav.bank_limit_deg),
         roll_time_constant_s=uav.roll_time_constant_s,
@@ -406,23 +459,46 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
         wind_east_mps=wind.east_mps,
         turbulence=turbulence,
     )
+
+
+def inner_loop_time_constant(scenario: Scenario) -> float:
+    """τ_φ the laws may model: [uav] roll_time_constant_s, or the JSBSim bank loop's, identified."""
+    if scenario.plant.type == "jsbsim":
+        return float(build_plant(scenario).roll_time_constant_s)
+    return scenario.uav.roll_time_constant_s
+
+
+def guidance_step_s(scenario: Scenario) -> float:
+    """The engine's step: [simulation] dt_s on the kinematic plant, 1/guidance_rate_hz on JSBSim."""
+    if scenario.plant.type == "jsbsim":
+        return 1.0 / scenario.plant.guidance_rate_hz
+    return scenario.simulation.dt_s
+
+
+def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
+    """Engine objects for `count` identical UAVs of the scenario."""
+    uav = scenario.uav
+    plant = build_plant(scenario)
     sim = scenario.simulation
     ones = np.ones(count)
     # The gusts' starting draw has its own stream, so it does not depend on the engine's streams.
     start_rng = np.random.default_rng(np.random.SeedSequence([sim.seed, 1]))
-    state = plant.initial_state(
-        uav.north_m * ones, uav.east_m * ones, math.radians(uav.heading_deg) * ones, uav.altitude_m * ones,
-        rng=start_rng,
-    )
+    try:
+        state = plant.initial_state(
+            uav.north_m * ones, uav.east_m * ones, math.radians(uav.heading_deg) * ones, uav.altitude_m * ones,
+            rng=start_rng,
+        )
+    except ValueError as exc:  # JSBSimError: trim failure
+        raise ScenarioError(_one_line(f"[plant] {exc}")) from None
     nav = scenario.navigation
     navigation = NavigationNoise(nav.position_sigma_m, math.radians(nav.course_sigma_deg), nav.correlation_time_s)
     return FlightSetup(
         plant=plant,
         path=build_frame(build_path(scenario.path), scenario.guidance),
-        law=build_law(scenario.guidance, uav.roll_time_constant_s),
+        law=build_law(scenario.guidance, inner_loop_time_constant(scenario)),
         initial_state=state,
         duration_s=sim.duration_s,
-        dt_s=sim.dt_s,
+        dt_s=guidance_step_s(scenario),
         record_every=sim.record_every,
         reach_band_m=scenario.metrics.reach_band_m,
         warnings=tuple(feasibility_warnings(scenario)),

@@ -12,7 +12,7 @@ import numpy as np
 from fwguide.atomic import write_atomic
 from fwguide.guidance import LAWS
 from fwguide.scenario import Scenario
-from fwguide.experiments.single import SingleRun, fly, law_for, with_frame
+from fwguide.experiments.single import SingleRun, fly, law_for, with_frame, with_plant
 
 
 def unknown_laws(names: Sequence[str]) -> list[str]:
@@ -20,15 +20,17 @@ def unknown_laws(names: Sequence[str]) -> list[str]:
 
 
 def compare(scenario: Scenario, laws: Sequence[str], progress: Callable[[str], None] | None = None,
-            frames: Sequence[str] | None = None) -> list[SingleRun]:
-    """One run per law × frame (frames default to the scenario's own)."""
+            frames: Sequence[str] | None = None, plants: Sequence[str] | None = None) -> list[SingleRun]:
+    """One run per plant × frame × law (plants and frames default to the scenario's own)."""
     runs = []
-    for frame in frames or [scenario.guidance.frame]:
-        framed = with_frame(scenario, frame)
-        for name in laws:
-            runs.append(fly(framed, law_for(framed, name)))
-            if progress is not None:
-                progress(name)
+    for plant in plants or [scenario.plant.type]:
+        on_plant = with_plant(scenario, plant)
+        for frame in frames or [scenario.guidance.frame]:
+            framed = with_frame(on_plant, frame)
+            for name in laws:
+                runs.append(fly(framed, law_for(framed, name)))
+                if progress is not None:
+                    progress(name)
     return runs
 
 
@@ -43,7 +45,7 @@ def comparison_rows(runs: Sequence[SingleRun]) -> list[dict]:
 def write_comparison(out_dir: Path, runs: Sequence[SingleRun], title: str) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = comparison_rows(runs)
-    columns = list(rows[0])
+    columns = list(dict.fromkeys(key for row in rows for key in row))  # plants differ in their metrics
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
@@ -73,7 +75,7 @@ def plot_comparison(runs: Sequence[SingleRun], title: str, target: Path) -> None
     colours = plt.get_cmap("tab20")(np.linspace(0, 1, max(len(runs), 2)))
     for colour, run in zip(colours, runs):
         trace = run.result.trace
-        label = f"{run.metrics['law']} ({run.metrics['frame']})"
+        label = f"{run.metrics['law']} ({run.metrics['frame']}, {run.metrics['plant']})"
         track.plot(trace.column("east_m", 0), trace.column("north_m", 0), color=colour, lw=1.2, label=label)
         cross.plot(trace.time_s, trace.column("cross_track_m", 0), color=colour, lw=1)
         bank.plot(trace.time_s, np.degrees(trace.column("bank_rad", 0)), color=colour, lw=1)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import GuidanceLaw, make_law
-from fwguide.scenario import FlightSetup, Scenario, build_law, build_setup
+from fwguide.scenario import FlightSetup, Scenario, build_law, build_setup, inner_loop_time_constant
 from fwguide.sim.engine import SimulationResult, simulate
 from fwguide.sim.limit import limit_metrics
 from fwguide.sim.results import metrics_of, write_run
@@ -33,6 +33,7 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
     """The flat metrics object of one UAV's run."""
     metrics = {
         "law": setup.law.name,
+        "plant": scenario.plant.type if scenario.plant.type == "kinematic" else f"jsbsim/{scenario.plant.aircraft}",
         "frame": scenario.guidance.frame,
         "path_type": scenario.path.type if scenario.path.type != "curve" else f"curve/{scenario.path.shape}",
         "min_turn_radius_m": float(min_turn_radius(setup.plant.airspeed_mps, setup.plant.bank_limit_rad)),
@@ -62,12 +63,33 @@ def with_frame(scenario: Scenario, frame: str) -> Scenario:
     return scenario.model_copy(update={"guidance": guidance})
 
 
+PLANTS = ("kinematic", "jsbsim")
+
+
+def with_plant(scenario: Scenario, plant: str) -> Scenario:
+    """The scenario on another plant. "kinematic" of a JSBSim scenario is the kinematic
+    prediction: the bank loop's identified τ_φ, the law at the guidance rate. "jsbsim" needs a
+    scenario that names its aircraft ([plant] type = "jsbsim")."""
+    if plant not in PLANTS:
+        raise ValueError(f"plant {plant!r}: allowed: {', '.join(PLANTS)}")
+    if plant == scenario.plant.type:
+        return scenario
+    if plant == "jsbsim":
+        raise ValueError("plant 'jsbsim' needs a scenario with [plant] type = \"jsbsim\" and its aircraft")
+    from fwguide.scenario import PlantConfig, guidance_step_s, inner_loop_time_constant
+
+    uav = scenario.uav.model_copy(update={"roll_time_constant_s": inner_loop_time_constant(scenario)})
+    simulation = scenario.simulation.model_copy(update={"dt_s": guidance_step_s(scenario)})
+    return scenario.model_copy(update={"plant": PlantConfig(), "uav": uav, "simulation": simulation})
+
+
 def law_for(scenario: Scenario, name: str) -> GuidanceLaw:
     """The scenario's own law (with its keys) if it is `name`, else `name` with its defaults
     (and the plant's τ_φ where the law models the inner loop)."""
+    tau = inner_loop_time_constant(scenario)
     if scenario.guidance.law == name:
-        return build_law(scenario.guidance, scenario.uav.roll_time_constant_s)
-    return make_law(name, roll_time_constant_s=scenario.uav.roll_time_constant_s)
+        return build_law(scenario.guidance, tau)
+    return make_law(name, roll_time_constant_s=tau)
 
 
 def fly(scenario: Scenario, law: GuidanceLaw | None = None) -> SingleRun:

@@ -153,6 +153,8 @@ def simulate(
     trace = Trace(times, buffers) if record else None
     result = metrics.result()
     result["path_progress_m"] = progress.total
+    if hasattr(plant, "plant_metrics"):  # figures only a 6-DOF plant has (altitude hold, sideslip)
+        result.update(plant.plant_metrics(state))
     return SimulationResult(trace, result, state, steps)
 
 
