@@ -157,6 +157,33 @@ def compare(
 
 
 @app.command()
+def table1(
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    duration_s: float = typer.Option(900.0, "--duration-s", help="Simulated time per cell [s] (settled = second half)."),
+) -> None:
+    """Reproduce the thesis's Table 1 (convoy distance deviation) by simulation: DIR/table1.csv
+    (vt_over_vu, rd_over_r, ours, thesis, difference, ...) and DIR/table1.png."""
+    import math
+
+    from fwguide.experiments.table1 import table1 as run_table1, write_table1
+
+    if not (math.isfinite(duration_s) and 120.0 <= duration_s <= 86400.0):
+        fail(f"--duration-s: {duration_s!r}; allowed: [120, 86400]")
+    _check_out_dir(out)
+    with console.status("flying every cell of Table 1 (one vectorised run)"):
+        cells = run_table1(duration_s=duration_s)
+    written = write_table1(out, cells)
+    table = Table(title="Table 1: max |R − R̄|/R_d in convoy mode")
+    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference"):
+        table.add_column(name, justify="right")
+    for c in cells:
+        table.add_row(f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", f"{c.ours:.3f}", _format_short(c.thesis),
+                      "–" if c.difference is None else f"{c.difference:+.3f}")
+    console.print(table)
+    console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
+
+
+@app.command()
 def identify(
     aircraft: str = typer.Option(..., "--aircraft", help="JSBSim aircraft (see README).", show_default=False),
     airspeed_mps: float = typer.Option(None, "--airspeed-mps", help="True airspeed [m/s] (default: the aircraft's cruise)."),

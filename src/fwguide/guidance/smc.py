@@ -307,3 +307,30 @@ class DubinsSMC(SlidingModeLaw):
         offset = np.where(near, chord_slope * cross_track_m, offset)
         slope = np.where(near, chord_slope, slope)
         return offset, slope
+
+
+@dataclass(frozen=True)
+class WeaveDubinsSMC(DubinsSMC):
+    """The Dubins surface over its whole domain |e₁| ≤ 2r, THESIS (2.68) taken literally:
+    δ = −sgn(e₁)·arccos(1 − |e₁|/r) reaches ±π at |e₁| = 2r (the final arc of radius r flown
+    from the far side), instead of turning perpendicular beyond r. Convoy mode uses it so a
+    switch between its lines at 2q = 2r(1 − cos α) apart is the two arcs of chord angle α the
+    thesis's geometry (3.66)–(3.68) assumes, also for α > 90° (v_t/v_u ≲ 0.64). Beyond 2r it is
+    held at ±π. Not a path-following law of its own (it would fly away from a far path)."""
+
+    name = "smc-dubins-weave"
+
+    def surface(self, cross_track_m, kinematics):
+        r = self.radius(kinematics)
+        band = CHORD_BAND_FRACTION * r
+        e1 = np.minimum(np.abs(cross_track_m), 2.0 * r)
+        sign = np.sign(cross_track_m)
+        inside = np.abs(cross_track_m) < 2.0 * r
+        root = np.sqrt(np.maximum(e1 * (2.0 * r - e1), 1e-18 * r * r))
+        offset = -sign * np.arccos(np.clip(1.0 - e1 / r, -1.0, 1.0))
+        slope = np.where(inside, -1.0 / np.maximum(root, 1e-6 * r), 0.0)
+        chord_slope = -np.arccos(1.0 - CHORD_BAND_FRACTION) / band
+        near = e1 < band
+        offset = np.where(near, chord_slope * cross_track_m, offset)
+        slope = np.where(near, chord_slope, slope)
+        return offset, slope

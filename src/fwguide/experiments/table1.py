@@ -1,0 +1,129 @@
+"""`fwguide table1`: the thesis's Table 1 (convoy distance deviation) by simulation, THESIS §9.
+
+Every cell (v_t/v_u, R_d/r) is one UAV of one vectorised run: kinematic plant (v_u = 20 m/s,
+φ_max = 30°, ideal inner loop), the Dubins law with its radius equal to r = r_min, convoy mode
+on a constant-velocity target, the UAV starting R_d behind it on its track. The value is
+max |R − R̄|/R_d over the settled part of the run (its second half), R̄ the mean distance there
+— the "nominal" value, which the adaptive law drives to R_d (docs/tracking.md has why this
+definition is the thesis's: it reproduces its table within 0.02 on the ideal weave).
+Columns: ours (the simulation), thesis (THESIS §9, empty where it has none), difference,
+ideal_weave (the same measure on the ideal four-arc weave of the exact chord angle).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fwguide.atomic import write_atomic
+from fwguide.frames import min_turn_radius
+from fwguide.guidance import make_law
+from fwguide.plants import KinematicPlant
+from fwguide.sim.tracking import simulate_tracking
+from fwguide.targets import ConstantVelocityTargets
+from fwguide.tracking.convoy import chord_angle_exact, line_offset, predicted_convoy_deviation
+from fwguide.tracking.modes import TrackingController
+
+THESIS_TABLE1 = {
+    0.5: (None, 0.365, 0.275, 0.225, 0.195),
+    0.6: (0.32, 0.235, 0.19, 0.16, 0.135),
+    0.7: (0.185, 0.15, 0.125, 0.10, 0.085),
+    0.8: (0.085, 0.07, 0.06, 0.05, 0.045),
+}
+ROWS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
+COLUMNS = (1.2, 1.4, 1.6, 1.8, 2.0)
+AIRSPEED_MPS = 20.0
+BANK_LIMIT_RAD = math.radians(30.0)
+
+
+@dataclass(frozen=True)
+class Table1Cell:
+    vt_over_vu: float
+    rd_over_r: float
+    ours: float
+    thesis: float | None
+    ideal_weave: float
+    mean_distance_error_fraction: float
+
+    @property
+    def difference(self) -> float | None:
+        return None if self.thesis is None else self.ours - self.thesis
+
+
+def simulate_convoy_cells(ratios, standoffs_over_r, duration_s: float = 900.0, dt_s: float = 0.05):
+    """(metrics dict of (N,) arrays, result) for convoy runs at each (ρ, R_d/r) pair."""
+    ratios = np.asarray(ratios, dtype=float)
+    standoffs_over_r = np.asarray(standoffs_over_r, dtype=float)
+    r = float(min_turn_radius(AIRSPEED_MPS, BANK_LIMIT_RAD))
+    plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD)
+    law = make_law("smc-dubins", {"dubins_radius_m": r})
+    standoff = standoffs_over_r * r
+    count = ratios.size
+    target = ConstantVelocityTargets(np.zeros(count), np.zeros(count), ratios * AIRSPEED_MPS, np.zeros(count))
+    controller = TrackingController("convoy", standoff, r, AIRSPEED_MPS)
+    alpha = np.array([chord_angle_exact(rho) for rho in ratios])
+    start = plant.initial_state(-standoff, line_offset(alpha, r), np.zeros(count))
+    result = simulate_tracking(plant, law, controller, target, start, duration_s=duration_s, dt_s=dt_s,
+                               record_every=max(1, int(round(0.5 / dt_s))))
+    return result.metrics, result
+
+
+def table1(rows=ROWS, columns=COLUMNS, duration_s: float = 900.0) -> list[Table1Cell]:
+    grid = [(rho, c) for rho in rows for c in columns]
+    metrics, _ = simulate_convoy_cells([g[0] for g in grid], [g[1] for g in grid], duration_s)
+    cells = []
+    for i, (rho, c) in enumerate(grid):
+        thesis_row = THESIS_TABLE1.get(rho)
+        thesis = None if thesis_row is None else thesis_row[columns.index(c)] if c in columns else None
+        cells.append(Table1Cell(rho, c, float(metrics["max_distance_deviation_fraction"][i]), thesis,
+                                predicted_convoy_deviation(rho, c), float(metrics["mean_distance_error_fraction"][i])))
+    return cells
+
+
+def write_table1(out_dir: Path, cells: list[Table1Cell]) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["vt_over_vu", "rd_over_r", "ours", "thesis", "difference", "ideal_weave",
+                     "mean_distance_error_fraction"])
+
+    def cell(value):
+        return "" if value is None else f"{value:.4f}"
+
+    for c in cells:
+        writer.writerow([f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", cell(c.ours), cell(c.thesis), cell(c.difference),
+                         cell(c.ideal_weave), cell(c.mean_distance_error_fraction)])
+    text = buffer.getvalue()
+    return [write_atomic(out_dir / "table1.csv", lambda tmp: tmp.write_text(text, encoding="utf-8")),
+            write_atomic(out_dir / "table1.png", lambda tmp: _plot(cells, tmp))]
+
+
+def _plot(cells: list[Table1Cell], target: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
+    rows = sorted({c.vt_over_vu for c in cells})
+    colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, len(rows)))
+    for colour, rho in zip(colours, rows):
+        row = [c for c in cells if c.vt_over_vu == rho]
+        x = [c.rd_over_r for c in row]
+        ax.plot(x, [c.ours for c in row], "o-", color=colour, label=f"ours, v_t/v_u = {rho:g}")
+        ax.plot(x, [c.ideal_weave for c in row], ":", color=colour)
+        thesis = [(c.rd_over_r, c.thesis) for c in row if c.thesis is not None]
+        if thesis:
+            ax.plot(*zip(*thesis), "x", color=colour, markersize=9)
+    ax.set_xlabel("R_d / r")
+    ax.set_ylabel("max |R − R̄| / R_d")
+    ax.set_title("Table 1: convoy distance deviation (o ours, x thesis, dotted ideal weave)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.savefig(target, format="png", dpi=110)
+    plt.close(fig)

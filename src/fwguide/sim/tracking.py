@@ -1,0 +1,130 @@
+"""The tracking engine: N UAVs following ground targets in lock-step.
+
+Each step: target truth → what the UAV knows of it (the truth, or the camera pipeline's
+filtered estimate) → mode controller (loiter/convoy errors) → the Dubins law → plant step.
+Distance metrics always use the truth. Settled = the last half of the run.
+
+Metrics per UAV: mode (final), mode_switches, mean_distance_m, mean_distance_error_fraction
+((mean − R_d)/R_d), max_distance_deviation_fraction (max |R − mean R|/R_d, Table 1's measure),
+distance_rms_error_m (RMS of R − R_d), all over the settled part; target_in_view_fraction with a
+camera (NaN without).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fwguide.guidance.smc import DubinsSMC, WeaveDubinsSMC
+from fwguide.sim.heap import reserve_heap
+
+TRACKING_TRACE = ("north_m", "east_m", "bank_rad", "target_north_m", "target_east_m", "estimate_north_m",
+                  "estimate_east_m", "distance_m", "mode", "heading_rad")
+
+
+def weave_law_of(law):
+    """The convoy law for a Dubins law: the same parameters on the full-domain surface."""
+    if isinstance(law, DubinsSMC) and not isinstance(law, WeaveDubinsSMC):
+        from dataclasses import fields
+
+        return WeaveDubinsSMC(**{f.name: getattr(law, f.name) for f in fields(law)})
+    return law
+
+
+@dataclass(frozen=True)
+class TrackingResult:
+    time_s: np.ndarray
+    trace: dict[str, np.ndarray]  # (T, N) each
+    metrics: dict[str, np.ndarray]  # (N,) each
+    final_state: object
+    controller_state: object
+
+    def column(self, name: str, uav: int = 0) -> np.ndarray:
+        return self.trace[name][:, uav]
+
+
+def simulate_tracking(plant, law, controller, target, initial_state, *, duration_s: float, dt_s: float,
+                      record_every: int = 1, seed: int = 0, sensor=None, convoy_law=None) -> TrackingResult:
+    """Fly every UAV of `initial_state` after `target` (a TargetTrack or a batch) with
+    `controller` (TrackingController) and `law` (the Dubins law; in convoy mode `convoy_law`,
+    default: the same law's full-domain weave surface). `sensor` (a CameraInTheLoop) replaces the
+    truth the controller sees by its estimate."""
+    if convoy_law is None:
+        convoy_law = weave_law_of(law)
+    reserve_heap()
+    steps = max(1, int(round(duration_s / dt_s)))
+    count = initial_state.count
+    truth = target.state(0.0)
+    speed0 = np.broadcast_to(truth.speed_mps, (count,))
+    course0 = np.broadcast_to(np.arctan2(truth.east_mps, truth.north_mps), (count,))
+    control = controller.initial(count, speed0, course0)
+    memory = law.initial_memory(count)
+    state = initial_state
+    plant_rng, sensor_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    sensor_state = sensor.initial(count, truth, sensor_rng) if sensor is not None else None
+    records = list(range(0, steps + 1, record_every))
+    if records[-1] != steps:
+        records.append(steps)
+    trace = {name: np.full((len(records), count), np.nan) for name in TRACKING_TRACE}
+    times = np.empty(len(records))
+    settle_step = steps // 2
+    settled = 0
+    sum_r = np.zeros(count)
+    sum_r2 = np.zeros(count)
+    r_min = np.full(count, np.inf)
+    r_max = np.full(count, -np.inf)
+    sum_err2 = np.zeros(count)
+    in_view = np.zeros(count)
+    sample = 0
+    for k in range(steps + 1):
+        time_s = k * dt_s
+        truth = target.state(time_s)
+        kinematics = plant.kinematics(state)
+        if sensor is not None:
+            seen, sensor_state, visible = sensor.step(sensor_state, state, kinematics, truth, time_s, dt_s, sensor_rng)
+            in_view += visible
+        else:
+            seen = truth
+        errors, control = controller.step(control, state.north_m, state.east_m, kinematics, seen, dt_s)
+        convoying = controller.convoying(control, seen)
+        if np.any(convoying):
+            weave_cmd, weave_memory = convoy_law.command(errors, kinematics, memory, dt_s)
+            if np.all(convoying):
+                bank_cmd, memory = weave_cmd, weave_memory
+            else:
+                loiter_cmd, loiter_memory = law.command(errors, kinematics, memory, dt_s)
+                bank_cmd = np.where(convoying, weave_cmd, loiter_cmd)
+                memory = np.where(convoying, weave_memory, loiter_memory)
+        else:
+            bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
+        distance = np.hypot(state.north_m - truth.north_m, state.east_m - truth.east_m)
+        if k >= settle_step:
+            settled += 1
+            sum_r += distance
+            sum_r2 += distance * distance
+            sum_err2 += (distance - controller.standoff_m) ** 2
+            r_min = np.minimum(r_min, distance)
+            r_max = np.maximum(r_max, distance)
+        if sample < len(records) and records[sample] == k:
+            times[sample] = time_s
+            for name, values in (("north_m", state.north_m), ("east_m", state.east_m), ("bank_rad", state.bank_rad),
+                                 ("target_north_m", truth.north_m), ("target_east_m", truth.east_m),
+                                 ("estimate_north_m", seen.north_m), ("estimate_east_m", seen.east_m),
+                                 ("distance_m", distance), ("mode", control.mode), ("heading_rad", state.heading_rad)):
+                trace[name][sample] = values
+            sample += 1
+        if k < steps:
+            state = plant.step(state, bank_cmd, dt_s, plant_rng)
+    mean = sum_r / settled
+    standoff = controller.standoff_m
+    metrics = {
+        "mean_distance_m": mean,
+        "mean_distance_error_fraction": (mean - standoff) / standoff,
+        "max_distance_deviation_fraction": np.maximum(r_max - mean, mean - r_min) / standoff,
+        "distance_rms_error_m": np.sqrt(sum_err2 / settled),
+        "mode_switches": control.switches.astype(float),
+        "mode_code": control.mode.astype(float),
+        "target_in_view_fraction": in_view / (steps + 1) if sensor is not None else np.full(count, np.nan),
+    }
+    return TrackingResult(times, trace, metrics, state, control)
