@@ -123,7 +123,10 @@ def test_examples_run(tmp_path, example):
     result = runner.invoke(app, ["run", str(example), "--out", str(tmp_path / "out")])
     assert result.exit_code == 0, result.output
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
-    assert metrics["reach_time_s"] is not None  # every shipped example is captured
+    if "mode" in metrics:  # a tracking example holds its distance
+        assert metrics["mode"] in ("loiter", "convoy") and abs(metrics["mean_distance_error_fraction"]) < 0.05
+    else:
+        assert metrics["reach_time_s"] is not None  # every shipped path example is captured
 
 
 def test_compare_writes_rows_per_law(tmp_path):

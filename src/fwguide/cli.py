@@ -74,6 +74,9 @@ def run(
     from fwguide.scenario import ScenarioError
 
     config = _load_for_run(scenario, out)
+    if config.is_tracking:
+        _run_tracking(config, scenario, out)
+        return
     try:
         result, written = run_to(config, out)
     except ScenarioError as exc:
@@ -87,6 +90,35 @@ def run(
         table.add_row(key, _format_value(_nullable(value)))
     console.print(table)
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
+
+
+def _run_tracking(config, scenario: Path, out: Path) -> None:
+    from fwguide.experiments.track import fly_tracking, write_tracking_run
+    from fwguide.scenario import ScenarioError
+
+    try:
+        with console.status("tracking"):
+            run = fly_tracking(config)
+    except ScenarioError as exc:
+        fail(str(exc))
+    for message in run.metrics["warnings"]:
+        if message not in config_warnings(config):
+            warn(message)
+    written = write_tracking_run(out, run, f"{run.metrics['mode']} — {scenario.name}")
+    table = Table(title=f"tracking ({config.tracking.mode}) on {config.target.motion} target", show_header=True)
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key, value in run.metrics.items():
+        if key != "warnings":
+            table.add_row(key, _format_value(_nullable(value)))
+    console.print(table)
+    console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
+
+
+def config_warnings(config) -> list[str]:
+    from fwguide.scenario import feasibility_warnings
+
+    return feasibility_warnings(config)
 
 
 @app.command()
@@ -129,6 +161,8 @@ def compare(
         if plant not in PLANTS:
             fail(f"--plants: unknown plant {plant!r}; allowed: {', '.join(PLANTS)}")
     config = _load_for_run(scenario, out)
+    if config.is_tracking:
+        fail(f"{scenario}: compare flies path scenarios; run a tracking scenario with `fwguide run`")
     if plant_names and "jsbsim" in plant_names and config.plant.type != "jsbsim":
         fail("--plants jsbsim: the scenario must name its aircraft ([plant] type = \"jsbsim\", aircraft = ...)")
     from fwguide.scenario import ScenarioError

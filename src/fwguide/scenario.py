@@ -22,6 +22,7 @@ from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
 from fwguide.plants.aircraft import AIRCRAFT
+from fwguide.scenario_tracking import TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig, target_speed_bounds
 from fwguide.sensing import NavigationNoise
 from fwguide.turbulence import DrydenTurbulence
 
@@ -211,8 +212,38 @@ class Scenario(_Table):
     navigation: NavigationConfig = NavigationConfig()
     metrics: MetricsConfig = MetricsConfig()
     plant: PlantConfig = PlantConfig()
-    path: PathConfig
-    guidance: GuidanceConfig
+    # Absent (None) in tracking scenarios; the default is never validated, so the union needs no
+    # None member (whose Union would have to hash the discriminator's context dict).
+    path: PathConfig = None  # type: ignore[assignment]
+    guidance: GuidanceConfig | None = None
+    target: TargetConfig | None = None
+    tracking: TrackingConfig | None = None
+    camera: CameraConfig | None = None
+
+    @property
+    def is_tracking(self) -> bool:
+        return self.target is not None
+
+    @model_validator(mode="after")
+    def _path_or_target(self) -> "Scenario":
+        if self.target is None and self.tracking is None:
+            if self.path is None:
+                raise ValueError("[path] is missing (required; or [target] and [tracking] for a tracking scenario)")
+            if self.guidance is None:
+                raise ValueError("[guidance] is missing (required with [path])")
+            if self.camera is not None:
+                raise ValueError("[camera] applies to tracking scenarios ([target] and [tracking])")
+            return self
+        if self.target is None or self.tracking is None:
+            missing = "[target]" if self.target is None else "[tracking]"
+            raise ValueError(f"{missing} is missing: a tracking scenario needs both [target] and [tracking]")
+        if self.path is not None:
+            raise ValueError("[path] and [target] exclude each other: a tracking scenario follows its target")
+        if self.guidance is not None and self.guidance.law != "smc-dubins":
+            raise ValueError(f"[guidance] law = {self.guidance.law!r}: tracking flies the Dubins law; use 'smc-dubins'")
+        if self.guidance is not None and self.guidance.frame != "projection":
+            raise ValueError("[guidance] frame: tracking measures its errors itself; drop frame")
+        return self
 
     @model_validator(mode="after")
     def _jsbsim_envelope(self) -> "Scenario":
@@ -244,7 +275,7 @@ class Scenario(_Table):
         return self
 
 
-TAGGED_TABLES = {"path": "type", "guidance": "law"}
+TAGGED_TABLES = {"path": "type", "guidance": "law", "target": "motion"}
 
 
 def _format_location(loc: tuple) -> tuple[str, str | None]:
@@ -255,7 +286,7 @@ def _format_location(loc: tuple) -> tuple[str, str | None]:
     table = parts[0]
     rest = parts[1:]
     tag = None
-    if table in TAGGED_TABLES and rest and (rest[0] in PATH_MODELS or rest[0] in LAWS):
+    if table in TAGGED_TABLES and rest and (rest[0] in PATH_MODELS or rest[0] in LAWS or rest[0] in TARGET_MODELS):
         tag, rest = rest[0], rest[1:]
     where = f"[{table}]" + (f" {'.'.join(rest)}" if rest else "")
     return where, tag
@@ -266,9 +297,12 @@ def _allowed_keys(table: str, tag: str | None) -> list[str]:
         model = PATH_MODELS.get(tag)
     elif table == "guidance" and tag is not None:
         model = GUIDANCE_MODELS.get(tag)
+    elif table == "target" and tag is not None:
+        model = TARGET_MODELS.get(tag)
     else:
         model = {"simulation": SimulationConfig, "uav": UAVConfig, "wind": WindConfig, "metrics": MetricsConfig,
-                 "navigation": NavigationConfig, "plant": PlantConfig}.get(table)
+                 "navigation": NavigationConfig, "plant": PlantConfig, "tracking": TrackingConfig,
+                 "camera": CameraConfig}.get(table)
     return list(model.model_fields) if model is not None else []
 
 
@@ -311,10 +345,15 @@ def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Sce
         first = _describe(errors[0])
         more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
         raise ScenarioError(_one_line(f"{source}: {first}{more}")) from None
-    try:
-        build_path(scenario.path)
-    except ScenarioError as exc:
-        raise ScenarioError(f"{source}: {exc}") from None
+    if scenario.path is not None:
+        try:
+            build_path(scenario.path)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{source}: {exc}") from None
+    if scenario.target is not None and scenario.target.motion == "random":
+        if scenario.target.speed_min_mps > scenario.target.speed_max_mps:
+            raise ScenarioError(f"{source}: [target] speed_min_mps = {scenario.target.speed_min_mps!r} exceeds "
+                                f"speed_max_mps = {scenario.target.speed_max_mps!r}")
     return scenario
 
 
@@ -415,6 +454,8 @@ def feasibility_warnings(scenario: Scenario) -> list[str]:
             "some courses cannot be flown and the UAV drifts downwind"
         )
     path = scenario.path
+    if path is None:
+        return warnings + tracking_warnings(scenario, r_min)
     if path.type != "line":
         if path.type == "orbit":
             radius, where = path.radius_m, ""
@@ -473,6 +514,26 @@ def guidance_step_s(scenario: Scenario) -> float:
     if scenario.plant.type == "jsbsim":
         return 1.0 / scenario.plant.guidance_rate_hz
     return scenario.simulation.dt_s
+
+
+def tracking_warnings(scenario: Scenario, r_min: float) -> list[str]:
+    """An operator's mode choice that the target's speed makes infeasible, with the expected error."""
+    from fwguide.tracking.modes import expected_error
+
+    tracking = scenario.tracking
+    radius = dubins_radius(scenario, r_min)
+    _, fastest = target_speed_bounds(scenario.target)
+    if tracking.mode == "auto":
+        return []
+    feasible, message = expected_error(tracking.mode, fastest / scenario.uav.airspeed_mps, tracking.standoff_m / radius)
+    return [] if feasible else [f"[tracking] mode = {tracking.mode!r} at the target's top speed {fastest:g} m/s: {message}"]
+
+
+def dubins_radius(scenario: Scenario, r_min: float) -> float:
+    """r of the tracking geometry: [guidance] dubins_radius_m, else r_min."""
+    guidance = scenario.guidance
+    value = getattr(guidance, "dubins_radius_m", None) if guidance is not None else None
+    return float(value) if value is not None else float(r_min)
 
 
 def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:

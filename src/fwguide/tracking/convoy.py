@@ -24,6 +24,7 @@ Table 1 (docs/tracking.md) — taken at every arrival on l₊.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -37,6 +38,8 @@ from fwguide.targets import TargetState
 ALPHA_MIN_RAD, ALPHA_MAX_RAD = 0.15, 3.0
 MAX_ALPHA_STEP_RAD = 0.3
 SWITCH_COURSE_RAD = math.radians(5.0)
+CENTRE_LINE_BELOW_M = 2.0
+
 
 
 def chord_angle_exact(speed_ratio: float) -> float:
@@ -114,7 +117,7 @@ class ConvoyGeometry:
         state = replace(state, course_rad=course_t)
         t_n, t_e = np.cos(course_t), np.sin(course_t)
         r_n, r_e = -t_e, t_n
-        offset = state.active * state.offset_m
+        offset = np.where(state.offset_m < CENTRE_LINE_BELOW_M, 0.0, state.active * state.offset_m)
         d_n = north_m - (target.north_m + offset * r_n)
         d_e = east_m - (target.east_m + offset * r_e)
         cross_track = d_n * r_n + d_e * r_e
@@ -144,6 +147,15 @@ class ConvoyGeometry:
                           0.25 * state.offset_m)
         arrived = (np.abs(errors.cross_track_m) <= band) & (np.abs(errors.course_error_rad) <= SWITCH_COURSE_RAD)
         completes = arrived & (state.active > 0)
+        # A weave narrower than CENTRE_LINE_BELOW_M is flown as the target's track itself (catching
+        # up): switching between lines centimetres apart would only chatter the bank. Its periods
+        # are then timed by the weave it stands for, 4rα/v.
+        straight = state.offset_m < CENTRE_LINE_BELOW_M
+        if np.any(straight):
+            radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), np.shape(state.alpha_rad))
+            period = 4.0 * radius * state.alpha_rad / np.maximum(errors.along_path_speed_mps, 1.0)
+            arrived = arrived & ~straight
+            completes = np.where(straight, period_time >= period, completes)
         alpha, periods = state.alpha_rad, state.periods
         if np.any(completes):
             mean_distance = integral / np.maximum(period_time, 1e-9)
@@ -196,6 +208,12 @@ def ideal_weave_distance(speed_ratio: float, standoff_over_r: float, samples: in
 
 def predicted_convoy_deviation(speed_ratio: float, standoff_over_r: float) -> float:
     """Largest |R − mean R|/R_d of the ideal weave: the error convoy mode should be expected to
-    have (Table 1's measure)."""
+    have (Table 1's measure). Inputs are rounded to 1e-4 and the answer cached (auto mode asks
+    every step)."""
+    return _cached_deviation(round(float(speed_ratio), 4), round(float(standoff_over_r), 4))
+
+
+@functools.lru_cache(maxsize=4096)
+def _cached_deviation(speed_ratio: float, standoff_over_r: float) -> float:
     distance = ideal_weave_distance(speed_ratio, standoff_over_r)
     return float(np.max(np.abs(distance - standoff_over_r)) / standoff_over_r)

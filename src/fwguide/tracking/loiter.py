@@ -120,3 +120,18 @@ class LoiterGeometry:
             path_course_rate_rps=course_rate,
             along_track_m=np.arctan2(d_e, d_n) * (lam * radius),
         )
+
+
+def relative_period_s(speed_ratio, radius_m, airspeed_mps, samples: int = 4096):
+    """Time for one revolution around the target, ∮ R dθ/μ(θ) with μ the relative speed along the
+    circle (where holdable; inf if some bearing cannot be held)."""
+    rho = float(speed_ratio)
+    theta = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+    # target along +x, clockwise circulation: τ = (sin θ, −cos θ) for n = (cos θ, sin θ)
+    u_tau = rho * np.sin(theta)
+    u_norm = rho * np.cos(theta)
+    discriminant = 1.0 - u_norm**2
+    if np.any(discriminant < 0.0):
+        return float("inf")
+    mu = (-u_tau + np.sqrt(discriminant)) * airspeed_mps
+    return float(np.sum(radius_m / mu) * (2.0 * np.pi / samples))

@@ -1,0 +1,153 @@
+"""`fwguide run` on a tracking scenario ([target] + [tracking]): fly, report, write."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from fwguide.atomic import write_atomic, write_json_atomic
+from fwguide.frames import min_turn_radius
+from fwguide.guidance import make_law
+from fwguide.scenario import Scenario, build_law, build_plant, dubins_radius, feasibility_warnings, guidance_step_s
+from fwguide.scenario import inner_loop_time_constant, ScenarioError
+from fwguide.scenario_tracking import build_target
+from fwguide.sim.tracking import TrackingResult, simulate_tracking
+from fwguide.tracking.modes import MODE_NAMES, TrackingController, choose_mode
+
+
+@dataclass(frozen=True)
+class TrackingRun:
+    metrics: dict
+    result: TrackingResult
+    standoff_m: float
+    allowed_error_fraction: float
+
+
+def _sensor(scenario: Scenario):
+    camera = scenario.camera
+    if camera is None:
+        return None
+    from fwguide.sensing.camera import PinholeCamera
+    from fwguide.sensing.camera_noise import CameraNoise
+    from fwguide.sensing.gimbal import Gimbal
+    from fwguide.tracking.camera_loop import CameraInTheLoop
+
+    noise = CameraNoise(camera.position_sigma_m, camera.vertical_sigma_m, math.radians(camera.attitude_sigma_deg),
+                        (0.0, 0.0, 0.0), math.radians(camera.gimbal_sigma_deg), (0.0, 0.0), camera.pixel_sigma_px)
+    return CameraInTheLoop(PinholeCamera(camera.focal_px, camera.width_px, camera.height_px), noise,
+                           Gimbal(rate_limit_rps=math.radians(camera.gimbal_rate_limit_dps)),
+                           acceleration_psd=camera.acceleration_psd)
+
+
+def fly_tracking(scenario: Scenario) -> TrackingRun:
+    if not scenario.is_tracking:
+        raise ValueError("fly_tracking needs a scenario with [target] and [tracking]")
+    uav, tracking = scenario.uav, scenario.tracking
+    plant = build_plant(scenario)
+    r_min = float(min_turn_radius(uav.airspeed_mps, math.radians(uav.bank_limit_deg)))
+    radius = dubins_radius(scenario, r_min)
+    tau = inner_loop_time_constant(scenario)
+    if scenario.guidance is not None:
+        law = build_law(scenario.guidance, tau)
+    else:
+        law = make_law("smc-dubins", {"dubins_radius_m": radius}, roll_time_constant_s=tau)
+    controller = TrackingController(tracking.mode, tracking.standoff_m, radius, uav.airspeed_mps,
+                                    tracking.allowed_error_fraction, 1 if tracking.direction == "cw" else -1,
+                                    tracking.estimate_window_s)
+    try:
+        state = plant.initial_state(np.array([uav.north_m]), np.array([uav.east_m]),
+                                    np.array([math.radians(uav.heading_deg)]), np.array([uav.altitude_m]))
+    except ValueError as exc:
+        raise ScenarioError(f"[plant] {exc}") from None
+    sim = scenario.simulation
+    dt = guidance_step_s(scenario)
+    result = simulate_tracking(plant, law, controller, build_target(scenario.target), state,
+                               duration_s=sim.duration_s, dt_s=dt, record_every=sim.record_every, seed=sim.seed,
+                               sensor=_sensor(scenario))
+    control = result.controller_state
+    mode = MODE_NAMES[int(control.mode[0])]
+    warnings = list(feasibility_warnings(scenario))
+    estimate = float(control.speed_estimate_mps[0])
+    if tracking.mode == "auto":
+        _, reason = choose_mode(estimate / uav.airspeed_mps, tracking.standoff_m / radius,
+                                tracking.allowed_error_fraction)
+        if mode == "none":
+            warnings.append(reason)
+    m = result.metrics
+    metrics = {
+        "law": law.name,
+        "plant": scenario.plant.type if scenario.plant.type == "kinematic" else f"jsbsim/{scenario.plant.aircraft}",
+        "target_motion": scenario.target.motion,
+        "mode": mode,
+        "mode_switches": int(m["mode_switches"][0]),
+        "standoff_m": tracking.standoff_m,
+        "turn_radius_m": radius,
+        "estimated_target_speed_mps": estimate if tracking.mode == "auto" else None,
+        "duration_s": sim.duration_s,
+        "dt_s": dt,
+        **{k: float(m[k][0]) for k in ("mean_distance_m", "mean_distance_error_fraction",
+                                       "max_distance_deviation_fraction", "distance_rms_error_m",
+                                       "target_in_view_fraction")},
+        "warnings": warnings,
+    }
+    return TrackingRun(metrics, result, tracking.standoff_m, tracking.allowed_error_fraction)
+
+
+def write_tracking_run(out_dir: Path, run: TrackingRun, title: str) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    result = run.result
+    columns = {"time_s": result.time_s}
+    for name in ("north_m", "east_m", "target_north_m", "target_east_m", "estimate_north_m", "estimate_east_m",
+                 "distance_m", "bank_rad"):
+        columns[name if name != "bank_rad" else "bank_deg"] = (np.degrees(result.column(name)) if name == "bank_rad"
+                                                               else result.column(name))
+    columns["mode"] = [MODE_NAMES[int(c)] for c in result.column("mode")]
+    table = pa.table(columns)
+    return [
+        write_json_atomic(out_dir / "metrics.json", run.metrics),
+        write_atomic(out_dir / "trajectory.parquet", lambda tmp: pq.write_table(table, tmp)),
+        write_atomic(out_dir / "trajectory.png", lambda tmp: _plot(run, title, tmp)),
+    ]
+
+
+def _plot(run: TrackingRun, title: str, target: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    result = run.result
+    fig = plt.figure(figsize=(12, 6), constrained_layout=True)
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1.0])
+    track = fig.add_subplot(grid[:, 0])
+    distance = fig.add_subplot(grid[0, 1])
+    bank = fig.add_subplot(grid[1, 1], sharex=distance)
+    track.plot(result.column("target_east_m"), result.column("target_north_m"), "k-", lw=1.5, label="target")
+    track.plot(result.column("east_m"), result.column("north_m"), lw=1, label="UAV")
+    if not np.allclose(result.column("estimate_north_m"), result.column("target_north_m")):
+        track.plot(result.column("estimate_east_m"), result.column("estimate_north_m"), ".", ms=1, alpha=0.4,
+                   label="estimate")
+    track.set_aspect("equal", adjustable="datalim")
+    track.set_xlabel("east [m]")
+    track.set_ylabel("north [m]")
+    track.set_title(title)
+    track.legend(fontsize=8)
+    t = result.time_s
+    distance.plot(t, result.column("distance_m"), lw=1)
+    low, high = run.standoff_m * (1 - run.allowed_error_fraction), run.standoff_m * (1 + run.allowed_error_fraction)
+    distance.axhline(run.standoff_m, color="k", lw=0.8)
+    distance.axhspan(low, high, color="green", alpha=0.12, label="allowed band")
+    distance.set_ylabel("distance [m]")
+    distance.legend(fontsize=8)
+    distance.grid(alpha=0.3)
+    bank.plot(t, np.degrees(result.column("bank_rad")), lw=1)
+    bank.set_ylabel("bank [deg]")
+    bank.set_xlabel("time [s]")
+    bank.grid(alpha=0.3)
+    fig.savefig(target, format="png", dpi=110)
+    plt.close(fig)

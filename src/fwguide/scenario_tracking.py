@@ -1,0 +1,106 @@
+"""Scenario tables of a tracking scenario: [target], [tracking], [camera] (pydantic v2, strict).
+
+A tracking scenario has [target] and [tracking] in place of [path]; [guidance] is optional and,
+when given, must be the Dubins law (its `dubins_radius_m` sets r). See docs/tracking.md.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from fwguide import targets
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+
+
+class _TargetBase(_Table):
+    north_m: float = Field(0.0, description="start position north, m")
+    east_m: float = Field(0.0, description="start position east, m")
+
+
+class ConstantVelocityConfig(_TargetBase):
+    motion: Literal["constant-velocity"]
+    speed_mps: float = Field(ge=0.0, description="ground speed, m/s")
+    course_deg: float = Field(0.0, description="course, degrees clockwise from north")
+
+
+class RouteConfig(_TargetBase):
+    motion: Literal["route"]
+    waypoints_m: list[Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
+        min_length=1, description="[[north, east], ...] driven in order")
+    leg_speeds_mps: list[Annotated[float, Field(gt=0.0)]] = Field(min_length=1, description="one speed, or one per leg")
+
+
+class StopAndGoConfig(_TargetBase):
+    motion: Literal["stop-and-go"]
+    speed_mps: float = Field(gt=0.0, description="speed while moving, m/s")
+    course_deg: float = Field(0.0, description="course, degrees clockwise from north")
+    go_s: float = Field(gt=0.0, description="time moving per cycle, s")
+    stop_s: float = Field(gt=0.0, description="time stopped per cycle, s")
+
+
+class RandomConfig(_TargetBase):
+    motion: Literal["random"]
+    course_deg: float = Field(0.0, description="initial course, degrees")
+    speed_min_mps: float = Field(ge=0.0, description="slowest speed, m/s")
+    speed_max_mps: float = Field(gt=0.0, description="fastest speed, m/s")
+    turn_rate_max_dps: float = Field(10.0, gt=0.0, le=90.0, description="largest turn rate, deg/s")
+    mean_leg_s: float = Field(20.0, gt=0.0, description="mean straight-leg duration, s")
+    seed: int = Field(0, ge=0, description="seed of the manoeuvres")
+
+
+TargetConfig = Annotated[Union[ConstantVelocityConfig, RouteConfig, StopAndGoConfig, RandomConfig],
+                         Field(discriminator="motion")]
+TARGET_MODELS = {"constant-velocity": ConstantVelocityConfig, "route": RouteConfig, "stop-and-go": StopAndGoConfig,
+                 "random": RandomConfig}
+
+
+class TrackingConfig(_Table):
+    mode: Literal["auto", "loiter", "convoy"] = Field("auto", description="auto chooses; loiter/convoy: operator's choice")
+    standoff_m: float = Field(gt=0.0, description="desired UAV–target distance R_d, m")
+    allowed_error_fraction: float = Field(0.2, gt=0.0, le=1.0, description="allowed distance error, share of R_d")
+    direction: Literal["cw", "ccw"] = Field("cw", description="loiter circulation")
+    estimate_window_s: float = Field(10.0, gt=0.0, description="auto: speed-estimation window, s")
+
+
+class CameraConfig(_Table):
+    focal_px: float = Field(gt=0.0, description="focal length, pixels")
+    width_px: int = Field(gt=0, description="image width, pixels")
+    height_px: int = Field(gt=0, description="image height, pixels")
+    position_sigma_m: float = Field(2.0, ge=0.0, description="GPS horizontal σ, m")
+    vertical_sigma_m: float = Field(3.0, ge=0.0, description="GPS vertical σ, m")
+    attitude_sigma_deg: float = Field(1.0, ge=0.0, description="attitude σ per axis, degrees")
+    gimbal_sigma_deg: float = Field(0.5, ge=0.0, description="gimbal angle σ, degrees")
+    pixel_sigma_px: float = Field(2.0, ge=0.0, description="detection σ, pixels")
+    gimbal_rate_limit_dps: float = Field(120.0, gt=0.0, description="gimbal rate limit, deg/s")
+    acceleration_psd: float = Field(0.5, ge=0.0, description="filter: target acceleration PSD, m²/s³")
+
+
+def build_target(config) -> targets.TargetTrack:
+    rad = math.radians
+    if config.motion == "constant-velocity":
+        return targets.constant_velocity(config.north_m, config.east_m, config.speed_mps, rad(config.course_deg))
+    if config.motion == "route":
+        return targets.route(config.north_m, config.east_m, config.waypoints_m, config.leg_speeds_mps)
+    if config.motion == "stop-and-go":
+        return targets.stop_and_go(config.north_m, config.east_m, config.speed_mps, rad(config.course_deg),
+                                   config.go_s, config.stop_s)
+    return targets.random_manoeuvres(config.north_m, config.east_m, rad(config.course_deg), config.seed,
+                                     config.speed_min_mps, config.speed_max_mps, rad(config.turn_rate_max_dps),
+                                     config.mean_leg_s)
+
+
+def target_speed_bounds(config) -> tuple[float, float]:
+    """(slowest, fastest) ground speed the target will have."""
+    if config.motion == "constant-velocity":
+        return config.speed_mps, config.speed_mps
+    if config.motion == "route":
+        return 0.0, max(config.leg_speeds_mps)
+    if config.motion == "stop-and-go":
+        return 0.0, config.speed_mps
+    return config.speed_min_mps, config.speed_max_mps

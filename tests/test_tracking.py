@@ -1,0 +1,226 @@
+"""Targets, loiter and convoy geometry, mode choice, Table 1, and the verdicts on C8–C12."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from fwguide.cli import app
+from fwguide.experiments.claims_tracking import verdict_c8, verdict_c9, verdict_c10, verdict_c11, verdict_c12
+from fwguide.experiments.feasibility import feasibility_map
+from fwguide.experiments.table1 import table1
+from fwguide.scenario import ScenarioError, scenario_from_mapping
+from fwguide.targets import TargetState, constant_velocity, random_manoeuvres, route, stop_and_go
+from fwguide.tracking.convoy import chord_angle_exact, chord_angle_start, gap_change, predicted_convoy_deviation
+from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, required_turn_rate_ratio
+from fwguide.tracking.modes import CONVOY, LOITER, NONE, choose_mode
+
+from conftest import to_toml
+
+runner = CliRunner()
+
+
+def test_targets_move_as_their_motion_says():
+    cv = constant_velocity(10.0, 20.0, 5.0, math.radians(90.0)).state(np.array([0.0, 10.0]))
+    np.testing.assert_allclose(cv.east_m, [20.0, 70.0]) and np.testing.assert_allclose(cv.north_m, [10.0, 10.0])
+    r = route(0.0, 0.0, [[100.0, 0.0], [100.0, 100.0]], [10.0, 5.0])
+    s = r.state(np.array([5.0, 10.0, 20.0, 30.0, 100.0]))
+    np.testing.assert_allclose(s.north_m, [50.0, 100.0, 100.0, 100.0, 100.0], atol=1e-9)
+    np.testing.assert_allclose(s.east_m, [0.0, 0.0, 50.0, 100.0, 100.0], atol=1e-9)
+    assert s.speed_mps[-1] == 0.0
+    g = stop_and_go(0.0, 0.0, 4.0, 0.0, go_s=10.0, stop_s=5.0).state(np.array([10.0, 12.0, 15.0, 20.0]))
+    np.testing.assert_allclose(g.north_m, [40.0, 40.0, 40.0, 60.0])
+    a = random_manoeuvres(0.0, 0.0, 0.0, seed=3, speed_min_mps=2.0, speed_max_mps=8.0, turn_rate_max_rps=0.2)
+    b = random_manoeuvres(0.0, 0.0, 0.0, seed=3, speed_min_mps=2.0, speed_max_mps=8.0, turn_rate_max_rps=0.2)
+    times = np.linspace(0, 600, 6001)
+    sa, sb = a.state(times), b.state(times)
+    np.testing.assert_array_equal(sa.north_m, sb.north_m)
+    assert (sa.speed_mps >= 2.0 - 1e-9).all() and (sa.speed_mps <= 8.0 + 1e-9).all()
+    step = np.hypot(np.diff(sa.north_m), np.diff(sa.east_m))
+    assert step.max() <= 8.0 * 0.1 + 1e-6  # continuous: no jumps between segments
+    assert np.abs(np.diff(np.unwrap(np.arctan2(sa.east_mps, sa.north_mps)))).max() > 0.001  # it turns
+
+
+def test_exact_loiter_condition_is_the_peak_turn_rate():
+    bearings = np.linspace(-math.pi, math.pi, 20001)
+    for rho in (0.2, 0.5, 0.8):
+        peak = required_turn_rate_ratio(rho, 1.0, bearings).max()
+        assert peak == pytest.approx((1 + rho) ** 2, rel=1e-6)
+        assert feasible_exact(rho, 1.0, (1 + rho) ** 2 * 1.001, 1.0) and not feasible_exact(rho, 1.0, (1 + rho) ** 2 * 0.999, 1.0)
+    assert not feasible_exact(1.0, 1.0, 100.0, 1.0)
+
+
+def test_loiter_geometry_is_finite_at_the_target_and_for_a_faster_target():
+    still = TargetState(np.zeros(3), np.zeros(3), np.array([0.0, 30.0, 0.0]), np.zeros(3), np.zeros(3))
+    geometry = LoiterGeometry(100.0, 1)
+    errors = geometry.errors(np.array([0.0, 50.0, 100.0]), np.zeros(3), np.array([20.0, 20.0, 0.0]),
+                             np.zeros(3), still, 20.0)
+    for name in ("cross_track_m", "course_error_rad", "path_course_rad", "path_course_rate_rps", "cross_track_rate_mps"):
+        assert np.isfinite(getattr(errors, name)).all(), name
+    # On the circle, moving along the desired velocity: no course error, no radial rate.
+    target = TargetState(np.zeros(1), np.zeros(1), np.array([5.0]), np.zeros(1), np.zeros(1))
+    e = geometry.errors(np.array([-100.0]), np.array([0.0]), np.array([5.0]), np.array([-math.sqrt(20.0**2 - 25.0)]),
+                        target, 20.0)
+    # Behind a northbound 5 m/s target the cw tangent points west: a = (5, −√(20² − 5²)) by hand.
+    assert e.path_course_rad[0] == pytest.approx(math.atan2(-math.sqrt(375.0), 5.0), abs=1e-12)
+    chi_p = e.path_course_rad[0]
+    e = geometry.errors(np.array([-100.0]), np.array([0.0]), np.array([20.0 * math.cos(chi_p)]),
+                        np.array([20.0 * math.sin(chi_p)]), target, 20.0)
+    assert abs(e.course_error_rad[0]) < 1e-12 and abs(e.cross_track_rate_mps[0]) < 1e-9 and e.cross_track_m[0] == 0.0
+
+
+def test_convoy_start_values_and_gap_equation():
+    for rho in (0.5, 0.7, 0.9):
+        alpha = chord_angle_exact(rho)
+        assert math.sin(alpha) / alpha == pytest.approx(rho, abs=1e-12)
+        assert abs(gap_change(alpha, rho, 50.0)) < 1e-9
+        # (3.74) is its Taylor root: close for fast targets, off for slow ones.
+        assert chord_angle_start(rho) == pytest.approx(alpha, rel=0.25 if rho >= 0.7 else 0.6)
+        # The derived sign: a larger α loses ground (ΔL grows with α at the root).
+        assert gap_change(alpha + 0.05, rho, 50.0) > 0 > gap_change(alpha - 0.05, rho, 50.0)
+    with pytest.raises(ValueError, match="convoy needs"):
+        chord_angle_exact(1.0)
+
+
+def test_mode_choice_and_reasons():
+    assert choose_mode(0.3, 2.0, 0.2)[0] == LOITER
+    mode, reason = choose_mode(0.75, 2.0, 0.2)
+    assert mode == CONVOY and "convoy deviation" in reason
+    mode, reason = choose_mode(0.5, 1.4, 0.2)
+    assert mode == NONE and "neither feasible" in reason and "exceeds" in reason
+    mode, reason = choose_mode(1.2, 3.0, 0.2)
+    assert mode == NONE and "not slower" in reason
+    assert predicted_convoy_deviation(0.8, 1.2) == pytest.approx(0.0987, abs=2e-3)
+
+
+@pytest.fixture(scope="module")
+def table():
+    return table1(duration_s=600.0)
+
+
+@pytest.fixture(scope="module")
+def feasibility():
+    return feasibility_map(ratios=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8))
+
+
+def test_table1_reproduces_the_thesis_within_the_floor(table):
+    for cell in table:
+        if cell.thesis is None:
+            continue
+        floor = 0.05 if cell.vt_over_vu == 0.5 else 0.03
+        assert abs(cell.difference) <= floor, cell
+        assert abs(cell.mean_distance_error_fraction) < 0.02, cell  # no drift: the mean holds R_d
+        assert cell.ours == pytest.approx(cell.ideal_weave, abs=0.03)
+
+
+def test_claims_c8_to_c12_verdicts(table, feasibility):
+    c8 = verdict_c8(feasibility)
+    assert c8["verdict"] == "refuted"
+    assert (0.8, 2.0) in c8["evidence"]["not_held_with_R_ge_2r"]
+    assert len(c8["evidence"]["exact_condition_disagreements"]) <= 3
+    for rho, c, _ in c8["evidence"]["exact_condition_disagreements"]:
+        assert abs(c / (1 + rho) ** 2 - 1.0) < 0.03  # only right at the derived boundary
+    c9 = verdict_c9(feasibility)
+    assert c9["verdict"] == "partly" and c9["evidence"]["worst_deviation_where_feasible"] < 1e-3
+    c10 = verdict_c10(table)
+    assert c10["verdict"] in ("partly", "confirmed") and c10["evidence"]["largest_excess"] <= 0.03
+    c11 = verdict_c11(table)
+    assert c11["verdict"] == "confirmed" and c11["evidence"]["worst"] < 0.2
+    slow = [c for c in table if c.vt_over_vu < 0.5]
+    loiter = {(c.vt_over_vu, c.r_over_rmin): c.simulated_deviation
+              for c in feasibility_map(ratios=(0.3, 0.4), radii=(1.2, 1.4, 1.6, 1.8, 2.0))}
+    c12 = verdict_c12(slow, loiter)
+    assert c12["verdict"] in ("partly", "confirmed")
+    assert all(v > 0.2 for v in c12["evidence"]["convoy"].values())
+
+
+TRACK = {
+    "simulation": {"duration_s": 400.0, "dt_s": 0.05},
+    "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -300.0, "east_m": 0.0, "heading_deg": 0.0},
+    "target": {"motion": "constant-velocity", "speed_mps": 15.0, "course_deg": 0.0},
+    "tracking": {"mode": "auto", "standoff_m": 150.0},
+}
+
+
+def changed(table, **values):
+    data = {k: dict(v) for k, v in TRACK.items()}
+    data.setdefault(table, {}).update(values)
+    return data
+
+
+def test_tracking_scenarios_validate():
+    scenario = scenario_from_mapping(TRACK)
+    assert scenario.is_tracking and scenario.path is None
+    bad = [
+        (changed("tracking", mode="orbit"), "[tracking] mode"),
+        (changed("target", motion="teleport"), "[target]"),
+        ({k: v for k, v in TRACK.items() if k != "tracking"}, "[tracking] is missing"),
+        (changed("guidance", law="l1"), "Dubins law"),
+        (changed("path", type="line", north_m=0.0, east_m=0.0, course_deg=0.0), "exclude each other"),
+        (changed("target", motion="random", speed_min_mps=9.0, speed_max_mps=3.0, speed_mps=None), "speed"),
+    ]
+    for data, expected in bad:
+        data["target"] = {k: v for k, v in data["target"].items() if v is not None}
+        if data["target"].get("motion") == "random":
+            data["target"].pop("speed_mps", None)
+            data["target"].pop("course_deg", None)
+        with pytest.raises(ScenarioError) as info:
+            scenario_from_mapping(data)
+        assert expected in str(info.value), (expected, str(info.value))
+
+
+def test_fwguide_run_tracking_auto_chooses_convoy_and_writes_results(tmp_path):
+    scenario = tmp_path / "track.toml"
+    scenario.write_text(to_toml(TRACK), encoding="utf-8")
+    out = tmp_path / "out"
+    result = runner.invoke(app, ["run", str(scenario), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["mode"] == "convoy" and metrics["estimated_target_speed_mps"] == pytest.approx(15.0, abs=0.1)
+    for key in ("mode_switches", "mean_distance_m", "mean_distance_error_fraction", "max_distance_deviation_fraction",
+                "distance_rms_error_m", "target_in_view_fraction"):
+        assert key in metrics
+    assert abs(metrics["mean_distance_error_fraction"]) < 0.1
+    assert (out / "trajectory.png").stat().st_size > 0 and (out / "trajectory.parquet").stat().st_size > 0
+
+
+def test_operator_choice_infeasible_warns_with_the_expected_error(tmp_path):
+    scenario = tmp_path / "loiter.toml"
+    scenario.write_text(to_toml(changed("tracking", mode="loiter")), encoding="utf-8")
+    result = runner.invoke(app, ["run", str(scenario), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 0
+    assert "warning: [tracking] mode = 'loiter'" in result.output and "infeasible" in result.output
+
+
+def test_auto_mode_rechooses_when_the_target_stops_and_reports_neither():
+    from fwguide.experiments.track import fly_tracking
+
+    data = changed("target", motion="route", waypoints_m=[[3000.0, 0.0], [3000.0, 100.0]], leg_speeds_mps=[15.0, 3.0])
+    data["target"].pop("speed_mps")
+    data["target"].pop("course_deg")
+    data["simulation"]["duration_s"] = 500.0
+    run = fly_tracking(scenario_from_mapping(data))
+    assert run.metrics["mode_switches"] >= 1 and run.metrics["mode"] == "loiter"
+    fast = changed("target", speed_mps=25.0)
+    run = fly_tracking(scenario_from_mapping(fast))
+    assert run.metrics["mode"] == "none" and any("neither feasible" in w for w in run.metrics["warnings"])
+    assert np.isfinite(run.result.column("north_m")).all()
+
+
+def test_camera_in_the_loop_tracks_on_the_estimate():
+    from fwguide.experiments.track import fly_tracking
+
+    data = changed("target", speed_mps=4.0)
+    data["tracking"] = {"mode": "loiter", "standoff_m": 250.0}
+    data["uav"]["altitude_m"] = 120.0
+    data["camera"] = {"focal_px": 1000.0, "width_px": 1280, "height_px": 720}
+    data["simulation"]["duration_s"] = 150.0
+    run = fly_tracking(scenario_from_mapping(data))
+    assert run.metrics["target_in_view_fraction"] > 0.7
+    assert abs(run.metrics["mean_distance_error_fraction"]) < 0.05
+    estimate_error = np.hypot(run.result.column("estimate_north_m") - run.result.column("target_north_m"),
+                              run.result.column("estimate_east_m") - run.result.column("target_east_m"))
+    assert np.median(estimate_error[len(estimate_error) // 2:]) < 5.0
+    assert np.any(estimate_error > 0.0)  # it really flew on the estimate, not the truth
