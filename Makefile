@@ -20,7 +20,7 @@ demo: $(STAMP)
 	@echo "Demo results are in $(abspath $(DEMO_OUT))/ (metrics.json, trajectory.parquet, trajectory.png)"
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/engine.py
