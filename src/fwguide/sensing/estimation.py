@@ -49,7 +49,8 @@ def finite_difference(times_s, fixes, has_fix, fix_covariances=None) -> TargetTr
     return TargetTrack(np.where(has_fix[:, None], fixes, np.nan), velocity, covariance, status)
 
 
-def _cv_matrices(dt: float, q: float):
+def cv_matrices(dt: float, q: float):
+    """(F, Q) of the constant-velocity model over dt with white-acceleration PSD q, state (p, v) in 3-D."""
     f = np.eye(6)
     f[:3, 3:] = dt * np.eye(3)
     block = q * np.array([[dt**3 / 3.0, dt**2 / 2.0], [dt**2 / 2.0, dt]])
@@ -115,8 +116,8 @@ class TargetFilter:
         if self.model == "ca":
             return [_ca_matrices(dt, self.jerk_psd)]
         if self.model == "cv":
-            return [_cv_matrices(dt, self.acceleration_psd)]
-        return [_cv_matrices(dt, self.acceleration_psd), _cv_matrices(dt, self.manoeuvre_acceleration_psd)]
+            return [cv_matrices(dt, self.acceleration_psd)]
+        return [cv_matrices(dt, self.acceleration_psd), cv_matrices(dt, self.manoeuvre_acceleration_psd)]
 
     def _initial(self, z, r):
         n = self._dimension()

@@ -16,7 +16,7 @@ import numpy as np
 
 from fwguide.sensing.camera import CameraAttitude, PinholeCamera, project
 from fwguide.sensing.camera_noise import CameraNoise, fix_covariance
-from fwguide.sensing.estimation import MEASUREMENT_FLOOR_M2
+from fwguide.sensing.estimation import MEASUREMENT_FLOOR_M2, cv_matrices
 from fwguide.sensing.geolocation import CameraFrames, Geolocator
 from fwguide.sensing.gimbal import Gimbal
 from fwguide.sensing.terrain import FlatTerrain
@@ -102,10 +102,8 @@ class CameraInTheLoop:
 
 
 def _predict(x, p, dt, q):
-    f = np.eye(6)
-    f[:3, 3:] = dt * np.eye(3)
-    block = q * np.array([[dt**3 / 3.0, dt**2 / 2.0], [dt**2 / 2.0, dt]])
-    return x @ f.T, f @ p @ f.T + np.kron(block, np.eye(3))
+    f, process = cv_matrices(dt, q)
+    return x @ f.T, f @ p @ f.T + process
 
 
 def _update(x, p, z, r, mask):
