@@ -113,6 +113,12 @@ def test_table1_reproduces_the_thesis_within_the_floor(table):
         assert abs(cell.difference) <= floor, cell
         assert abs(cell.mean_distance_error_fraction) < 0.02, cell  # no drift: the mean holds R_d
         assert cell.ours == pytest.approx(cell.ideal_weave, abs=0.03)
+    for cell in table:
+        # The bound holds for the weave (a non-winding pattern), flown or ideal.
+        assert cell.bound <= cell.ours and cell.bound <= cell.ideal_weave, cell
+        # Slowing down within 70–100 % of cruise narrows the weave: never worse, and the mean holds.
+        assert cell.airspeed_modulated <= cell.ours + 1e-3, cell
+        assert abs(cell.airspeed_modulated_mean_error_fraction) < 0.02, cell
 
 
 def test_claims_c8_to_c12_verdicts(table, feasibility):

@@ -196,7 +196,8 @@ def table1(
     duration_s: float = typer.Option(900.0, "--duration-s", help="Simulated time per cell [s] (settled = second half)."),
 ) -> None:
     """Reproduce the thesis's Table 1 (convoy distance deviation) by simulation: DIR/table1.csv
-    (vt_over_vu, rd_over_r, ours, thesis, difference, ...) and DIR/table1.png."""
+    (vt_over_vu, rd_over_r, ours, thesis, difference, bound, airspeed_modulated, ...) and
+    DIR/table1.png."""
     import math
 
     from fwguide.experiments.table1 import table1 as run_table1, write_table1
@@ -208,11 +209,12 @@ def table1(
         cells = run_table1(duration_s=duration_s)
     written = write_table1(out, cells)
     table = Table(title="Table 1: max |R − R̄|/R_d in convoy mode")
-    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference"):
+    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference", "bound", "airspeed mod."):
         table.add_column(name, justify="right")
     for c in cells:
         table.add_row(f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", f"{c.ours:.3f}", _format_short(c.thesis),
-                      "–" if c.difference is None else f"{c.difference:+.3f}")
+                      "–" if c.difference is None else f"{c.difference:+.3f}", f"{c.bound:.3f}",
+                      f"{c.airspeed_modulated:.3f}")
     console.print(table)
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 

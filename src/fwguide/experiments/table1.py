@@ -6,8 +6,11 @@ on a constant-velocity target, the UAV starting R_d behind it on its track. The 
 max |R − R̄|/R_d over the settled part of the run (its second half), R̄ the mean distance there
 — the "nominal" value, which the adaptive law drives to R_d (docs/tracking.md has why this
 definition is the thesis's: it reproduces its table within 0.02 on the ideal weave).
-Columns: ours (the simulation), thesis (THESIS §9, empty where it has none), difference,
-ideal_weave (the same measure on the ideal four-arc weave of the exact chord angle).
+Columns: ours (the simulation), thesis (THESIS §9, empty where it has none), difference, bound
+(the lower bound for non-winding constant-airspeed patterns, `deviation_bound`),
+airspeed_modulated (the same convoy flying `modulated_airspeed`, within 70–100 % of cruise),
+ideal_weave (the same measure on the ideal four-arc weave of the exact chord angle), and the
+mean-distance errors (mean − R_d)/R_d of ours and of the modulated variant.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 
 from fwguide.atomic import write_atomic
 from fwguide.frames import min_turn_radius
-from fwguide.guidance import make_law
+from fwguide.guidance.smc import DubinsSMC
 from fwguide.plants import KinematicPlant
 from fwguide.sim.tracking import simulate_tracking
 from fwguide.targets import ConstantVelocityTargets
@@ -49,10 +52,26 @@ class Table1Cell:
     thesis: float | None
     ideal_weave: float
     mean_distance_error_fraction: float
+    bound: float
+    airspeed_modulated: float
+    airspeed_modulated_mean_error_fraction: float
 
     @property
     def difference(self) -> float | None:
         return None if self.thesis is None else self.ours - self.thesis
+
+
+AIRSPEED_RANGE_FRACTION = (0.7, 1.0)
+"""The airspeed-modulated variant may fly anywhere in 70–100 % of cruise (a TECS airspeed
+command; 14 m/s at the 20 m/s cruise keeps a stall margin for a small UAV)."""
+MODULATED_WEAVE_RATIO = 0.95
+
+
+def modulated_airspeed(target_speed_mps, cruise_mps: float = AIRSPEED_MPS):
+    """The airspeed the modulated convoy flies: just above the target's (v_t/0.95, a narrow
+    weave), within AIRSPEED_RANGE_FRACTION of cruise."""
+    low, high = AIRSPEED_RANGE_FRACTION
+    return np.clip(np.asarray(target_speed_mps, dtype=float) / MODULATED_WEAVE_RATIO, low * cruise_mps, high * cruise_mps)
 
 
 def simulate_convoy_cells(ratios, standoffs_over_r, duration_s: float = 900.0, dt_s: float = 0.05):
@@ -61,7 +80,7 @@ def simulate_convoy_cells(ratios, standoffs_over_r, duration_s: float = 900.0, d
     standoffs_over_r = np.asarray(standoffs_over_r, dtype=float)
     r = float(min_turn_radius(AIRSPEED_MPS, BANK_LIMIT_RAD))
     plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD)
-    law = make_law("smc-dubins", {"dubins_radius_m": r})
+    law = DubinsSMC(dubins_radius_m=r)
     standoff = standoffs_over_r * r
     count = ratios.size
     target = ConstantVelocityTargets(np.zeros(count), np.zeros(count), ratios * AIRSPEED_MPS, np.zeros(count))
@@ -73,15 +92,32 @@ def simulate_convoy_cells(ratios, standoffs_over_r, duration_s: float = 900.0, d
     return result.metrics, result
 
 
+def deviation_bound(speed_ratio, standoff_over_r):
+    """Lower bound of max |R − R̄|/R_d for a constant-airspeed pattern that does not wind around
+    the target, in the short-reversal approximation (docs/tracking.md): r(√(1−ρ²) − ρ·arccos ρ)/R_d."""
+    rho = np.asarray(speed_ratio, dtype=float)
+    return (np.sqrt(1.0 - rho * rho) - rho * np.arccos(rho)) / np.asarray(standoff_over_r, dtype=float)
+
+
 def table1(rows=ROWS, columns=COLUMNS, duration_s: float = 900.0) -> list[Table1Cell]:
     grid = [(rho, c) for rho in rows for c in columns]
-    metrics, _ = simulate_convoy_cells([g[0] for g in grid], [g[1] for g in grid], duration_s)
+    ratios, standoffs = [g[0] for g in grid], [g[1] for g in grid]
+    metrics, _ = simulate_convoy_cells(ratios, standoffs, duration_s)
+    # The modulated UAV flies v_f ≤ v_u, so its r_f = r·(v_f/v_u)²: by similarity (kinematic plant,
+    # fixed bank limit) its deviation fraction is the cruise simulation's at ρ' = v_t/v_f and
+    # R_d/r_f, with time stretched by v_u/v_f (which the fraction does not see).
+    flown = modulated_airspeed(np.asarray(ratios) * AIRSPEED_MPS) / AIRSPEED_MPS
+    modulated, _ = simulate_convoy_cells(np.asarray(ratios) / flown, np.asarray(standoffs) / flown**2,
+                                         duration_s / float(flown.min()))
     cells = []
     for i, (rho, c) in enumerate(grid):
         thesis_row = THESIS_TABLE1.get(rho)
         thesis = None if thesis_row is None else thesis_row[columns.index(c)] if c in columns else None
         cells.append(Table1Cell(rho, c, float(metrics["max_distance_deviation_fraction"][i]), thesis,
-                                predicted_convoy_deviation(rho, c), float(metrics["mean_distance_error_fraction"][i])))
+                                predicted_convoy_deviation(rho, c), float(metrics["mean_distance_error_fraction"][i]),
+                                float(deviation_bound(rho, c)),
+                                float(modulated["max_distance_deviation_fraction"][i]),
+                                float(modulated["mean_distance_error_fraction"][i])))
     return cells
 
 
@@ -89,15 +125,16 @@ def write_table1(out_dir: Path, cells: list[Table1Cell]) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["vt_over_vu", "rd_over_r", "ours", "thesis", "difference", "ideal_weave",
-                     "mean_distance_error_fraction"])
+    writer.writerow(["vt_over_vu", "rd_over_r", "ours", "thesis", "difference", "bound", "airspeed_modulated",
+                     "ideal_weave", "mean_distance_error_fraction", "airspeed_modulated_mean_error_fraction"])
 
     def cell(value):
         return "" if value is None else f"{value:.4f}"
 
     for c in cells:
         writer.writerow([f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", cell(c.ours), cell(c.thesis), cell(c.difference),
-                         cell(c.ideal_weave), cell(c.mean_distance_error_fraction)])
+                         cell(c.bound), cell(c.airspeed_modulated), cell(c.ideal_weave),
+                         cell(c.mean_distance_error_fraction), cell(c.airspeed_modulated_mean_error_fraction)])
     text = buffer.getvalue()
     return [write_atomic(out_dir / "table1.csv", lambda tmp: tmp.write_text(text, encoding="utf-8")),
             write_atomic(out_dir / "table1.png", lambda tmp: _plot(cells, tmp))]
@@ -117,12 +154,15 @@ def _plot(cells: list[Table1Cell], target: Path) -> None:
         x = [c.rd_over_r for c in row]
         ax.plot(x, [c.ours for c in row], "o-", color=colour, label=f"ours, v_t/v_u = {rho:g}")
         ax.plot(x, [c.ideal_weave for c in row], ":", color=colour)
+        ax.plot(x, [c.bound for c in row], "--", color=colour, lw=0.8)
+        ax.plot(x, [c.airspeed_modulated for c in row], "s", color=colour, ms=3)
         thesis = [(c.rd_over_r, c.thesis) for c in row if c.thesis is not None]
         if thesis:
             ax.plot(*zip(*thesis), "x", color=colour, markersize=9)
     ax.set_xlabel("R_d / r")
     ax.set_ylabel("max |R − R̄| / R_d")
-    ax.set_title("Table 1: convoy distance deviation (o ours, x thesis, dotted ideal weave)")
+    ax.set_title("Table 1: convoy deviation (o ours, x thesis, dotted ideal weave, dashed bound, "
+                 "squares airspeed-modulated)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.savefig(target, format="png", dpi=110)
