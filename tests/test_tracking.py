@@ -230,3 +230,12 @@ def test_camera_in_the_loop_tracks_on_the_estimate():
                               run.result.column("estimate_east_m") - run.result.column("target_east_m"))
     assert np.median(estimate_error[len(estimate_error) // 2:]) < 5.0
     assert np.any(estimate_error > 0.0)  # it really flew on the estimate, not the truth
+
+
+def test_pattern_optimisation_from_the_weave_finds_no_better_non_winding_pattern():
+    from fwguide.experiments.patterns import optimise_pattern, weave_start
+
+    flat = optimise_pattern(0.8, 1.2, False, weave_start(0.8, 1.2))
+    assert flat.converged
+    weave = predicted_convoy_deviation(0.8, 1.2)
+    assert weave - 0.01 <= flat.deviation <= weave + 1e-3  # the weave is (locally) optimal
