@@ -21,8 +21,9 @@ from fwguide.guidance import LAWS, GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
-from fwguide.plants.aircraft import AIRCRAFT
-from fwguide.scenario_tracking import TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig, target_speed_bounds
+from fwguide.scenario_plant import PlantConfig, check_jsbsim_envelope
+from fwguide.scenario_tracking import (TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig, dubins_radius,
+                                       tracking_warnings)
 from fwguide.sensing import NavigationNoise
 from fwguide.turbulence import DrydenTurbulence
 
@@ -79,23 +80,6 @@ class NavigationConfig(_Table):
 
 class MetricsConfig(_Table):
     reach_band_m: float = Field(1.0, gt=0.0, description="|cross-track| band that counts as reached, m")
-
-
-class PlantConfig(_Table):
-    type: Literal["kinematic", "jsbsim"] = Field("kinematic", description="kinematic (THESIS §1) or jsbsim (6-DOF)")
-    aircraft: str | None = Field(None, description="JSBSim aircraft, type = jsbsim only: " + ", ".join(AIRCRAFT))
-    guidance_rate_hz: float = Field(20.0, gt=0.0, le=1000.0,
-                                    description="guidance-law rate, Hz, jsbsim only (physics runs at [simulation] dt_s)")
-
-    @model_validator(mode="after")
-    def _aircraft_for_jsbsim(self) -> "PlantConfig":
-        if self.type == "jsbsim":
-            if self.aircraft not in AIRCRAFT:
-                got = "missing" if self.aircraft is None else repr(self.aircraft)
-                raise ValueError(f"aircraft {got}: type = 'jsbsim' needs one of {', '.join(AIRCRAFT)}")
-        elif self.aircraft is not None:
-            raise ValueError("aircraft is set but type = 'kinematic'; set type = 'jsbsim' or drop aircraft")
-        return self
 
 
 class LinePathConfig(_Table):
@@ -247,31 +231,7 @@ class Scenario(_Table):
 
     @model_validator(mode="after")
     def _jsbsim_envelope(self) -> "Scenario":
-        if self.plant.type != "jsbsim":
-            return self
-        model = AIRCRAFT[self.plant.aircraft]
-        dt, period = self.simulation.dt_s, 1.0 / self.plant.guidance_rate_hz
-        low, high = model.airspeed_range_mps
-        problems = [
-            (not 1.0 / 1000.0 <= dt <= 1.0 / 50.0,
-             f"[simulation] dt_s = {dt!r}: JSBSim physics needs 1/1000 … 1/50 s (e.g. 1/120)"),
-            (abs(period / dt - round(period / dt)) > 1e-6 or round(period / dt) < 1,
-             f"[plant] guidance_rate_hz = {self.plant.guidance_rate_hz!r}: its period must be a whole number of "
-             f"[simulation] dt_s = {dt!r}"),
-            (not low <= self.uav.airspeed_mps <= high,
-             f"[uav] airspeed_mps = {self.uav.airspeed_mps!r}: outside {model.name}'s envelope [{low:g}, {high:g}] m/s"),
-            (self.uav.bank_limit_deg > model.max_bank_deg,
-             f"[uav] bank_limit_deg = {self.uav.bank_limit_deg!r}: {model.name} allows at most {model.max_bank_deg:g}"),
-            (self.uav.altitude_m < model.min_altitude_m,
-             f"[uav] altitude_m = {self.uav.altitude_m!r}: {model.name} needs at least {model.min_altitude_m:g} m"),
-            (self.wind.turbulence != "none", "[wind] turbulence: not available on the jsbsim plant yet; use 'none'"),
-            (self.uav.roll_time_constant_s != 0.0 or self.uav.bank_rate_limit_dps is not None,
-             "[uav] roll_time_constant_s / bank_rate_limit_dps describe the kinematic plant's inner loop; "
-             "the jsbsim plant has its own (drop them)"),
-        ]
-        for failed, message in problems:
-            if failed:
-                raise ValueError(message)
+        check_jsbsim_envelope(self)
         return self
 
 
@@ -514,26 +474,6 @@ def guidance_step_s(scenario: Scenario) -> float:
     if scenario.plant.type == "jsbsim":
         return 1.0 / scenario.plant.guidance_rate_hz
     return scenario.simulation.dt_s
-
-
-def tracking_warnings(scenario: Scenario, r_min: float) -> list[str]:
-    """An operator's mode choice that the target's speed makes infeasible, with the expected error."""
-    from fwguide.tracking.modes import expected_error
-
-    tracking = scenario.tracking
-    radius = dubins_radius(scenario, r_min)
-    _, fastest = target_speed_bounds(scenario.target)
-    if tracking.mode == "auto":
-        return []
-    feasible, message = expected_error(tracking.mode, fastest / scenario.uav.airspeed_mps, tracking.standoff_m / radius)
-    return [] if feasible else [f"[tracking] mode = {tracking.mode!r} at the target's top speed {fastest:g} m/s: {message}"]
-
-
-def dubins_radius(scenario: Scenario, r_min: float) -> float:
-    """r of the tracking geometry: [guidance] dubins_radius_m, else r_min."""
-    guidance = scenario.guidance
-    value = getattr(guidance, "dubins_radius_m", None) if guidance is not None else None
-    return float(value) if value is not None else float(r_min)
 
 
 def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:

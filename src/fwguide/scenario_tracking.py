@@ -104,3 +104,23 @@ def target_speed_bounds(config) -> tuple[float, float]:
     if config.motion == "stop-and-go":
         return 0.0, config.speed_mps
     return config.speed_min_mps, config.speed_max_mps
+
+
+def tracking_warnings(scenario, r_min: float) -> list[str]:
+    """An operator's mode choice that the target's speed makes infeasible, with the expected error."""
+    from fwguide.tracking.modes import expected_error
+
+    tracking = scenario.tracking
+    radius = dubins_radius(scenario, r_min)
+    _, fastest = target_speed_bounds(scenario.target)
+    if tracking.mode == "auto":
+        return []
+    feasible, message = expected_error(tracking.mode, fastest / scenario.uav.airspeed_mps, tracking.standoff_m / radius)
+    return [] if feasible else [f"[tracking] mode = {tracking.mode!r} at the target's top speed {fastest:g} m/s: {message}"]
+
+
+def dubins_radius(scenario, r_min: float) -> float:
+    """r of the tracking geometry: [guidance] dubins_radius_m, else r_min."""
+    guidance = scenario.guidance
+    value = getattr(guidance, "dubins_radius_m", None) if guidance is not None else None
+    return float(value) if value is not None else float(r_min)
