@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -44,7 +45,7 @@ def main() -> None:
         return "–" if v is None or v != v else f"{v:.3f}"
 
     lines = ["# Best constant-airspeed convoy patterns (issue 6)", "",
-             f"Measured with `python benchmarks/convoy_patterns.py --out docs/results/convoy_patterns.md` ({elapsed:.0f} s). "
+             f"Measured with `python benchmarks/convoy_patterns.py {' '.join(sys.argv[1:])}` ({elapsed:.0f} s). "
              "Ideal kinematics (v_u, r fixed); measure max |R − R̄|/R_d with R̄ = R_d; optimum over periodic "
              "piecewise-constant-curvature paths (48 segments, SLSQP, the weave and two seeded random starts for "
              f"non-winding, {args.restarts} circle-like starts for winding; a local optimiser, so these are the best "
