@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from fwguide.atomic import json_ready, write_atomic
+from fwguide.atomic import json_ready, write_report
 from fwguide.experiments.patterns import best_patterns
 from fwguide.experiments.table1 import COLUMNS, THESIS_TABLE1, deviation_bound
 from fwguide.tracking.convoy import predicted_convoy_deviation
@@ -55,10 +55,7 @@ def main() -> None:
     lines += [f"| {c['vt_over_vu']:g} | {c['rd_over_r']:g} | {f(c['thesis'])} | {f(c['ideal_weave'])} | {f(c['bound'])} | "
               f"{f(c['optimum_non_winding'])} | {f(c['optimum_winding'])} |" for c in cells]
     text = "\n".join(lines) + "\n"
-    print(text)
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(args.out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    write_report(args.out, text)
     print(json.dumps(json_ready({"cells": cells, "seconds": elapsed})))
 
 

@@ -15,7 +15,7 @@ import json
 import time
 from pathlib import Path
 
-from fwguide.atomic import json_ready, write_atomic
+from fwguide.atomic import json_ready, write_report
 from fwguide.experiments.geolocation_error import error_budget, exactness, moving_analysis, stationary_analysis
 
 
@@ -90,10 +90,7 @@ def main() -> None:
         "",
     ]
     text = "\n".join(lines)
-    print(text)
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(args.out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    write_report(args.out, text)
     figures = {"exact": exact, "stationary": stationary, "moving": moving, "budget": budget, "seconds": elapsed}
     print(json.dumps(json_ready(figures)))
 

@@ -25,7 +25,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from fwguide.atomic import json_ready, write_atomic  # noqa: E402
+from fwguide.atomic import json_ready, write_report  # noqa: E402
 from fwguide.experiments.compare import compare  # noqa: E402
 from fwguide.frames import min_turn_radius  # noqa: E402
 from fwguide.guidance import LAWS, make_law  # noqa: E402
@@ -155,10 +155,7 @@ def main() -> None:
         "",
     ]
     text = "\n".join(lines)
-    print(text)
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(args.out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    write_report(args.out, text)
     print(json.dumps(json_ready({"identification": identification, "rows": rows, "scaling": scale,
                                  "seconds": elapsed})))
 

@@ -50,6 +50,18 @@ def json_ready(value: Any) -> Any:
     return value
 
 
-def write_json_atomic(target: str | Path, data: Any) -> Path:
-    text = json.dumps(json_ready(data), indent=2, allow_nan=False) + "\n"
+def write_text_atomic(target: str | Path, text: str) -> Path:
     return write_atomic(target, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def write_report(out: str | Path | None, text: str) -> Path | None:
+    """A benchmark's report: printed, and written atomically to `out` (its folder made) if given."""
+    print(text)
+    if out is None:
+        return None
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    return write_text_atomic(out, text)
+
+
+def write_json_atomic(target: str | Path, data: Any) -> Path:
+    return write_text_atomic(target, json.dumps(json_ready(data), indent=2, allow_nan=False) + "\n")

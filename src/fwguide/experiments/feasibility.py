@@ -14,18 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.frames import min_turn_radius
-from fwguide.guidance import make_law
-from fwguide.plants import KinematicPlant
-from fwguide.sim.tracking import simulate_tracking
-from fwguide.targets import ConstantVelocityTargets
+from fwguide.experiments.reference_tracking import AIRSPEED_MPS, fly_reference_cells, reference_radius_m
 from fwguide.tracking.loiter import feasible_exact, feasible_thesis, relative_period_s
-from fwguide.tracking.modes import TrackingController
 
 RATIOS = tuple(np.round(np.arange(0.1, 0.91, 0.1), 2))
 RADII = (1.2, 1.5, 1.8, 2.0, 2.2, 2.5, 2.8, 3.2, 3.6, 4.0)
-AIRSPEED_MPS = 20.0
-BANK_LIMIT_RAD = math.radians(30.0)
 
 
 @dataclass(frozen=True)
@@ -46,18 +39,13 @@ def feasibility_map(ratios=RATIOS, radii=RADII, duration_s: float | None = None,
     rho = np.array([g[0] for g in grid])
     c = np.array([g[1] for g in grid])
     count = rho.size
-    r = float(min_turn_radius(AIRSPEED_MPS, BANK_LIMIT_RAD))
+    r = reference_radius_m()
     if duration_s is None:
         periods = [relative_period_s(g[0], g[1] * r, AIRSPEED_MPS) for g in grid]
         duration_s = 4.0 * max(p for p in periods if np.isfinite(p)) + 60.0
-    plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD)
-    law = make_law("smc-dubins", {"dubins_radius_m": r})
-    target = ConstantVelocityTargets(np.zeros(count), np.zeros(count), rho * AIRSPEED_MPS, np.zeros(count))
-    controller = TrackingController("loiter", c * r, r, AIRSPEED_MPS)
     # On the circle behind the target, heading along the clockwise tangent there (west).
-    start = plant.initial_state(-c * r, np.zeros(count), np.full(count, -math.pi / 2))
-    result = simulate_tracking(plant, law, controller, target, start, duration_s=duration_s, dt_s=dt_s,
-                               record_every=int(round(duration_s / dt_s)))
+    result = fly_reference_cells("loiter", rho, c, -c * r, np.zeros(count), np.full(count, -math.pi / 2),
+                                 duration_s=duration_s, dt_s=dt_s, record_every=int(round(duration_s / dt_s)))
     deviation = result.metrics["max_distance_deviation_fraction"]
     thesis = feasible_thesis(rho, 1.0, c, 1.0)
     exact = feasible_exact(rho, 1.0, c, 1.0)

@@ -17,20 +17,14 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from fwguide.atomic import write_atomic
-from fwguide.frames import min_turn_radius
-from fwguide.guidance.smc import DubinsSMC
-from fwguide.plants import KinematicPlant
-from fwguide.sim.tracking import simulate_tracking
-from fwguide.targets import ConstantVelocityTargets
+from fwguide.experiments.reference_tracking import AIRSPEED_MPS, fly_reference_cells, reference_radius_m
 from fwguide.tracking.convoy import chord_angle_exact, line_offset, predicted_convoy_deviation
-from fwguide.tracking.modes import TrackingController
 
 THESIS_TABLE1 = {
     0.5: (None, 0.365, 0.275, 0.225, 0.195),
@@ -40,8 +34,6 @@ THESIS_TABLE1 = {
 }
 ROWS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
 COLUMNS = (1.2, 1.4, 1.6, 1.8, 2.0)
-AIRSPEED_MPS = 20.0
-BANK_LIMIT_RAD = math.radians(30.0)
 
 
 @dataclass(frozen=True)
@@ -75,20 +67,15 @@ def modulated_airspeed(target_speed_mps, cruise_mps: float = AIRSPEED_MPS):
 
 
 def simulate_convoy_cells(ratios, standoffs_over_r, duration_s: float = 900.0, dt_s: float = 0.05):
-    """(metrics dict of (N,) arrays, result) for convoy runs at each (ρ, R_d/r) pair."""
+    """(metrics dict of (N,) arrays, result) for convoy runs at each (ρ, R_d/r) pair, each UAV
+    starting R_d behind its target on the right-hand line of the exact weave."""
     ratios = np.asarray(ratios, dtype=float)
-    standoffs_over_r = np.asarray(standoffs_over_r, dtype=float)
-    r = float(min_turn_radius(AIRSPEED_MPS, BANK_LIMIT_RAD))
-    plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD)
-    law = DubinsSMC(dubins_radius_m=r)
-    standoff = standoffs_over_r * r
-    count = ratios.size
-    target = ConstantVelocityTargets(np.zeros(count), np.zeros(count), ratios * AIRSPEED_MPS, np.zeros(count))
-    controller = TrackingController("convoy", standoff, r, AIRSPEED_MPS)
+    r = reference_radius_m()
+    standoff = np.asarray(standoffs_over_r, dtype=float) * r
     alpha = np.array([chord_angle_exact(rho) for rho in ratios])
-    start = plant.initial_state(-standoff, line_offset(alpha, r), np.zeros(count))
-    result = simulate_tracking(plant, law, controller, target, start, duration_s=duration_s, dt_s=dt_s,
-                               record_every=max(1, int(round(0.5 / dt_s))))
+    result = fly_reference_cells("convoy", ratios, standoffs_over_r, -standoff, line_offset(alpha, r),
+                                 np.zeros(ratios.size), duration_s=duration_s, dt_s=dt_s,
+                                 record_every=max(1, int(round(0.5 / dt_s))))
     return result.metrics, result
 
 

@@ -1,0 +1,38 @@
+"""The reference tracking setup shared by Table 1 and the loiter feasibility map: kinematic plant
+at 20 m/s, 30° bank limit, ideal inner loop, the Dubins law with radius r = r_min, one UAV per
+cell after a constant-velocity target moving north at ρ·v_u."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fwguide.frames import min_turn_radius
+from fwguide.guidance.smc import DubinsSMC
+from fwguide.plants import KinematicPlant
+from fwguide.sim.tracking import TrackingResult, simulate_tracking
+from fwguide.targets import ConstantVelocityTargets
+from fwguide.tracking.modes import TrackingController
+
+AIRSPEED_MPS = 20.0
+BANK_LIMIT_RAD = math.radians(30.0)
+
+
+def reference_radius_m() -> float:
+    return float(min_turn_radius(AIRSPEED_MPS, BANK_LIMIT_RAD))
+
+
+def fly_reference_cells(mode: str, ratios, standoffs_over_r, start_north_m, start_east_m, start_heading_rad, *,
+                        duration_s: float, dt_s: float = 0.05, record_every: int = 10) -> TrackingResult:
+    """One vectorised tracking run: cell i has target speed ratios[i]·v_u and standoff
+    standoffs_over_r[i]·r; starts in metres relative to the target's start at the origin."""
+    ratios = np.asarray(ratios, dtype=float)
+    count = ratios.size
+    r = reference_radius_m()
+    plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD)
+    target = ConstantVelocityTargets(np.zeros(count), np.zeros(count), ratios * AIRSPEED_MPS, np.zeros(count))
+    controller = TrackingController(mode, np.asarray(standoffs_over_r, dtype=float) * r, r, AIRSPEED_MPS)
+    start = plant.initial_state(start_north_m, start_east_m, start_heading_rad)
+    return simulate_tracking(plant, DubinsSMC(dubins_radius_m=r), controller, target, start, duration_s=duration_s,
+                             dt_s=dt_s, record_every=record_every)
