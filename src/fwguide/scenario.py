@@ -22,8 +22,7 @@ from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
 from fwguide.scenario_plant import PlantConfig, check_jsbsim_envelope
-from fwguide.scenario_tracking import (TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig, dubins_radius,
-                                       tracking_warnings)
+from fwguide.scenario_tracking import TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig, tracking_warnings
 from fwguide.sensing import NavigationNoise
 from fwguide.turbulence import DrydenTurbulence
 

@@ -13,9 +13,9 @@ import pyarrow.parquet as pq
 from fwguide.atomic import write_atomic, write_json_atomic
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import make_law
-from fwguide.scenario import Scenario, build_law, build_plant, dubins_radius, feasibility_warnings, guidance_step_s
-from fwguide.scenario import inner_loop_time_constant, ScenarioError
-from fwguide.scenario_tracking import build_target
+from fwguide.scenario import (Scenario, ScenarioError, build_law, build_plant, feasibility_warnings, guidance_step_s,
+                              inner_loop_time_constant)
+from fwguide.scenario_tracking import build_target, dubins_radius
 from fwguide.sim.tracking import TrackingResult, simulate_tracking
 from fwguide.tracking.modes import MODE_NAMES, TrackingController, choose_mode
 

@@ -36,7 +36,6 @@ from fwguide.paths.base import PathErrors
 from fwguide.targets import TargetState
 
 ALPHA_MIN_RAD, ALPHA_MAX_RAD = 0.15, 3.0
-MAX_ALPHA_STEP_RAD = 0.3
 SWITCH_COURSE_RAD = math.radians(5.0)
 CENTRE_LINE_BELOW_M = 2.0
 
