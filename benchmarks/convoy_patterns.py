@@ -21,6 +21,10 @@ from fwguide.experiments.table1 import COLUMNS, THESIS_TABLE1, deviation_bound
 from fwguide.tracking.convoy import predicted_convoy_deviation
 
 
+def _deviation(optimum) -> float:
+    return float("nan") if optimum is None else optimum.deviation
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=None)
@@ -37,8 +41,9 @@ def main() -> None:
             cells.append({"vt_over_vu": rho, "rd_over_r": c,
                           "thesis": None if thesis_row is None else thesis_row[COLUMNS.index(c)],
                           "ideal_weave": predicted_convoy_deviation(rho, c), "bound": float(deviation_bound(rho, c)),
-                          "optimum_non_winding": best["non_winding"], "optimum_winding": best["winding"]})
-            print(f"{rho:g} {c:g}: {best}", flush=True)
+                          "optimum_non_winding": _deviation(best["non_winding"]),
+                          "optimum_winding": _deviation(best["winding"])})
+            print(f"{rho:g} {c:g}: {cells[-1]}", flush=True)
     elapsed = time.perf_counter() - start
 
     def f(v):

@@ -8,8 +8,10 @@ import pytest
 from typer.testing import CliRunner
 
 from fwguide.cli import app
+from fwguide.experiments.better_convoy import fly_pattern
 from fwguide.experiments.claims_tracking import verdict_c8, verdict_c9, verdict_c10, verdict_c11, verdict_c12
 from fwguide.experiments.feasibility import feasibility_map
+from fwguide.experiments.patterns import best_patterns, integrate_curvature
 from fwguide.experiments.table1 import table1
 from fwguide.scenario import ScenarioError, scenario_from_mapping
 from fwguide.targets import TargetState, constant_velocity, random_manoeuvres, route, stop_and_go
@@ -97,7 +99,8 @@ def test_mode_choice_and_reasons():
 
 @pytest.fixture(scope="module")
 def table():
-    return table1(duration_s=600.0)
+    # The optimised winding patterns are tested on their own below (minutes for the whole table).
+    return table1(duration_s=600.0, pattern_restarts=0)
 
 
 @pytest.fixture(scope="module")
@@ -119,6 +122,35 @@ def test_table1_reproduces_the_thesis_within_the_floor(table):
         # Slowing down within 70–100 % of cruise narrows the weave: never worse, and the mean holds.
         assert cell.airspeed_modulated <= cell.ours + 1e-3, cell
         assert abs(cell.airspeed_modulated_mean_error_fraction) < 0.02, cell
+        # The better convoy: never worse than the weave, and it holds the mean as convoy mode does.
+        # (Rows 0.3–0.4 are the weave's slowest to converge: (0.3, 1.2) is still 8 % short at 600 s.)
+        assert cell.better <= cell.ours, cell
+        if cell.better_pattern != "weave" or cell.vt_over_vu >= 0.5:
+            assert abs(cell.better_mean_error_fraction) < 0.02, cell
+        assert cell.better_pattern == "weave" or cell.better_pattern.startswith("loiter-"), cell
+    by_cell = {(c.vt_over_vu, c.rd_over_r): c for c in table}
+    # Near loiter feasibility the adapted loiter beats the weave by far (0.5, 2.0: R_d/r(1+ρ)² = 0.89).
+    assert by_cell[(0.5, 2.0)].better < 0.5 * by_cell[(0.5, 2.0)].thesis
+    assert by_cell[(0.4, 1.8)].better < 0.25 * by_cell[(0.4, 1.8)].ours
+    # Far from it nothing beats the weave (0.6, 1.4) and the thesis's row-0.8 cells stay the weave's.
+    assert by_cell[(0.6, 1.4)].better_pattern == "weave"
+
+
+def test_exact_arc_integration_closes_a_circle():
+    heading, north, east = integrate_curvature(np.full(400, 1.0 / 50.0), 2.0 * math.pi * 50.0 / 400)
+    assert heading[-1] == pytest.approx(2.0 * math.pi)
+    assert abs(north[-1]) < 1e-9 and abs(east[-1]) < 1e-9
+    quarter = 100
+    assert north[quarter - 1] == pytest.approx(50.0, abs=1e-9) and east[quarter - 1] == pytest.approx(50.0, abs=1e-9)
+
+
+def test_an_optimised_winding_pattern_is_flown_close_to_its_design():
+    optimum = best_patterns(0.3, 1.6, restarts=1, families=("winding",))["winding"]
+    assert optimum is not None and optimum.converged and optimum.winding
+    flown = fly_pattern(optimum, 0.3, 1.6)
+    assert optimum.deviation < 0.02  # loiter is infeasible here (1.6 < 1.3² = 1.69), yet nearly a circle
+    assert flown.deviation < optimum.deviation + 0.03 and abs(flown.mean_distance_error_fraction) < 0.02
+    assert flown.deviation < 0.1 * predicted_convoy_deviation(0.3, 1.6)
 
 
 def test_claims_c8_to_c12_verdicts(table, feasibility):

@@ -194,6 +194,8 @@ def compare(
 def table1(
     out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
     duration_s: float = typer.Option(900.0, "--duration-s", help="Simulated time per cell [s] (settled = second half)."),
+    pattern_restarts: int = typer.Option(2, "--pattern-restarts",
+                                         help="Starts per optimised winding pattern of the better convoy (0: none)."),
 ) -> None:
     """Reproduce the thesis's Table 1 (convoy distance deviation) by simulation: DIR/table1.csv
     (vt_over_vu, rd_over_r, ours, thesis, difference, bound, airspeed_modulated, ...) and
@@ -204,16 +206,19 @@ def table1(
 
     if not (math.isfinite(duration_s) and 120.0 <= duration_s <= 86400.0):
         fail(f"--duration-s: {duration_s!r}; allowed: [120, 86400]")
+    if not 0 <= pattern_restarts <= 6:
+        fail(f"--pattern-restarts: {pattern_restarts!r}; allowed: 0 to 6")
     _check_out_dir(out)
-    with console.status("flying every cell of Table 1 (one vectorised run)"):
-        cells = run_table1(duration_s=duration_s)
+    with console.status("flying every cell of Table 1 and the better convoy's candidates"):
+        cells = run_table1(duration_s=duration_s, pattern_restarts=pattern_restarts)
     written = write_table1(out, cells)
     table = Table(title="Table 1: max |R − R̄|/R_d in convoy mode")
-    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference", "bound", "airspeed mod."):
+    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod."):
         table.add_column(name, justify="right")
     for c in cells:
         table.add_row(f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", f"{c.ours:.3f}", _format_short(c.thesis),
-                      "–" if c.difference is None else f"{c.difference:+.3f}", f"{c.bound:.3f}",
+                      "–" if c.difference is None else f"{c.difference:+.3f}", f"{c.better:.3f}", c.better_pattern,
+                      f"{c.bound:.3f}",
                       f"{c.airspeed_modulated:.3f}")
     console.print(table)
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")

@@ -30,14 +30,27 @@ class PatternOptimum:
     period_length_r: float
     curvature: np.ndarray
     converged: bool
+    start_along_r: float = 0.0
+    """The UAV's start relative to the target, along and across its track, in r."""
+    start_across_r: float = 0.0
+    winding: bool = False
+
+
+def integrate_curvature(curvature, step):
+    """Headings and positions at the ends of steps of constant curvature, integrated exactly
+    (each step an arc: chord = step·sinc(κ·step/2) along the mid-step heading), from heading 0 at
+    the origin."""
+    turn = curvature * step
+    heading = np.cumsum(turn)
+    middle = heading - 0.5 * turn
+    chord = step * np.sinc(0.5 * turn / np.pi)
+    return heading, np.cumsum(chord * np.cos(middle)), np.cumsum(chord * np.sin(middle))
 
 
 def _relative(x, rho):
     k = np.repeat(x[:SEGMENTS], SAMPLES_PER_SEGMENT)
     ds = x[SEGMENTS] / k.size
-    heading = np.concatenate([[0.0], np.cumsum(k * ds)])[:-1]
-    along = np.cumsum(np.cos(heading)) * ds
-    across = np.cumsum(np.sin(heading)) * ds
+    _, along, across = integrate_curvature(k, ds)
     s = np.arange(1, k.size + 1) * ds
     return along, across, x[SEGMENTS + 1] + along - rho * s, x[SEGMENTS + 2] + across
 
@@ -70,7 +83,8 @@ def optimise_pattern(speed_ratio: float, standoff_over_r: float, winding: bool, 
                       options={"maxiter": max_iterations, "ftol": 1e-10})
     x = result.x[:-1]
     converged = bool(result.success and all(abs(f(x)) < 1e-6 for f in closure))
-    return PatternOptimum(deviation(x), float(x[SEGMENTS]), x[:SEGMENTS].copy(), converged)
+    return PatternOptimum(deviation(x), float(x[SEGMENTS]), x[:SEGMENTS].copy(), converged,
+                          float(x[SEGMENTS + 1]), float(x[SEGMENTS + 2]), winding)
 
 
 def weave_start(speed_ratio: float, standoff_over_r: float) -> np.ndarray:
@@ -80,8 +94,10 @@ def weave_start(speed_ratio: float, standoff_over_r: float) -> np.ndarray:
     return np.concatenate([profile, [4.0 * alpha, -standoff_over_r, 0.0]])
 
 
-def best_patterns(speed_ratio: float, standoff_over_r: float, restarts: int = 2, seed: int = 0) -> dict:
-    """Best non-winding and winding optima over the structured start and seeded random starts."""
+def best_patterns(speed_ratio: float, standoff_over_r: float, restarts: int = 2, seed: int = 0,
+                  families=("non_winding", "winding")) -> dict:
+    """{"non_winding": PatternOptimum | None, "winding": ...}: the best converged optimum of each
+    family over the structured start and seeded random starts."""
     rng = np.random.default_rng([seed, int(speed_ratio * 1000), int(standoff_over_r * 1000)])
     c = standoff_over_r
     starts_flat = [weave_start(speed_ratio, c)]
@@ -93,7 +109,9 @@ def best_patterns(speed_ratio: float, standoff_over_r: float, restarts: int = 2,
                                    [loop * f, 0.0, 0.0]]) for f in factors]
     out = {}
     for name, winding, starts in (("non_winding", False, starts_flat), ("winding", True, starts_wind)):
+        if name not in families:
+            continue
         found = [optimise_pattern(speed_ratio, c, winding, s) for s in starts]
         good = [f for f in found if f.converged]
-        out[name] = min((f.deviation for f in good), default=float("nan"))
+        out[name] = min(good, key=lambda f: f.deviation, default=None)
     return out

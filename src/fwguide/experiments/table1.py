@@ -6,7 +6,9 @@ on a constant-velocity target, the UAV starting R_d behind it on its track. The 
 max |R − R̄|/R_d over the settled part of the run (its second half), R̄ the mean distance there
 — the "nominal" value, which the adaptive law drives to R_d (docs/tracking.md has why this
 definition is the thesis's: it reproduces its table within 0.02 on the ideal weave).
-Columns: ours (the simulation), thesis (THESIS §9, empty where it has none), difference, bound
+Columns: ours (the simulation), thesis (THESIS §9, empty where it has none), difference, better
+and better_pattern (the better convoy, flown: the best of the weave, an adapted-radius loiter and
+an optimised winding pattern, `better_convoy`), bound
 (the lower bound for non-winding constant-airspeed patterns, `deviation_bound`),
 airspeed_modulated (the same convoy flying `modulated_airspeed`, within 70–100 % of cruise),
 ideal_weave (the same measure on the ideal four-arc weave of the exact chord angle), and the
@@ -23,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from fwguide.atomic import write_atomic
+from fwguide.experiments.better_convoy import better_cells
 from fwguide.experiments.reference_tracking import AIRSPEED_MPS, fly_reference_cells, reference_radius_m
 from fwguide.tracking.convoy import chord_angle_exact, line_offset, predicted_convoy_deviation
 
@@ -47,6 +50,9 @@ class Table1Cell:
     bound: float
     airspeed_modulated: float
     airspeed_modulated_mean_error_fraction: float
+    better: float
+    better_pattern: str
+    better_mean_error_fraction: float
 
     @property
     def difference(self) -> float | None:
@@ -86,10 +92,15 @@ def deviation_bound(speed_ratio, standoff_over_r):
     return (np.sqrt(1.0 - rho * rho) - rho * np.arccos(rho)) / np.asarray(standoff_over_r, dtype=float)
 
 
-def table1(rows=ROWS, columns=COLUMNS, duration_s: float = 900.0) -> list[Table1Cell]:
+def table1(rows=ROWS, columns=COLUMNS, duration_s: float = 900.0, pattern_restarts: int = 2,
+           workers: int = 2) -> list[Table1Cell]:
+    """Every cell; `pattern_restarts` starts per optimised winding pattern of the better convoy
+    (0: the better convoy's candidates are the weave and the adapted loiter only)."""
     grid = [(rho, c) for rho in rows for c in columns]
     ratios, standoffs = [g[0] for g in grid], [g[1] for g in grid]
     metrics, _ = simulate_convoy_cells(ratios, standoffs, duration_s)
+    better = better_cells(grid, metrics["max_distance_deviation_fraction"], metrics["mean_distance_error_fraction"],
+                          restarts=pattern_restarts, workers=workers, duration_s=duration_s)
     # The modulated UAV flies v_f ≤ v_u, so its r_f = r·(v_f/v_u)²: by similarity (kinematic plant,
     # fixed bank limit) its deviation fraction is the cruise simulation's at ρ' = v_t/v_f and
     # R_d/r_f, with time stretched by v_u/v_f (which the fraction does not see).
@@ -104,7 +115,8 @@ def table1(rows=ROWS, columns=COLUMNS, duration_s: float = 900.0) -> list[Table1
                                 predicted_convoy_deviation(rho, c), float(metrics["mean_distance_error_fraction"][i]),
                                 float(deviation_bound(rho, c)),
                                 float(modulated["max_distance_deviation_fraction"][i]),
-                                float(modulated["mean_distance_error_fraction"][i])))
+                                float(modulated["mean_distance_error_fraction"][i]),
+                                better[i].better, better[i].better_pattern, better[i].better_mean_error_fraction))
     return cells
 
 
@@ -112,16 +124,18 @@ def write_table1(out_dir: Path, cells: list[Table1Cell]) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["vt_over_vu", "rd_over_r", "ours", "thesis", "difference", "bound", "airspeed_modulated",
-                     "ideal_weave", "mean_distance_error_fraction", "airspeed_modulated_mean_error_fraction"])
+    writer.writerow(["vt_over_vu", "rd_over_r", "ours", "thesis", "difference", "better", "better_pattern", "bound",
+                     "airspeed_modulated", "ideal_weave", "mean_distance_error_fraction",
+                     "better_mean_error_fraction", "airspeed_modulated_mean_error_fraction"])
 
     def cell(value):
         return "" if value is None else f"{value:.4f}"
 
     for c in cells:
         writer.writerow([f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", cell(c.ours), cell(c.thesis), cell(c.difference),
-                         cell(c.bound), cell(c.airspeed_modulated), cell(c.ideal_weave),
-                         cell(c.mean_distance_error_fraction), cell(c.airspeed_modulated_mean_error_fraction)])
+                         cell(c.better), c.better_pattern, cell(c.bound), cell(c.airspeed_modulated),
+                         cell(c.ideal_weave), cell(c.mean_distance_error_fraction),
+                         cell(c.better_mean_error_fraction), cell(c.airspeed_modulated_mean_error_fraction)])
     text = buffer.getvalue()
     return [write_atomic(out_dir / "table1.csv", lambda tmp: tmp.write_text(text, encoding="utf-8")),
             write_atomic(out_dir / "table1.png", lambda tmp: _plot(cells, tmp))]
@@ -143,13 +157,14 @@ def _plot(cells: list[Table1Cell], target: Path) -> None:
         ax.plot(x, [c.ideal_weave for c in row], ":", color=colour)
         ax.plot(x, [c.bound for c in row], "--", color=colour, lw=0.8)
         ax.plot(x, [c.airspeed_modulated for c in row], "s", color=colour, ms=3)
+        ax.plot(x, [c.better for c in row], "^", color=colour, ms=5)
         thesis = [(c.rd_over_r, c.thesis) for c in row if c.thesis is not None]
         if thesis:
             ax.plot(*zip(*thesis), "x", color=colour, markersize=9)
     ax.set_xlabel("R_d / r")
     ax.set_ylabel("max |R − R̄| / R_d")
     ax.set_title("Table 1: convoy deviation (o ours, x thesis, dotted ideal weave, dashed bound, "
-                 "squares airspeed-modulated)", fontsize=9)
+                 "squares airspeed-modulated, triangles better convoy)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.savefig(target, format="png", dpi=110)
