@@ -381,6 +381,9 @@ def _format_value(value) -> str:
     return str(value)
 
 
+from fwguide import cli_batch  # noqa: E402,F401  (registers `sweep` and `reproduce` on app)
+
+
 def main() -> None:
     try:
         app()
@@ -390,4 +393,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # Run as `python -m fwguide.cli`: the commands live on fwguide.cli's app, not on __main__'s.
+    from fwguide.cli import main as _main
+
+    _main()

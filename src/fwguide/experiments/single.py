@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
 
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import GuidanceLaw, make_law
@@ -29,14 +30,21 @@ def limit_applies(scenario: Scenario) -> bool:
     return scenario.path.type == "line" and wind.north_mps == 0.0 and wind.east_mps == 0.0 and wind.turbulence == "none"
 
 
+def _at(value, uav: int) -> float:
+    array = np.atleast_1d(np.asarray(value, dtype=float))
+    return float(array[uav] if array.size > 1 else array[0])
+
+
 def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult, uav: int = 0) -> dict:
-    """The flat metrics object of one UAV's run."""
+    """The flat metrics object of UAV `uav` of a run; `setup` may be a batch of several
+    scenarios (`sweep`), `scenario` is that UAV's own."""
+    speed, bank_limit = _at(setup.plant.airspeed_mps, uav), _at(setup.plant.bank_limit_rad, uav)
     metrics = {
         "law": setup.law.name,
         "plant": scenario.plant.type if scenario.plant.type == "kinematic" else f"jsbsim/{scenario.plant.aircraft}",
         "frame": scenario.guidance.frame,
         "path_type": scenario.path.type if scenario.path.type != "curve" else f"curve/{scenario.path.shape}",
-        "min_turn_radius_m": float(min_turn_radius(setup.plant.airspeed_mps, setup.plant.bank_limit_rad)),
+        "min_turn_radius_m": float(min_turn_radius(speed, bank_limit)),
         "reach_band_m": setup.reach_band_m,
         "duration_s": result.steps * setup.dt_s,
         "dt_s": setup.dt_s,
@@ -49,8 +57,8 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
     errors = path.errors(start.north_m, start.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps)
     limits = limit_metrics(
         errors.cross_track_m[uav : uav + 1], errors.course_error_rad[uav : uav + 1],
-        result.metrics["reach_time_s"][uav : uav + 1], speed_mps=float(setup.plant.airspeed_mps),
-        bank_limit_rad=float(setup.plant.bank_limit_rad), reach_band_m=setup.reach_band_m, applicable=applicable,
+        result.metrics["reach_time_s"][uav : uav + 1], speed_mps=speed,
+        bank_limit_rad=bank_limit, reach_band_m=setup.reach_band_m, applicable=applicable,
     )
     metrics.update({name: float(values[0]) for name, values in limits.items()})
     metrics["warnings"] = list(setup.warnings)

@@ -1,0 +1,5 @@
+"""`python -m fwguide` = the `fwguide` command."""
+
+from fwguide.cli import main
+
+main()

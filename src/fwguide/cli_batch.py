@@ -1,0 +1,66 @@
+"""The batch commands of `fwguide`: `sweep` and `reproduce` (registered on cli.app)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from fwguide.cli import _check_out_dir, app, console, fail
+
+
+def _progress() -> Progress:
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    TimeRemainingColumn(), console=console, transient=False)
+
+
+@app.command()
+def sweep(
+    sweep_file: Path = typer.Argument(..., metavar="SWEEP", help="Sweep TOML file (base scenario + [grid] / [random]).",
+                                      show_default=False),
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    workers: int = typer.Option(None, "--workers", help="Start a Dask LocalCluster with N worker processes."),
+    scheduler: str = typer.Option(None, "--scheduler", help="Use an existing Dask cluster, e.g. tcp://host:8786."),
+    processes: int = typer.Option(None, "--processes",
+                                  help="Without Dask: local worker processes (default: one per core; 1 = this process)."),
+    chunk_size: int = typer.Option(100, "--chunk-size", help="Runs per committed chunk (fixed for a folder once started)."),
+) -> None:
+    """Fly every run of SWEEP and write OUT/results.parquet (one row per run: run_id, the swept
+    parameters, seed, status, error, every metric). Interrupted? Run the same command again: the
+    committed chunks are kept, the rest is flown, no run twice."""
+    from fwguide.experiments.sweep import run_sweep
+    from fwguide.experiments.sweep_spec import SweepError, load_sweep
+
+    if workers is not None and scheduler is not None:
+        fail("--workers and --scheduler: give one (a LocalCluster of N workers, or an existing cluster)")
+    if workers is not None and not 1 <= workers <= 256:
+        fail(f"--workers: {workers!r}; allowed: 1 to 256")
+    if processes is not None and not 1 <= processes <= 256:
+        fail(f"--processes: {processes!r}; allowed: 1 to 256")
+    if processes is not None and (workers is not None or scheduler is not None):
+        fail("--processes is for local runs without Dask; drop it with --workers/--scheduler")
+    if not 1 <= chunk_size <= 100_000:
+        fail(f"--chunk-size: {chunk_size!r}; allowed: 1 to 100000")
+    if scheduler is not None and not scheduler.strip():
+        fail("--scheduler: empty address; allowed: e.g. tcp://host:8786")
+    try:
+        spec = load_sweep(sweep_file)
+    except SweepError as exc:
+        fail(str(exc))
+    _check_out_dir(out)
+    where = (f"Dask cluster {scheduler}" if scheduler else f"Dask LocalCluster of {workers}" if workers
+             else f"{processes or 'one per core'} local process(es)")
+    console.print(f"{spec.runs} runs ({spec.grid_points} grid points × {spec.count}) on {where}")
+    try:
+        with _progress() as progress:
+            task = progress.add_task("sweep", total=spec.runs)
+            outcome = run_sweep(spec, out, chunk_size=chunk_size, workers=processes, dask_workers=workers,
+                                scheduler=scheduler, progress=lambda n: progress.advance(task, n))
+    except SweepError as exc:
+        fail(str(exc))
+    except OSError as exc:
+        fail(f"cannot reach the Dask scheduler {scheduler}: {exc}" if scheduler else str(exc), code=1)
+    console.print(f"{outcome.runs} runs, {outcome.failed} failed; chunks flown {outcome.chunks_computed}, "
+                  f"kept from before {outcome.chunks_reused}")
+    console.print(f"results: {outcome.results}")

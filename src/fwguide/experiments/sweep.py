@@ -1,0 +1,305 @@
+"""`fwguide sweep`: thousands of runs of one scenario family, chunked, resumable, local or on Dask.
+
+Runs are cut into chunks of consecutive run ids (fixed for a sweep folder by its manifest); a
+chunk is computed by a worker and committed by the caller as one Parquet file, written atomically
+(temp + rename), so a chunk is either wholly present or absent. Restarting the same command skips
+the committed chunks; when all are in, they are merged into DIR/results.parquet (atomically,
+sorted by run_id). A killed sweep therefore loses at most the chunks in flight and never
+duplicates a run.
+
+Inside a chunk, path-following runs on the kinematic plant that differ only in per-UAV values
+(start pose, airspeed, bank limit, wind, numeric law parameters) are flown in one engine call
+(the vectorised engine, N = the group's size); everything else (tracking, JSBSim, turbulence,
+navigation noise, different paths) is flown one run per call. A run that fails — an invalid
+scenario, a trim failure, an exception — is recorded with status "error" and its message; if a
+batched call fails, its runs are retried one by one so only the culprit is marked.
+
+Where the chunks run: in this process (`workers=1`), a local process pool (default, one process
+per core), a Dask LocalCluster (`dask_workers=N`) or an existing Dask cluster (`scheduler=
+"tcp://host:port"`; its workers need fwguide installed, and the chunks' results come back to this
+process, which alone writes files).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from fwguide.atomic import write_atomic, write_json_atomic
+from fwguide.experiments.sweep_spec import SweepError, SweepSpec, parameter_columns
+
+CHUNK_SIZE = 100
+MANIFEST = "sweep.json"
+RESULTS = "results.parquet"
+CHUNKS = "chunks"
+PER_UAV_KEYS = {
+    "uav": ("north_m", "east_m", "heading_deg", "altitude_m", "airspeed_mps", "bank_limit_deg"),
+    "wind": ("north_mps", "east_mps"),
+}
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    runs: int
+    failed: int
+    chunks_computed: int
+    chunks_reused: int
+    results: Path
+
+
+# ---------------------------------------------------------------- one chunk (runs in a worker)
+
+def run_chunk(spec_data: dict, start: int, stop: int) -> pa.Table:
+    """Fly runs start..stop-1 of the sweep; one row per run."""
+    from fwguide.scenario import ScenarioError, scenario_from_mapping
+
+    spec = SweepSpec.from_dict(spec_data)
+    parameters = spec.parameters(start, stop)
+    rows: list[dict | None] = [None] * len(parameters)
+    scenarios = {}
+    for i, params in enumerate(parameters):
+        try:
+            scenarios[i] = scenario_from_mapping(spec.scenario_mapping(params), f"run {start + i}")
+        except ScenarioError as exc:
+            rows[i] = {"status": "error", "error": str(exc)}
+    groups: dict[str, list[int]] = {}
+    for i, scenario in scenarios.items():
+        groups.setdefault(_batch_key(scenario, i), []).append(i)
+    for members in groups.values():
+        for i, metrics in zip(members, _fly_group([scenarios[i] for i in members])):
+            rows[i] = metrics
+    table_rows = []
+    for i, (params, row) in enumerate(zip(parameters, rows)):
+        record = {"run_id": start + i}
+        record.update({key: value if key == "seed" else _column_value(value) for key, value in params.items()})
+        record.setdefault("status", "ok")
+        record.update(row)
+        record.setdefault("error", None)
+        table_rows.append(record)
+    # Columns are the union of the rows' keys (a failed run has no metrics), each typed by all its values.
+    names = list(dict.fromkeys(key for record in table_rows for key in record))
+    return pa.table({name: pa.array([record.get(name) for record in table_rows]) for name in names})
+
+
+def _column_value(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return value if isinstance(value, (str, bool)) or value is None else json.dumps(value)
+    return float(value)
+
+
+def _flat(metrics: dict) -> dict:
+    out = {}
+    for key, value in metrics.items():
+        if isinstance(value, (list, tuple)):
+            value = "; ".join(str(v) for v in value)
+        elif isinstance(value, float) and not math.isfinite(value):
+            value = None
+        elif hasattr(value, "item"):
+            value = value.item()
+        out[key] = value
+    return out
+
+
+def _batchable(scenario) -> bool:
+    return (not scenario.is_tracking and scenario.plant.type == "kinematic" and scenario.wind.turbulence == "none"
+            and not _navigation_active(scenario))
+
+
+def _navigation_active(scenario) -> bool:
+    nav = scenario.navigation
+    return nav.position_sigma_m > 0.0 or nav.course_sigma_deg > 0.0
+
+
+def _batch_key(scenario, index: int) -> str:
+    if not _batchable(scenario):
+        return f"single-{index}"
+    data = scenario.model_dump(mode="json")
+    data["simulation"].pop("seed", None)  # nothing random in a batchable run: the seed changes nothing
+    for table, keys in PER_UAV_KEYS.items():
+        for key in keys:
+            data.get(table, {}).pop(key, None)
+    guidance = data.get("guidance", {})
+    for key in list(guidance):
+        if _is_number(guidance[key]):
+            guidance.pop(key)
+    return json.dumps(data, sort_keys=True)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _fly_group(scenarios) -> list[dict]:
+    if len(scenarios) > 1:
+        try:
+            return _fly_batched(scenarios)
+        except Exception:  # noqa: BLE001 - any failure of the batch: isolate the culprit below
+            pass
+    return [_fly_single(s) for s in scenarios]
+
+
+def _fly_single(scenario) -> dict:
+    try:
+        if scenario.is_tracking:
+            from fwguide.experiments.track import fly_tracking
+
+            return _flat(fly_tracking(scenario).metrics)
+        from fwguide.experiments.single import fly
+
+        return _flat(fly(scenario).metrics)
+    except Exception as exc:  # noqa: BLE001 - a failed run is a result, and the sweep goes on
+        return {"status": "error", "error": " ".join(f"{type(exc).__name__}: {exc}".split())}
+
+
+def _stack(values):
+    """One value if all are equal, else an (N,) array (numbers only)."""
+    first = values[0]
+    if all(_same(v, first) for v in values[1:]):
+        return first
+    if not all(_is_number(v) or isinstance(v, np.floating) for v in values):
+        raise TypeError("not a number: cannot fly these runs in one batch")
+    return np.array(values, dtype=float)
+
+
+def _same(a, b) -> bool:
+    try:
+        return bool(np.all(a == b))
+    except Exception:  # noqa: BLE001
+        return a is b
+
+
+def _fly_batched(scenarios) -> list[dict]:
+    """N path-following runs on the kinematic plant in one engine call."""
+    from fwguide.experiments.single import run_metrics
+    from fwguide.scenario import build_law, build_setup, feasibility_warnings, inner_loop_time_constant
+    from fwguide.sim.engine import simulate
+
+    first = build_setup(scenarios[0], count=1)
+    uavs = [s.uav for s in scenarios]
+    plant = replace(first.plant, airspeed_mps=_stack([u.airspeed_mps for u in uavs]),
+                    bank_limit_rad=_stack([math.radians(u.bank_limit_deg) for u in uavs]),
+                    wind_north_mps=_stack([s.wind.north_mps for s in scenarios]),
+                    wind_east_mps=_stack([s.wind.east_mps for s in scenarios]))
+    state = plant.initial_state(np.array([u.north_m for u in uavs]), np.array([u.east_m for u in uavs]),
+                                np.radians([u.heading_deg for u in uavs]), np.array([u.altitude_m for u in uavs]))
+    laws = [build_law(s.guidance, inner_loop_time_constant(s)) for s in scenarios]
+    law = replace(laws[0], **{f.name: _stack([getattr(x, f.name) for x in laws]) for f in fields(laws[0])
+                              if f.init and not all(_same(getattr(x, f.name), getattr(laws[0], f.name)) for x in laws)})
+    setup = replace(first, plant=plant, law=law, initial_state=state)
+    result = simulate(setup.plant, setup.path, setup.law, setup.initial_state, duration_s=setup.duration_s,
+                      dt_s=setup.dt_s, record=False, reach_band_m=setup.reach_band_m, seed=setup.seed)
+    out = []
+    for i, scenario in enumerate(scenarios):
+        metrics = run_metrics(scenario, setup, result, uav=i)
+        metrics["warnings"] = list(feasibility_warnings(scenario))
+        out.append(_flat(metrics))
+    return out
+
+
+# ---------------------------------------------------------------- the sweep (runs in the caller)
+
+def chunk_bounds(runs: int, chunk_size: int) -> list[tuple[int, int]]:
+    return [(start, min(start + chunk_size, runs)) for start in range(0, runs, chunk_size)]
+
+
+def _chunk_path(out_dir: Path, index: int) -> Path:
+    return out_dir / CHUNKS / f"chunk-{index:06d}.parquet"
+
+
+def prepare(spec: SweepSpec, out_dir: Path, chunk_size: int) -> int:
+    """Create or check DIR's manifest; returns the chunk size the folder uses. SweepError if DIR
+    holds another sweep."""
+    manifest_path = out_dir / MANIFEST
+    digest = spec.digest()
+    if manifest_path.exists():
+        try:
+            manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise SweepError(f"{manifest_path}: unreadable manifest ({exc}); delete the folder or use another --out")
+        if manifest.get("digest") != digest:
+            raise SweepError(f"{out_dir}: holds the results of another sweep (digest {manifest.get('digest')}, this one "
+                             f"{digest}); use another --out or delete it")
+        return int(manifest["chunk_size"])
+    (out_dir / CHUNKS).mkdir(parents=True, exist_ok=True)
+    write_json_atomic(manifest_path, {"digest": digest, "runs": spec.runs, "chunk_size": chunk_size,
+                                      "parameters": parameter_columns(spec), "sweep": spec.to_dict()})
+    return chunk_size
+
+
+def run_sweep(spec: SweepSpec, out_dir: Path, *, chunk_size: int = CHUNK_SIZE, workers: int | None = None,
+              dask_workers: int | None = None, scheduler: str | None = None,
+              progress: Callable[[int], None] | None = None) -> SweepOutcome:
+    """Fly every run not yet committed in `out_dir`, then merge. `progress(n)` is called with the
+    number of runs each committed (or reused) chunk holds."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    chunk_size = prepare(spec, out_dir, chunk_size)
+    bounds = chunk_bounds(spec.runs, chunk_size)
+    for stale in (out_dir / CHUNKS).glob(".*.tmp"):  # a killed writer's temp file; its chunk is redone
+        stale.unlink()
+    todo = [(k, b) for k, b in enumerate(bounds) if not _chunk_path(out_dir, k).exists()]
+    reused = len(bounds) - len(todo)
+    if progress and reused:
+        progress(sum(stop - start for k, (start, stop) in enumerate(bounds) if _chunk_path(out_dir, k).exists()))
+    spec_data = spec.to_dict()
+
+    def commit(index: int, table: pa.Table) -> None:
+        write_atomic(_chunk_path(out_dir, index), lambda tmp: pq.write_table(table, tmp))
+        if progress:
+            progress(table.num_rows)
+
+    if todo:
+        if scheduler is not None or dask_workers is not None:
+            _run_dask(spec_data, todo, commit, dask_workers, scheduler)
+        else:
+            _run_local(spec_data, todo, commit, workers)
+    results = merge(out_dir, len(bounds))
+    table = pq.read_table(results, columns=["status"])
+    failed = int(np.sum(np.asarray(table.column("status").to_pylist()) != "ok"))
+    return SweepOutcome(spec.runs, failed, len(todo), reused, results)
+
+
+def _run_local(spec_data, todo, commit, workers: int | None) -> None:
+    count = workers if workers is not None else (os.cpu_count() or 1)
+    if count <= 1 or len(todo) == 1:
+        for index, (start, stop) in todo:
+            commit(index, run_chunk(spec_data, start, stop))
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=min(count, len(todo))) as pool:
+        futures = {pool.submit(run_chunk, spec_data, start, stop): index for index, (start, stop) in todo}
+        for future in as_completed(futures):
+            commit(futures[future], future.result())
+
+
+def _run_dask(spec_data, todo, commit, dask_workers: int | None, scheduler: str | None) -> None:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=dask_workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    client = Client(cluster if cluster is not None else scheduler)
+    try:
+        futures = {client.submit(run_chunk, spec_data, start, stop, pure=False): index for index, (start, stop) in todo}
+        for future in as_completed(list(futures)):
+            commit(futures[future], future.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def merge(out_dir: Path, chunks: int) -> Path:
+    """All committed chunks as one table, sorted by run_id, written atomically to results.parquet."""
+    tables = [pq.read_table(_chunk_path(out_dir, k)) for k in range(chunks)]
+    table = pa.concat_tables(tables, promote_options="permissive").sort_by("run_id")
+    return write_atomic(out_dir / RESULTS, lambda tmp: pq.write_table(table, tmp))
