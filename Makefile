@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test bench bench-pathfollow bench-geolocation bench-jsbsim clean
+.PHONY: demo test bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -16,14 +16,23 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/fwguide run examples/default.toml --out $(DEMO_OUT)
-	@echo "Demo results are in $(abspath $(DEMO_OUT))/ (metrics.json, trajectory.parquet, trajectory.png)"
+	$(BIN)/fwguide run examples/track_auto_convoy.toml --out $(DEMO_OUT)/tracking
+	$(BIN)/fwguide reproduce --quick --out $(DEMO_OUT)/report
+	@echo "Demo results:"
+	@echo "  tracking run (auto mode after a 15 m/s car): $(abspath $(DEMO_OUT))/tracking/ (metrics.json, trajectory.parquet, trajectory.png)"
+	@echo "  thesis claims C1-C12, quick report:           $(abspath $(DEMO_OUT))/report/report.html and claims.json"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/engine.py
+
+bench-sweep: $(STAMP)
+	$(BIN)/python benchmarks/sweep.py --out docs/results/sweep.md
+
+reproduce: $(STAMP)
+	$(BIN)/fwguide reproduce --out results/reproduce
 
 bench-pathfollow: $(STAMP)
 	$(BIN)/python benchmarks/pathfollow.py --out docs/results/pathfollow.md

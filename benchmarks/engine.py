@@ -1,6 +1,7 @@
 """Engine throughput: agent-steps per second of the vectorised engine for N = 1, 100, 10 000,
 against the same plant and law written for one UAV in plain Python (floats and `math`), measured
-side by side in this one run.
+side by side in this one run; then smc-dubins (the thesis's law, issue 8's figure) at N = 10 000
+against the same scalar loop.
 
     python benchmarks/engine.py [--seconds S]
 
@@ -19,7 +20,7 @@ import time
 
 import numpy as np
 
-from fwguide.guidance import VectorFieldLaw
+from fwguide.guidance import DubinsSMC, VectorFieldLaw
 from fwguide.paths import LinePath
 from fwguide.plants import KinematicPlant
 from fwguide.sim import simulate
@@ -66,10 +67,10 @@ def scalar_run(north, east, heading, steps, law: VectorFieldLaw):
     return north, east, heading
 
 
-def engine_rate(count: int, seconds: float, rng) -> float:
+def engine_rate(count: int, seconds: float, rng, law=None) -> float:
     plant = KinematicPlant(AIRSPEED, BANK_LIMIT)
     state = plant.initial_state(rng.uniform(-500, 500, count), rng.uniform(-500, 500, count), rng.uniform(-3, 3, count))
-    law, path = VectorFieldLaw(), LinePath(0.0, 0.0, 0.0)
+    law, path = law or VectorFieldLaw(), LinePath(0.0, 0.0, 0.0)
     steps = 50
     while True:  # grow the run until it lasts long enough to time
         start = time.perf_counter()
@@ -118,8 +119,11 @@ def main(argv=None) -> int:
         rate = engine_rate(count, args.seconds, rng)
         figures[count] = rate
         print(f"{count:>7} {rate:15.4g} {rate / scalar:10.2f}")
+    dubins = engine_rate(10_000, args.seconds, rng, DubinsSMC())
+    print(f"{'smc-dubins N=10000':>7} {dubins:15.4g} {dubins / scalar:10.2f}")
     print(json.dumps({"agent_steps_per_s": round(figures[10_000]), "ratio_vs_scalar": round(figures[10_000] / scalar, 2),
-                      "scalar_steps_per_s": round(scalar), "n": 10_000}))
+                      "scalar_steps_per_s": round(scalar), "n": 10_000,
+                      "smc_dubins_agent_steps_per_s": round(dubins), "smc_dubins_ratio_vs_scalar": round(dubins / scalar, 2)}))
     return 0
 
 

@@ -64,3 +64,32 @@ def sweep(
     console.print(f"{outcome.runs} runs, {outcome.failed} failed; chunks flown {outcome.chunks_computed}, "
                   f"kept from before {outcome.chunks_reused}")
     console.print(f"results: {outcome.results}")
+
+
+@app.command()
+def reproduce(
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    quick: bool = typer.Option(False, "--quick", help="Coarser steps and fewer Monte Carlo runs (≈ 2–3 min)."),
+    fresh: bool = typer.Option(False, "--fresh", help="Recompute every step (default: reuse finished steps in OUT)."),
+) -> None:
+    """Run every experiment and judge the thesis's claims C1–C12: OUT/report.html (self-contained,
+    one section per chapter) and OUT/claims.json. Interrupted? The same command resumes from the
+    last finished step."""
+    from fwguide.experiments.reproduce import STEPS, reproduce as run_reproduce
+
+    _check_out_dir(out)
+    with _progress() as progress:
+        task = progress.add_task("reproduce", total=len(STEPS))
+        seen = []
+
+        def advance(name: str) -> None:
+            if seen:
+                progress.advance(task)
+            seen.append(name)
+            progress.update(task, description=f"reproduce: {name}")
+
+        written, claims = run_reproduce(out, quick=quick, fresh=fresh, progress=advance)
+        progress.advance(task)
+    verdicts = ", ".join(f"{c['id']} {c['verdict']}" for c in claims)
+    console.print(f"claims: {verdicts}")
+    console.print(f"results: {out}/ ({', '.join(p.name for p in written)}); open {written[0]}")

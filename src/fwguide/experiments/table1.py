@@ -147,6 +147,12 @@ def _plot(cells: list[Table1Cell], target: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    fig = table1_figure(cells, plt)
+    fig.savefig(target, format="png", dpi=110)
+    plt.close(fig)
+
+
+def table1_figure(cells: list[Table1Cell], plt):
     fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
     rows = sorted({c.vt_over_vu for c in cells})
     colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, len(rows)))
@@ -167,5 +173,4 @@ def _plot(cells: list[Table1Cell], target: Path) -> None:
                  "squares airspeed-modulated, triangles better convoy)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.savefig(target, format="png", dpi=110)
-    plt.close(fig)
+    return fig

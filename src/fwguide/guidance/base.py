@@ -63,7 +63,7 @@ def bank_for_course_rate(course_rate_rps, kinematics: Kinematics):
         along_nose = np.maximum(along_nose, MIN_CRAB_COSINE * kinematics.airspeed_mps)
     tan_bank = course_rate_rps * kinematics.ground_speed_squared / (kinematics.gravity_mps2 * along_nose)
     limit = kinematics.bank_limit_rad
-    return np.clip(np.arctan(tan_bank), -limit, limit)
+    return np.minimum(np.maximum(np.arctan(tan_bank), -limit), limit)
 
 
 def course_rate_of_bank(kinematics: Kinematics):

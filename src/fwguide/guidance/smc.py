@@ -127,8 +127,8 @@ class SlidingModeLaw(GuidanceLaw):
         s = wrap_angle(errors.course_error_rad - offset)
         memory = self._turn_direction(s, y, errors.course_error_rad, offset, kinematics, memory)
         reach = self.reaching_fraction * omega_max
-        feed_forward = np.clip(slope * errors.cross_track_rate_mps, -omega_max, omega_max)
-        if np.any(memory):
+        feed_forward = np.minimum(np.maximum(slope * errors.cross_track_rate_mps, -omega_max), omega_max)
+        if memory.any():
             latched = np.abs(memory) == 1.0
             # The latched direction d asks for χ̇ with sign d, i.e. s of sign −d: go the other way round.
             against = latched & (np.sign(s) == memory)
@@ -138,8 +138,8 @@ class SlidingModeLaw(GuidanceLaw):
             # The bank lags the command by τ: act on s predicted τ ahead from the turn rate the
             # aircraft has now, ṡ ≈ χ̇ − χ̇_eq (a lead that cancels the lag's phase).
             s = s + self.roll_time_constant_s * (course_rate_of_bank(kinematics) - equivalent)
-        course_rate = equivalent - np.clip(self.course_gain_per_s * s, -reach, reach)
-        if np.any(np.abs(memory) == 2.0):
+        course_rate = equivalent - np.minimum(np.maximum(self.course_gain_per_s * s, -reach), reach)
+        if memory.any() and (np.abs(memory) == 2.0).any():
             # Turning away onto the mirror branch: full rate, no surface terms.
             course_rate = np.where(np.abs(memory) == 2.0, np.sign(memory) * reach, course_rate)
         return bank_for_course_rate(course_rate, kinematics), memory
@@ -152,17 +152,22 @@ class SlidingModeLaw(GuidanceLaw):
         χ_e = sgn(y_e)·arccos(1 − |y_e|/r_min) is met, then ∓1 (a full-rate turn of more than
         180° that ends on the path: the last arc of the time-optimal capture).
         """
-        radius_all = np.broadcast_to(min_turn_radius_of(kinematics), y.shape)
-        away = np.abs(memory) == 2.0
-        if np.any(away):
+        abs_memory = np.abs(memory)
+        away = abs_memory == 2.0
+        if away.any():
+            radius_all = np.broadcast_to(min_turn_radius_of(kinematics), y.shape)
             branch = mirror_branch(y, radius_all)
             met = away & (np.sign(memory) * (course_error - branch) >= 0.0) | (away & (np.abs(y) > 2.0 * radius_all))
             memory = np.where(met, -np.sign(memory), memory)
+            abs_memory = np.abs(memory)
         abs_s = np.abs(s)
-        memory = np.where((abs_s < RELEASE_BELOW_RAD) & (np.abs(memory) == 1.0), 0.0, memory)
+        release = (abs_s < RELEASE_BELOW_RAD) & (abs_memory == 1.0)
+        if release.any():
+            memory = np.where(release, 0.0, memory)
         undecided = (abs_s > DECIDE_ABOVE_RAD) & (memory == 0.0)
-        if not np.any(undecided):
+        if not undecided.any():
             return memory
+        radius_all = np.broadcast_to(min_turn_radius_of(kinematics), y.shape)
         index = np.nonzero(undecided)[0]
         radius = radius_all[index]
         speed = np.broadcast_to(kinematics.airspeed_mps, y.shape)[index]
@@ -293,19 +298,25 @@ class DubinsSMC(SlidingModeLaw):
     def surface(self, cross_track_m, kinematics):
         r = self.radius(kinematics)
         band = CHORD_BAND_FRACTION * r
-        e1 = np.abs(np.clip(cross_track_m, -r, r))
-        sign = np.sign(cross_track_m)
-        # δ' = −1/sqrt(|e₁|(2r − |e₁|)) inside r, 0 outside.
-        inside = np.abs(cross_track_m) < r
-        root = np.sqrt(np.maximum(e1 * (2.0 * r - e1), 1e-18 * r * r))
-        offset = -sign * np.arccos(1.0 - e1 / r)
-        slope = np.where(inside, -1.0 / root, 0.0)
+        y = np.asarray(cross_track_m, dtype=float)
+        abs_y = np.abs(y)
+        e1 = np.minimum(abs_y, r)
+        # δ = −sgn(e₁)·arccos(1 − |e₁|/r); copysign is sgn without its extra pass (δ(0) = ∓0).
+        offset = np.copysign(np.arccos(1.0 - e1 / r), -y)
+        # δ' = −1/sqrt(|e₁|(2r − |e₁|)) inside r, 0 outside (the floor keeps it finite at 0).
+        slope = -1.0 / np.sqrt(np.maximum(e1 * (2.0 * r - e1), 1e-18 * r * r))
+        if np.ndim(slope):
+            slope *= abs_y < r
+        elif abs_y >= r:
+            slope = 0.0 * slope
         # Inside the chord band: δ = −y_e·arccos(1 − b/r)/b, a finite slope through 0.
-        chord_slope = -math.acos(1.0 - CHORD_BAND_FRACTION) / band if np.ndim(band) == 0 else \
-            -np.arccos(1.0 - CHORD_BAND_FRACTION) / band
-        near = e1 < band
-        offset = np.where(near, chord_slope * cross_track_m, offset)
-        slope = np.where(near, chord_slope, slope)
+        chord_slope = -np.arccos(1.0 - CHORD_BAND_FRACTION) / band
+        near = abs_y < band
+        if np.ndim(near) == 0:
+            return (chord_slope * y, chord_slope + 0.0 * slope) if near else (offset, slope)
+        if near.any():
+            offset = np.where(near, chord_slope * y, offset)
+            slope = np.where(near, chord_slope, slope)
         return offset, slope
 
 

@@ -1,0 +1,284 @@
+"""`fwguide reproduce`: every experiment of the project, every thesis claim C1–C12 judged by the
+software, one self-contained report.
+
+Steps (each a section of DIR/report.html; its claims go to DIR/claims.json): path following and
+the time-optimal limit (C1–C4), curves and the Serret–Frenet frame (C5), geolocation and its
+error table (C6, C7), the loiter feasibility map (C8, C9), Table 1 with the better convoy and the
+bound (C10–C12), mode choice, JSBSim against the kinematic prediction. `quick` trades resolution
+for time (coarser steps, fewer Monte Carlo runs, no optimised convoy patterns) so that it runs in
+CI. Each finished step is kept in DIR/steps/<step>.json (atomically); running the same command
+again after an interruption reuses them (`fresh=True` recomputes).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from fwguide.atomic import json_ready, write_json_atomic, write_text_atomic
+from fwguide.experiments.report_html import Section, render
+
+STEPS_DIR = "steps"
+
+
+@dataclass(frozen=True)
+class Settings:
+    quick: bool
+
+    @property
+    def dt_s(self) -> float:
+        return 0.02 if self.quick else 0.01
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _figure(width=8.0, height=4.5):
+    plt = _pyplot()
+    return plt, *plt.subplots(figsize=(width, height), constrained_layout=True)
+
+
+def step_pathfollow(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide.experiments import claims_pathfollow as cp
+    from fwguide.guidance import LAWS, DubinsSMC
+    from fwguide.paths import LinePath
+    from fwguide.sim import simulate
+    from fwguide.sim.limit import limit_metrics
+
+    claims = [cp.verdict_c1(settings.dt_s), cp.verdict_c2(settings.dt_s), cp.verdict_c3(settings.dt_s),
+              cp.verdict_c4(0.002 if settings.quick else 0.001)]
+    section = Section("Chapter 2 — path following with sliding surfaces (THESIS §1–§5)")
+    section.text("Kinematic plant, 20 m/s, 30° bank limit, every law with its defaults; 84 starts around a "
+                 "northbound line (offsets 10–500 m, course errors −150°…180°) and 48 around 200 m orbits. "
+                 "Reach time: the last time |y_e| leaves the 1 m band.")
+    medians = claims[2]["evidence"]["median_reach_s"]
+    names = sorted(medians, key=medians.get)
+    plt, fig, ax = _figure()
+    ax.barh(names, [medians[n] for n in names], color=["C3" if n == "smc-dubins" else "C0" for n in names])
+    ax.invert_yaxis()
+    ax.set_xlabel("median reach time over 84 line starts [s]")
+    section.figure(fig, "Median time to reach a line, every law at its defaults", "fig-reach")
+    plt.close(fig)
+    # The time-optimal limit: Dubins against the exact minimum-time capture.
+    plant = cp._plant()
+    y0 = np.repeat([10.0, 100.0, 500.0], 6)
+    chi0 = np.tile(np.radians([-150.0, -60.0, 0.0, 60.0, 150.0, 180.0]), 3)
+    reach = simulate(plant, LinePath(0.0, 0.0, 0.0), DubinsSMC(), plant.initial_state(0.0 * y0, y0, chi0),
+                     duration_s=80.0, dt_s=settings.dt_s, record=False).metrics["reach_time_s"]
+    limit = limit_metrics(y0, chi0, reach, speed_mps=cp.SPEED_MPS, bank_limit_rad=cp.BANK_LIMIT_RAD, reach_band_m=1.0)
+    ratio = limit["reach_ratio"]
+    section.text(f"Against the time-optimal capture (18 starts): smc-dubins reach time / optimum median "
+                 f"{np.median(ratio):.3f}, max {np.max(ratio):.3f}, min {np.min(ratio):.3f} (1 = optimal).")
+    section.table(["law", "median reach [s]"], [[n, medians[n]] for n in names if n in LAWS])
+    section.claims(claims)
+    claims[2]["figure"] = "fig-reach"
+    return section, claims
+
+
+def step_curves(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide.experiments import claims_pathfollow as cp
+
+    runs = cp.c5_runs(settings.dt_s)
+    claim = cp.verdict_c5(runs)
+    section = Section("Chapter 2 — curved paths and the Serret–Frenet frame (THESIS §6)")
+    section.text("smc-dubins in the Serret–Frenet frame on a lemniscate, a varying-radius loop and an ellipse; the "
+                 "UAV starts 80 m right of the path, the virtual point 150 m behind its projection.")
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(runs), figsize=(10, 3.2), constrained_layout=True)
+    for ax, run in zip(axes, runs):
+        ax.semilogy(run["time_s"], np.maximum(run["x"], 1e-4), label="|x_s|")
+        ax.semilogy(run["time_s"], np.maximum(run["y"], 1e-4), label="|y_s|")
+        ax.set_title(run["name"], fontsize=9)
+        ax.set_xlabel("t [s]")
+    axes[0].legend()
+    section.figure(fig, "Along-track |x_s| settles first, then |y_s| (C5)", "fig-c5")
+    plt.close(fig)
+    section.claims([claim])
+    claim["figure"] = "fig-c5"
+    return section, [claim]
+
+
+def step_geolocation(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide.experiments import claims_pathfollow as cp
+    from fwguide.experiments.geolocation_error import stationary_analysis
+
+    claims = [cp.verdict_c6(), cp.verdict_c7(runs_count=5 if settings.quick else 30)]
+    runs = 3 if settings.quick else 30
+    stationary = stationary_analysis(runs_count=runs)
+    section = Section("Chapter 3 — target geolocation from a pan-tilt camera (THESIS §7)")
+    section.text(f"Reference orbit (250 m, 120 m altitude) around a stationary target, reference sensor noise; "
+                 f"{runs} Monte Carlo orbits per case. CEP = median horizontal error, CE90 = 90th percentile.")
+    rows = []
+    for case in ("no_bias", "yaw_bias", "correlated"):
+        rows.append([case.replace("_", " "), stationary[f"{case}_single_cep_m"], stationary[f"{case}_kalman_cep_m"],
+                     stationary[f"{case}_kalman_stationary_cep_m"], stationary[f"{case}_calibrated_cep_m"]])
+    section.table(["case", "single frame CEP [m]", "Kalman CEP [m]", "stationary filter CEP [m]",
+                   "bias-calibrated CEP [m]"], rows)
+    velocity = claims[1]["evidence"]["velocity_rms_mps"]
+    section.table(["velocity estimator (10 m/s target)", "RMS error after 20 s [m/s]"],
+                  [[k, v] for k, v in velocity.items()])
+    section.claims(claims)
+    return section, claims
+
+
+def step_loiter(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide.experiments.claims_tracking import verdict_c8, verdict_c9
+    from fwguide.experiments.feasibility import feasibility_map
+
+    cells = feasibility_map()
+    claims = [verdict_c8(cells), verdict_c9(cells)]
+    section = Section("Chapter 3 — loitering around a moving target and its feasibility (THESIS §8)")
+    section.text("Loiter mode on a constant-velocity target over a grid of v_t/v_u and R/r; held = the distance "
+                 "stays within 0.1 % of R after settling. The exact condition derived from the turn-rate limit is "
+                 "R ≥ r(1 + v_t/v_u)².")
+    plt, fig, ax = _figure(7.0, 4.5)
+    rho = np.array([c.vt_over_vu for c in cells])
+    radius = np.array([c.r_over_rmin for c in cells])
+    held = np.array([c.held for c in cells])
+    ax.scatter(rho[held], radius[held], marker="o", color="C2", label="held (simulation)")
+    ax.scatter(rho[~held], radius[~held], marker="x", color="C3", label="not held")
+    grid = np.linspace(0.05, 0.95, 100)
+    ax.plot(grid, (1 + grid) ** 2, "k-", label="exact: R = r(1 + ρ)²")
+    ax.axhline(2.0, color="grey", ls=":", label="thesis: R = 2r")
+    ax.set_xlabel("v_t / v_u")
+    ax.set_ylabel("R / r")
+    ax.set_ylim(1.0, 4.2)
+    ax.legend(fontsize=8)
+    section.figure(fig, "Loiter feasibility: simulation against the exact and the printed conditions", "fig-loiter")
+    plt.close(fig)
+    section.claims(claims)
+    for claim in claims:
+        claim["figure"] = "fig-loiter"
+    return section, claims
+
+
+def step_convoy(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide.experiments.claims_tracking import verdict_c10, verdict_c11, verdict_c12
+    from fwguide.experiments.feasibility import feasibility_map
+    from fwguide.experiments.table1 import table1, table1_figure
+
+    cells = table1(duration_s=600.0 if settings.quick else 900.0, pattern_restarts=0 if settings.quick else 2)
+    loiter = {(c.vt_over_vu, c.r_over_rmin): c.simulated_deviation
+              for c in feasibility_map(ratios=(0.3, 0.4), radii=(1.2, 1.4, 1.6, 1.8, 2.0))}
+    claims = [verdict_c10(cells), verdict_c11(cells), verdict_c12([c for c in cells if c.vt_over_vu < 0.5], loiter)]
+    section = Section("Chapter 3 — convoy mode and Table 1 (THESIS §9)")
+    section.text("Convoy mode (adaptive double path) on a constant-velocity target; value = max |R − R̄|/R_d over "
+                 "the settled half, R̄ the mean distance (which the adaptive law holds at R_d). 'better' is the best "
+                 "flown constant-airspeed pattern (weave, adapted-radius loiter"
+                 + ("" if settings.quick else ", optimised winding pattern") + "); 'bound' the lower bound for "
+                 "non-winding patterns; 'airspeed mod.' the convoy flying 70–100 % of cruise.")
+    fig = table1_figure(cells, _pyplot())
+    section.figure(fig, "Table 1: ours (o), thesis (x), ideal weave (dotted), bound (dashed), airspeed-modulated "
+                   "(squares), better convoy (triangles)", "fig-table1")
+    _pyplot().close(fig)
+    section.table(["v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod."],
+                  [[c.vt_over_vu, c.rd_over_r, c.ours, c.thesis, c.difference, c.better, c.better_pattern, c.bound,
+                    c.airspeed_modulated] for c in cells])
+    section.claims(claims)
+    for claim in claims:
+        claim["figure"] = "fig-table1"
+    return section, claims
+
+
+def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide.experiments.track import fly_tracking
+    from fwguide.scenario import scenario_from_mapping
+    from fwguide.tracking.modes import MODE_NAMES, choose_mode
+
+    section = Section("Chapter 3 — choosing loiter or convoy (THESIS §10)")
+    ratios, standoffs = (0.2, 0.4, 0.5, 0.6, 0.7, 0.8), (1.4, 2.0, 3.0, 4.0)
+    rows = []
+    for rho in ratios:
+        rows.append([rho] + [MODE_NAMES[choose_mode(rho, c, 0.2)[0]] for c in standoffs])
+    section.text("Mode chosen for an allowed error of 20 % of R_d (rows v_t/v_u, columns R_d/r).")
+    section.table(["v_t/v_u"] + [f"R_d/r = {c:g}" for c in standoffs], rows)
+    scenario = scenario_from_mapping({
+        "simulation": {"duration_s": 400.0, "dt_s": 0.05},
+        "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -300.0, "east_m": 50.0, "heading_deg": 0.0},
+        "target": {"motion": "constant-velocity", "speed_mps": 15.0, "course_deg": 0.0},
+        "tracking": {"mode": "auto", "standoff_m": 150.0, "allowed_error_fraction": 0.2}})
+    metrics = fly_tracking(scenario).metrics
+    section.text(f"Auto mode after a 15 m/s target, R_d = 150 m (examples/track_auto_convoy.toml): estimated "
+                 f"speed {metrics['estimated_target_speed_mps']:.2f} m/s, mode {metrics['mode']}, mean distance "
+                 f"error {100 * metrics['mean_distance_error_fraction']:.2f} %, max deviation "
+                 f"{metrics['max_distance_deviation_fraction']:.3f}·R_d.")
+    return section, []
+
+
+def step_jsbsim(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide.experiments.single import fly, with_plant
+    from fwguide.scenario import scenario_from_mapping
+
+    section = Section("Beyond the thesis — the same law on a 6-DOF JSBSim aircraft")
+    scenario = scenario_from_mapping({
+        "simulation": {"duration_s": 30.0 if settings.quick else 60.0, "dt_s": 1.0 / 120.0},
+        "plant": {"type": "jsbsim", "aircraft": "J3Cub", "guidance_rate_hz": 20.0},
+        "uav": {"airspeed_mps": 30.0, "bank_limit_deg": 30.0, "north_m": 0.0, "east_m": 120.0, "heading_deg": 0.0,
+                "altitude_m": 300.0},
+        "wind": {"east_mps": 5.0}, "metrics": {"reach_band_m": 2.0},
+        "path": {"type": "line", "north_m": 0.0, "east_m": 0.0, "course_deg": 0.0},
+        "guidance": {"law": "smc-dubins"}})
+    six_dof = fly(scenario).metrics
+    kinematic = fly(with_plant(scenario, "kinematic")).metrics
+    section.text("smc-dubins capturing a line from 120 m in a 5 m/s crosswind on the J3Cub (our inner loops), "
+                 "against the kinematic plant with the identified bank time constant.")
+    keys = ("reach_time_s", "rms_cross_track_m", "max_abs_bank_deg")
+    section.table(["metric", "JSBSim J3Cub", "kinematic prediction"],
+                  [[k, six_dof[k], kinematic[k]] for k in keys]
+                  + [["max_altitude_deviation_m", six_dof.get("max_altitude_deviation_m"), None]])
+    return section, []
+
+
+STEPS: dict[str, Callable[[Settings], tuple[Section, list[dict]]]] = {
+    "pathfollow": step_pathfollow, "curves": step_curves, "geolocation": step_geolocation, "loiter": step_loiter,
+    "convoy": step_convoy, "modes": step_modes, "jsbsim": step_jsbsim,
+}
+
+
+def reproduce(out_dir: Path, quick: bool = False, fresh: bool = False,
+              progress: Callable[[str], None] | None = None) -> tuple[list[Path], list[dict]]:
+    """Run (or reuse) every step; write DIR/report.html and DIR/claims.json atomically."""
+    out_dir = Path(out_dir)
+    steps_dir = out_dir / STEPS_DIR
+    steps_dir.mkdir(parents=True, exist_ok=True)
+    settings = Settings(quick)
+    sections, claims, timings = [], [], {}
+    for name, function in STEPS.items():
+        cached = steps_dir / f"{name}{'-quick' if quick else ''}.json"
+        if progress:
+            progress(name)
+        if cached.exists() and not fresh:
+            data = json.loads(cached.read_text(encoding="utf-8"))
+        else:
+            start = time.perf_counter()
+            section, step_claims = function(settings)
+            data = {"title": section.title, "parts": section.parts, "claims": json_ready(step_claims),
+                    "seconds": time.perf_counter() - start}
+            write_json_atomic(cached, data)
+        sections.append(Section(data["title"], data["parts"]))
+        claims.extend(data["claims"])
+        timings[name] = data["seconds"]
+    claims.sort(key=lambda c: int(c["id"][1:]))
+    for claim in claims:
+        claim.setdefault("figure", None)
+    summary = Section("Verdicts")
+    summary.claims(claims)
+    summary.text("Step times [s]: " + ", ".join(f"{k} {v:.0f}" for k, v in timings.items())
+                 + (" (quick settings)." if quick else "."))
+    intro = ("Every claim of the thesis judged by fwguide's own simulations; each verdict follows from the measured "
+             "evidence by a rule stated in fwguide.experiments.claims_*.")
+    report = write_text_atomic(out_dir / "report.html", render("fwguide — thesis claims reproduced", intro,
+                                                               [summary] + sections))
+    claims_path = write_json_atomic(out_dir / "claims.json", claims)
+    return [report, claims_path], claims
