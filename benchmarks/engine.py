@@ -71,6 +71,8 @@ def engine_rate(count: int, seconds: float, rng, law=None) -> float:
     plant = KinematicPlant(AIRSPEED, BANK_LIMIT)
     state = plant.initial_state(rng.uniform(-500, 500, count), rng.uniform(-500, 500, count), rng.uniform(-3, 3, count))
     law, path = law or VectorFieldLaw(), LinePath(0.0, 0.0, 0.0)
+    # warm-up: compiles the fused loop once (sim/fused.py; cached on disk after the first process)
+    simulate(plant, path, law, state, duration_s=5 * DT, dt_s=DT, record=False)
     steps = 50
     while True:  # grow the run until it lasts long enough to time
         start = time.perf_counter()

@@ -3,9 +3,10 @@ the default local process pool), measured side by side in this one run.
 
     python benchmarks/sweep.py [--runs 2000] [--out docs/results/sweep.md]
 
-The sweep: smc-dubins capturing a line from a random offset (±400 m) and heading, in a random
-crosswind (±5 m/s), 120 s at dt = 0.01 s; chunks of 100 runs, each chunk one vectorised engine
-call. Every configuration must produce the identical results.parquet. Last line printed: JSON.
+The sweep: four laws (smc-dubins, l1, npfg, vector-field) capturing a line from a random offset
+(±400 m) and heading, in a random crosswind (±5 m/s), 120 s at dt = 0.01 s — 4 × (runs/4) runs;
+chunks of 100 runs, each chunk one vectorised engine call (smc-dubins on the fused loop, the others
+on NumPy). Every configuration must produce the identical results.parquet. Last line printed: JSON.
 """
 
 from __future__ import annotations
@@ -38,8 +39,9 @@ def main() -> int:
     parser.add_argument("--chunk-size", type=int, default=100)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
-    spec = parse_sweep({"base": BASE, "random": {
-        "count": args.runs, "seed": 1, "uav.east_m": {"uniform": [-400.0, 400.0]},
+    laws = ["smc-dubins", "l1", "npfg", "vector-field"]
+    spec = parse_sweep({"base": BASE, "grid": {"guidance.law": laws}, "random": {
+        "count": args.runs // len(laws), "seed": 1, "uav.east_m": {"uniform": [-400.0, 400.0]},
         "uav.heading_deg": {"uniform": [-180.0, 180.0]}, "wind.east_mps": {"uniform": [-5.0, 5.0]}}}, "benchmark")
     configurations = {"dask-1": {"dask_workers": 1}, "dask-2": {"dask_workers": 2}, "processes-2": {"workers": 2}}
     seconds, tables = {}, {}
@@ -60,7 +62,8 @@ def main() -> int:
                "identical_results": identical}
     lines = ["# Sweep scaling (issue 8)", "",
              f"Measured with `python benchmarks/sweep.py {' '.join(sys.argv[1:])}` on this 2-core machine: "
-             f"{spec.runs} runs (smc-dubins line capture, random offset, heading and crosswind; 120 s at 0.01 s), "
+             f"{spec.runs} runs (line capture by smc-dubins, l1, npfg and vector-field from a random offset and heading "
+             f"in a random crosswind; 120 s at 0.01 s), "
              f"chunks of {args.chunk_size} runs, each one vectorised engine call.", "",
              "| configuration | wall time [s] | runs/s |", "|---|---|---|"]
     lines += [f"| {name} | {s:.1f} | {spec.runs / s:.1f} |" for name, s in seconds.items()]

@@ -73,12 +73,19 @@ def test_malformed_sweeps_name_the_key_and_what_is_allowed(data, message):
     assert message in str(info.value)
 
 
-def test_a_batched_engine_call_gives_exactly_the_single_runs_metrics():
+def test_a_batched_engine_call_gives_exactly_the_single_runs_metrics(monkeypatch):
     spec = parse_sweep({"base": BASE, "grid": {"uav.heading_deg": [0, 120]},
                         "random": {"count": 3, "seed": 2, "uav.east_m": {"uniform": [-300, 300]},
                                    "wind.north_mps": {"normal": [0, 3]}, "uav.airspeed_mps": {"uniform": [15, 25]},
                                    "guidance.course_gain_per_s": {"uniform": [0.5, 2.0]}}})
+    fly_single = sweep._fly_single
+
+    def no_fallback(scenario):
+        raise AssertionError("the batch fell back to single runs")
+
+    monkeypatch.setattr(sweep, "_fly_single", no_fallback)  # the six runs must go as one engine call
     table = sweep.run_chunk(spec.to_dict(), 0, spec.runs).to_pylist()
+    monkeypatch.setattr(sweep, "_fly_single", fly_single)
     assert all(r["status"] == "ok" for r in table)
     for params, row in zip(spec.parameters(0, spec.runs), table):
         single = sweep._fly_single(scenario_from_mapping(spec.scenario_mapping(params)))

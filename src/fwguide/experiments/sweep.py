@@ -57,9 +57,15 @@ class SweepOutcome:
 
 # ---------------------------------------------------------------- one chunk (runs in a worker)
 
-def run_chunk(spec_data: dict, start: int, stop: int) -> pa.Table:
-    """Fly runs start..stop-1 of the sweep; one row per run."""
+def run_chunk(spec_data: dict, start: int, stop: int, single_thread: bool = False) -> pa.Table:
+    """Fly runs start..stop-1 of the sweep; one row per run. `single_thread`: the caller runs one
+    chunk per core already, so the fused engine loop (sim/fused.py) uses one thread."""
     from fwguide.scenario import ScenarioError, scenario_from_mapping
+
+    if single_thread:
+        from fwguide.sim.fused import limit_threads
+
+        limit_threads(1)
 
     spec = SweepSpec.from_dict(spec_data)
     parameters = spec.parameters(start, stop)
@@ -276,7 +282,7 @@ def _run_local(spec_data, todo, commit, workers: int | None) -> None:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     with ProcessPoolExecutor(max_workers=min(count, len(todo))) as pool:
-        futures = {pool.submit(run_chunk, spec_data, start, stop): index for index, (start, stop) in todo}
+        futures = {pool.submit(run_chunk, spec_data, start, stop, True): index for index, (start, stop) in todo}
         for future in as_completed(futures):
             commit(futures[future], future.result())
 
@@ -289,7 +295,8 @@ def _run_dask(spec_data, todo, commit, dask_workers: int | None, scheduler: str 
         cluster = LocalCluster(n_workers=dask_workers, threads_per_worker=1, processes=True, dashboard_address=None)
     client = Client(cluster if cluster is not None else scheduler)
     try:
-        futures = {client.submit(run_chunk, spec_data, start, stop, pure=False): index for index, (start, stop) in todo}
+        futures = {client.submit(run_chunk, spec_data, start, stop, True, pure=False): index
+                   for index, (start, stop) in todo}
         for future in as_completed(list(futures)):
             commit(futures[future], future.result())
     finally:

@@ -95,6 +95,15 @@ def dubins_surface_time(cross_track_m, radius_m, speed_mps):
     return (inside + np.maximum(y - radius_m, 0.0)) / speed_mps
 
 
+def _rows(kinematics, index):
+    """The kinematics of UAVs `index` as (M, 1) columns, to broadcast against (M, grid) arrays
+    (per-UAV airspeeds or bank limits, as a sweep batch has)."""
+    from dataclasses import fields, replace
+
+    return replace(kinematics, **{f.name: np.asarray(getattr(kinematics, f.name))[index][:, None]
+                                  for f in fields(kinematics) if np.ndim(getattr(kinematics, f.name)) >= 1})
+
+
 @dataclass(frozen=True)
 class SlidingModeLaw(GuidanceLaw):
     """Shared machinery of the four surfaces; subclasses give δ(y_e) and δ'(y_e)."""
@@ -173,6 +182,7 @@ class SlidingModeLaw(GuidanceLaw):
         speed = np.broadcast_to(kinematics.airspeed_mps, y.shape)[index]
         dubins_r = self.direction_radius(radius)
         y0, chi0 = y[index][:, None], course_error[index][:, None]
+        rows_kinematics = _rows(kinematics, index)
         theta = TURN_GRID[None, :]
         rows = np.arange(index.size)
         best_time = np.full(index.size, np.inf)
@@ -182,7 +192,7 @@ class SlidingModeLaw(GuidanceLaw):
             s_start = s[index]
             s_start = np.where(np.sign(s_start) == direction, s_start - 2.0 * math.pi * direction, s_start)
             y_arc = y0 + direction * radius[:, None] * (np.cos(chi0) - np.cos(chi0 + direction * theta))
-            offset_arc, _ = self.surface(y_arc, kinematics)
+            offset_arc, _ = self.surface(y_arc, rows_kinematics)
             s_arc = s_start[:, None] + direction * theta - (offset_arc - offset[index][:, None])
             met = direction * s_arc >= 0.0
             first = np.where(met.any(axis=1), met.argmax(axis=1), TURN_GRID.size - 1)

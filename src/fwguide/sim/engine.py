@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fwguide.sim import fused
 from fwguide.sim.heap import reserve_heap
 from fwguide.sim.metrics import MetricsAccumulator
 
@@ -98,7 +99,16 @@ def simulate(
     frame_arc = path.initial_frame_memory(initial_state) if moving_frame else None
     progress = ProgressAccumulator(getattr(path, "period_m", None))
     sample = 0
-    for k in range(steps + 1):
+    # The fused loop (sim/fused.py) runs the steps between recorded ones where it applies; the
+    # first step, the last and every recorded step run here, on the NumPy reference code.
+    fused_path = not moving_frame and not noisy and fused.supports(plant, path, law, navigation)
+    k = 0
+    while k <= steps:
+        if fused_path and 0 < k < steps and not (record and sample < samples and record_steps[sample] == k):
+            stop = min(record_steps[sample], steps) if record and sample < samples else steps
+            state = fused.run_steps(plant, path, law, state, memory, metrics, progress, k, stop, dt_s)
+            k = stop
+            continue
         time_s = k * dt_s
         kinematics = plant.kinematics(state)
         if moving_frame:
@@ -150,6 +160,7 @@ def simulate(
             state = plant.step(state, bank_cmd, dt_s, plant_rng)
             if moving_frame:
                 frame_arc = frame_arc + point_speed * dt_s
+        k += 1
     trace = Trace(times, buffers) if record else None
     result = metrics.result()
     result["path_progress_m"] = progress.total
