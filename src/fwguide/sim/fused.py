@@ -26,6 +26,8 @@ try:  # numba is a dependency, but the engine must still run where it cannot be 
 except ImportError:  # pragma: no cover
     numba = None
 
+from fwguide.guidance.smc import CHORD_BAND_FRACTION
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -96,26 +98,26 @@ def run_steps(plant, path, law, state, memory, metrics, progress, first_step: in
     return UAVState(north, east, heading, bank, state.altitude_m, None)
 
 
-_COMPILED = []
-
-
 def _kernel():
-    if not _COMPILED:
-        _COMPILED.append(_compile())
-    return _COMPILED[0]
+    return _fused_kernel
 
 
-def _compile():  # noqa: C901 - one transcription, kept in the order of the NumPy code it mirrors
-    from fwguide.guidance.smc import CHORD_BAND_FRACTION
+def _njit(function):
+    return numba.njit(cache=True, fastmath=False, nogil=True)(function)
 
-    njit = numba.njit(cache=True, fastmath=False, nogil=True)
-    CHORD_ANGLE = math.acos(1.0 - CHORD_BAND_FRACTION)  # noqa: N806 - a compile-time constant
 
-    @njit
+CHORD_ANGLE = math.acos(1.0 - CHORD_BAND_FRACTION)
+"""arccos(1 − b/r) of the Dubins surface's chord band, a compile-time constant of the kernel."""
+
+
+if numba is not None:  # the compiled functions, cached on disk by numba
+
+
+    @_njit
     def sign(x):
         return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
-    @njit
+    @_njit
     def wrap(x):
         if -math.pi < x <= math.pi:
             return x
@@ -126,14 +128,14 @@ def _compile():  # noqa: C901 - one transcription, kept in the order of the NumP
                 w += TWO_PI
         return w
 
-    @njit
+    @_njit
     def sin_cos(x):
         t = math.tan(0.5 * x)
         t2 = t * t
         inv = 1.0 / (1.0 + t2)
         return 2.0 * t * inv, (1.0 - t2) * inv
 
-    @njit
+    @_njit
     def sinc_half(h):
         h2 = h * h
         if h2 < 1e-4:
@@ -142,7 +144,7 @@ def _compile():  # noqa: C901 - one transcription, kept in the order of the NumP
             return 1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0 - h2 * (1.0 / 362880.0))))
         return 1.0 if h == 0.0 else math.sin(h) / h
 
-    @njit
+    @_njit
     def surface(y, r, band_fraction):
         band = band_fraction * r
         abs_y = abs(y)
@@ -156,7 +158,7 @@ def _compile():  # noqa: C901 - one transcription, kept in the order of the NumP
             slope = 0.0
         return offset, slope
 
-    @njit
+    @_njit
     def rotate(s, c, angle):
         """(sin, cos) of x + angle from those of x: small angles by series, exact to rounding."""
         a2 = angle * angle
@@ -167,16 +169,16 @@ def _compile():  # noqa: C901 - one transcription, kept in the order of the NumP
             sa, ca = math.sin(angle), math.cos(angle)
         return s * ca + c * sa, c * ca - s * sa
 
-    @njit
+    @_njit
     def mirror_branch(y, r):
         return sign(y) * math.acos(min(max(1.0 - abs(y) / r, -1.0), 1.0))
 
-    @njit
+    @_njit
     def ride_time(y, r, v):
         a = abs(y)
         return (r * math.acos(1.0 - min(a, r) / r) + max(a - r, 0.0)) / v
 
-    @njit
+    @_njit
     def decide(s, y0, chi0, offset, radius, speed, dubins_r, band_fraction, grid):
         best_time, best = np.inf, 0.0
         n = grid.size
@@ -207,11 +209,12 @@ def _compile():  # noqa: C901 - one transcription, kept in the order of the NumP
         return best
 
     @numba.njit(cache=True, fastmath=False, parallel=True)
-    def kernel(north, east, heading, bank, memory, still, airspeed, bank_limit, wind_n, wind_e, g, tau_plant, rate_limit,
-               line_n, line_e, sin_p, cos_p, gain, reach_fraction, dubins_radius, tau_law, turn_fraction,
-               band_fraction, grid, reach_band, steady_start, last_outside, entered, max_after_entry, start_side,
-               overshoot, steady_sum_sq, max_abs_bank, bank_variation, bank_cmd_variation, effort, previous_bank,
-               previous_cmd, previous_along, total, first_step, stop_step, dt):
+    def _fused_kernel(north, east, heading, bank, memory, still, airspeed, bank_limit, wind_n, wind_e, g, tau_plant,
+                      rate_limit, line_n, line_e, sin_p, cos_p, gain, reach_fraction, dubins_radius, tau_law,
+                      turn_fraction, band_fraction, grid, reach_band, steady_start, last_outside, entered,
+                      max_after_entry, start_side, overshoot, steady_sum_sq, max_abs_bank, bank_variation,
+                      bank_cmd_variation, effort, previous_bank, previous_cmd, previous_along, total, first_step,
+                      stop_step, dt):
         # Hoisted: the lag's decay per step, which of the bank updates the plant makes, and
         # every per-UAV constant (ω_max, r_min, the surface's r, tan φ_max).
         lagged = tau_plant > 0.0 or rate_limit > 0.0
@@ -327,5 +330,3 @@ def _compile():  # noqa: C901 - one transcription, kept in the order of the NumP
                     tan_b = tan_next
                     north[i], east[i], heading[i], bank[i], memory[i] = n_i, e_i, h_i, b_i, m
                     sh_a[i], ch_a[i], tan_b_a[i] = sh, ch, tan_b
-
-    return kernel
