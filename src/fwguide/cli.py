@@ -368,9 +368,9 @@ def laws() -> None:
 
 
 def _format_short(value) -> str:
-    if value is None:
-        return "–"
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
+    from fwguide.experiments.report_html import format_short
+
+    return format_short(value)
 
 
 def _format_value(value) -> str:

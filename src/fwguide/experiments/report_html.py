@@ -31,7 +31,7 @@ class Section:
 
     def table(self, headers: list[str], rows: list[list]) -> None:
         head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
-        body = "".join("<tr>" + "".join(f"<td>{html.escape(_cell(v))}</td>" for v in row) + "</tr>" for row in rows)
+        body = "".join("<tr>" + "".join(f"<td>{html.escape(format_short(v))}</td>" for v in row) + "</tr>" for row in rows)
         self.parts.append(f"<table><tr>{head}</tr>{body}</table>")
 
     def figure(self, fig, caption: str, anchor: str) -> None:
@@ -53,7 +53,8 @@ class Section:
                           + "".join(rows) + "</table>")
 
 
-def _cell(value) -> str:
+def format_short(value) -> str:
+    """A table cell: "–" for missing, 4 significant digits for floats (the CLI's tables too)."""
     if value is None:
         return "–"
     if isinstance(value, float):
