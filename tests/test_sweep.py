@@ -178,3 +178,11 @@ def test_an_existing_dask_cluster_gives_the_same_results(tmp_path, base_file):
     assert local.exit_code == 0, local.output
     assert (pq.read_table(tmp_path / "dask" / "results.parquet").to_pylist()
             == pq.read_table(tmp_path / "local" / "results.parquet").to_pylist())
+
+
+def test_an_unreachable_scheduler_exits_2_before_writing(tmp_path, base_file):
+    sweep_file = tmp_path / "s.toml"
+    sweep_file.write_text(_sweep_text(base_file, '"uav.east_m" = [50, 100]'), encoding="utf-8")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["sweep", str(sweep_file), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"])
+    assert result.exit_code == 2 and "cannot connect" in result.output and not out.exists()

@@ -60,7 +60,7 @@ def sweep(
     except SweepError as exc:
         fail(str(exc))
     except OSError as exc:
-        fail(f"cannot reach the Dask scheduler {scheduler}: {exc}" if scheduler else str(exc), code=1)
+        fail(str(exc), code=1)
     console.print(f"{outcome.runs} runs, {outcome.failed} failed; chunks flown {outcome.chunks_computed}, "
                   f"kept from before {outcome.chunks_reused}")
     console.print(f"results: {outcome.results}")

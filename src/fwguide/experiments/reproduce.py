@@ -82,7 +82,7 @@ def step_pathfollow(settings: Settings) -> tuple[Section, list[dict]]:
                  f"{np.median(ratio):.3f}, max {np.max(ratio):.3f}, min {np.min(ratio):.3f} (1 = optimal).")
     section.table(["law", "median reach [s]"], [[n, medians[n]] for n in names if n in LAWS])
     section.claims(claims)
-    claims[2]["figure"] = "fig-reach"
+    claims[1]["figure"] = claims[2]["figure"] = "fig-reach"
     return section, claims
 
 

@@ -22,6 +22,7 @@ process, which alone writes files).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -246,27 +247,31 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, chunk_size: int = CHUNK_SIZE, w
     """Fly every run not yet committed in `out_dir`, then merge. `progress(n)` is called with the
     number of runs each committed (or reused) chunk holds."""
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    chunk_size = prepare(spec, out_dir, chunk_size)
-    bounds = chunk_bounds(spec.runs, chunk_size)
-    for stale in (out_dir / CHUNKS).glob(".*.tmp"):  # a killed writer's temp file; its chunk is redone
-        stale.unlink()
-    todo = [(k, b) for k, b in enumerate(bounds) if not _chunk_path(out_dir, k).exists()]
-    reused = len(bounds) - len(todo)
-    if progress and reused:
-        progress(sum(stop - start for k, (start, stop) in enumerate(bounds) if _chunk_path(out_dir, k).exists()))
-    spec_data = spec.to_dict()
+    with contextlib.ExitStack() as stack:
+        # Connect first: an unreachable scheduler must fail before anything is written.
+        client = _dask_client(stack, dask_workers, scheduler) if scheduler is not None or dask_workers is not None \
+            else None
+        out_dir.mkdir(parents=True, exist_ok=True)
+        chunk_size = prepare(spec, out_dir, chunk_size)
+        bounds = chunk_bounds(spec.runs, chunk_size)
+        for stale in (out_dir / CHUNKS).glob(".*.tmp"):  # a killed writer's temp file; its chunk is redone
+            stale.unlink()
+        todo = [(k, b) for k, b in enumerate(bounds) if not _chunk_path(out_dir, k).exists()]
+        reused = len(bounds) - len(todo)
+        if progress and reused:
+            progress(sum(stop - start for k, (start, stop) in enumerate(bounds) if _chunk_path(out_dir, k).exists()))
+        spec_data = spec.to_dict()
 
-    def commit(index: int, table: pa.Table) -> None:
-        write_atomic(_chunk_path(out_dir, index), lambda tmp: pq.write_table(table, tmp))
-        if progress:
-            progress(table.num_rows)
+        def commit(index: int, table: pa.Table) -> None:
+            write_atomic(_chunk_path(out_dir, index), lambda tmp: pq.write_table(table, tmp))
+            if progress:
+                progress(table.num_rows)
 
-    if todo:
-        if scheduler is not None or dask_workers is not None:
-            _run_dask(spec_data, todo, commit, dask_workers, scheduler)
-        else:
-            _run_local(spec_data, todo, commit, workers)
+        if todo:
+            if client is not None:
+                _run_dask(client, spec_data, todo, commit)
+            else:
+                _run_local(spec_data, todo, commit, workers)
     results = merge(out_dir, len(bounds))
     table = pq.read_table(results, columns=["status"])
     failed = int(np.sum(np.asarray(table.column("status").to_pylist()) != "ok"))
@@ -287,22 +292,28 @@ def _run_local(spec_data, todo, commit, workers: int | None) -> None:
             commit(futures[future], future.result())
 
 
-def _run_dask(spec_data, todo, commit, dask_workers: int | None, scheduler: str | None) -> None:
-    from distributed import Client, LocalCluster, as_completed
+def _dask_client(stack: contextlib.ExitStack, dask_workers: int | None, scheduler: str | None):
+    """A Dask client on a new LocalCluster of `dask_workers`, or on the cluster at `scheduler`
+    (SweepError if it cannot be reached within 10 s)."""
+    from distributed import Client, LocalCluster
 
-    cluster = None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=dask_workers, threads_per_worker=1, processes=True, dashboard_address=None)
-    client = Client(cluster if cluster is not None else scheduler)
+        cluster = stack.enter_context(LocalCluster(n_workers=dask_workers, threads_per_worker=1, processes=True,
+                                                   dashboard_address=None))
+        return stack.enter_context(Client(cluster))
     try:
-        futures = {client.submit(run_chunk, spec_data, start, stop, True, pure=False): index
-                   for index, (start, stop) in todo}
-        for future in as_completed(list(futures)):
-            commit(futures[future], future.result())
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        return stack.enter_context(Client(scheduler, timeout=10))
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SweepError(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: {exc})") from None
+
+
+def _run_dask(client, spec_data, todo, commit) -> None:
+    from distributed import as_completed
+
+    futures = {client.submit(run_chunk, spec_data, start, stop, True, pure=False): index
+               for index, (start, stop) in todo}
+    for future in as_completed(list(futures)):
+        commit(futures[future], future.result())
 
 
 def merge(out_dir: Path, chunks: int) -> Path:

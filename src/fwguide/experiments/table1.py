@@ -169,7 +169,7 @@ def table1_figure(cells: list[Table1Cell], plt):
             ax.plot(*zip(*thesis), "x", color=colour, markersize=9)
     ax.set_xlabel("R_d / r")
     ax.set_ylabel("max |R − R̄| / R_d")
-    ax.set_title("Table 1: convoy deviation (o ours, x thesis, dotted ideal weave, dashed bound, "
+    ax.set_title("Table 1: convoy deviation (o ours, x thesis, dotted ideal weave, dashed bound,\n"
                  "squares airspeed-modulated, triangles better convoy)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
