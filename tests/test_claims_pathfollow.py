@@ -1,4 +1,5 @@
-"""THESIS §5 claims C1–C4 as tests that can fail, on the kinematic plant with every law's defaults."""
+"""THESIS §5 claims C1–C4 as tests that can fail, on the kinematic plant with every law's defaults
+(the start grids are the ones `fwguide reproduce` judges the claims on, experiments/claims_pathfollow)."""
 
 import functools
 import math
@@ -6,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from fwguide.experiments.claims_pathfollow import line_starts, orbit_starts, verdict_c2, verdict_c4
 from fwguide.guidance import LAWS, DubinsSMC
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.plants import KinematicPlant
@@ -18,9 +20,8 @@ R_MIN = V**2 / (9.80665 * math.tan(BANK))
 
 
 def line_grid(plant):
-    y0 = np.repeat([-500.0, -100.0, -10.0, 10.0, 50.0, 200.0, 500.0], 12)
-    chi0 = np.tile(np.radians(np.arange(-150, 181, 30)), 7)
-    return y0, chi0, plant.initial_state(0.0 * y0, y0, chi0)
+    state = line_starts(plant)
+    return state.east_m, state.heading_rad, state
 
 
 @pytest.mark.parametrize("name", SMC)
@@ -31,10 +32,7 @@ def test_c1_every_surface_converges(name, path):
     if isinstance(path, LinePath):
         _, _, state = line_grid(plant)
     else:
-        radius = np.repeat([0.0, 50.0, 190.0, 210.0, 400.0, 900.0], 8)  # centre, inside, near, outside, far
-        bearing = np.tile(np.radians(np.arange(0, 360, 45)), 6)
-        heading = np.tile(np.radians([0, 135, -90, 180, 45, -45, 90, -135]), 6)
-        state = plant.initial_state(radius * np.cos(bearing), radius * np.sin(bearing), heading)
+        state = orbit_starts(plant)  # centre, inside, near, outside, far
     result = simulate(plant, path, LAWS[name](), state, duration_s=100.0, dt_s=0.01, record=False)
     assert np.all(np.isfinite(result.metrics["reach_time_s"])), name
     assert np.max(result.metrics["rms_cross_track_m"]) < 0.05
@@ -54,6 +52,14 @@ def test_c2_arctan_reaches_faster_than_linear():
     _, _, linear = reach_times("smc-linear")
     assert np.median(arctan) < np.median(linear)
     assert np.mean(arctan <= linear + 0.05) > 0.9  # faster (or equal) from nearly every start
+
+
+def test_c2_and_c4_verdicts_follow_from_the_evidence():
+    c2 = verdict_c2()
+    assert c2["verdict"] == "confirmed"
+    assert c2["evidence"]["median_reach_s"]["smc-arctan"] < c2["evidence"]["median_reach_s"]["smc-linear"]
+    c4 = verdict_c4()
+    assert c4["verdict"] == "confirmed" and c4["evidence"]["worst_relative_error"] < 0.02
 
 
 def test_c3_dubins_fastest_of_the_sliding_modes_and_rank_among_all():
