@@ -475,6 +475,12 @@ def guidance_step_s(scenario: Scenario) -> float:
     return scenario.simulation.dt_s
 
 
+def navigation_noise(scenario: Scenario) -> NavigationNoise:
+    """The [navigation] errors the laws see (`.active` False when there are none)."""
+    nav = scenario.navigation
+    return NavigationNoise(nav.position_sigma_m, math.radians(nav.course_sigma_deg), nav.correlation_time_s)
+
+
 def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
     """Engine objects for `count` identical UAVs of the scenario."""
     uav = scenario.uav
@@ -490,8 +496,7 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
         )
     except ValueError as exc:  # JSBSimError: trim failure
         raise ScenarioError(_one_line(f"[plant] {exc}")) from None
-    nav = scenario.navigation
-    navigation = NavigationNoise(nav.position_sigma_m, math.radians(nav.course_sigma_deg), nav.correlation_time_s)
+    navigation = navigation_noise(scenario)
     return FlightSetup(
         plant=plant,
         path=build_frame(build_path(scenario.path), scenario.guidance),

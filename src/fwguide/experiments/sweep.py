@@ -116,13 +116,10 @@ def _flat(metrics: dict) -> dict:
 
 
 def _batchable(scenario) -> bool:
+    from fwguide.scenario import navigation_noise
+
     return (not scenario.is_tracking and scenario.plant.type == "kinematic" and scenario.wind.turbulence == "none"
-            and not _navigation_active(scenario))
-
-
-def _navigation_active(scenario) -> bool:
-    nav = scenario.navigation
-    return nav.position_sigma_m > 0.0 or nav.course_sigma_deg > 0.0
+            and not navigation_noise(scenario).active)
 
 
 def _batch_key(scenario, index: int) -> str:

@@ -26,16 +26,14 @@ try:  # numba is a dependency, but the engine must still run where it cannot be 
 except ImportError:  # pragma: no cover
     numba = None
 
-from fwguide.guidance.smc import CHORD_BAND_FRACTION
+from fwguide.guidance.smc import CHORD_BAND_FRACTION, SURFACE_TURN_FRACTION, TURN_GRID, DubinsSMC
+from fwguide.paths.line import LinePath
+from fwguide.plants.kinematic import KinematicPlant, UAVState
 
 TWO_PI = 2.0 * math.pi
 
 
 def supports(plant, path, law, navigation) -> bool:
-    from fwguide.guidance.smc import DubinsSMC
-    from fwguide.paths.line import LinePath
-    from fwguide.plants.kinematic import KinematicPlant
-
     if numba is None or os.environ.get("FWGUIDE_FUSED", "1") == "0":
         return False
     if type(plant) is not KinematicPlant or plant.turbulence is not None or navigation is not None:
@@ -57,9 +55,6 @@ def run_steps(plant, path, law, state, memory, metrics, progress, first_step: in
     """Advance `state` from step `first_step` to `stop_step` (exclusive), updating `memory`,
     `metrics` (MetricsAccumulator) and `progress` (ProgressAccumulator) as the NumPy engine does;
     returns the new state. Needs the accumulators' previous values (the engine's first step)."""
-    from fwguide.guidance.smc import CHORD_BAND_FRACTION, SURFACE_TURN_FRACTION, TURN_GRID
-    from fwguide.plants.kinematic import UAVState
-
     count = state.count
 
     def full(value):
@@ -74,8 +69,7 @@ def run_steps(plant, path, law, state, memory, metrics, progress, first_step: in
     entered = metrics.entered.astype(np.float64)
     # Kinematics.still_air: scalar zero wind (arrays of zeros take the general formulas, as there)
     still = all(np.ndim(w) == 0 and w == 0.0 for w in (plant.wind_north_mps, plant.wind_east_mps))
-    kernel = _kernel()
-    kernel(north, east, heading, bank, memory, still,
+    _fused_kernel(north, east, heading, bank, memory, still,
            full(plant.airspeed_mps), full(plant.bank_limit_rad), full(plant.wind_north_mps), full(plant.wind_east_mps),
            float(plant.gravity_mps2), float(plant.roll_time_constant_s),
            -1.0 if plant.bank_rate_limit_rps is None else float(plant.bank_rate_limit_rps),
@@ -96,10 +90,6 @@ def run_steps(plant, path, law, state, memory, metrics, progress, first_step: in
     metrics.previous_bank, metrics.previous_bank_cmd = previous_bank, previous_cmd
     progress.previous, progress.total = previous_along, total
     return UAVState(north, east, heading, bank, state.altitude_m, None)
-
-
-def _kernel():
-    return _fused_kernel
 
 
 def _njit(function):
