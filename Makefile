@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim reproduce clean
+.PHONY: demo test bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -16,11 +16,11 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/fwguide run examples/track_auto_convoy.toml --out $(DEMO_OUT)/tracking
+	$(BIN)/fwguide run examples/track_convoy_capture.toml --out $(DEMO_OUT)/tracking
 	$(BIN)/fwguide reproduce --quick --out $(DEMO_OUT)/report
 	@echo "Demo results:"
-	@echo "  tracking run (auto mode after a 15 m/s car): $(abspath $(DEMO_OUT))/tracking/ (metrics.json, trajectory.parquet, trajectory.png)"
-	@echo "  thesis claims C1-C12, quick report:           $(abspath $(DEMO_OUT))/report/report.html and claims.json"
+	@echo "  tracking run (auto mode, capture from 8 R_d ahead of a 15 m/s car): $(abspath $(DEMO_OUT))/tracking/ (metrics.json, trajectory.parquet, trajectory.png)"
+	@echo "  thesis claims C1-C12, quick report:                                  $(abspath $(DEMO_OUT))/report/report.html and claims.json"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2
@@ -36,6 +36,9 @@ reproduce: $(STAMP)
 
 bench-pathfollow: $(STAMP)
 	$(BIN)/python benchmarks/pathfollow.py --out docs/results/pathfollow.md
+
+bench-capture: $(STAMP)
+	$(BIN)/python benchmarks/tracking_capture.py --out docs/results/tracking_capture.md
 
 bench-jsbsim: $(STAMP)
 	$(BIN)/python benchmarks/jsbsim.py --out docs/results/jsbsim.md

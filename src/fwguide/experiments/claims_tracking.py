@@ -41,26 +41,53 @@ def verdict_c9(cells: list[FeasibilityCell]) -> dict:
                              max((c.simulated_deviation for c in admitted if not c.exact), default=None)}}
 
 
-def verdict_c10(cells: list[Table1Cell], tolerance: float = 0.03) -> dict:
+def _from_any_start(cells: list[Table1Cell], runs: list[dict] | None, rows) -> dict | None:
+    """Evidence from the capture grid: how many runs held, and how far their settled deviation
+    (Table 1's measure, second half of each run) lies from the reference start's (`ours`)."""
+    if runs is None:
+        return None
+    ours = {(c.vt_over_vu, c.rd_over_r): c.ours for c in cells}
+    chosen = [r for r in runs if rows(r["vt_over_vu"]) and (r["vt_over_vu"], r["rd_over_r"]) in ours]
+    if not chosen:
+        return None
+    gaps = [abs(r["max_distance_deviation_fraction"] - ours[(r["vt_over_vu"], r["rd_over_r"])]) for r in chosen]
+    return {"runs": len(chosen), "held": sum(r["held"] for r in chosen),
+            "worst_settled_deviation": max(r["max_distance_deviation_fraction"] for r in chosen),
+            "largest_difference_from_reference_start": max(gaps)}
+
+
+def verdict_c10(cells: list[Table1Cell], tolerance: float = 0.03, capture_runs: list[dict] | None = None) -> dict:
     """C10: convoy keeps the distance inside Table 1's bounds. Confirmed if ours ≤ thesis in every
-    cell the thesis gives; partly if ours ≤ thesis + tolerance everywhere; refuted otherwise."""
+    cell the thesis gives; partly if ours ≤ thesis + tolerance everywhere; refuted otherwise. With
+    `capture_runs` (the capture grid, `experiments.capture_grid`), a run from some start that is
+    not held, or settles more than `tolerance` away from the reference start, makes it at most
+    partly."""
     compared = [c for c in cells if c.thesis is not None]
     excess = max(c.ours - c.thesis for c in compared)
     above = sum(c.ours > c.thesis for c in compared)
     verdict = "confirmed" if excess <= 0 else ("partly" if excess <= tolerance else "refuted")
+    starts = _from_any_start(cells, capture_runs, lambda rho: rho >= 0.5)
+    if starts is not None and verdict == "confirmed" and (
+            starts["held"] < starts["runs"] or starts["largest_difference_from_reference_start"] > tolerance):
+        verdict = "partly"
     return {"id": "C10", "statement": "convoy mode keeps the distance inside Table 1's bounds", "verdict": verdict,
             "evidence": {"cells": len(compared), "cells_above_thesis": above, "largest_excess": excess,
-                         "tolerance": tolerance}}
+                         "tolerance": tolerance, "from_any_start": starts}}
 
 
-def verdict_c11(cells: list[Table1Cell]) -> dict:
+def verdict_c11(cells: list[Table1Cell], capture_runs: list[dict] | None = None) -> dict:
     """C11: for v_t > 0.7 v_u convoy keeps the error under 20 % of R_d. Confirmed if every such cell
-    simulated is below 0.2, refuted otherwise."""
+    simulated is below 0.2 — and, with `capture_runs`, every such run from the capture grid is
+    held and settles below 0.2 — refuted otherwise."""
     fast = [c for c in cells if c.vt_over_vu > 0.7]
     worst = max(c.ours for c in fast)
+    starts = _from_any_start(cells, capture_runs, lambda rho: rho > 0.7)
+    ok = worst < 0.2 and (starts is None or (starts["held"] == starts["runs"]
+                                            and starts["worst_settled_deviation"] < 0.2))
     return {"id": "C11", "statement": "for v_t > 0.7 v_u convoy keeps the error under 20% of R_d",
-            "verdict": "confirmed" if worst < 0.2 else "refuted",
-            "evidence": {"cells": [(c.vt_over_vu, c.rd_over_r, round(c.ours, 4)) for c in fast], "worst": worst}}
+            "verdict": "confirmed" if ok else "refuted",
+            "evidence": {"cells": [(c.vt_over_vu, c.rd_over_r, round(c.ours, 4)) for c in fast], "worst": worst,
+                         "from_any_start": starts}}
 
 
 def verdict_c12(convoy_cells: list[Table1Cell], loiter_deviation: dict) -> dict:

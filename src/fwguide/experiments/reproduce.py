@@ -171,7 +171,9 @@ def step_convoy(settings: Settings) -> tuple[Section, list[dict]]:
     cells = table1(duration_s=600.0 if settings.quick else 900.0, pattern_restarts=0 if settings.quick else 2)
     loiter = {(c.vt_over_vu, c.r_over_rmin): c.simulated_deviation
               for c in feasibility_map(ratios=(0.3, 0.4), radii=(1.2, 1.4, 1.6, 1.8, 2.0))}
-    claims = [verdict_c10(cells), verdict_c11(cells), verdict_c12([c for c in cells if c.vt_over_vu < 0.5], loiter)]
+    capture_runs = _convoy_capture_runs(settings)
+    claims = [verdict_c10(cells, capture_runs=capture_runs), verdict_c11(cells, capture_runs=capture_runs),
+              verdict_c12([c for c in cells if c.vt_over_vu < 0.5], loiter)]
     section = Section("Chapter 3 — convoy mode and Table 1 (THESIS §9)")
     section.text("Convoy mode (adaptive double path) on a constant-velocity target; value = max |R − R̄|/R_d over "
                  "the settled half, R̄ the mean distance (which the adaptive law holds at R_d). 'better' is the best "
@@ -185,10 +187,37 @@ def step_convoy(settings: Settings) -> tuple[Section, list[dict]]:
     section.table(["v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod."],
                   [[c.vt_over_vu, c.rd_over_r, c.ours, c.thesis, c.difference, c.better, c.better_pattern, c.bound,
                     c.airspeed_modulated] for c in cells])
+    held = sum(r["held"] for r in capture_runs)
+    section.text(f"From other starts (capture, docs/tracking.md): convoy flown from {len(capture_runs)} starts "
+                 f"({_capture_starts_text(settings)}) in rows 0.5–0.8 at R_d/r = 1.4 and 2.0: {held} held; "
+                 "the settled deviation differs from the reference start's by at most "
+                 f"{max(abs(r['max_distance_deviation_fraction'] - _ours(cells, r)) for r in capture_runs):.3f}.")
     section.claims(claims)
     for claim in claims:
         claim["figure"] = "fig-table1"
     return section, claims
+
+
+def _capture_starts_text(settings: Settings) -> str:
+    distances, bearings = _capture_grid(settings)
+    return f"{', '.join(f'{d:g}' for d in distances)}·R_d × {len(bearings)} bearings × towards/away"
+
+
+def _capture_grid(settings: Settings):
+    return ((1.5, 4.0), (0, 90, 180, 270)) if settings.quick else ((1.5, 4.0, 12.0), tuple(range(0, 360, 45)))
+
+
+def _ours(cells, run) -> float:
+    return next(c.ours for c in cells if (c.vt_over_vu, c.rd_over_r) == (run["vt_over_vu"], run["rd_over_r"]))
+
+
+def _convoy_capture_runs(settings: Settings) -> list[dict]:
+    """Convoy from the capture grid in rows 0.5–0.8 at R_d/r = 1.4 and 2.0, still air (C10, C11)."""
+    from fwguide.experiments.capture_grid import cells_for, fly_mode, grid_starts
+
+    distances, bearings = _capture_grid(settings)
+    cells, _ = cells_for((0.5, 0.6, 0.7, 0.8), (1.4, 2.0), ("still",), ("convoy",))
+    return fly_mode(cells, grid_starts(distances, bearings), extra_s=600.0)
 
 
 def step_modes(settings: Settings) -> tuple[Section, list[dict]]:

@@ -93,9 +93,22 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
         **{k: float(m[k][0]) for k in ("mean_distance_m", "mean_distance_error_fraction",
                                        "max_distance_deviation_fraction", "distance_rms_error_m",
                                        "target_in_view_fraction")},
+        **{k: _finite_or_none(m[k][0]) for k in CAPTURE_KEYS},
+        "recaptures": int(m["recaptures"][0]),
         "warnings": warnings,
     }
     return TrackingRun(metrics, result, tracking.standoff_m, tracking.allowed_error_fraction)
+
+
+CAPTURE_KEYS = ("capture_time_s", "capture_time_bound_s", "pattern_period_s", "capture_band_fraction",
+                "capture_undershoot_fraction", "lost_time_fraction", "mean_distance_error_fraction_after_capture",
+                "max_distance_deviation_fraction_after_capture")
+"""Capture metrics (docs/tracking.md, "Capture"); null where there is no capture (or an infinite bound)."""
+
+
+def _finite_or_none(value) -> float | None:
+    value = float(value)
+    return value if math.isfinite(value) else None
 
 
 def write_tracking_run(out_dir: Path, run: TrackingRun, title: str) -> list[Path]:
@@ -122,11 +135,12 @@ def _plot(run: TrackingRun, title: str, target: Path) -> None:
     import matplotlib.pyplot as plt
 
     result = run.result
-    fig = plt.figure(figsize=(12, 6), constrained_layout=True)
-    grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1.0])
+    fig = plt.figure(figsize=(16, 6), constrained_layout=True)
+    grid = fig.add_gridspec(2, 3, width_ratios=[1.1, 1.0, 1.0])
     track = fig.add_subplot(grid[:, 0])
-    distance = fig.add_subplot(grid[0, 1])
-    bank = fig.add_subplot(grid[1, 1], sharex=distance)
+    relative = fig.add_subplot(grid[:, 1])
+    distance = fig.add_subplot(grid[0, 2])
+    bank = fig.add_subplot(grid[1, 2], sharex=distance)
     track.plot(result.column("target_east_m"), result.column("target_north_m"), "k-", lw=1.5, label="target")
     track.plot(result.column("east_m"), result.column("north_m"), lw=1, label="UAV")
     if not np.allclose(result.column("estimate_north_m"), result.column("target_north_m")):
@@ -137,6 +151,7 @@ def _plot(run: TrackingRun, title: str, target: Path) -> None:
     track.set_ylabel("north [m]")
     track.set_title(title)
     track.legend(fontsize=8)
+    _plot_target_frame(relative, run)
     t = result.time_s
     distance.plot(t, result.column("distance_m"), lw=1)
     low, high = run.standoff_m * (1 - run.allowed_error_fraction), run.standoff_m * (1 + run.allowed_error_fraction)
@@ -151,3 +166,39 @@ def _plot(run: TrackingRun, title: str, target: Path) -> None:
     bank.grid(alpha=0.3)
     fig.savefig(target, format="png", dpi=110)
     plt.close(fig)
+
+
+def target_frame_track(result: TrackingResult, uav: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(right, ahead) of the UAV relative to the target, in the frame of the target's course
+    (from its recorded positions; held while it stands still)."""
+    target_n, target_e = result.column("target_north_m", uav), result.column("target_east_m", uav)
+    step_n, step_e = np.gradient(target_n), np.gradient(target_e)
+    moving = np.hypot(step_n, step_e) > 1e-9
+    course = np.arctan2(step_e, step_n)
+    if moving.any():
+        index = np.where(moving, np.arange(course.size), 0)
+        np.maximum.accumulate(index, out=index)
+        course = np.where(moving[index], course[index], course[np.argmax(moving)])
+    else:
+        course = np.zeros_like(course)
+    d_n, d_e = result.column("north_m", uav) - target_n, result.column("east_m", uav) - target_e
+    return -d_n * np.sin(course) + d_e * np.cos(course), d_n * np.cos(course) + d_e * np.sin(course)
+
+
+def _plot_target_frame(axes, run: TrackingRun) -> None:
+    right, ahead = target_frame_track(run.result)
+    theta = np.linspace(0.0, 2.0 * np.pi, 256)
+    low, high = run.standoff_m * (1 - run.allowed_error_fraction), run.standoff_m * (1 + run.allowed_error_fraction)
+    axes.fill(np.concatenate([high * np.cos(theta), low * np.cos(theta[::-1])]),
+              np.concatenate([high * np.sin(theta), low * np.sin(theta[::-1])]), color="green", alpha=0.12,
+              label="allowed band")
+    axes.plot(run.standoff_m * np.cos(theta), run.standoff_m * np.sin(theta), "k-", lw=0.8)
+    axes.plot(right, ahead, lw=1, label="UAV")
+    axes.plot(right[:1], ahead[:1], "o", ms=4, label="start")
+    axes.plot([0.0], [0.0], "k^", ms=7, label="target (moving up)")
+    axes.set_aspect("equal", adjustable="datalim")
+    axes.set_xlabel("right of the target's course [m]")
+    axes.set_ylabel("ahead of the target [m]")
+    axes.set_title("in the target's frame")
+    axes.legend(fontsize=8)
+

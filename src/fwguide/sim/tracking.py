@@ -17,10 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from fwguide.guidance.smc import DubinsSMC, WeaveDubinsSMC
+from fwguide.sim.capture_metrics import CaptureMeter
 from fwguide.sim.heap import reserve_heap
+from fwguide.tracking.modes import air_frame_kinematics
 
 TRACKING_TRACE = ("north_m", "east_m", "bank_rad", "target_north_m", "target_east_m", "estimate_north_m",
-                  "estimate_east_m", "distance_m", "mode", "heading_rad")
+                  "estimate_east_m", "distance_m", "mode", "heading_rad",
+                  "convoy_phase")
 
 
 def weave_law_of(law):
@@ -56,9 +59,15 @@ def simulate_tracking(plant, law, controller, target, initial_state, *, duration
     steps = max(1, int(round(duration_s / dt_s)))
     count = initial_state.count
     truth = target.state(0.0)
-    speed0 = np.broadcast_to(truth.speed_mps, (count,))
-    course0 = np.broadcast_to(np.arctan2(truth.east_mps, truth.north_mps), (count,))
+    kinematics = plant.kinematics(initial_state)
+    relative_n = truth.north_mps - kinematics.wind_north_mps
+    relative_e = truth.east_mps - kinematics.wind_east_mps
+    speed0 = np.broadcast_to(np.hypot(relative_n, relative_e), (count,))
+    course0 = np.broadcast_to(np.arctan2(relative_e, relative_n), (count,))
     control = controller.initial(count, speed0, course0)
+    plan = controller.capture_plan(initial_state.north_m, initial_state.east_m, kinematics, truth)
+    meter = CaptureMeter(controller.standoff_m, plan["band_fraction"], plan["period_s"], plan["convoy"],
+                         np.hypot(initial_state.north_m - truth.north_m, initial_state.east_m - truth.east_m))
     memory = law.initial_memory(count)
     state = initial_state
     plant_rng, sensor_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
@@ -87,18 +96,26 @@ def simulate_tracking(plant, law, controller, target, initial_state, *, duration
         else:
             seen = truth
         errors, control = controller.step(control, state.north_m, state.east_m, kinematics, seen, dt_s)
-        convoying = controller.convoying(control, seen)
-        if np.any(convoying):
-            weave_cmd, weave_memory = convoy_law.command(errors, kinematics, memory, dt_s)
-            if np.all(convoying):
+        convoying = controller.convoying(control, seen, kinematics)
+        law_kinematics = kinematics
+        if np.any(convoying) and not kinematics.still_air:
+            law_kinematics = air_frame_kinematics(kinematics, convoying)  # convoy errors are in the air mass
+        weaving = controller.weaving(control, seen, kinematics)
+        if np.any(weaving):
+            weave_cmd, weave_memory = convoy_law.command(errors, law_kinematics, memory, dt_s)
+            if np.all(weaving):
                 bank_cmd, memory = weave_cmd, weave_memory
             else:
-                loiter_cmd, loiter_memory = law.command(errors, kinematics, memory, dt_s)
-                bank_cmd = np.where(convoying, weave_cmd, loiter_cmd)
-                memory = np.where(convoying, weave_memory, loiter_memory)
+                other_cmd, other_memory = law.command(errors, law_kinematics, memory, dt_s)
+                bank_cmd = np.where(weaving, weave_cmd, other_cmd)
+                memory = np.where(weaving, weave_memory, other_memory)
         else:
-            bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
-        distance = np.hypot(state.north_m - truth.north_m, state.east_m - truth.east_m)
+            bank_cmd, memory = law.command(errors, law_kinematics, memory, dt_s)
+        offset_n, offset_e = state.north_m - truth.north_m, state.east_m - truth.east_m
+        distance = np.hypot(offset_n, offset_e)
+        ahead = offset_n * (truth.north_mps - kinematics.wind_north_mps) + \
+            offset_e * (truth.east_mps - kinematics.wind_east_mps) > 0.0
+        meter.update(time_s, distance, ahead)
         if k >= settle_step:
             settled += 1
             sum_r += distance
@@ -111,7 +128,8 @@ def simulate_tracking(plant, law, controller, target, initial_state, *, duration
             for name, values in (("north_m", state.north_m), ("east_m", state.east_m), ("bank_rad", state.bank_rad),
                                  ("target_north_m", truth.north_m), ("target_east_m", truth.east_m),
                                  ("estimate_north_m", seen.north_m), ("estimate_east_m", seen.east_m),
-                                 ("distance_m", distance), ("mode", control.mode), ("heading_rad", state.heading_rad)):
+                                 ("distance_m", distance), ("mode", control.mode), ("heading_rad", state.heading_rad),
+                                 ("convoy_phase", np.where(convoying, control.convoy.phase, np.nan))):
                 trace[name][sample] = values
             sample += 1
         if k < steps:
@@ -126,5 +144,10 @@ def simulate_tracking(plant, law, controller, target, initial_state, *, duration
         "mode_switches": control.switches.astype(float),
         "mode_code": control.mode.astype(float),
         "target_in_view_fraction": in_view / (steps + 1) if sensor is not None else np.full(count, np.nan),
+        **meter.metrics(),
+        "capture_time_bound_s": plan["bound_s"],
+        "pattern_period_s": plan["period_s"],
+        "capture_band_fraction": plan["band_fraction"],
+        "recaptures": control.recaptures.astype(float),
     }
     return TrackingResult(times, trace, metrics, state, control)

@@ -34,6 +34,8 @@ from scipy.optimize import brentq
 from fwguide.frames import wrap_angle
 from fwguide.paths.base import PathErrors
 from fwguide.targets import TargetState
+from fwguide.tracking.intercept import collision_course
+from fwguide.tracking.loiter import LoiterGeometry
 
 ALPHA_MIN_RAD, ALPHA_MAX_RAD = 0.15, 3.0
 SWITCH_COURSE_RAD = math.radians(5.0)
@@ -75,10 +77,30 @@ def line_offset(alpha_rad, radius_m):
     return radius_m * (1.0 - np.cos(alpha_rad))
 
 
+WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN = 0, 1, 2, 3, 4
+"""Convoy phases: flying the weave; capture by joining the capture line; by falling back past the
+target first; by an S-turn out to a parallel line and back that loses a chosen gap."""
+INTERCEPT_BEYOND_TURN_RADII = 3.0
+"""JOIN closes on the entry point on the collision course while farther than R_d + this many r."""
+SETTLE_TOLERANCE_FRACTION = 0.1
+"""A capture-line arrival within this share of r of the entry gap begins the weave."""
+SAFE_DISTANCE_FRACTION = 0.95
+"""Fall back until the half turn lands no nearer to the target than this share of R_d."""
+JOIN_DISTANCE_FRACTION = 0.9
+"""Join directly where the capture line is reached no nearer to the target than this share of R_d
+(the undershoot allowed from far starts is 0.15)."""
+LANDING_MARGIN_FRACTION = 0.3
+"""Fall back until the half turn lands this share of r ahead of the entry gap (an S-turn loses a
+small excess cheaply; being behind costs (v_a − |u|) of catch-up)."""
+
+
 @dataclass(frozen=True)
 class ConvoyState:
     """Per UAV (N,): active line (+1 right, −1 left), chord angle α, offset q, the running
-    distance integral and time of the current period, completed periods, switches, last course."""
+    distance integral and time of the current period, completed periods, switches, last course of
+    the target through the air, the adaptive law's error sum; the capture phase (WEAVE, JOIN,
+    FALL_BACK), the side of the target's track it captures on (±1), the weave's entry gap g_e and
+    the fall-back turn point a_turn (along-track, m), and the ideal weave's deviation (a share of R_d)."""
 
     active: np.ndarray
     alpha_rad: np.ndarray
@@ -89,10 +111,44 @@ class ConvoyState:
     switches: np.ndarray
     course_rad: np.ndarray
     error_sum_m: np.ndarray
+    phase: np.ndarray
+    side: np.ndarray
+    entry_gap_m: np.ndarray
+    settle_offset_m: np.ndarray
+    predicted_deviation: np.ndarray
+    circulation: np.ndarray
+
+
+def weave_period_s(speed_ratio, radius_m, airspeed_mps):
+    """One full cycle of the ideal weave (four arcs of the exact α): 4rα/v_a (3.66)."""
+    ratio = np.atleast_1d(np.asarray(speed_ratio, dtype=float))
+    alpha = np.array([chord_angle_exact(min(max(rho, 1e-3), 0.999)) for rho in ratio])
+    period = 4.0 * np.asarray(radius_m, dtype=float) * alpha / np.asarray(airspeed_mps, dtype=float)
+    return period if np.ndim(speed_ratio) else float(period[0])
 
 
 @dataclass(frozen=True)
 class ConvoyGeometry:
+    """The weave and its capture. Everything is flown in the air mass: there the target moves at
+    u = v_t − w, the lines run along û, and a line parallel to the target's motion is a fixed
+    path, so the capture lines are flown exactly as a path (docs/tracking.md, "Capture").
+
+    Capture, per UAV, on the side s of û the UAV is on; its capture line is the weave's line on
+    that side (offset s·q); a_pred = a + r·(sin φ − ρφ) is where the UAV would be along the track
+    once turned onto û at the full rate (a its along-track position, φ = |heading − course of û|):
+    - JOIN: follow the capture line with the path-following Dubins law. On it, behind the entry
+      gap g_e (the along-track gap of the ideal weave at a line arrival) the UAV catches up; within
+      SETTLE_TOLERANCE_FRACTION·r of it the weave begins, at that phase; ahead of it, SETTLE.
+    - SETTLE_OUT, SETTLE_IN: an S-turn out to the parallel line 2r(1 − cos θ) farther from the
+      track and back (four arcs of θ, flown with the weave's surface), θ chosen so that it loses
+      the excess, 4r(ρθ − sin θ) (3.70); then the arrival is judged again.
+    - FALL_BACK, when joining would reach the capture line nearer than SAFE_DISTANCE_FRACTION·R_d
+      to the target (the UAV beside or ahead of it): follow the line at offset s·Y,
+      Y = max(q, R_d) + 2r, against û, so the target overtakes at a lateral distance of at least
+      R_d; once a_pred ≤ −g_e + LANDING_MARGIN_FRACTION·r, JOIN: the half turn lands on the capture
+      line just ahead of the entry gap.
+    """
+
     standoff_m: float | np.ndarray
     radius_m: float | np.ndarray
     adaptive_gain: float = 0.5
@@ -103,53 +159,144 @@ class ConvoyGeometry:
     def start(self, count: int, speed_ratio, target_course_rad) -> ConvoyState:
         ratio = np.broadcast_to(np.asarray(speed_ratio, dtype=float), (count,))
         alpha = np.array([chord_angle_exact(min(max(r, 1e-3), 0.999)) for r in ratio])
+        radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), (count,))
+        standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), (count,))
+        gap = np.array([weave_entry_gap(min(max(r, 1e-3), 0.999), s / q) for r, s, q in zip(ratio, standoff, radius)])
+        entry = gap * radius
+        offset = line_offset(alpha, radius)
         zeros = np.zeros(count)
-        return ConvoyState(np.ones(count), alpha, line_offset(alpha, self.radius_m) + zeros, zeros.copy(), zeros.copy(),
+        return ConvoyState(np.ones(count), alpha, offset, zeros.copy(), zeros.copy(),
                            zeros.copy(), zeros.copy(), np.broadcast_to(target_course_rad, (count,)).astype(float),
-                           zeros.copy())
+                           zeros.copy(), np.full(count, float(JOIN)), np.ones(count), entry, zeros.copy(),
+                           np.array([predicted_convoy_deviation(min(max(r, 1e-3), 0.999), s / q)
+                                     for r, s, q in zip(ratio, standoff, radius)]), np.ones(count))
 
-    def errors(self, north_m, east_m, ground_north_mps, ground_east_mps, target: TargetState,
-               state: ConvoyState) -> tuple[PathErrors, ConvoyState]:
-        speed = target.speed_mps
-        moving = speed > 0.1
-        course_t = np.where(moving, np.arctan2(target.east_mps, target.north_mps), state.course_rad)
-        state = replace(state, course_rad=course_t)
+    def _frame(self, north_m, east_m, kinematics, target: TargetState, state: ConvoyState):
+        """(course of û, t̂, n̂, along-track a, lateral y) of the UAVs relative to the target."""
+        u_n = target.north_mps - kinematics.wind_north_mps
+        u_e = target.east_mps - kinematics.wind_east_mps
+        moving = np.hypot(u_n, u_e) > 0.1
+        course_t = np.where(moving, np.arctan2(u_e, u_n), state.course_rad)
         t_n, t_e = np.cos(course_t), np.sin(course_t)
-        r_n, r_e = -t_e, t_n
-        offset = np.where(state.offset_m < CENTRE_LINE_BELOW_M, 0.0, state.active * state.offset_m)
-        d_n = north_m - (target.north_m + offset * r_n)
-        d_e = east_m - (target.east_m + offset * r_e)
-        cross_track = d_n * r_n + d_e * r_e
-        rel_n = ground_north_mps - target.north_mps
-        rel_e = ground_east_mps - target.east_mps
-        course = np.arctan2(ground_east_mps, ground_north_mps)
-        course_error = wrap_angle(course - course_t)
-        ground_speed = np.hypot(ground_north_mps, ground_east_mps)
+        d_n, d_e = north_m - target.north_m, east_m - target.east_m
+        return course_t, t_n, t_e, d_n * t_n + d_e * t_e, -d_n * t_e + d_e * t_n
+
+    def errors(self, north_m, east_m, kinematics, target: TargetState,
+               state: ConvoyState) -> tuple[PathErrors, ConvoyState]:
+        """Errors to the line the UAV flies now (weave line, capture line, or the reversed
+        fall-back line), in the air mass: course error = heading − course of the line."""
+        course_t, t_n, t_e, along, lateral = self._frame(north_m, east_m, kinematics, target, state)
+        state = replace(state, course_rad=course_t)
+        weave_offset = np.where(state.offset_m < CENTRE_LINE_BELOW_M, 0.0, state.active * state.offset_m)
+        capture_offset = np.where(state.phase == SETTLE_OUT, state.offset_m + state.settle_offset_m, state.offset_m)
+        offset = np.where(state.phase == WEAVE, weave_offset, state.side * capture_offset)
+        cross_track = lateral - offset
+        line_course = course_t
+        course_error = wrap_angle(kinematics.heading_rad - line_course)
+        airspeed = np.broadcast_to(np.asarray(kinematics.airspeed_mps, dtype=float), along.shape)
         errors = PathErrors(
             cross_track_m=cross_track,
-            cross_track_rate_mps=rel_n * r_n + rel_e * r_e,
-            along_path_speed_mps=ground_speed * np.cos(course_error),
+            cross_track_rate_mps=airspeed * np.sin(course_error),
+            along_path_speed_mps=airspeed * np.cos(course_error),
             course_error_rad=course_error,
-            path_course_rad=course_t,
+            path_course_rad=line_course,
             curvature_1pm=0.0,
             path_course_rate_rps=np.broadcast_to(target.turn_rate_rps, cross_track.shape),
-            along_track_m=d_n * t_n + d_e * t_e,
+            along_track_m=along,
         )
+        # Far behind the entry point E, JOIN closes on E on the collision course (in the air mass:
+        # E moves at u) rather than flying to the line first and then along it.
+        to_along, to_lateral = -state.entry_gap_m - along, state.side * state.offset_m - lateral
+        far = (state.phase == JOIN) & (to_along > 0.0) & \
+            (np.hypot(to_along, to_lateral) > np.asarray(self.standoff_m, dtype=float)
+             + INTERCEPT_BEYOND_TURN_RADII * np.asarray(self.radius_m, dtype=float))
+        if np.any(far):
+            speed_u = np.hypot(target.north_mps - kinematics.wind_north_mps, target.east_mps - kinematics.wind_east_mps)
+            wanted = collision_course(to_along * t_n - to_lateral * t_e, to_along * t_e + to_lateral * t_n,
+                                      speed_u * t_n, speed_u * t_e, airspeed)
+            heading_error = wrap_angle(kinematics.heading_rad - wanted)
+            zeros = np.zeros_like(heading_error)
+            direct = PathErrors(cross_track_m=zeros, cross_track_rate_mps=zeros,
+                                along_path_speed_mps=airspeed * np.cos(heading_error),
+                                course_error_rad=heading_error, path_course_rad=wanted, curvature_1pm=0.0,
+                                path_course_rate_rps=zeros, along_track_m=along)
+            errors = _select_errors(far, direct, errors)
+        fall_back = state.phase == FALL_BACK
+        if np.any(fall_back):
+            errors = _select_errors(fall_back, self._fall_back_errors(north_m, east_m, kinematics, target, state), errors)
         return errors, state
 
-    def update(self, state: ConvoyState, errors: PathErrors, distance_m, speed_ratio, dt_s: float) -> ConvoyState:
-        """Accumulate the period's distance; switch lines on arrival; adapt α once per period."""
+    def _fall_back_errors(self, north_m, east_m, kinematics, target: TargetState, state: ConvoyState) -> PathErrors:
+        """The loiter field about the target on the circle through the weave's entry point (at
+        least R_d), circulating backwards on the UAV's side (clockwise right of û), in the air
+        mass (target velocity u, no wind): the target overtakes at a safe distance and the back of
+        the circle passes the capture lines at the entry gap. A UAV already on that circle keeps the
+        sense it circles in (reversing there would turn it across the target) and goes round the
+        front instead."""
+        airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
+        u_n = target.north_mps - kinematics.wind_north_mps
+        u_e = target.east_mps - kinematics.wind_east_mps
+        in_air = TargetState(target.north_m, target.east_m, u_n, u_e, target.turn_rate_rps)
+        radius = np.maximum(np.hypot(state.entry_gap_m, state.offset_m), np.asarray(self.standoff_m, dtype=float))
+        return LoiterGeometry(radius, state.circulation).errors(north_m, east_m, airspeed * kinematics.cos_heading,
+                                                         airspeed * kinematics.sin_heading, in_air, airspeed)
+
+    def capture(self, state: ConvoyState, north_m, east_m, kinematics, target: TargetState, mask) -> ConvoyState:
+        """Start capture for the UAVs in `mask`: the side of the track they are on; JOIN where the
+        capture line is reached behind the entry gap, or behind the target no nearer to it than
+        JOIN_DISTANCE_FRACTION·R_d (a_pred, less |u|/v_a of the way in beyond 2r; an S-turn then
+        loses the rest), else FALL_BACK."""
+        course_t, _, _, along, lateral = self._frame(north_m, east_m, kinematics, target, state)
+        ratio = np.hypot(target.north_mps - kinematics.wind_north_mps, target.east_mps - kinematics.wind_east_mps) / \
+            np.asarray(kinematics.airspeed_mps, dtype=float)
+        ratio = np.minimum(ratio, 0.999)
+        radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), along.shape)
+        standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
+        side = np.where(lateral >= 0.0, 1.0, -1.0)
+        off_track = wrap_angle(kinematics.heading_rad - course_t)
+        predicted = _predicted_along(along, np.abs(off_track), ratio, radius)
+        predicted = predicted - ratio * np.maximum(np.abs(lateral - side * state.offset_m) - 2.0 * radius, 0.0)
+        landing_lateral = lateral + np.sign(off_track) * radius * (1.0 - np.cos(off_track))
+        safe = np.hypot(predicted, np.maximum(np.minimum(np.abs(landing_lateral), state.offset_m), 0.0)) >= \
+            JOIN_DISTANCE_FRACTION * standoff
+        phase = np.where((predicted <= -state.entry_gap_m) | ((predicted < 0.0) & safe), float(JOIN), float(FALL_BACK))
+        circle = np.maximum(np.hypot(state.entry_gap_m, state.offset_m), standoff)
+        p_n, p_e = north_m - target.north_m, east_m - target.east_m
+        airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
+        rel_n = airspeed * kinematics.cos_heading - (target.north_mps - kinematics.wind_north_mps)
+        rel_e = airspeed * kinematics.sin_heading - (target.east_mps - kinematics.wind_east_mps)
+        distance = np.maximum(np.hypot(p_n, p_e), 1e-9)
+        tangential = (p_n * rel_e - p_e * rel_n) / distance
+        on_circle = (np.abs(distance - circle) <= radius) & (np.abs(tangential) >= 0.3 * airspeed)
+        circulation = np.where(on_circle, np.sign(tangential), side)
+        return replace(state, phase=np.where(mask, phase, state.phase), side=np.where(mask, side, state.side),
+                       circulation=np.where(mask, circulation, state.circulation))
+
+    def track_coordinates(self, north_m, east_m, kinematics, target: TargetState, state: ConvoyState):
+        """(a, y, φ): how far ahead of the target the UAV is along û, a = (P − T)·û (negative:
+        behind), how far right of its track, and heading − course of û (positive: to the right)."""
+        course_t, _, _, along, lateral = self._frame(north_m, east_m, kinematics, target, state)
+        return along, lateral, wrap_angle(kinematics.heading_rad - course_t)
+
+    def update(self, state: ConvoyState, errors: PathErrors, distance_m, speed_ratio, dt_s: float,
+               track_coordinates=None) -> ConvoyState:
+        """Capture transitions; accumulate the period's distance; switch lines on arrival; adapt
+        α once per period."""
+        band = np.minimum(np.maximum(self.switch_band_fraction * state.offset_m, self.switch_band_min_m),
+                          0.25 * state.offset_m)
+        on_line = (np.abs(errors.cross_track_m) <= band) & (np.abs(errors.course_error_rad) <= SWITCH_COURSE_RAD)
+        if track_coordinates is not None and np.any(state.phase != WEAVE):
+            state = self._capture_step(state, on_line, *track_coordinates, speed_ratio)
+        weaving = state.phase == WEAVE
         integral = state.distance_integral + distance_m * dt_s
         period_time = state.period_time_s + dt_s
         # The band stays well inside the 2q between the lines, so a switch can never re-trigger.
-        band = np.minimum(np.maximum(self.switch_band_fraction * state.offset_m, self.switch_band_min_m),
-                          0.25 * state.offset_m)
-        arrived = (np.abs(errors.cross_track_m) <= band) & (np.abs(errors.course_error_rad) <= SWITCH_COURSE_RAD)
+        arrived = on_line & weaving
         completes = arrived & (state.active > 0)
         # A weave narrower than CENTRE_LINE_BELOW_M is flown as the target's track itself (catching
         # up): switching between lines centimetres apart would only chatter the bank. Its periods
         # are then timed by the weave it stands for, 4rα/v.
-        straight = state.offset_m < CENTRE_LINE_BELOW_M
+        straight = (state.offset_m < CENTRE_LINE_BELOW_M) & weaving
         if np.any(straight):
             radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), np.shape(state.alpha_rad))
             period = 4.0 * radius * state.alpha_rad / np.maximum(errors.along_path_speed_mps, 1.0)
@@ -172,7 +319,8 @@ class ConvoyGeometry:
             period_time = np.where(completes, 0.0, period_time)
         else:
             error_sum = state.error_sum_m
-        return ConvoyState(
+        return replace(
+            state,
             active=np.where(arrived, -state.active, state.active),
             alpha_rad=alpha,
             offset_m=line_offset(alpha, self.radius_m) + np.zeros_like(alpha),
@@ -180,14 +328,79 @@ class ConvoyGeometry:
             period_time_s=period_time,
             periods=periods,
             switches=state.switches + arrived,
-            course_rad=state.course_rad,
             error_sum_m=error_sum,
         )
 
+    def _capture_step(self, state: ConvoyState, on_line, along, lateral, off_track, speed_ratio) -> ConvoyState:
+        """The capture phases' transitions (class docstring); a UAV joining, or back from an
+        S-turn, begins the weave on its capture line at the entry gap, its adaptive law from scratch."""
+        phase = state.phase
+        radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), along.shape)
+        ratio = np.broadcast_to(np.asarray(speed_ratio, dtype=float), along.shape)
+        predicted = _predicted_along(along, np.abs(off_track), ratio, radius)
+        # Where the turn onto û lands sideways; hand over when that is near a capture line (on
+        # whichever side), at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer
+        # the target than SAFE_DISTANCE_FRACTION·R_d — or once the UAV is r behind the entry gap anyway.
+        landing_lateral = lateral + np.sign(off_track) * radius * (1.0 - np.cos(off_track))
+        landing_side = np.where(landing_lateral >= 0.0, 1.0, -1.0)
+        standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
+        near_line = (np.abs(landing_lateral - landing_side * state.offset_m) <= 0.5 * radius) & \
+            (np.hypot(predicted, landing_lateral) >= SAFE_DISTANCE_FRACTION * standoff)
+        landing = -state.entry_gap_m + LANDING_MARGIN_FRACTION * radius
+        handover = (phase == FALL_BACK) & (((predicted <= landing) & near_line) | (along <= -state.entry_gap_m - radius))
+        phase = np.where(handover, float(JOIN), phase)
+        phase = np.where((phase == JOIN) & (along > 0.0), float(FALL_BACK), phase)
+        phase = np.where((state.phase == SETTLE_OUT) & on_line, float(SETTLE_IN), phase)
+        # `on_line` refers to the line flown this step: only a UAV that was on its capture line judges.
+        judged = ((state.phase == JOIN) & (phase == JOIN) | (state.phase == SETTLE_IN)) & on_line
+        excess = state.entry_gap_m + along  # > 0: ahead of the entry gap
+        tolerance = SETTLE_TOLERANCE_FRACTION * radius
+        begin = judged & (np.abs(excess) <= tolerance)
+        settle = judged & (excess > tolerance)
+        phase = np.where(judged & (excess < -tolerance), float(JOIN), phase)
+        settle_offset = state.settle_offset_m
+        if np.any(settle):
+            phase = np.where(settle, float(SETTLE_OUT), phase)
+            settle_offset = settle_offset.copy()
+            for i in np.flatnonzero(settle):
+                theta = chord_angle_for_gap_change(min(max(ratio[i], 1e-3), 0.999), radius[i], excess[i])
+                settle_offset[i] = 2.0 * radius[i] * (1.0 - math.cos(theta))
+        # The capture line is on the side the UAV has come round to.
+        side = np.where(handover, np.where(near_line, landing_side, np.where(lateral >= 0.0, 1.0, -1.0)), state.side)
+        return _begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side), begin)
 
-def ideal_weave_distance(speed_ratio: float, standoff_over_r: float, samples: int = 4000):
-    """Distance/r over one period of the ideal weave (four arcs of the exact α, radius r, the
-    target straight at ρ·v_a), its mean set to R_d: the model behind the predictions."""
+
+def _predicted_along(along, off_track_rad, speed_ratio, radius_m):
+    """a_pred = a + r(sin φ − ρφ): the along-track position after turning by φ onto û at the full
+    rate (the turn advances r·sin φ through the air while the target gains ρ·r·φ)."""
+    return along + radius_m * (np.sin(off_track_rad) - speed_ratio * off_track_rad)
+
+
+def _select_errors(mask, a: PathErrors, b: PathErrors) -> PathErrors:
+    """PathErrors taking a's fields where mask, else b's."""
+    return PathErrors(**{name: np.where(mask, getattr(a, name), getattr(b, name))
+                         for name in PathErrors.__dataclass_fields__})
+
+
+def _begin_weave(state: ConvoyState, begin) -> ConvoyState:
+    """Hand the UAVs in `begin` (arriving on their line `side`, at the entry gap) to the weave and
+    its adaptive law, from scratch: this arrival is then the weave's first (update() switches the
+    line, and on the right-hand line the arrival ends the approach, as a first arrival does)."""
+    if not np.any(begin):
+        return state
+    zeros = np.zeros_like(state.alpha_rad)
+    return replace(state, phase=np.where(begin, float(WEAVE), state.phase),
+                   active=np.where(begin, state.side, state.active),
+                   periods=np.where(begin, zeros, state.periods),
+                   distance_integral=np.where(begin, zeros, state.distance_integral),
+                   period_time_s=np.where(begin, zeros, state.period_time_s),
+                   error_sum_m=np.where(begin, zeros, state.error_sum_m))
+
+
+def _ideal_weave(speed_ratio: float, standoff_over_r: float, samples: int = 4000):
+    """(along-track gap/r, lateral/r) over one period of the ideal weave (four arcs of the exact
+    α, radius r, the target straight at ρ·v_a), the gap shifted so the mean distance is R_d,
+    starting at an arrival on a line."""
     alpha = chord_angle_exact(speed_ratio)
     arc = np.linspace(0.0, 4.0 * alpha, samples, endpoint=False)
     step = arc[1] - arc[0]
@@ -202,7 +415,26 @@ def ideal_weave_distance(speed_ratio: float, standoff_over_r: float, samples: in
         return float(np.mean(np.hypot(shift + gap, lateral))) - standoff_over_r
     low = -gap.min()
     shift = brentq(mean_distance, low, low + 10.0 * standoff_over_r + 10.0) if mean_distance(low) < 0 else low
-    return np.hypot(shift + gap, lateral)
+    return shift + gap, lateral
+
+
+def ideal_weave_distance(speed_ratio: float, standoff_over_r: float, samples: int = 4000):
+    """Distance/r over one period of the ideal weave, its mean set to R_d: the model behind the
+    predictions."""
+    gap, lateral = _ideal_weave(speed_ratio, standoff_over_r, samples)
+    return np.hypot(gap, lateral)
+
+
+@functools.lru_cache(maxsize=4096)
+def _cached_entry_gap(speed_ratio: float, standoff_over_r: float) -> float:
+    gap, _ = _ideal_weave(speed_ratio, standoff_over_r)
+    return float(gap[0])
+
+
+def weave_entry_gap(speed_ratio: float, standoff_over_r: float) -> float:
+    """g_e/r: the along-track gap behind the target at a line arrival of the ideal weave whose
+    mean distance is R_d — where convoy capture hands over to the weave."""
+    return _cached_entry_gap(round(float(speed_ratio), 4), round(float(standoff_over_r), 4))
 
 
 def predicted_convoy_deviation(speed_ratio: float, standoff_over_r: float) -> float:

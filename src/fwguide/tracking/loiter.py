@@ -29,6 +29,7 @@ import numpy as np
 from fwguide.frames import wrap_angle
 from fwguide.paths.base import PathErrors
 from fwguide.targets import TargetState
+from fwguide.tracking.intercept import collision_course
 
 CENTRE_FLOOR_FRACTION = 1e-3
 DIFFERENCE_STEP_RAD = 1e-4
@@ -71,7 +72,11 @@ class LoiterGeometry:
     """Circle of `radius_m` (scalar or (N,)) about the target; direction +1 cw, −1 ccw."""
 
     radius_m: float | np.ndarray
-    direction: int = 1
+    direction: int | np.ndarray = 1
+    intercept_beyond_m: float | np.ndarray | None = None
+    """Beyond this distance from the target, fly the collision course to it instead (the air
+    velocity u + μ·(−n̂) whose velocity relative to the target points straight at it: the
+    fastest closing; the circle's field there would pursue the target)."""
 
     def errors(self, north_m, east_m, ground_north_mps, ground_east_mps, target: TargetState,
                airspeed_mps, wind_north_mps=0.0, wind_east_mps=0.0) -> PathErrors:
@@ -110,13 +115,26 @@ class LoiterGeometry:
         course = np.arctan2(ground_east_mps, ground_north_mps)
         course_error = wrap_angle(course - chi_p)
         speed = np.hypot(ground_north_mps, ground_east_mps)
+        cross_track_rate = -lam * (d_n * rel_n + d_e * rel_e) / distance
+        curvature = lam / radius
+        if self.intercept_beyond_m is not None:
+            far = distance > self.intercept_beyond_m
+            if np.any(far):
+                intercept = collision_course(-d_n, -d_e, target.north_mps, target.east_mps, airspeed_mps,
+                                             wind_north_mps, wind_east_mps)
+                chi_p = np.where(far, intercept, chi_p)
+                course_error = wrap_angle(course - chi_p)
+                cross_track = np.where(far, 0.0, cross_track)
+                cross_track_rate = np.where(far, 0.0, cross_track_rate)
+                course_rate = np.where(far, 0.0, course_rate)
+                curvature = np.where(far, 0.0, curvature)
         return PathErrors(
             cross_track_m=cross_track,
-            cross_track_rate_mps=-lam * (d_n * rel_n + d_e * rel_e) / distance,
+            cross_track_rate_mps=cross_track_rate,
             along_path_speed_mps=speed * np.cos(course_error),
             course_error_rad=course_error,
             path_course_rad=chi_p,
-            curvature_1pm=lam / radius,
+            curvature_1pm=curvature,
             path_course_rate_rps=course_rate,
             along_track_m=np.arctan2(d_e, d_n) * (lam * radius),
         )

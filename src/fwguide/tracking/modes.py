@@ -17,10 +17,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from fwguide.tracking.convoy import ConvoyGeometry, ConvoyState, predicted_convoy_deviation
-from fwguide.tracking.loiter import LoiterGeometry, feasible_exact
+from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
+from fwguide.tracking.convoy import INTERCEPT_BEYOND_TURN_RADII, SETTLE_IN, SETTLE_OUT, WEAVE, ConvoyGeometry, ConvoyState, predicted_convoy_deviation, weave_period_s
+from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, relative_period_s
 
 NONE, LOITER, CONVOY, APPROACH = 0, 1, 2, 3
+AHEAD_MARGIN_TURN_RADII = 0.5
+"""The guard's "ahead of the target": more than this many turn radii along its track."""
+APPROACH_MARGIN = 1.05
+"""Auto mode approaches on a circle this much wider than the smallest flyable one, r(1 + ρ)²."""
 MODE_NAMES = {NONE: "none", LOITER: "loiter", CONVOY: "convoy", APPROACH: "approach"}
 
 
@@ -66,11 +71,43 @@ class ControllerState:
     candidate_time_s: np.ndarray
     switches: np.ndarray
     time_s: float
+    outside_band_s: np.ndarray
+    """How long each convoying UAV has been out of its capture band (the guard's clock)."""
+    recaptures: np.ndarray
+    """How often the guard sent each UAV back to capture."""
+    provisional: np.ndarray
+    """Auto, before its first choice: the mode the running estimate points to (a convoy target is
+    approached with convoy's capture rather than on a circle)."""
+
+
+def air_relative_speed(seen, kinematics):
+    """|v_t − w|: the target's speed through the air, which sets ρ for both patterns."""
+    return np.hypot(seen.north_mps - kinematics.wind_north_mps, seen.east_mps - kinematics.wind_east_mps)
+
+
+def air_frame_kinematics(kinematics, mask):
+    """The kinematics of the UAVs in `mask` as seen from the air mass (ground velocity = air
+    velocity, no wind), for the convoy, whose errors are in that frame."""
+    from dataclasses import replace as replace_kinematics
+
+    airspeed = kinematics.airspeed_mps
+    return replace_kinematics(
+        kinematics,
+        ground_north_mps=np.where(mask, airspeed * kinematics.cos_heading, kinematics.ground_north_mps),
+        ground_east_mps=np.where(mask, airspeed * kinematics.sin_heading, kinematics.ground_east_mps),
+        wind_north_mps=np.where(mask, 0.0, kinematics.wind_north_mps),
+        wind_east_mps=np.where(mask, 0.0, kinematics.wind_east_mps))
 
 
 @dataclass(frozen=True)
 class TrackingController:
-    """Per-UAV mode logic and the errors the Dubins law flies. `mode`: auto, loiter or convoy."""
+    """Per-UAV mode logic and the errors the Dubins law flies. `mode`: auto, loiter or convoy.
+
+    Capture and guard (docs/tracking.md, "Capture"): loiter's vector field captures the circle
+    from anywhere by itself. A convoying UAV starts in capture (`ConvoyGeometry`: join a line from
+    behind, or fall back first when ahead) and hands over to the weave at its entry phase. The
+    guard sends a weaving UAV back to capture when it is ahead of the target, or out of the band
+    R_d·(1 ± b) for longer than one weave period (b = `capture.capture_band_fraction`)."""
 
     mode: str
     standoff_m: float
@@ -86,7 +123,8 @@ class TrackingController:
 
     @property
     def loiter(self) -> LoiterGeometry:
-        return LoiterGeometry(self.standoff_m, self.direction)
+        return LoiterGeometry(self.standoff_m, self.direction,
+                              intercept_beyond_m=self.standoff_m + INTERCEPT_BEYOND_TURN_RADII * self.turn_radius_m)
 
     @property
     def convoy(self) -> ConvoyGeometry:
@@ -94,29 +132,70 @@ class TrackingController:
 
     def _decide(self, speed_mps: np.ndarray) -> np.ndarray:
         ratio = np.asarray(speed_mps, dtype=float) / self.airspeed_mps
-        out = np.empty(ratio.shape)
-        for i, rho in enumerate(ratio):
-            out[i] = choose_mode(rho, self.standoff_m / self.turn_radius_m, self.allowed_error_fraction)[0]
-        return out
+        over = np.broadcast_to(np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m, ratio.shape)
+        return np.array([choose_mode(rho, c, self.allowed_error_fraction)[0] for rho, c in zip(ratio, over)])
 
     def initial(self, count: int, target_speed_mps, target_course_rad) -> ControllerState:
+        """`target_speed_mps`: the target's speed through the air, |v_t − w|."""
         fixed = {"loiter": LOITER, "convoy": CONVOY, "auto": APPROACH}[self.mode]
         speed = np.broadcast_to(np.asarray(target_speed_mps, dtype=float), (count,)).copy()
         convoy = self.convoy.start(count, np.clip(speed / self.airspeed_mps, 1e-3, 0.999), target_course_rad)
         zeros = np.zeros(count)
         return ControllerState(np.full(count, float(fixed)), convoy, speed if self.mode != "auto" else zeros,
-                               np.full(count, float(fixed)), zeros.copy(), zeros.copy(), 0.0)
+                               np.full(count, float(fixed)), zeros.copy(), zeros.copy(), 0.0, zeros.copy(),
+                               zeros.copy(), np.full(count, float(fixed)))
 
-    def convoying(self, state: ControllerState, seen) -> np.ndarray:
-        """UAVs flying the convoy weave now."""
-        return (state.mode == CONVOY) | ((state.mode == NONE) & (seen.speed_mps < self.airspeed_mps))
+    def capture_plan(self, north_m, east_m, kinematics, target) -> dict[str, np.ndarray]:
+        """Before flying, per UAV: the pattern it will fly (convoy or not), the capture band b,
+        the pattern period and the capture-time lower bound (`capture.capture_time_bound_s`),
+        for the target's velocity now. Auto mode is judged by the mode it would choose."""
+        count = np.shape(north_m)[0]
+        wind_n = np.broadcast_to(np.asarray(kinematics.wind_north_mps, dtype=float), (count,))
+        wind_e = np.broadcast_to(np.asarray(kinematics.wind_east_mps, dtype=float), (count,))
+        target_n = np.broadcast_to(target.north_mps, (count,))
+        target_e = np.broadcast_to(target.east_mps, (count,))
+        speed = np.hypot(target_n - wind_n, target_e - wind_e)
+        ratio = speed / self.airspeed_mps
+        standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), (count,))
+        radius = np.broadcast_to(np.asarray(self.turn_radius_m, dtype=float), (count,))
+        if self.mode == "auto":
+            chosen = np.array([choose_mode(rho, c, self.allowed_error_fraction)[0]
+                               for rho, c in zip(ratio, standoff / radius)])
+            convoy = (chosen == CONVOY) | ((chosen == NONE) & (ratio < 1.0))
+        else:
+            convoy = np.full(count, self.mode == "convoy")
+        feasible = ratio < 1.0
+        clipped = np.clip(ratio, 1e-3, 0.999)
+        deviation = np.array([predicted_convoy_deviation(rho, c) if is_convoy else 0.0
+                              for rho, c, is_convoy in zip(clipped, standoff / radius, convoy)])
+        band = capture_band_fraction(self.allowed_error_fraction, deviation)
+        period = np.where(convoy, weave_period_s(clipped, radius, self.airspeed_mps),
+                          [relative_period_s(rho, s, self.airspeed_mps) if ok else np.inf
+                           for rho, s, ok in zip(clipped, standoff, feasible)])
+        bound = capture_time_bounds_s(north_m - target.north_m, east_m - target.east_m, kinematics.heading_rad,
+                                      target_n, target_e, self.airspeed_mps, radius, standoff, band,
+                                      wind_north_mps=wind_n, wind_east_mps=wind_e, convoy=convoy)
+        return {"convoy": convoy, "band_fraction": band, "period_s": period, "bound_s": bound}
+
+    def convoying(self, state: ControllerState, seen, kinematics) -> np.ndarray:
+        """UAVs flying convoy mode now (its capture or its weave)."""
+        return _flies_convoy(state.mode, state.provisional, air_relative_speed(seen, kinematics) < self.airspeed_mps)
+
+    def weaving(self, state: ControllerState, seen, kinematics) -> np.ndarray:
+        """UAVs on the weave itself, which the full-domain Dubins surface flies."""
+        phase = state.convoy.phase
+        return self.convoying(state, seen, kinematics) & ((phase == WEAVE) | (phase == SETTLE_OUT) | (phase == SETTLE_IN))
 
     def step(self, state: ControllerState, north_m, east_m, kinematics, seen, dt_s: float):
         """(PathErrors for the law, new state) for UAVs seeing the target estimate `seen`."""
         time_s = state.time_s + dt_s
-        speed_seen = seen.speed_mps
+        speed_seen = air_relative_speed(seen, kinematics)
         estimate = state.speed_estimate_mps
         mode, candidate, since, switches = state.mode, state.candidate, state.candidate_time_s, state.switches
+        provisional = state.provisional
+        if self.mode == "auto" and np.any(mode == APPROACH):
+            first_estimate = np.where(state.time_s == 0.0, speed_seen, estimate)
+            provisional = np.where(mode == APPROACH, self._decide(first_estimate), mode)
         if self.mode == "auto":
             weight = min(dt_s / max(time_s, dt_s), 1.0) if time_s <= self.estimate_window_s else \
                 dt_s / self.estimate_window_s
@@ -137,24 +216,73 @@ class TrackingController:
         wind_n, wind_e = kinematics.wind_north_mps, kinematics.wind_east_mps
         loiter_errors = self.loiter.errors(north_m, east_m, ground_n, ground_e, seen, kinematics.airspeed_mps,
                                            wind_n, wind_e)
-        convoying = (mode == CONVOY) | ((mode == NONE) & (speed_seen < self.airspeed_mps))
-        was = (state.mode == CONVOY) | ((state.mode == NONE) & (speed_seen < self.airspeed_mps))
+        slower = speed_seen < self.airspeed_mps
+        convoying = _flies_convoy(mode, provisional, slower)
+        approaching = (mode == APPROACH) & ~convoying
+        if np.any(approaching):
+            # Approach on a circle that can be flown at the speed seen so far (never inside R_d):
+            # an infeasible circle is cut on its upwind side, which is how the approach used to dive.
+            ratio_seen = np.minimum(np.where(time_s > dt_s, estimate, speed_seen) / self.airspeed_mps, 0.999)
+            flyable = APPROACH_MARGIN * self.turn_radius_m * (1.0 + ratio_seen) ** 2
+            circle = np.maximum(self.standoff_m, flyable)
+            approach = LoiterGeometry(circle, self.direction,
+                                      intercept_beyond_m=circle + INTERCEPT_BEYOND_TURN_RADII * self.turn_radius_m)
+            loiter_errors = _select(approaching, approach.errors(north_m, east_m, ground_n, ground_e, seen,
+                                                                 kinematics.airspeed_mps, wind_n, wind_e), loiter_errors)
+        was = _flies_convoy(state.mode, state.provisional, slower)
         convoy_state = state.convoy
+        outside, recaptures = state.outside_band_s, state.recaptures
         entering = convoying & ~was
-        if np.any(entering):  # start the weave from the exact chord angle of the speed now estimated
-            fresh = self.convoy.start(entering.size, np.clip(estimate / self.airspeed_mps, 1e-3, 0.999),
-                                      np.arctan2(seen.east_mps, seen.north_mps))
+        ratio = np.clip(np.where(self.mode == "auto", estimate, speed_seen) / self.airspeed_mps, 1e-3, 0.999)
+        if state.time_s == 0.0:
+            entering = convoying  # the first step: every convoying UAV starts in capture
+        if np.any(entering):  # start from the exact chord angle of the speed now estimated, in capture
+            fresh = self.convoy.start(entering.size, ratio, np.arctan2(seen.east_mps - wind_e, seen.north_mps - wind_n))
             convoy_state = _where_state(entering, fresh, convoy_state)
+            convoy_state = self.convoy.capture(convoy_state, north_m, east_m, kinematics, seen, entering)
+            outside = np.where(entering, 0.0, outside)
         errors = loiter_errors
         if np.any(convoying):
-            convoy_errors, convoy_state = self.convoy.errors(north_m, east_m, ground_n, ground_e, seen, convoy_state)
             distance = np.hypot(north_m - seen.north_m, east_m - seen.east_m)
-            ratio = np.clip(speed_seen / self.airspeed_mps, 1e-3, 0.999)
-            updated = self.convoy.update(convoy_state, convoy_errors, distance, ratio, dt_s)
+            coordinates = self.convoy.track_coordinates(north_m, east_m, kinematics, seen, convoy_state)
+            along = coordinates[0]
+            lost = self._guard(convoy_state, convoying, distance, along, ratio, outside, dt_s)
+            outside = np.where(convoying & (convoy_state.phase == WEAVE), lost[1], 0.0)
+            if np.any(lost[0]):
+                recaptures = recaptures + lost[0]
+                convoy_state = self.convoy.capture(convoy_state, north_m, east_m, kinematics, seen, lost[0])
+                outside = np.where(lost[0], 0.0, outside)
+            convoy_errors, convoy_state = self.convoy.errors(north_m, east_m, kinematics, seen, convoy_state)
+            updated = self.convoy.update(convoy_state, convoy_errors, distance, ratio, dt_s, coordinates)
             convoy_state = _where_state(convoying, updated, convoy_state)
             errors = _select(convoying, convoy_errors, loiter_errors)
         return errors, replace(state, mode=mode, convoy=convoy_state, speed_estimate_mps=estimate, candidate=candidate,
-                               candidate_time_s=since, switches=switches, time_s=time_s)
+                               candidate_time_s=since, switches=switches, time_s=time_s, outside_band_s=outside,
+                               recaptures=recaptures, provisional=provisional)
+
+    def _guard(self, convoy_state, convoying, distance, along, ratio, outside, dt_s):
+        """(lost, new out-of-band clock): a weaving UAV ahead of the target, or out of its band
+        for longer than a weave period, has lost the pattern."""
+        weaving = convoying & (convoy_state.phase == WEAVE)
+        band = capture_band_fraction(self.allowed_error_fraction, convoy_state.predicted_deviation)
+        out = np.abs(distance - self.standoff_m) > band * self.standoff_m
+        clock = np.where(weaving & out, outside + dt_s, 0.0)
+        period = 4.0 * self.turn_radius_m * convoy_state.alpha_rad / self.airspeed_mps
+        settling = convoying & ((convoy_state.phase == SETTLE_OUT) | (convoy_state.phase == SETTLE_IN))
+        # Ahead means clearly ahead: where R_d is small against the weave's width (e.g. ρ = 0.3,
+        # R_d = 1.2·r) the ideal weave itself comes alongside the target.
+        ahead = along > AHEAD_MARGIN_TURN_RADII * self.turn_radius_m
+        lost = (weaving & (ahead | (clock > period))) | (settling & ahead)
+        return lost, clock
+
+
+def _flies_convoy(mode, provisional, slower):
+    """Convoy (capture or weave): chosen, or "none" with a slower target, or auto's approach
+    towards what its running estimate would choose."""
+    def convoy_of(code):
+        return (code == CONVOY) | ((code == NONE) & slower)
+
+    return convoy_of(mode) | ((mode == APPROACH) & convoy_of(provisional))
 
 
 def _where_state(mask, a: ConvoyState, b: ConvoyState) -> ConvoyState:
