@@ -236,3 +236,56 @@ def test_singular_starts_give_finite_commands():
                                        duration_s=60.0, dt_s=0.05, record_every=1)
             assert finite(result.trace["north_m"], result.trace["bank_rad"]), (speed, mode)
             assert finite(result.metrics["capture_time_bound_s"][np.isfinite(result.metrics["capture_time_bound_s"])])
+
+
+def test_c10_and_c11_weigh_the_runs_from_other_starts():
+    from fwguide.experiments.claims_tracking import verdict_c10, verdict_c11
+    from fwguide.experiments.table1 import Table1Cell
+
+    cells = [Table1Cell(0.8, 1.4, 0.08, 0.09, 0.08, 0.0, 0.06, 0.01, 0.0, 0.08, "weave", 0.0),
+             Table1Cell(0.6, 1.4, 0.20, 0.21, 0.2, 0.0, 0.17, 0.02, 0.0, 0.2, "weave", 0.0)]
+    held = {"vt_over_vu": 0.8, "rd_over_r": 1.4, "held": True, "max_distance_deviation_fraction": 0.081}
+    lost = dict(held, held=False)
+    assert verdict_c10(cells)["verdict"] == "confirmed"
+    assert verdict_c10(cells, capture_runs=[held])["verdict"] == "confirmed"
+    assert verdict_c10(cells, capture_runs=[held, lost])["verdict"] == "partly"
+    assert verdict_c11(cells, capture_runs=[held])["verdict"] == "confirmed"
+    c11 = verdict_c11(cells, capture_runs=[held, lost])
+    assert c11["verdict"] == "refuted" and c11["evidence"]["from_any_start"]["held"] == 1
+
+
+def test_vectorised_mode_choice_is_choose_mode():
+    from fwguide.tracking.modes import choose_mode, choose_modes
+
+    ratios = np.array([0.0, 0.2, 0.45, 0.55, 0.7, 0.8, 0.95, 1.0, 1.3])
+    for over in (1.2, 1.4, 2.0, 3.0):
+        for allowed in (0.05, 0.2, 0.5):
+            expected = [choose_mode(rho, over, allowed)[0] for rho in ratios]
+            np.testing.assert_array_equal(choose_modes(ratios, over, allowed), expected)
+
+
+def test_capture_in_turbulence():
+    """Dryden turbulence (the bound assumes the steady wind only, so it is checked only in the tests
+    without gusts). Loiter, moderate turbulence on a 4 m/s crosswind: captures and holds from
+    ahead, beside and behind. Convoy, light turbulence in still air: captures and follows, but the
+    gusts cost the weave its precision — a known limitation (docs/tracking.md): the mean distance
+    is held to 15 %, not 3 %, and up to 5 % of the time after capture is spent beyond 2·R_d."""
+    from fwguide.turbulence import DrydenTurbulence
+
+    for mode, ratio, over, level, wind, mean_tolerance, lost in (("loiter", 0.3, 2.0, "moderate", 4.0, 0.03, 0.0),
+                                                                 ("convoy", 0.7, 2.0, "light", 0.0, 0.15, 0.05)):
+        standoff = over * R
+        plant = KinematicPlant(V, BANK_LIMIT_RAD, wind_north_mps=0.0, wind_east_mps=wind,
+                               turbulence=DrydenTurbulence(level, 100.0, V))
+        north = np.array([6 * standoff, 0.0, -6 * standoff])
+        east = np.array([0.0, 3 * standoff, 0.0])
+        target = ConstantVelocityTargets(np.zeros(3), np.zeros(3), np.full(3, ratio * V), np.zeros(3))
+        result = simulate_tracking(plant, DubinsSMC(dubins_radius_m=R), TrackingController(mode, standoff, R, V),
+                                   target, plant.initial_state(north, east, np.array([math.pi, 0.0, 0.0]),
+                                                               rng=np.random.default_rng(1)),
+                                   duration_s=800.0, dt_s=0.05, record_every=20, seed=3)
+        m = result.metrics
+        assert np.isfinite(m["capture_time_s"]).all(), mode
+        assert (m["lost_time_fraction"] <= lost).all(), (mode, m["lost_time_fraction"])
+        assert (np.abs(m["mean_distance_error_fraction"]) <= mean_tolerance).all(), \
+            (mode, m["mean_distance_error_fraction"])

@@ -12,7 +12,7 @@ from fwguide.cli import app
 # Our verdicts (docs/tracking.md, docs/paths.md, docs/geolocation.md and README give the evidence).
 EXPECTED = {"C1": "confirmed", "C2": "confirmed", "C3": "confirmed", "C4": "confirmed", "C5": "partly",
             "C6": "confirmed", "C7": "partly", "C8": "refuted", "C9": "partly", "C10": "partly",
-            "C11": "confirmed", "C12": "confirmed"}
+            "C11": "confirmed", "C12": "partly"}
 
 
 class _Images(HTMLParser):

@@ -27,7 +27,7 @@ from fwguide.plants import KinematicPlant
 from fwguide.sim.tracking import simulate_tracking
 from fwguide.targets import ConstantVelocityTargets
 from fwguide.tracking.loiter import feasible_exact
-from fwguide.tracking.modes import TrackingController
+from fwguide.tracking.modes import CONVOY, LOITER, NONE, TrackingController, choose_modes
 
 WINDS = {"still": (0.0, 0.0), "across": (0.0, 0.2), "against": (-0.2, 0.0)}
 """Wind (north, east) as shares of v_u for a target moving north: none, across its course, against it."""
@@ -132,6 +132,8 @@ def fly_mode(cells: list[Cell], starts, dt_s: float = 0.05, extra_s: float = EXT
     result = simulate_tracking(plant, DubinsSMC(dubins_radius_m=r), controller, target, state,
                                duration_s=float(np.max(own_duration)), dt_s=dt_s, record_every=max(1, int(2.0 / dt_s)))
     m = result.metrics
+    chosen = choose_modes(np.hypot(rho * AIRSPEED_MPS - wind_n, wind_e) / AIRSPEED_MPS, standoff / r, 0.2)
+    choice = {LOITER: "loiter", CONVOY: "convoy", NONE: "none"}
     geometric = np.zeros(count)
     near = distance < 4.0 * standoff  # the floor compares nearer starts with their geometric minimum
     if near.any():
@@ -146,7 +148,8 @@ def fly_mode(cells: list[Cell], starts, dt_s: float = 0.05, extra_s: float = EXT
         mean_after = float(m["mean_distance_error_fraction_after_capture"][i])
         held = bool(confirmed and lost == 0.0 and abs(mean_after) <= HELD_MEAN_FRACTION)
         records.append({
-            "mode": mode, "vt_over_vu": cell.speed_ratio, "rd_over_r": cell.standoff_over_r, "wind": cell.wind,
+            "mode": mode, "auto_choice": choice[int(chosen[i])] if mode == "auto" else mode,
+            "vt_over_vu": cell.speed_ratio, "rd_over_r": cell.standoff_over_r, "wind": cell.wind,
             "start_distance_over_rd": start[0], "start_bearing_deg": round(math.degrees(start[1])), "heading": start[2],
             "held": held, "capture_time_s": capture if confirmed else math.nan,
             "capture_time_bound_s": float(m["capture_time_bound_s"][i]),
@@ -185,6 +188,7 @@ def floors(records: list[dict]) -> dict:
         "held_share": float(held.mean()),
         "median_capture_over_allowance": float(np.median(median_ratio[ok])) if ok.any() else math.nan,
         "max_capture_over_allowance": float(np.max(max_ratio[ok])) if ok.any() else math.nan,
+        "share_within_max_allowance": float(np.mean(max_ratio[ok] <= 1.0)) if ok.any() else math.nan,
         "capture_below_bound": int(np.sum(capture[ok] < bound[ok] - 1e-9)),
         "max_undershoot_far": float(undershoot[far].max()) if far.any() else math.nan,
         "max_undershoot_near_above_geometric": float(excess[~far].max()) if (~far).any() else math.nan,

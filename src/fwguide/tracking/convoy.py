@@ -230,9 +230,9 @@ class ConvoyGeometry:
         """The loiter field about the target on the circle through the weave's entry point (at
         least R_d), circulating backwards on the UAV's side (clockwise right of û), in the air
         mass (target velocity u, no wind): the target overtakes at a safe distance and the back of
-        the circle passes the capture lines at the entry gap. A UAV already on that circle keeps the
-        sense it circles in (reversing there would turn it across the target) and goes round the
-        front instead."""
+        the circle passes the capture lines at the entry gap. A UAV already on that circle ahead of
+        the target keeps the sense it circles in (reversing there would turn it across the
+        target's path) and goes round the front instead."""
         airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
         u_n = target.north_mps - kinematics.wind_north_mps
         u_e = target.east_mps - kinematics.wind_east_mps
@@ -267,7 +267,7 @@ class ConvoyGeometry:
         rel_e = airspeed * kinematics.sin_heading - (target.east_mps - kinematics.wind_east_mps)
         distance = np.maximum(np.hypot(p_n, p_e), 1e-9)
         tangential = (p_n * rel_e - p_e * rel_n) / distance
-        on_circle = (np.abs(distance - circle) <= radius) & (np.abs(tangential) >= 0.3 * airspeed)
+        on_circle = (np.abs(distance - circle) <= radius) & (np.abs(tangential) >= 0.3 * airspeed) & (along > 0.0)
         circulation = np.where(on_circle, np.sign(tangential), side)
         return replace(state, phase=np.where(mask, phase, state.phase), side=np.where(mask, side, state.side),
                        circulation=np.where(mask, circulation, state.circulation))

@@ -5,10 +5,12 @@ the condition the simulations support — docs/tracking.md), else convoy when it
 deviation (the ideal weave, `convoy.predicted_convoy_deviation`) is within the allowed error
 fraction, else neither — with the reason. `TrackingController` runs a mode per UAV: "loiter" and
 "convoy" are the operator's choice (with a warning and the expected error when infeasible);
-"auto" approaches the target on the loiter geometry while it averages the target's speed over
-`estimate_window_s`, then chooses, and re-chooses when the running estimate (time constant
+"auto" approaches the target while it averages the target's speed over `estimate_window_s` —
+with convoy's capture when the running estimate points to convoy, else on a loiter circle that
+can be flown at that speed — then chooses, and re-chooses when the running estimate (time constant
 `estimate_window_s`) moves the choice for longer than a window. When neither mode is feasible
 the UAV keeps convoying (loiter if the target is faster than the UAV) and the mode is "none".
+Capture and the guard: `TrackingController` (docs/tracking.md, "Capture and the guard").
 """
 
 from __future__ import annotations
@@ -18,10 +20,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
-from fwguide.tracking.convoy import INTERCEPT_BEYOND_TURN_RADII, SETTLE_IN, SETTLE_OUT, WEAVE, ConvoyGeometry, ConvoyState, predicted_convoy_deviation, weave_period_s
+from fwguide.tracking.convoy import (INTERCEPT_BEYOND_TURN_RADII, SETTLE_IN, SETTLE_OUT, WEAVE, ConvoyGeometry,
+                                    ConvoyState, predicted_convoy_deviation, weave_period_s)
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, relative_period_s
 
 NONE, LOITER, CONVOY, APPROACH = 0, 1, 2, 3
+GUARD_BAND_FACTOR, GUARD_BAND_MIN = 2.0, 0.5
+"""The guard's band: |R − R_d| beyond max(2·b, 0.5)·R_d for a weave period means the pattern is lost."""
 AHEAD_MARGIN_TURN_RADII = 0.5
 """The guard's "ahead of the target": more than this many turn radii along its track."""
 APPROACH_MARGIN = 1.05
@@ -44,6 +49,25 @@ def choose_mode(speed_ratio: float, standoff_over_r: float, allowed_error_fracti
     return NONE, (f"neither feasible: loiter needs R_d/r ≥ (1 + ρ)² = {(1 + rho) ** 2:.3g} (have "
                   f"{standoff_over_r:.3g}); convoy's expected deviation {deviation:.3g}·R_d exceeds the allowed "
                   f"{allowed_error_fraction:.3g}")
+
+
+def choose_modes(speed_ratio, standoff_over_r, allowed_error_fraction) -> np.ndarray:
+    """`choose_mode`'s mode for arrays (N,), vectorised: the convoy's predicted deviation is
+    evaluated once per distinct (ρ, R_d/r) rounded as `predicted_convoy_deviation` rounds them
+    (auto mode decides every step)."""
+    ratio = np.asarray(speed_ratio, dtype=float)
+    over = np.broadcast_to(np.asarray(standoff_over_r, dtype=float), ratio.shape)
+    loiter = feasible_exact(ratio, 1.0, over, 1.0)
+    slower = (ratio > 0.0) & (ratio < 1.0)
+    candidates = slower & ~loiter
+    deviation = np.full(ratio.shape, np.inf)
+    if np.any(candidates):
+        keys = np.round(np.stack([ratio[candidates], over[candidates]], axis=1), 4)
+        unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+        values = np.array([predicted_convoy_deviation(rho, c) for rho, c in unique])
+        deviation[candidates] = values[inverse.ravel()]
+    return np.where(loiter, float(LOITER), np.where(candidates & (deviation <= allowed_error_fraction),
+                                                     float(CONVOY), float(NONE)))
 
 
 def expected_error(mode: str, speed_ratio: float, standoff_over_r: float) -> tuple[bool, str]:
@@ -132,8 +156,8 @@ class TrackingController:
 
     def _decide(self, speed_mps: np.ndarray) -> np.ndarray:
         ratio = np.asarray(speed_mps, dtype=float) / self.airspeed_mps
-        over = np.broadcast_to(np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m, ratio.shape)
-        return np.array([choose_mode(rho, c, self.allowed_error_fraction)[0] for rho, c in zip(ratio, over)])
+        return choose_modes(ratio, np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m,
+                            self.allowed_error_fraction)
 
     def initial(self, count: int, target_speed_mps, target_course_rad) -> ControllerState:
         """`target_speed_mps`: the target's speed through the air, |v_t − w|."""
@@ -159,8 +183,7 @@ class TrackingController:
         standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), (count,))
         radius = np.broadcast_to(np.asarray(self.turn_radius_m, dtype=float), (count,))
         if self.mode == "auto":
-            chosen = np.array([choose_mode(rho, c, self.allowed_error_fraction)[0]
-                               for rho, c in zip(ratio, standoff / radius)])
+            chosen = choose_modes(ratio, standoff / radius, self.allowed_error_fraction)
             convoy = (chosen == CONVOY) | ((chosen == NONE) & (ratio < 1.0))
         else:
             convoy = np.full(count, self.mode == "convoy")
@@ -265,7 +288,9 @@ class TrackingController:
         for longer than a weave period, has lost the pattern."""
         weaving = convoying & (convoy_state.phase == WEAVE)
         band = capture_band_fraction(self.allowed_error_fraction, convoy_state.predicted_deviation)
-        out = np.abs(distance - self.standoff_m) > band * self.standoff_m
+        # Lost means well outside the capture band: a weave disturbed by gusts is better kept than
+        # recaptured (measured in light Dryden turbulence: recapturing at b lost the target).
+        out = np.abs(distance - self.standoff_m) > np.maximum(GUARD_BAND_FACTOR * band, GUARD_BAND_MIN) * self.standoff_m
         clock = np.where(weaving & out, outside + dt_s, 0.0)
         period = 4.0 * self.turn_radius_m * convoy_state.alpha_rad / self.airspeed_mps
         settling = convoying & ((convoy_state.phase == SETTLE_OUT) | (convoy_state.phase == SETTLE_IN))
