@@ -54,6 +54,13 @@ def main() -> None:
         summary[mode] = {**floors(runs), "cells": len(mode_cells), "seconds": time.perf_counter() - began}
         records += runs
         print(f"{mode}: {json.dumps(json_ready(summary[mode]))}", flush=True)
+        if mode == "auto":  # by the mode auto chooses at the start ("none": neither is feasible, it convoys)
+            for choice in ("loiter", "convoy", "none"):
+                chosen = [r for r in runs if r["auto_choice"] == choice]
+                if chosen:
+                    summary[f"auto → {choice}"] = {**floors(chosen),
+                                                   "cells": len({(r["vt_over_vu"], r["rd_over_r"], r["wind"])
+                                                                 for r in chosen}), "seconds": math.nan}
     elapsed = time.perf_counter() - start
     lines = ["# Tracking capture from the whole grid of starts (issue 13)", "",
              f"Measured with `python benchmarks/tracking_capture.py {' '.join(sys.argv[1:])}` ({elapsed:.0f} s on this "
@@ -68,15 +75,16 @@ def main() -> None:
              "capture/(3·bound + 2 periods) ≤ 1. Undershoot floors: ≤ 0.15 from starts at ≥ 4·R_d; from nearer "
              "starts ≤ 0.15 above the start's geometric minimum (the best escape turn, "
              "`capture_grid.geometric_minimum_undershoot`).", "",
-             "| mode | cells | runs | held | median capture / allowance | max capture / allowance | capture < bound | "
-             "max undershoot (≥ 4·R_d) | max undershoot above geometric (nearer) | median max dev. after capture | "
-             "max abs mean error after capture |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| mode | cells | runs | held | median capture / allowance | max capture / allowance | within max allowance | "
+             "capture < bound | max undershoot (≥ 4·R_d) | max undershoot above geometric (nearer) | "
+             "median max dev. after capture | max abs mean error after capture |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for mode, s in summary.items():
         if not s.get("runs"):
             continue
         lines.append(f"| {mode} | {s['cells']} | {s['runs']} | {100 * s['held_share']:.1f} % | "
                      f"{_f(s['median_capture_over_allowance'], 2)} | {_f(s['max_capture_over_allowance'], 2)} | "
+                     f"{100 * s['share_within_max_allowance']:.1f} % | "
                      f"{s['capture_below_bound']} | {_f(s['max_undershoot_far'])} | "
                      f"{_f(s['max_undershoot_near_above_geometric'])} | {_f(s['median_max_deviation_after_capture'])} | "
                      f"{_f(s['max_abs_mean_error_after_capture'])} |")
