@@ -45,6 +45,16 @@ class PathErrors:
     reference_east_m: np.ndarray | None = None
 
 
+ERROR_FIELDS = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "course_error_rad", "path_course_rad",
+                "curvature_1pm", "path_course_rate_rps", "along_track_m", "along_track_error_m")
+
+
+def select_errors(mask, a: PathErrors, b: PathErrors) -> PathErrors:
+    """PathErrors taking a's values where `mask` (N,), else b's (e.g. UAVs of one batch flying
+    different patterns). Reference points are dropped."""
+    return PathErrors(**{name: np.where(mask, getattr(a, name), getattr(b, name)) for name in ERROR_FIELDS})
+
+
 def errors_in_frame(arc_m, reference, north_m, east_m, ground_north_mps, ground_east_mps,
                     point_speed_mps=None) -> PathErrors:
     """Errors of UAVs in the frame of reference points P(s) = (north, east, course χ_p, κ).

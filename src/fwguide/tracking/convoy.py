@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from fwguide.frames import wrap_angle
-from fwguide.paths.base import PathErrors
+from fwguide.paths.base import PathErrors, select_errors
 from fwguide.targets import TargetState
 from fwguide.tracking.intercept import collision_course
 from fwguide.tracking.loiter import LoiterGeometry
@@ -220,10 +220,10 @@ class ConvoyGeometry:
                                 along_path_speed_mps=airspeed * np.cos(heading_error),
                                 course_error_rad=heading_error, path_course_rad=wanted, curvature_1pm=0.0,
                                 path_course_rate_rps=zeros, along_track_m=along)
-            errors = _select_errors(far, direct, errors)
+            errors = select_errors(far, direct, errors)
         fall_back = state.phase == FALL_BACK
         if np.any(fall_back):
-            errors = _select_errors(fall_back, self._fall_back_errors(north_m, east_m, kinematics, target, state), errors)
+            errors = select_errors(fall_back, self._fall_back_errors(north_m, east_m, kinematics, target, state), errors)
         return errors, state
 
     def _fall_back_errors(self, north_m, east_m, kinematics, target: TargetState, state: ConvoyState) -> PathErrors:
@@ -374,12 +374,6 @@ def _predicted_along(along, off_track_rad, speed_ratio, radius_m):
     """a_pred = a + r(sin φ − ρφ): the along-track position after turning by φ onto û at the full
     rate (the turn advances r·sin φ through the air while the target gains ρ·r·φ)."""
     return along + radius_m * (np.sin(off_track_rad) - speed_ratio * off_track_rad)
-
-
-def _select_errors(mask, a: PathErrors, b: PathErrors) -> PathErrors:
-    """PathErrors taking a's fields where mask, else b's."""
-    return PathErrors(**{name: np.where(mask, getattr(a, name), getattr(b, name))
-                         for name in PathErrors.__dataclass_fields__})
 
 
 def _begin_weave(state: ConvoyState, begin) -> ConvoyState:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from fwguide.paths.base import select_errors
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.convoy import (INTERCEPT_BEYOND_TURN_RADII, SETTLE_IN, SETTLE_OUT, WEAVE, ConvoyGeometry,
                                     ConvoyState, predicted_convoy_deviation, weave_period_s)
@@ -250,7 +251,7 @@ class TrackingController:
             circle = np.maximum(self.standoff_m, flyable)
             approach = LoiterGeometry(circle, self.direction,
                                       intercept_beyond_m=circle + INTERCEPT_BEYOND_TURN_RADII * self.turn_radius_m)
-            loiter_errors = _select(approaching, approach.errors(north_m, east_m, ground_n, ground_e, seen,
+            loiter_errors = select_errors(approaching, approach.errors(north_m, east_m, ground_n, ground_e, seen,
                                                                  kinematics.airspeed_mps, wind_n, wind_e), loiter_errors)
         was = _flies_convoy(state.mode, state.provisional, slower)
         convoy_state = state.convoy
@@ -278,7 +279,7 @@ class TrackingController:
             convoy_errors, convoy_state = self.convoy.errors(north_m, east_m, kinematics, seen, convoy_state)
             updated = self.convoy.update(convoy_state, convoy_errors, distance, ratio, dt_s, coordinates)
             convoy_state = _where_state(convoying, updated, convoy_state)
-            errors = _select(convoying, convoy_errors, loiter_errors)
+            errors = select_errors(convoying, convoy_errors, loiter_errors)
         return errors, replace(state, mode=mode, convoy=convoy_state, speed_estimate_mps=estimate, candidate=candidate,
                                candidate_time_s=since, switches=switches, time_s=time_s, outside_band_s=outside,
                                recaptures=recaptures, provisional=provisional)
@@ -314,10 +315,3 @@ def _where_state(mask, a: ConvoyState, b: ConvoyState) -> ConvoyState:
     return ConvoyState(*(np.where(mask, np.broadcast_to(getattr(a, f), mask.shape), getattr(b, f))
                          for f in ConvoyState.__dataclass_fields__))
 
-
-def _select(mask, a, b):
-    """PathErrors taking a's fields where mask, else b's."""
-    fields = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "course_error_rad", "path_course_rad",
-              "curvature_1pm", "path_course_rate_rps", "along_track_m")
-    values = {name: np.where(mask, getattr(a, name), getattr(b, name)) for name in fields}
-    return type(a)(**values)
