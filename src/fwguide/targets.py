@@ -159,3 +159,10 @@ class ConstantVelocityTargets:
         zero = np.zeros_like(np.asarray(self.north_m, dtype=float))
         return TargetState(self.north_m + self.north_mps * t, self.east_m + self.east_mps * t,
                            self.north_mps + zero, self.east_mps + zero, zero)
+
+
+def velocity_through_air(target: TargetState, kinematics) -> tuple[np.ndarray, np.ndarray]:
+    """u = v_t − w (north, east): the target's velocity relative to the air mass, in the wind the
+    UAVs' kinematics report. The relative motion UAV–target depends on it alone."""
+    return target.north_mps - kinematics.wind_north_mps, target.east_mps - kinematics.wind_east_mps
+

@@ -19,6 +19,7 @@ import numpy as np
 from fwguide.guidance.smc import DubinsSMC, WeaveDubinsSMC
 from fwguide.sim.capture_metrics import CaptureMeter
 from fwguide.sim.heap import reserve_heap
+from fwguide.targets import velocity_through_air
 from fwguide.tracking.modes import air_frame_kinematics
 
 TRACKING_TRACE = ("north_m", "east_m", "bank_rad", "target_north_m", "target_east_m", "estimate_north_m",
@@ -60,8 +61,7 @@ def simulate_tracking(plant, law, controller, target, initial_state, *, duration
     count = initial_state.count
     truth = target.state(0.0)
     kinematics = plant.kinematics(initial_state)
-    relative_n = truth.north_mps - kinematics.wind_north_mps
-    relative_e = truth.east_mps - kinematics.wind_east_mps
+    relative_n, relative_e = velocity_through_air(truth, kinematics)
     speed0 = np.broadcast_to(np.hypot(relative_n, relative_e), (count,))
     course0 = np.broadcast_to(np.arctan2(relative_e, relative_n), (count,))
     control = controller.initial(count, speed0, course0)
@@ -113,8 +113,8 @@ def simulate_tracking(plant, law, controller, target, initial_state, *, duration
             bank_cmd, memory = law.command(errors, law_kinematics, memory, dt_s)
         offset_n, offset_e = state.north_m - truth.north_m, state.east_m - truth.east_m
         distance = np.hypot(offset_n, offset_e)
-        ahead = offset_n * (truth.north_mps - kinematics.wind_north_mps) + \
-            offset_e * (truth.east_mps - kinematics.wind_east_mps) > 0.0
+        u_n, u_e = velocity_through_air(truth, kinematics)
+        ahead = offset_n * u_n + offset_e * u_e > 0.0
         meter.update(time_s, distance, ahead)
         if k >= settle_step:
             settled += 1

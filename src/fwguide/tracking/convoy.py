@@ -33,7 +33,7 @@ from scipy.optimize import brentq
 
 from fwguide.frames import wrap_angle
 from fwguide.paths.base import PathErrors, select_errors
-from fwguide.targets import TargetState
+from fwguide.targets import TargetState, velocity_through_air
 from fwguide.tracking.intercept import collision_course
 from fwguide.tracking.loiter import LoiterGeometry
 
@@ -98,9 +98,10 @@ small excess cheaply; being behind costs (v_a − |u|) of catch-up)."""
 class ConvoyState:
     """Per UAV (N,): active line (+1 right, −1 left), chord angle α, offset q, the running
     distance integral and time of the current period, completed periods, switches, last course of
-    the target through the air, the adaptive law's error sum; the capture phase (WEAVE, JOIN,
-    FALL_BACK), the side of the target's track it captures on (±1), the weave's entry gap g_e and
-    the fall-back turn point a_turn (along-track, m), and the ideal weave's deviation (a share of R_d)."""
+    the target through the air, the adaptive law's error sum; the phase (WEAVE, JOIN, FALL_BACK,
+    SETTLE_OUT, SETTLE_IN), the side of the target's track it captures on (±1), the weave's entry
+    gap g_e (m), the S-turn's line spacing beyond the capture line (m), the ideal weave's
+    deviation (a share of R_d), and the sense the fall-back circles the target in (+1 clockwise)."""
 
     active: np.ndarray
     alpha_rad: np.ndarray
@@ -142,11 +143,13 @@ class ConvoyGeometry:
     - SETTLE_OUT, SETTLE_IN: an S-turn out to the parallel line 2r(1 − cos θ) farther from the
       track and back (four arcs of θ, flown with the weave's surface), θ chosen so that it loses
       the excess, 4r(ρθ − sin θ) (3.70); then the arrival is judged again.
-    - FALL_BACK, when joining would reach the capture line nearer than SAFE_DISTANCE_FRACTION·R_d
-      to the target (the UAV beside or ahead of it): follow the line at offset s·Y,
-      Y = max(q, R_d) + 2r, against û, so the target overtakes at a lateral distance of at least
-      R_d; once a_pred ≤ −g_e + LANDING_MARGIN_FRACTION·r, JOIN: the half turn lands on the capture
-      line just ahead of the entry gap.
+    - FALL_BACK, when joining would reach the capture line nearer than JOIN_DISTANCE_FRACTION·R_d
+      to the target (the UAV beside or ahead of it): the loiter field on the circle through the
+      entry point (`_fall_back_errors`), backwards on the UAV's side, so the target overtakes at a
+      safe distance; JOIN once a full-rate turn onto û would land within 0.5·r of a capture line,
+      at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer than
+      SAFE_DISTANCE_FRACTION·R_d to the target (or once the UAV is r behind the entry gap).
+    Far behind the entry point, JOIN closes on it on the collision course.
     """
 
     standoff_m: float | np.ndarray
@@ -173,8 +176,7 @@ class ConvoyGeometry:
 
     def _frame(self, north_m, east_m, kinematics, target: TargetState, state: ConvoyState):
         """(course of û, t̂, n̂, along-track a, lateral y) of the UAVs relative to the target."""
-        u_n = target.north_mps - kinematics.wind_north_mps
-        u_e = target.east_mps - kinematics.wind_east_mps
+        u_n, u_e = velocity_through_air(target, kinematics)
         moving = np.hypot(u_n, u_e) > 0.1
         course_t = np.where(moving, np.arctan2(u_e, u_n), state.course_rad)
         t_n, t_e = np.cos(course_t), np.sin(course_t)
@@ -183,8 +185,9 @@ class ConvoyGeometry:
 
     def errors(self, north_m, east_m, kinematics, target: TargetState,
                state: ConvoyState) -> tuple[PathErrors, ConvoyState]:
-        """Errors to the line the UAV flies now (weave line, capture line, or the reversed
-        fall-back line), in the air mass: course error = heading − course of the line."""
+        """Errors to what the UAV flies now (weave line, capture line, S-turn line, the collision
+        course to the entry point, or the fall-back circle), in the air mass: course error =
+        heading − course wanted."""
         course_t, t_n, t_e, along, lateral = self._frame(north_m, east_m, kinematics, target, state)
         state = replace(state, course_rad=course_t)
         weave_offset = np.where(state.offset_m < CENTRE_LINE_BELOW_M, 0.0, state.active * state.offset_m)
@@ -211,7 +214,7 @@ class ConvoyGeometry:
             (np.hypot(to_along, to_lateral) > np.asarray(self.standoff_m, dtype=float)
              + INTERCEPT_BEYOND_TURN_RADII * np.asarray(self.radius_m, dtype=float))
         if np.any(far):
-            speed_u = np.hypot(target.north_mps - kinematics.wind_north_mps, target.east_mps - kinematics.wind_east_mps)
+            speed_u = np.hypot(*velocity_through_air(target, kinematics))
             wanted = collision_course(to_along * t_n - to_lateral * t_e, to_along * t_e + to_lateral * t_n,
                                       speed_u * t_n, speed_u * t_e, airspeed)
             heading_error = wrap_angle(kinematics.heading_rad - wanted)
@@ -234,12 +237,14 @@ class ConvoyGeometry:
         the target keeps the sense it circles in (reversing there would turn it across the
         target's path) and goes round the front instead."""
         airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
-        u_n = target.north_mps - kinematics.wind_north_mps
-        u_e = target.east_mps - kinematics.wind_east_mps
-        in_air = TargetState(target.north_m, target.east_m, u_n, u_e, target.turn_rate_rps)
-        radius = np.maximum(np.hypot(state.entry_gap_m, state.offset_m), np.asarray(self.standoff_m, dtype=float))
-        return LoiterGeometry(radius, state.circulation).errors(north_m, east_m, airspeed * kinematics.cos_heading,
+        in_air = TargetState(target.north_m, target.east_m, *velocity_through_air(target, kinematics),
+                             target.turn_rate_rps)
+        return LoiterGeometry(self._fall_back_radius(state), state.circulation).errors(north_m, east_m, airspeed * kinematics.cos_heading,
                                                          airspeed * kinematics.sin_heading, in_air, airspeed)
+
+    def _fall_back_radius(self, state: ConvoyState):
+        """The fall-back circle: through the weave's entry point, at least R_d."""
+        return np.maximum(np.hypot(state.entry_gap_m, state.offset_m), np.asarray(self.standoff_m, dtype=float))
 
     def capture(self, state: ConvoyState, north_m, east_m, kinematics, target: TargetState, mask) -> ConvoyState:
         """Start capture for the UAVs in `mask`: the side of the track they are on; JOIN where the
@@ -247,24 +252,22 @@ class ConvoyGeometry:
         JOIN_DISTANCE_FRACTION·R_d (a_pred, less |u|/v_a of the way in beyond 2r; an S-turn then
         loses the rest), else FALL_BACK."""
         course_t, _, _, along, lateral = self._frame(north_m, east_m, kinematics, target, state)
-        ratio = np.hypot(target.north_mps - kinematics.wind_north_mps, target.east_mps - kinematics.wind_east_mps) / \
-            np.asarray(kinematics.airspeed_mps, dtype=float)
-        ratio = np.minimum(ratio, 0.999)
+        u_n, u_e = velocity_through_air(target, kinematics)
+        airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
+        ratio = np.minimum(np.hypot(u_n, u_e) / airspeed, 0.999)
         radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), along.shape)
         standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
         side = np.where(lateral >= 0.0, 1.0, -1.0)
         off_track = wrap_angle(kinematics.heading_rad - course_t)
         predicted = _predicted_along(along, np.abs(off_track), ratio, radius)
         predicted = predicted - ratio * np.maximum(np.abs(lateral - side * state.offset_m) - 2.0 * radius, 0.0)
-        landing_lateral = lateral + np.sign(off_track) * radius * (1.0 - np.cos(off_track))
+        landing_lateral = _landing_lateral(lateral, off_track, radius)
         safe = np.hypot(predicted, np.maximum(np.minimum(np.abs(landing_lateral), state.offset_m), 0.0)) >= \
             JOIN_DISTANCE_FRACTION * standoff
         phase = np.where((predicted <= -state.entry_gap_m) | ((predicted < 0.0) & safe), float(JOIN), float(FALL_BACK))
-        circle = np.maximum(np.hypot(state.entry_gap_m, state.offset_m), standoff)
+        circle = self._fall_back_radius(state)
         p_n, p_e = north_m - target.north_m, east_m - target.east_m
-        airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
-        rel_n = airspeed * kinematics.cos_heading - (target.north_mps - kinematics.wind_north_mps)
-        rel_e = airspeed * kinematics.sin_heading - (target.east_mps - kinematics.wind_east_mps)
+        rel_n, rel_e = airspeed * kinematics.cos_heading - u_n, airspeed * kinematics.sin_heading - u_e
         distance = np.maximum(np.hypot(p_n, p_e), 1e-9)
         tangential = (p_n * rel_e - p_e * rel_n) / distance
         on_circle = (np.abs(distance - circle) <= radius) & (np.abs(tangential) >= 0.3 * airspeed) & (along > 0.0)
@@ -341,7 +344,7 @@ class ConvoyGeometry:
         # Where the turn onto û lands sideways; hand over when that is near a capture line (on
         # whichever side), at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer
         # the target than SAFE_DISTANCE_FRACTION·R_d — or once the UAV is r behind the entry gap anyway.
-        landing_lateral = lateral + np.sign(off_track) * radius * (1.0 - np.cos(off_track))
+        landing_lateral = _landing_lateral(lateral, off_track, radius)
         landing_side = np.where(landing_lateral >= 0.0, 1.0, -1.0)
         standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
         near_line = (np.abs(landing_lateral - landing_side * state.offset_m) <= 0.5 * radius) & \
@@ -374,6 +377,11 @@ def _predicted_along(along, off_track_rad, speed_ratio, radius_m):
     """a_pred = a + r(sin φ − ρφ): the along-track position after turning by φ onto û at the full
     rate (the turn advances r·sin φ through the air while the target gains ρ·r·φ)."""
     return along + radius_m * (np.sin(off_track_rad) - speed_ratio * off_track_rad)
+
+
+def _landing_lateral(lateral, off_track_rad, radius_m):
+    """Where the same turn lands across the track: y + sgn φ·r(1 − cos φ)."""
+    return lateral + np.sign(off_track_rad) * radius_m * (1.0 - np.cos(off_track_rad))
 
 
 def _begin_weave(state: ConvoyState, begin) -> ConvoyState:

@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from fwguide.paths.base import select_errors
+from fwguide.targets import velocity_through_air
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.convoy import (INTERCEPT_BEYOND_TURN_RADII, SETTLE_IN, SETTLE_OUT, WEAVE, ConvoyGeometry,
                                     ConvoyState, predicted_convoy_deviation, weave_period_s)
@@ -107,16 +108,14 @@ class ControllerState:
 
 def air_relative_speed(seen, kinematics):
     """|v_t − w|: the target's speed through the air, which sets ρ for both patterns."""
-    return np.hypot(seen.north_mps - kinematics.wind_north_mps, seen.east_mps - kinematics.wind_east_mps)
+    return np.hypot(*velocity_through_air(seen, kinematics))
 
 
 def air_frame_kinematics(kinematics, mask):
     """The kinematics of the UAVs in `mask` as seen from the air mass (ground velocity = air
     velocity, no wind), for the convoy, whose errors are in that frame."""
-    from dataclasses import replace as replace_kinematics
-
     airspeed = kinematics.airspeed_mps
-    return replace_kinematics(
+    return replace(
         kinematics,
         ground_north_mps=np.where(mask, airspeed * kinematics.cos_heading, kinematics.ground_north_mps),
         ground_east_mps=np.where(mask, airspeed * kinematics.sin_heading, kinematics.ground_east_mps),
@@ -261,7 +260,8 @@ class TrackingController:
         if state.time_s == 0.0:
             entering = convoying  # the first step: every convoying UAV starts in capture
         if np.any(entering):  # start from the exact chord angle of the speed now estimated, in capture
-            fresh = self.convoy.start(entering.size, ratio, np.arctan2(seen.east_mps - wind_e, seen.north_mps - wind_n))
+            u_n, u_e = velocity_through_air(seen, kinematics)
+            fresh = self.convoy.start(entering.size, ratio, np.arctan2(u_e, u_n))
             convoy_state = _where_state(entering, fresh, convoy_state)
             convoy_state = self.convoy.capture(convoy_state, north_m, east_m, kinematics, seen, entering)
             outside = np.where(entering, 0.0, outside)
