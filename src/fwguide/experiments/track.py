@@ -93,7 +93,7 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
         **{k: float(m[k][0]) for k in ("mean_distance_m", "mean_distance_error_fraction",
                                        "max_distance_deviation_fraction", "distance_rms_error_m",
                                        "target_in_view_fraction")},
-        **{k: _finite_or_none(m[k][0]) for k in CAPTURE_KEYS},
+        **{k: float(m[k][0]) for k in CAPTURE_KEYS},
         "recaptures": int(m["recaptures"][0]),
         "warnings": warnings,
     }
@@ -103,12 +103,7 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
 CAPTURE_KEYS = ("capture_time_s", "capture_time_bound_s", "pattern_period_s", "capture_band_fraction",
                 "capture_undershoot_fraction", "lost_time_fraction", "mean_distance_error_fraction_after_capture",
                 "max_distance_deviation_fraction_after_capture")
-"""Capture metrics (docs/tracking.md, "Capture"); null where there is no capture (or an infinite bound)."""
-
-
-def _finite_or_none(value) -> float | None:
-    value = float(value)
-    return value if math.isfinite(value) else None
+"""Capture metrics (docs/tracking.md, "Capture"); NaN where there is no capture (null in metrics.json)."""
 
 
 def write_tracking_run(out_dir: Path, run: TrackingRun, title: str) -> list[Path]:
