@@ -18,7 +18,7 @@ from pathlib import Path
 from fwguide.atomic import json_ready, write_report
 from fwguide.experiments.patterns import best_patterns
 from fwguide.experiments.table1 import COLUMNS, THESIS_TABLE1, deviation_bound
-from fwguide.tracking.convoy import predicted_convoy_deviation
+from fwguide.tracking.weave import predicted_convoy_deviation
 
 
 def _deviation(optimum) -> float:

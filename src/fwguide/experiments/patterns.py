@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from fwguide.tracking.convoy import chord_angle_exact
+from fwguide.tracking.weave import chord_angle_exact
 
 SEGMENTS = 48
 SAMPLES_PER_SEGMENT = 8

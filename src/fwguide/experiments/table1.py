@@ -27,7 +27,7 @@ import numpy as np
 from fwguide.atomic import write_atomic
 from fwguide.experiments.better_convoy import better_cells
 from fwguide.experiments.reference_tracking import AIRSPEED_MPS, fly_reference_cells, reference_radius_m
-from fwguide.tracking.convoy import chord_angle_exact, line_offset, predicted_convoy_deviation
+from fwguide.tracking.weave import chord_angle_exact, line_offset, predicted_convoy_deviation
 
 THESIS_TABLE1 = {
     0.5: (None, 0.365, 0.275, 0.225, 0.195),

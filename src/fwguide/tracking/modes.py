@@ -2,7 +2,7 @@
 
 `choose_mode(ρ, R_d/r, allowed)`: loiter when the circle is flyable (`loiter.feasible_exact`,
 the condition the simulations support — docs/tracking.md), else convoy when its predicted
-deviation (the ideal weave, `convoy.predicted_convoy_deviation`) is within the allowed error
+deviation (the ideal weave, `weave.predicted_convoy_deviation`) is within the allowed error
 fraction, else neither — with the reason. `TrackingController` runs a mode per UAV: "loiter" and
 "convoy" are the operator's choice (with a warning and the expected error when infeasible);
 "auto" approaches the target while it averages the target's speed over `estimate_window_s` —
@@ -23,8 +23,9 @@ from fwguide.paths.base import select_errors
 from fwguide.targets import velocity_through_air
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.convoy import (INTERCEPT_BEYOND_TURN_RADII, SETTLE_IN, SETTLE_OUT, WEAVE, ConvoyGeometry,
-                                    ConvoyState, predicted_convoy_deviation, weave_period_s)
+                                    ConvoyState)
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, relative_period_s
+from fwguide.tracking.weave import predicted_convoy_deviation, weave_period_s
 
 NONE, LOITER, CONVOY, APPROACH = 0, 1, 2, 3
 GUARD_BAND_FACTOR, GUARD_BAND_MIN = 2.0, 0.5
