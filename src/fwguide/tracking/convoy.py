@@ -28,15 +28,27 @@ from fwguide.paths.base import PathErrors, select_errors
 from fwguide.targets import TargetState, velocity_through_air
 from fwguide.tracking.intercept import collision_course
 from fwguide.tracking.loiter import LoiterGeometry
+from fwguide.tracking.rendezvous import rendezvous_plans
 from fwguide.tracking.weave import (chord_angle_exact, chord_angle_for_gap_change, line_offset,
                                    predicted_convoy_deviation, weave_entry_gap)
 
 SWITCH_COURSE_RAD = math.radians(5.0)
 CENTRE_LINE_BELOW_M = 2.0
 
-WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN = 0, 1, 2, 3, 4
+WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN, RENDEZVOUS = 0, 1, 2, 3, 4, 5
 """Convoy phases: flying the weave; capture by joining the capture line; by falling back past the
-target first; by an S-turn out to a parallel line and back that loses a chosen gap."""
+target first; by an S-turn out to a parallel line and back that loses a chosen gap; by the
+quickest turn–straight–turn path onto the moving entry point (`tracking.rendezvous`)."""
+PLAN_ALIGNED_RAD = math.radians(3.0)
+"""A rendezvous' first turn ends within this of the planned heading."""
+PLAN_OVERRUN = 2.0
+"""A rendezvous that has not handed over after this many times its planned duration (+ one
+full turn) is abandoned for the line-following capture (a target that turned, a gust)."""
+TWO_PI = 2.0 * math.pi
+RENDEZVOUS_OPENING_FRACTION = 0.25
+"""Plan a rendezvous when capture starts with the UAV flying away from the target through the air
+faster than this share of v_a, and the target through the air at least RENDEZVOUS_MIN_SPEED_RATIO·v_a."""
+RENDEZVOUS_MIN_SPEED_RATIO = 0.8
 INTERCEPT_BEYOND_TURN_RADII = 3.0
 """JOIN closes on the entry point on the collision course while farther than R_d + this many r."""
 SETTLE_TOLERANCE_FRACTION = 0.1
@@ -58,7 +70,10 @@ class ConvoyState:
     the target through the air, the adaptive law's error sum; the phase (WEAVE, JOIN, FALL_BACK,
     SETTLE_OUT, SETTLE_IN), the side of the target's track it captures on (±1), the weave's entry
     gap g_e (m), the S-turn's line spacing beyond the capture line (m), the ideal weave's
-    deviation (a share of R_d), and the sense the fall-back circles the target in (+1 clockwise)."""
+    deviation (a share of R_d), and the sense the fall-back circles the target in (+1 clockwise);
+    a rendezvous' straight heading relative to û (rad), its first turn (±1; 0 once on the
+    heading), its final turn (±1) and when it is abandoned (s; its clock is period_time_s, which
+    capture restarts)."""
 
     active: np.ndarray
     alpha_rad: np.ndarray
@@ -75,6 +90,10 @@ class ConvoyState:
     settle_offset_m: np.ndarray
     predicted_deviation: np.ndarray
     circulation: np.ndarray
+    plan_heading_rad: np.ndarray
+    plan_turn: np.ndarray
+    plan_final_turn: np.ndarray
+    plan_deadline_s: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -121,7 +140,8 @@ class ConvoyGeometry:
                            zeros.copy(), zeros.copy(), np.broadcast_to(target_course_rad, (count,)).astype(float),
                            zeros.copy(), np.full(count, float(JOIN)), np.ones(count), entry, zeros.copy(),
                            np.array([predicted_convoy_deviation(min(max(r, 1e-3), 0.999), s / q)
-                                     for r, s, q in zip(ratio, standoff, radius)]), np.ones(count))
+                                     for r, s, q in zip(ratio, standoff, radius)]), np.ones(count),
+                           zeros.copy(), zeros.copy(), np.ones(count), zeros.copy())
 
     def _frame(self, north_m, east_m, kinematics, target: TargetState, state: ConvoyState):
         """(course of û, t̂, n̂, along-track a, lateral y) of the UAVs relative to the target."""
@@ -166,13 +186,13 @@ class ConvoyGeometry:
             speed_u = np.hypot(*velocity_through_air(target, kinematics))
             wanted = collision_course(to_along * t_n - to_lateral * t_e, to_along * t_e + to_lateral * t_n,
                                       speed_u * t_n, speed_u * t_e, airspeed)
-            heading_error = wrap_angle(kinematics.heading_rad - wanted)
-            zeros = np.zeros_like(heading_error)
-            direct = PathErrors(cross_track_m=zeros, cross_track_rate_mps=zeros,
-                                along_path_speed_mps=airspeed * np.cos(heading_error),
-                                course_error_rad=heading_error, path_course_rad=wanted, curvature_1pm=0.0,
-                                path_course_rate_rps=zeros, along_track_m=along)
+            direct = _heading_errors(wanted, wrap_angle(kinematics.heading_rad - wanted), airspeed, along)
             errors = select_errors(far, direct, errors)
+        rendezvous = state.phase == RENDEZVOUS
+        if np.any(rendezvous):
+            errors = select_errors(rendezvous, _heading_errors(
+                course_t + state.plan_heading_rad, _plan_course_error(kinematics.heading_rad - course_t, state),
+                airspeed, along), errors)
         fall_back = state.phase == FALL_BACK
         if np.any(fall_back):
             errors = select_errors(fall_back, self._fall_back_errors(north_m, east_m, kinematics, target, state), errors)
@@ -221,8 +241,42 @@ class ConvoyGeometry:
         tangential = (p_n * rel_e - p_e * rel_n) / distance
         on_circle = (np.abs(distance - circle) <= radius) & (np.abs(tangential) >= 0.3 * airspeed) & (along > 0.0)
         circulation = np.where(on_circle, np.sign(tangential), side)
-        return replace(state, phase=np.where(mask, phase, state.phase), side=np.where(mask, side, state.side),
-                       circulation=np.where(mask, circulation, state.circulation))
+        state = replace(state, phase=np.where(mask, phase, state.phase), side=np.where(mask, side, state.side),
+                        circulation=np.where(mask, circulation, state.circulation),
+                        period_time_s=np.where(mask, 0.0, state.period_time_s))
+        # Near the entry point (not closing on it from far behind), the quickest safe rendezvous
+        # replaces falling back or following the line (`tracking.rendezvous`: why).
+        to_along, to_lateral = -state.entry_gap_m - along, side * state.offset_m - lateral
+        far = (to_along > 0.0) & (np.hypot(to_along, to_lateral) > standoff + INTERCEPT_BEYOND_TURN_RADII * radius)
+        opening = (p_n * rel_n + p_e * rel_e) / distance  # the range rate through the air
+        candidates = np.flatnonzero(mask & ~far & (opening > RENDEZVOUS_OPENING_FRACTION * airspeed)
+                                    & (ratio >= RENDEZVOUS_MIN_SPEED_RATIO))
+        if candidates.size == 0:
+            return state
+        speed = np.hypot(u_n, u_e)
+        entry_distance = np.hypot(state.entry_gap_m, state.offset_m)
+        keep_out = SAFE_DISTANCE_FRACTION * np.minimum(np.minimum(standoff, np.hypot(along, lateral)), entry_distance)
+        airspeed = np.broadcast_to(airspeed, along.shape)
+        horizon = np.clip(4.0 * (np.hypot(along, lateral) + state.entry_gap_m + 2.0 * math.pi * radius)
+                          / np.maximum(airspeed - speed, 0.05 * airspeed), 30.0, 3000.0)
+        i = candidates
+        plan = rendezvous_plans(along[i], lateral[i], off_track[i], speed[i], airspeed[i], radius[i],
+                                state.entry_gap_m[i], state.offset_m[i], keep_out[i], horizon[i])
+        plan["deadline_s"] = PLAN_OVERRUN * plan["time_s"] + 2.0 * math.pi * radius[i] / airspeed[i]
+        chosen = np.zeros(along.shape, dtype=bool)
+        chosen[i] = plan["ok"]
+
+        def planned(key, default):
+            value = np.array(default, dtype=float)
+            value[i] = np.where(plan["ok"], plan[key], value[i])
+            return value
+
+        return replace(state, phase=np.where(chosen, float(RENDEZVOUS), state.phase),
+                       side=planned("side", state.side),
+                       plan_heading_rad=planned("heading_rad", state.plan_heading_rad),
+                       plan_turn=planned("first_turn", state.plan_turn),
+                       plan_final_turn=planned("final_turn", state.plan_final_turn),
+                       plan_deadline_s=planned("deadline_s", state.plan_deadline_s))
 
     def track_coordinates(self, north_m, east_m, kinematics, target: TargetState, state: ConvoyState):
         """(a, y, φ): how far ahead of the target the UAV is along û, a = (P − T)·û (negative:
@@ -289,6 +343,20 @@ class ConvoyGeometry:
         phase = state.phase
         radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), along.shape)
         ratio = np.broadcast_to(np.asarray(speed_ratio, dtype=float), along.shape)
+        plan_turn = state.plan_turn
+        rendezvous = phase == RENDEZVOUS
+        if np.any(rendezvous):
+            # The first turn ends on the planned heading; the straight ends where the final turn
+            # (the planned direction, at the full rate) lands on the capture line: the
+            # path-following law then flies that turn onto the line (JOIN).
+            remaining = np.mod(plan_turn * (state.plan_heading_rad - off_track), TWO_PI)
+            aligned = (plan_turn == 0.0) | (remaining <= PLAN_ALIGNED_RAD) | (remaining >= TWO_PI - PLAN_ALIGNED_RAD)
+            plan_turn = np.where(rendezvous & aligned, 0.0, plan_turn)
+            landing = lateral - state.plan_final_turn * radius * (1.0 - np.cos(off_track))
+            to_go = state.side * state.offset_m - landing
+            reached = aligned & ((to_go * np.sign(np.sin(off_track)) <= 0.0) | (np.abs(to_go) <= 1.0))
+            overrun = state.period_time_s > state.plan_deadline_s
+            phase = np.where(rendezvous & (reached | overrun), float(JOIN), phase)
         predicted = _predicted_along(along, np.abs(off_track), ratio, radius)
         # Where the turn onto û lands sideways; hand over when that is near a capture line (on
         # whichever side), at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer
@@ -319,7 +387,28 @@ class ConvoyGeometry:
                 settle_offset[i] = 2.0 * radius[i] * (1.0 - math.cos(theta))
         # The capture line is on the side the UAV has come round to.
         side = np.where(handover, np.where(near_line, landing_side, np.where(lateral >= 0.0, 1.0, -1.0)), state.side)
-        return _begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side), begin)
+        return _begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side, plan_turn=plan_turn),
+                            begin)
+
+
+def _heading_errors(wanted_course_rad, course_error_rad, airspeed_mps, along_m) -> PathErrors:
+    """Errors that make the path-following law fly a course (no line: cross-track 0)."""
+    zeros = np.zeros_like(course_error_rad)
+    return PathErrors(cross_track_m=zeros, cross_track_rate_mps=zeros,
+                      along_path_speed_mps=airspeed_mps * np.cos(course_error_rad), course_error_rad=course_error_rad,
+                      path_course_rad=wanted_course_rad, curvature_1pm=0.0, path_course_rate_rps=zeros,
+                      along_track_m=along_m)
+
+
+def _plan_course_error(off_track_rad, state: ConvoyState):
+    """A rendezvous' course error: on its first turn, the turn still to go in the planned
+    direction (held just inside π so a turn longer than half a circle keeps its direction); then
+    the error to the straight's heading."""
+    remaining = np.mod(state.plan_turn * (state.plan_heading_rad - off_track_rad), TWO_PI)
+    forced = -state.plan_turn * np.minimum(remaining, math.pi - 0.05)
+    # Past the heading (remaining just below 2π): the short way back, as on the straight.
+    turning = (state.plan_turn != 0.0) & (remaining < TWO_PI - 0.5)
+    return np.where(turning, forced, wrap_angle(off_track_rad - state.plan_heading_rad))
 
 
 def _predicted_along(along, off_track_rad, speed_ratio, radius_m):
