@@ -48,7 +48,7 @@ TWO_PI = 2.0 * math.pi
 RENDEZVOUS_OPENING_FRACTION = 0.25
 """Plan a rendezvous when capture starts with the UAV flying away from the target through the air
 faster than this share of v_a, and the target through the air at least RENDEZVOUS_MIN_SPEED_RATIO·v_a."""
-RENDEZVOUS_MIN_SPEED_RATIO = 0.8
+RENDEZVOUS_MIN_SPEED_RATIO = 0.7
 INTERCEPT_BEYOND_TURN_RADII = 3.0
 """JOIN closes on the entry point on the collision course while farther than R_d + this many r."""
 SETTLE_TOLERANCE_FRACTION = 0.1
