@@ -7,6 +7,7 @@ import contextlib
 import json
 import math
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any, Callable, Iterator
@@ -29,6 +30,64 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def make_parents(folder: Path) -> list[Path]:
+    """Create `folder` and its missing parents; the folders created, outermost first (for undoing)."""
+    missing = []
+    current = Path(folder)
+    while not current.exists():
+        missing.append(current)
+        if current.parent == current:
+            break
+        current = current.parent
+    created = []
+    try:
+        for path in reversed(missing):
+            path.mkdir()
+            created.append(path)
+    except BaseException:
+        remove_empty(created)
+        raise
+    return created
+
+
+def remove_empty(folders: list[Path]) -> None:
+    """Remove the folders (innermost first) that are still empty."""
+    for path in reversed(folders):
+        with contextlib.suppress(OSError):
+            path.rmdir()
+
+
+@contextlib.contextmanager
+def staged_folder(target: str | Path) -> Iterator[Path]:
+    """Yield an empty temporary folder beside `target`; on success its files replace the files of
+    the same names in `target` (created if missing; its other files are left alone), one rename
+    each; on any failure `target` is as it was and nothing is left behind (no stage, no folder
+    created for it). Creating the stage first also tests that the destination is writable before
+    any work is done."""
+    target = Path(target)
+    created = make_parents(target.parent)
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    except BaseException:
+        remove_empty(created)
+        raise
+    made_target = False
+    try:
+        yield stage
+        if not target.exists():
+            target.mkdir()
+            made_target = True
+        for item in sorted(stage.iterdir()):
+            os.replace(item, target / item.name)
+    except BaseException:
+        if made_target:
+            remove_empty([target])
+        shutil.rmtree(stage, ignore_errors=True)
+        remove_empty(created)
+        raise
+    shutil.rmtree(stage, ignore_errors=True)
 
 
 def write_atomic(target: str | Path, writer: Callable[[Path], None]) -> Path:

@@ -6,12 +6,16 @@ import sys
 from pathlib import Path
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
 from fwguide import __version__
+from fwguide.cli_io import OneLineErrors, console, error_console, fail, output_file, output_folder, warn
+
+RUN_OUTPUTS = ("metrics.json", "trajectory.parquet", "trajectory.png")
+OUT_HELP = "Output folder (created if missing; its files of the same names are replaced once all are written)."
 
 app = typer.Typer(
+    cls=OneLineErrors,
     name="fwguide",
     help="Guidance (outer-loop) laws for fixed-wing UAVs: fly scenarios on a kinematic plant, "
     "report path-following metrics. Scenario files are TOML; see README.md for the reference.",
@@ -19,26 +23,8 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-console = Console()
-error_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
-
-def fail(message: str, code: int = 2) -> None:
-    """One line on stderr, no traceback, exit code 2 (bad input)."""
-    error_console.print(f"error: {message}", markup=False)
-    raise typer.Exit(code)
-
-
-def warn(message: str) -> None:
-    error_console.print(f"warning: {message}", markup=False)
-
-
-def _check_out_dir(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        fail(f"--out {out}: exists and is not a directory")
-
-
-def _load_for_run(scenario: Path, out: Path):
+def _load_for_run(scenario: Path):
     """The validated scenario (or exit 2 before anything is written), its warnings on stderr."""
     from fwguide.scenario import ScenarioError, feasibility_warnings, load_scenario
 
@@ -46,7 +32,6 @@ def _load_for_run(scenario: Path, out: Path):
         config = load_scenario(scenario)
     except ScenarioError as exc:
         fail(str(exc))
-    _check_out_dir(out)
     for message in feasibility_warnings(config):
         warn(message)
     return config
@@ -62,25 +47,27 @@ def _root(version: bool = typer.Option(False, "--version", help="Print the versi
 @app.command()
 def run(
     scenario: Path = typer.Argument(..., help="Scenario TOML file.", show_default=False),
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    out: str = typer.Option(..., "--out", "-o", help=OUT_HELP, show_default=False),
 ) -> None:
     """Fly one UAV through SCENARIO and write metrics.json, trajectory.parquet and trajectory.png to OUT.
 
-    Invalid scenarios exit with code 2 and a one-line message; nothing is written then.
+    Invalid scenarios exit with code 2 and a one-line message; nothing is written then (OUT is
+    left as it was).
     Warnings (e.g. a path tighter than the UAV can turn) go to stderr and to metrics.json.
     """
     from fwguide.experiments.single import run_to
 
     from fwguide.scenario import ScenarioError
 
-    config = _load_for_run(scenario, out)
+    config = _load_for_run(scenario)
     if config.is_tracking:
         _run_tracking(config, scenario, out)
         return
-    try:
-        result, written = run_to(config, out)
-    except ScenarioError as exc:
-        fail(str(exc))
+    with output_folder(out, [scenario], RUN_OUTPUTS) as stage:
+        try:
+            result, written = run_to(config, stage)
+        except ScenarioError as exc:
+            fail(str(exc))
     table = Table(title=f"{result.metrics['law']} on {result.metrics['path_type']}", show_header=True)
     table.add_column("metric")
     table.add_column("value", justify="right")
@@ -92,19 +79,20 @@ def run(
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 
 
-def _run_tracking(config, scenario: Path, out: Path) -> None:
+def _run_tracking(config, scenario: Path, out: str) -> None:
     from fwguide.experiments.track import fly_tracking, write_tracking_run
     from fwguide.scenario import ScenarioError
 
-    try:
-        with console.status("tracking"):
-            run = fly_tracking(config)
-    except ScenarioError as exc:
-        fail(str(exc))
-    for message in run.metrics["warnings"]:
-        if message not in config_warnings(config):
-            warn(message)
-    written = write_tracking_run(out, run, f"{run.metrics['mode']} — {scenario.name}")
+    with output_folder(out, [scenario], RUN_OUTPUTS) as stage:
+        try:
+            with console.status("tracking"):
+                run = fly_tracking(config)
+        except ScenarioError as exc:
+            fail(str(exc))
+        for message in run.metrics["warnings"]:
+            if message not in config_warnings(config):
+                warn(message)
+        written = write_tracking_run(stage, run, f"{run.metrics['mode']} — {scenario.name}")
     table = Table(title=f"tracking ({config.tracking.mode}) on {config.target.motion} target", show_header=True)
     table.add_column("metric")
     table.add_column("value", justify="right")
@@ -124,7 +112,7 @@ def config_warnings(config) -> list[str]:
 @app.command()
 def compare(
     scenario: Path = typer.Argument(..., help="Scenario TOML file.", show_default=False),
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    out: str = typer.Option(..., "--out", "-o", help=OUT_HELP, show_default=False),
     laws: str = typer.Option("", "--laws", help="Comma-separated law names (default: every law; see `fwguide laws`)."),
     frames: str = typer.Option("", "--frames", help="Comma-separated frames: projection, serret-frenet "
                                "(default: the scenario's [guidance] frame)."),
@@ -143,6 +131,8 @@ def compare(
     from fwguide.guidance import LAWS
 
     names = [n.strip() for n in laws.split(",") if n.strip()] if laws else list(LAWS)
+    if not names:
+        fail(f"--laws: {laws!r} names no law; allowed: {', '.join(LAWS)}")
     bad = unknown_laws(names)
     if bad:
         fail(f"--laws: unknown law {bad[0]!r}; allowed: {', '.join(LAWS)}")
@@ -160,21 +150,23 @@ def compare(
     for plant in plant_names or []:
         if plant not in PLANTS:
             fail(f"--plants: unknown plant {plant!r}; allowed: {', '.join(PLANTS)}")
-    config = _load_for_run(scenario, out)
+    config = _load_for_run(scenario)
     if config.is_tracking:
         fail(f"{scenario}: compare flies path scenarios; run a tracking scenario with `fwguide run`")
     if plant_names and "jsbsim" in plant_names and config.plant.type != "jsbsim":
         fail("--plants jsbsim: the scenario must name its aircraft ([plant] type = \"jsbsim\", aircraft = ...)")
     from fwguide.scenario import ScenarioError
 
-    with Progress(console=error_console, transient=True) as progress:
-        task = progress.add_task("flying", total=len(names) * len(frame_names or [None]) * len(plant_names or [None]))
-        try:
-            runs = run_compare(config, names, progress=lambda name: progress.advance(task), frames=frame_names,
-                               plants=plant_names)
-        except ScenarioError as exc:
-            fail(str(exc))
-    written = write_comparison(out, runs, f"{config.path.type} — {scenario.name}")
+    with output_folder(out, [scenario], ("comparison.csv", "comparison.png")) as stage:
+        with Progress(console=error_console, transient=True) as progress:
+            task = progress.add_task("flying", total=len(names) * len(frame_names or [None])
+                                     * len(plant_names or [None]))
+            try:
+                runs = run_compare(config, names, progress=lambda name: progress.advance(task), frames=frame_names,
+                                   plants=plant_names)
+            except ScenarioError as exc:
+                fail(str(exc))
+        written = write_comparison(stage, runs, f"{config.path.type} — {scenario.name}")
     shown = {"reach_time_s": "reach [s]", "reach_ratio": "ratio", "overshoot_m": "overshoot [m]",
              "rms_cross_track_m": "rms y_e [m]", "max_abs_bank_deg": "max bank [°]",
              "bank_total_variation_deg": "bank TV [°]"}
@@ -192,7 +184,7 @@ def compare(
 
 @app.command()
 def table1(
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    out: str = typer.Option(..., "--out", "-o", help=OUT_HELP, show_default=False),
     duration_s: float = typer.Option(900.0, "--duration-s", help="Simulated time per cell [s] (settled = second half)."),
     pattern_restarts: int = typer.Option(2, "--pattern-restarts",
                                          help="Starts per optimised winding pattern of the better convoy (0: none)."),
@@ -208,10 +200,10 @@ def table1(
         fail(f"--duration-s: {duration_s!r}; allowed: [120, 86400]")
     if not 0 <= pattern_restarts <= 6:
         fail(f"--pattern-restarts: {pattern_restarts!r}; allowed: 0 to 6")
-    _check_out_dir(out)
-    with console.status("flying every cell of Table 1 and the better convoy's candidates"):
-        cells = run_table1(duration_s=duration_s, pattern_restarts=pattern_restarts)
-    written = write_table1(out, cells)
+    with output_folder(out, (), ("table1.csv", "table1.png")) as stage:
+        with console.status("flying every cell of Table 1 and the better convoy's candidates"):
+            cells = run_table1(duration_s=duration_s, pattern_restarts=pattern_restarts)
+        written = write_table1(stage, cells)
     table = Table(title="Table 1: max |R − R̄|/R_d in convoy mode")
     for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod."):
         table.add_column(name, justify="right")
@@ -229,7 +221,7 @@ def identify(
     aircraft: str = typer.Option(..., "--aircraft", help="JSBSim aircraft (see README).", show_default=False),
     airspeed_mps: float = typer.Option(None, "--airspeed-mps", help="True airspeed [m/s] (default: the aircraft's cruise)."),
     step_deg: float = typer.Option(20.0, "--step-deg", help="Bank step [°]."),
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    out: str = typer.Option(..., "--out", "-o", help=OUT_HELP, show_default=False),
 ) -> None:
     """Measure the JSBSim bank loop's step response (t63, overshoot, settling) and write
     DIR/identification.json with the matching roll_time_constant_s for the kinematic plant, and
@@ -248,11 +240,11 @@ def identify(
         fail(f"--airspeed-mps: {speed!r} is outside {aircraft}'s envelope [{low:g}, {high:g}] m/s")
     if not (math.isfinite(step_deg) and 1.0 <= step_deg <= model.max_bank_deg - 1.0):
         fail(f"--step-deg: {step_deg!r}; allowed: [1, {model.max_bank_deg - 1.0:g}]")
-    _check_out_dir(out)
-    try:
-        result, written = identify_to(aircraft, speed, step_deg, out)
-    except ValueError as exc:
-        fail(str(exc))
+    with output_folder(out, (), ("identification.json", "identification.png")) as stage:
+        try:
+            result, written = identify_to(aircraft, speed, step_deg, stage)
+        except ValueError as exc:
+            fail(str(exc))
     for key, value in result.summary().items():
         console.print(f"{key:>22}: {_format_value(value)}")
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
@@ -261,7 +253,8 @@ def identify(
 @app.command()
 def geolocate(
     telemetry: Path = typer.Argument(..., help="Telemetry CSV (columns: see below).", show_default=False),
-    out: Path = typer.Option(..., "--out", "-o", help="Output CSV.", show_default=False),
+    out: str = typer.Option(..., "--out", "-o", help="Output CSV (written atomically; never an input).",
+                            show_default=False),
     focal_px: float = typer.Option(..., "--focal-px", help="Focal length in pixels.", show_default=False),
     width: int = typer.Option(..., "--width", help="Image width in pixels.", show_default=False),
     height: int = typer.Option(..., "--height", help="Image height in pixels.", show_default=False),
@@ -307,17 +300,24 @@ def geolocate(
     for flag, value in options.items():
         if not (math.isfinite(value) and value > 0):
             fail(f"{flag}: {value!r}; must be a finite number > 0")
+    from fwguide.sensing.geolocation import MAX_RANGE_M
+
+    if max_range_m > MAX_RANGE_M:
+        fail(f"--max-range-m: {max_range_m!r}; allowed: (0, {MAX_RANGE_M:g}]")
+    for flag, value in {"--width": width, "--height": height}.items():
+        if value > 100_000:
+            fail(f"{flag}: {value!r}; allowed: 1 to 100000 pixels")
     sigmas = {"--position-sigma-m": position_sigma_m, "--vertical-sigma-m": vertical_sigma_m,
               "--attitude-sigma-deg": attitude_sigma_deg, "--gimbal-sigma-deg": gimbal_sigma_deg,
               "--pixel-sigma-px": pixel_sigma_px, "--terrain-sigma-m": terrain_sigma_m,
               "--acceleration-psd": acceleration_psd, "--manoeuvre-psd": manoeuvre_psd}
+    largest = {"--attitude-sigma-deg": 90.0, "--gimbal-sigma-deg": 90.0}
     for flag, value in sigmas.items():
-        if not (math.isfinite(value) and value >= 0):
-            fail(f"{flag}: {value!r}; must be a finite number ≥ 0")
+        high = largest.get(flag, 1e4)
+        if not (math.isfinite(value) and 0 <= value <= high):
+            fail(f"{flag}: {value!r}; allowed: [0, {high:g}]")
     if terrain_height_m is not None and not math.isfinite(terrain_height_m):
         fail(f"--terrain-height-m: {terrain_height_m!r}; must be finite")
-    if out.is_dir():
-        fail(f"--out {out}: is a directory; give a file name")
     try:
         camera = PinholeCamera(focal_px, width, height, principal_u, principal_v)
         target_filter = TargetFilter(model=model, acceleration_psd=acceleration_psd,
@@ -334,9 +334,9 @@ def geolocate(
         fail(str(exc))
     noise = CameraNoise(position_sigma_m, vertical_sigma_m, math.radians(attitude_sigma_deg), (0.0, 0.0, 0.0),
                         math.radians(gimbal_sigma_deg), (0.0, 0.0), pixel_sigma_px, terrain_sigma_m)
-    run = geolocate_frames(frames, Geolocator(camera, terrain, max_range_m), noise, filter_name, target_filter)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_geolocation_csv(out, run)
+    with output_file(out, [telemetry, dem]) as tmp:
+        run = geolocate_frames(frames, Geolocator(camera, terrain, max_range_m), noise, filter_name, target_filter)
+        write_geolocation_csv(tmp, run)
     counts = {name: run.status.count(name) for name in ("measured", "predicted", "no-detection", "no-intersection")}
     console.print(f"{len(run.status)} frames: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     console.print(f"results: {out}")

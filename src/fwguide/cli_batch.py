@@ -7,7 +7,8 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from fwguide.cli import _check_out_dir, app, console, fail
+from fwguide.cli import app
+from fwguide.cli_io import console, fail, in_place_folder
 
 
 def _progress() -> Progress:
@@ -19,7 +20,8 @@ def _progress() -> Progress:
 def sweep(
     sweep_file: Path = typer.Argument(..., metavar="SWEEP", help="Sweep TOML file (base scenario + [grid] / [random]).",
                                       show_default=False),
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    out: str = typer.Option(..., "--out", "-o", help="Output folder (created if missing; resumed in place).",
+                            show_default=False),
     workers: int = typer.Option(None, "--workers", help="Start a Dask LocalCluster with N worker processes."),
     scheduler: str = typer.Option(None, "--scheduler", help="Use an existing Dask cluster, e.g. tcp://host:8786."),
     processes: int = typer.Option(None, "--processes",
@@ -48,7 +50,7 @@ def sweep(
         spec = load_sweep(sweep_file)
     except SweepError as exc:
         fail(str(exc))
-    _check_out_dir(out)
+    out = in_place_folder(out, [sweep_file], ("results.parquet", "sweep.json"))
     where = (f"Dask cluster {scheduler}" if scheduler else f"Dask LocalCluster of {workers}" if workers
              else f"{processes or 'one per core'} local process(es)")
     console.print(f"{spec.runs} runs ({spec.grid_points} grid points × {spec.count}) on {where}")
@@ -60,7 +62,7 @@ def sweep(
     except SweepError as exc:
         fail(str(exc))
     except OSError as exc:
-        fail(str(exc), code=1)
+        fail(f"--out {out}: cannot write: {exc.strerror or exc}")
     console.print(f"{outcome.runs} runs, {outcome.failed} failed; chunks flown {outcome.chunks_computed}, "
                   f"kept from before {outcome.chunks_reused}")
     console.print(f"results: {outcome.results}")
@@ -68,7 +70,8 @@ def sweep(
 
 @app.command()
 def reproduce(
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder (created if missing).", show_default=False),
+    out: str = typer.Option(..., "--out", "-o", help="Output folder (created if missing; resumed in place).",
+                            show_default=False),
     quick: bool = typer.Option(False, "--quick", help="Coarser steps and fewer Monte Carlo runs (≈ 2–3 min)."),
     fresh: bool = typer.Option(False, "--fresh", help="Recompute every step (default: reuse finished steps in OUT)."),
 ) -> None:
@@ -77,7 +80,7 @@ def reproduce(
     last finished step."""
     from fwguide.experiments.reproduce import STEPS, reproduce as run_reproduce
 
-    _check_out_dir(out)
+    out = in_place_folder(out, (), ("report.html", "claims.json"))
     with _progress() as progress:
         task = progress.add_task("reproduce", total=len(STEPS))
         seen = []
@@ -88,7 +91,10 @@ def reproduce(
             seen.append(name)
             progress.update(task, description=f"reproduce: {name}")
 
-        written, claims = run_reproduce(out, quick=quick, fresh=fresh, progress=advance)
+        try:
+            written, claims = run_reproduce(out, quick=quick, fresh=fresh, progress=advance)
+        except OSError as exc:
+            fail(f"--out {out}: cannot write: {exc.strerror or exc}")
         progress.advance(task)
     verdicts = ", ".join(f"{c['id']} {c['verdict']}" for c in claims)
     console.print(f"claims: {verdicts}")

@@ -22,6 +22,8 @@ from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
 from fwguide.scenario_plant import PlantConfig, check_jsbsim_envelope
+from fwguide.scenario_ranges import (MAX_AIRSPEED_MPS, MAX_BANK_LIMIT_DEG, MIN_BANK_LIMIT_DEG, Point, Position, Radius,
+                                     WindComponent, check_legs, check_wind)
 from fwguide.scenario_tracking import TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig, tracking_warnings
 from fwguide.sensing import NavigationNoise
 from fwguide.turbulence import DrydenTurbulence
@@ -53,22 +55,28 @@ class SimulationConfig(_Table):
 
 
 class UAVConfig(_Table):
-    airspeed_mps: float = Field(gt=0.0, description="constant airspeed v_a, m/s")
-    bank_limit_deg: float = Field(gt=0.0, lt=80.0, description="bank limit φ_max, degrees, in (0, 80)")
+    airspeed_mps: float = Field(gt=0.0, le=MAX_AIRSPEED_MPS, description="constant airspeed v_a, m/s, in (0, 300]")
+    bank_limit_deg: float = Field(ge=MIN_BANK_LIMIT_DEG, lt=MAX_BANK_LIMIT_DEG,
+                                  description="bank limit φ_max, degrees, in [1, 80)")
     roll_time_constant_s: float = Field(0.0, ge=0.0, description="inner-loop time constant τ_φ, s; 0 = ideal")
     bank_rate_limit_dps: float | None = Field(None, gt=0.0, description="bank-rate limit, deg/s; absent = unlimited")
-    north_m: float = Field(description="start position north, m")
-    east_m: float = Field(description="start position east, m")
+    north_m: Position = Field(description="start position north, m")
+    east_m: Position = Field(description="start position east, m")
     heading_deg: float = Field(description="start heading, degrees clockwise from north")
     altitude_m: float = Field(100.0, description="altitude, m (held constant)")
 
 
 class WindConfig(_Table):
-    north_mps: float = Field(0.0, description="air-mass velocity towards north, m/s")
-    east_mps: float = Field(0.0, description="air-mass velocity towards east, m/s")
+    north_mps: WindComponent = Field(0.0, description="air-mass velocity towards north, m/s")
+    east_mps: WindComponent = Field(0.0, description="air-mass velocity towards east, m/s")
     turbulence: Literal["none", "light", "moderate", "severe"] = Field(
         "none", description="Dryden gusts (MIL-HDBK-1797), seeded from [simulation] seed"
     )
+
+    @model_validator(mode="after")
+    def _speed(self) -> "WindConfig":
+        check_wind(self.north_mps, self.east_mps)
+        return self
 
 
 class NavigationConfig(_Table):
@@ -83,23 +91,23 @@ class MetricsConfig(_Table):
 
 class LinePathConfig(_Table):
     type: Literal["line"]
-    north_m: float = Field(description="a point on the line, north, m")
-    east_m: float = Field(description="a point on the line, east, m")
+    north_m: Position = Field(description="a point on the line, north, m")
+    east_m: Position = Field(description="a point on the line, east, m")
     course_deg: float = Field(description="direction of travel, degrees clockwise from north")
 
 
 class OrbitPathConfig(_Table):
     type: Literal["orbit"]
-    north_m: float = Field(description="centre, north, m")
-    east_m: float = Field(description="centre, east, m")
-    radius_m: float = Field(gt=0.0, description="radius R, m")
+    north_m: Position = Field(description="centre, north, m")
+    east_m: Position = Field(description="centre, east, m")
+    radius_m: Radius = Field(description="radius R, m")
     direction: Literal["cw", "ccw"] = Field("cw", description="cw (clockwise seen from above) or ccw")
 
 
 class _CurveBase(_Table):
     type: Literal["curve"]
-    north_m: float = Field(0.0, description="centre (or offset of the points), north, m")
-    east_m: float = Field(0.0, description="centre (or offset of the points), east, m")
+    north_m: Position = Field(0.0, description="centre (or offset of the points), north, m")
+    east_m: Position = Field(0.0, description="centre (or offset of the points), east, m")
 
 
 class _Oriented(_CurveBase):
@@ -108,43 +116,51 @@ class _Oriented(_CurveBase):
 
 class EllipseConfig(_Oriented):
     shape: Literal["ellipse"]
-    semi_major_m: float = Field(gt=0.0, description="semi-axis along north, m")
-    semi_minor_m: float = Field(gt=0.0, description="semi-axis along east, m")
+    semi_major_m: Radius = Field(description="semi-axis along north, m")
+    semi_minor_m: Radius = Field(description="semi-axis along east, m")
 
 
 class LemniscateConfig(_Oriented):
     shape: Literal["lemniscate"]
-    size_m: float = Field(gt=0.0, description="half-width A of the figure-eight (along north), m")
+    size_m: Radius = Field(description="half-width A of the figure-eight (along north), m")
 
 
 class SpiralConfig(_Oriented):
     shape: Literal["spiral"]
-    radius_m: float = Field(gt=0.0, description="starting radius R0, m")
-    growth_m_per_turn: float = Field(gt=0.0, description="radius gained per turn, m")
+    radius_m: Radius = Field(description="starting radius R0, m")
+    growth_m_per_turn: float = Field(gt=0.0, le=1e6, description="radius gained per turn, m")
     turns: float = Field(gt=0.0, le=50.0, description="number of turns")
 
 
 class VaryingLoopConfig(_Oriented):
     shape: Literal["varying-radius-loop"]
-    radius_m: float = Field(gt=0.0, description="mean radius R0, m")
+    radius_m: Radius = Field(description="mean radius R0, m")
     amplitude: float = Field(ge=0.0, lt=1.0, description="a in r(θ) = R0·(1 + a·sin kθ)")
     lobes: int = Field(ge=1, le=50, description="k, whole lobes per loop")
 
 
-Point = Annotated[list[float], Field(min_length=2, max_length=2)]
-
-
 class SplineConfig(_CurveBase):
     shape: Literal["spline"]
-    points_m: list[Point] = Field(min_length=3, description="[[north, east], ...] the curve passes through, m")
+    points_m: list[Point] = Field(min_length=3, max_length=10_000,
+                                  description="[[north, east], ...] the curve passes through, m")
     closed: bool = Field(True, description="closed loop (periodic) or open")
+
+    @model_validator(mode="after")
+    def _legs(self) -> "SplineConfig":
+        check_legs(self.points_m, self.closed, "points_m")
+        return self
 
 
 class WaypointsConfig(_Table):
     type: Literal["waypoints"]
-    points_m: list[Point] = Field(min_length=2, description="[[north, east], ...] waypoints, m")
-    turn_radius_m: float = Field(gt=0.0, description="radius of the fillet turns joining the legs, m")
+    points_m: list[Point] = Field(min_length=2, max_length=10_000, description="[[north, east], ...] waypoints, m")
+    turn_radius_m: Radius = Field(description="radius of the fillet turns joining the legs, m")
     loop: bool = Field(False, description="fly back to the first waypoint and repeat")
+
+    @model_validator(mode="after")
+    def _legs(self) -> "WaypointsConfig":
+        check_legs(self.points_m, self.loop, "points_m")
+        return self
 
 
 CURVE_SHAPES = {"ellipse": EllipseConfig, "lemniscate": LemniscateConfig, "spiral": SpiralConfig,
@@ -321,23 +337,18 @@ def parse_scenario_text(text: str, source: str = "scenario") -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(_one_line(f"{source}: not valid TOML: {exc}")) from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: TOML nested too deeply") from None
     return scenario_from_mapping(data, source)
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    path = Path(path)
+    from fwguide.files import InputFileError, read_text_capped
+
     try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such scenario file") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{path}: is a directory, expected a TOML scenario file") from None
-    except OSError as exc:
-        raise ScenarioError(_one_line(f"{path}: cannot read: {exc.strerror}")) from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+        text = read_text_capped(path, "scenario")
+    except InputFileError as exc:
+        raise ScenarioError(_one_line(str(exc))) from None
     return parse_scenario_text(text, str(path))
 
 

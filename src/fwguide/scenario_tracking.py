@@ -9,9 +9,10 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from fwguide import targets
+from fwguide.scenario_ranges import MAX_SPEED_MPS, Point, Position, Radius, Speed, check_legs
 
 
 class _Table(BaseModel):
@@ -19,26 +20,35 @@ class _Table(BaseModel):
 
 
 class _TargetBase(_Table):
-    north_m: float = Field(0.0, description="start position north, m")
-    east_m: float = Field(0.0, description="start position east, m")
+    north_m: Position = Field(0.0, description="start position north, m")
+    east_m: Position = Field(0.0, description="start position east, m")
 
 
 class ConstantVelocityConfig(_TargetBase):
     motion: Literal["constant-velocity"]
-    speed_mps: float = Field(ge=0.0, description="ground speed, m/s")
+    speed_mps: Speed = Field(description="ground speed, m/s")
     course_deg: float = Field(0.0, description="course, degrees clockwise from north")
 
 
 class RouteConfig(_TargetBase):
     motion: Literal["route"]
-    waypoints_m: list[Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
-        min_length=1, description="[[north, east], ...] driven in order")
-    leg_speeds_mps: list[Annotated[float, Field(gt=0.0)]] = Field(min_length=1, description="one speed, or one per leg")
+    waypoints_m: list[Point] = Field(min_length=1, max_length=10_000, description="[[north, east], ...] driven in order")
+    leg_speeds_mps: list[Annotated[float, Field(gt=0.0, le=MAX_SPEED_MPS)]] = Field(
+        min_length=1, description="one speed, or one per leg")
+
+    @model_validator(mode="after")
+    def _legs(self) -> "RouteConfig":
+        legs = len(self.waypoints_m)
+        if len(self.leg_speeds_mps) not in (1, legs):
+            raise ValueError(f"leg_speeds_mps: {len(self.leg_speeds_mps)} values for {legs} legs "
+                             f"(start → {legs} waypoints); give one, or one per leg")
+        check_legs([[self.north_m, self.east_m], *self.waypoints_m], False, "waypoints_m")
+        return self
 
 
 class StopAndGoConfig(_TargetBase):
     motion: Literal["stop-and-go"]
-    speed_mps: float = Field(gt=0.0, description="speed while moving, m/s")
+    speed_mps: float = Field(gt=0.0, le=MAX_SPEED_MPS, description="speed while moving, m/s")
     course_deg: float = Field(0.0, description="course, degrees clockwise from north")
     go_s: float = Field(gt=0.0, description="time moving per cycle, s")
     stop_s: float = Field(gt=0.0, description="time stopped per cycle, s")
@@ -47,8 +57,8 @@ class StopAndGoConfig(_TargetBase):
 class RandomConfig(_TargetBase):
     motion: Literal["random"]
     course_deg: float = Field(0.0, description="initial course, degrees")
-    speed_min_mps: float = Field(ge=0.0, description="slowest speed, m/s")
-    speed_max_mps: float = Field(gt=0.0, description="fastest speed, m/s")
+    speed_min_mps: Speed = Field(description="slowest speed, m/s")
+    speed_max_mps: float = Field(gt=0.0, le=MAX_SPEED_MPS, description="fastest speed, m/s")
     turn_rate_max_dps: float = Field(10.0, gt=0.0, le=90.0, description="largest turn rate, deg/s")
     mean_leg_s: float = Field(20.0, gt=0.0, description="mean straight-leg duration, s")
     seed: int = Field(0, ge=0, description="seed of the manoeuvres")
@@ -62,7 +72,7 @@ TARGET_MODELS = {"constant-velocity": ConstantVelocityConfig, "route": RouteConf
 
 class TrackingConfig(_Table):
     mode: Literal["auto", "loiter", "convoy"] = Field("auto", description="auto chooses; loiter/convoy: operator's choice")
-    standoff_m: float = Field(gt=0.0, description="desired UAV–target distance R_d, m")
+    standoff_m: Radius = Field(description="desired UAV–target distance R_d, m")
     allowed_error_fraction: float = Field(0.2, gt=0.0, le=1.0, description="allowed distance error, share of R_d")
     direction: Literal["cw", "ccw"] = Field("cw", description="loiter circulation")
     estimate_window_s: float = Field(10.0, gt=0.0, description="auto: speed-estimation window, s")

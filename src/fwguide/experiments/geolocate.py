@@ -30,7 +30,10 @@ OUTPUT_COLUMNS = ("time_s", "status", "target_lat_deg", "target_lon_deg", "targe
                   "target_north_mps", "target_east_mps", "sigma_north_m", "sigma_east_m")
 FILTERS = ("none", "fd", "kalman")
 ANGLE_RANGES = {"lat_deg": (-90.0, 90.0), "lon_deg": (-180.0, 360.0), "roll_deg": (-180.0, 180.0),
-                "pitch_deg": (-90.0, 90.0), "tilt_deg": (-180.0, 180.0)}
+                "pitch_deg": (-90.0, 90.0), "tilt_deg": (-180.0, 180.0), "yaw_deg": (-720.0, 720.0),
+                "pan_deg": (-720.0, 720.0), "time_s": (-1e10, 1e10), "alt_m": (-1e4, 1e6)}
+"""Allowed values per column (time: ±317 years, so filter time steps stay finite; altitude from
+below the Dead Sea to 1000 km)."""
 
 
 class TelemetryError(ValueError):
@@ -39,25 +42,38 @@ class TelemetryError(ValueError):
 
 def read_telemetry(path: str | Path, camera: PinholeCamera) -> CameraFrames:
     """Parse and validate a telemetry CSV into geodetic CameraFrames (angles in radians)."""
+    from fwguide.files import MAX_CSV_BYTES, InputFileError, check_regular_file
+
     path = Path(path)
     try:
+        check_regular_file(path, MAX_CSV_BYTES, "telemetry CSV")
         handle = path.open(newline="", encoding="utf-8-sig")
+    except InputFileError as exc:
+        raise TelemetryError(str(exc)) from None
     except OSError as exc:
         raise TelemetryError(f"{path}: cannot read ({exc.strerror})") from None
-    with handle:
-        reader = csv.DictReader(handle)
-        header = [name.strip() for name in (reader.fieldnames or [])]
-        missing = [name for name in INPUT_COLUMNS if name not in header]
-        if missing:
-            raise TelemetryError(f"{path}: missing column {missing[0]!r}; required: {', '.join(INPUT_COLUMNS)}")
-        reader.fieldnames = header
-        values = {name: [] for name in INPUT_COLUMNS}
-        for row in reader:
-            line = reader.line_num
-            for name in INPUT_COLUMNS:
-                values[name].append(_cell(row.get(name), line, name, camera))
-            if math.isnan(values["pixel_u"][-1]) != math.isnan(values["pixel_v"][-1]):
-                raise TelemetryError(f"{path}: line {line}: pixel_u and pixel_v must both be given or both be empty")
+    try:
+        with handle:
+            return _parse_telemetry(path, csv.DictReader(handle), camera)
+    except UnicodeDecodeError as exc:
+        raise TelemetryError(f"{path}: not UTF-8 text (byte {exc.start} of a block)") from None
+    except csv.Error as exc:
+        raise TelemetryError(f"{path}: not a readable CSV: {exc}") from None
+
+
+def _parse_telemetry(path: Path, reader: csv.DictReader, camera: PinholeCamera) -> CameraFrames:
+    header = [name.strip() for name in (reader.fieldnames or [])]
+    missing = [name for name in INPUT_COLUMNS if name not in header]
+    if missing:
+        raise TelemetryError(f"{path}: missing column {missing[0]!r}; required: {', '.join(INPUT_COLUMNS)}")
+    reader.fieldnames = header
+    values = {name: [] for name in INPUT_COLUMNS}
+    for row in reader:
+        line = reader.line_num
+        for name in INPUT_COLUMNS:
+            values[name].append(_cell(row.get(name), line, name, camera))
+        if math.isnan(values["pixel_u"][-1]) != math.isnan(values["pixel_v"][-1]):
+            raise TelemetryError(f"{path}: line {line}: pixel_u and pixel_v must both be given or both be empty")
     data = {name: np.asarray(column, dtype=float) for name, column in values.items()}
     if data["time_s"].size == 0:
         raise TelemetryError(f"{path}: no data rows")

@@ -20,7 +20,9 @@ from typing import Callable
 
 import numpy as np
 
+from fwguide import __version__
 from fwguide.atomic import json_ready, write_json_atomic, write_text_atomic
+from fwguide.files import InputFileError, read_text_capped
 from fwguide.experiments.report_html import Section, render
 
 STEPS_DIR = "steps"
@@ -275,6 +277,22 @@ STEPS: dict[str, Callable[[Settings], tuple[Section, list[dict]]]] = {
 }
 
 
+def _finished_step(path: Path) -> dict | None:
+    """A step saved by this version of fwguide, whole and well-formed; None (recompute) for a
+    missing, corrupt, foreign or stale (another version's) file."""
+    try:
+        data = json.loads(read_text_capped(path, "reproduce step", limit=64 << 20))
+    except (InputFileError, json.JSONDecodeError, RecursionError):
+        return None
+    well_formed = (isinstance(data, dict) and data.get("version") == __version__
+                   and isinstance(data.get("title"), str) and isinstance(data.get("parts"), list)
+                   and isinstance(data.get("seconds"), (int, float))
+                   and isinstance(data.get("claims"), list)
+                   and all(isinstance(c, dict) and isinstance(c.get("id"), str) and c["id"][1:].isdigit()
+                           and isinstance(c.get("verdict"), str) for c in data["claims"]))
+    return data if well_formed else None
+
+
 def reproduce(out_dir: Path, quick: bool = False, fresh: bool = False,
               progress: Callable[[str], None] | None = None) -> tuple[list[Path], list[dict]]:
     """Run (or reuse) every step; write DIR/report.html and DIR/claims.json atomically."""
@@ -287,13 +305,12 @@ def reproduce(out_dir: Path, quick: bool = False, fresh: bool = False,
         cached = steps_dir / f"{name}{'-quick' if quick else ''}.json"
         if progress:
             progress(name)
-        if cached.exists() and not fresh:
-            data = json.loads(cached.read_text(encoding="utf-8"))
-        else:
+        data = None if fresh else _finished_step(cached)
+        if data is None:
             start = time.perf_counter()
             section, step_claims = function(settings)
             data = {"title": section.title, "parts": section.parts, "claims": json_ready(step_claims),
-                    "seconds": time.perf_counter() - start}
+                    "seconds": time.perf_counter() - start, "version": __version__}
             write_json_atomic(cached, data)
         sections.append(Section(data["title"], data["parts"]))
         claims.extend(data["claims"])

@@ -38,6 +38,9 @@ from fwguide.atomic import write_atomic, write_json_atomic
 from fwguide.experiments.sweep_spec import SweepError, SweepSpec, parameter_columns
 
 CHUNK_SIZE = 100
+CONNECT_DEADLINE_S = 20.0
+LOCK = ".sweep.lock"
+"""Held with flock while a sweep runs in the folder (released by the kernel on any exit, kill -9 too)."""
 MANIFEST = "sweep.json"
 RESULTS = "results.parquet"
 CHUNKS = "chunks"
@@ -249,10 +252,13 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, chunk_size: int = CHUNK_SIZE, w
         client = _dask_client(stack, dask_workers, scheduler) if scheduler is not None or dask_workers is not None \
             else None
         out_dir.mkdir(parents=True, exist_ok=True)
+        stack.enter_context(_folder_lock(out_dir))
         chunk_size = prepare(spec, out_dir, chunk_size)
         bounds = chunk_bounds(spec.runs, chunk_size)
         for stale in (out_dir / CHUNKS).glob(".*.tmp"):  # a killed writer's temp file; its chunk is redone
             stale.unlink()
+        for k, (start, stop) in enumerate(bounds):
+            _drop_if_invalid(_chunk_path(out_dir, k), start, stop)
         todo = [(k, b) for k, b in enumerate(bounds) if not _chunk_path(out_dir, k).exists()]
         reused = len(bounds) - len(todo)
         if progress and reused:
@@ -275,6 +281,52 @@ def run_sweep(spec: SweepSpec, out_dir: Path, *, chunk_size: int = CHUNK_SIZE, w
     return SweepOutcome(spec.runs, failed, len(todo), reused, results)
 
 
+@contextlib.contextmanager
+def _folder_lock(out_dir: Path):
+    """An exclusive flock on DIR/.sweep.lock for the sweep's lifetime; SweepError if another
+    sweep holds it."""
+    import fcntl
+
+    handle = open(out_dir / LOCK, "a+")
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SweepError(f"{out_dir}: another sweep is running in this folder (it holds {LOCK}); wait for it "
+                             "or use another --out") from None
+        yield
+    finally:
+        handle.close()
+
+
+def _drop_if_invalid(path: Path, start: int, stop: int) -> None:
+    """Delete a committed chunk that is unreadable or does not hold exactly runs start..stop-1
+    (a corrupt file, or one from another chunking): it is recomputed."""
+    if not path.exists():
+        return
+    try:
+        ids = pq.read_table(path, columns=["run_id"]).column("run_id").to_pylist()
+        valid = ids == list(range(start, stop))
+    except (OSError, pa.ArrowException, KeyError):
+        valid = False
+    if not valid:
+        path.unlink()
+
+
+def _die_with_parent() -> None:
+    """Pool initializer: on Linux, the worker gets SIGKILL when the sweep's process dies (a kill
+    -9 of the sweep would otherwise leave its workers running)."""
+    import ctypes
+    import signal
+
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL)
+        if os.getppid() == 1:  # the parent died before prctl took effect
+            os._exit(1)
+
+
 def _run_local(spec_data, todo, commit, workers: int | None) -> None:
     count = workers if workers is not None else (os.cpu_count() or 1)
     if count <= 1 or len(todo) == 1:
@@ -283,7 +335,7 @@ def _run_local(spec_data, todo, commit, workers: int | None) -> None:
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=min(count, len(todo))) as pool:
+    with ProcessPoolExecutor(max_workers=min(count, len(todo)), initializer=_die_with_parent) as pool:
         futures = {pool.submit(run_chunk, spec_data, start, stop, True): index for index, (start, stop) in todo}
         for future in as_completed(futures):
             commit(futures[future], future.result())
@@ -298,10 +350,29 @@ def _dask_client(stack: contextlib.ExitStack, dask_workers: int | None, schedule
         cluster = stack.enter_context(LocalCluster(n_workers=dask_workers, threads_per_worker=1, processes=True,
                                                    dashboard_address=None))
         return stack.enter_context(Client(cluster))
-    try:
-        return stack.enter_context(Client(scheduler, timeout=10))
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise SweepError(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: {exc})") from None
+    # Client(timeout=10) bounds the TCP connect, not the handshake: a service that accepts and
+    # never answers (an HTTP server) hangs it, and one that answers garbage can make it read a
+    # frame length of exabytes. So connect in a daemon thread with a deadline, and report any failure.
+    import threading
+
+    outcome: dict = {}
+
+    def connect() -> None:
+        try:
+            outcome["client"] = Client(scheduler, timeout=10)
+        except BaseException as exc:  # noqa: BLE001 - MemoryError included: reported, not raised
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=connect, name="dask-connect", daemon=True)
+    thread.start()
+    thread.join(CONNECT_DEADLINE_S)
+    if "client" in outcome:
+        return stack.enter_context(outcome["client"])
+    if thread.is_alive():
+        raise SweepError(f"--scheduler {scheduler}: no Dask scheduler answered within {CONNECT_DEADLINE_S:g} s")
+    exc = outcome.get("error")
+    detail = " ".join(str(exc).split())[:200]
+    raise SweepError(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: {detail})") from None
 
 
 def _run_dask(client, spec_data, todo, commit) -> None:
@@ -315,6 +386,10 @@ def _run_dask(client, spec_data, todo, commit) -> None:
 
 def merge(out_dir: Path, chunks: int) -> Path:
     """All committed chunks as one table, sorted by run_id, written atomically to results.parquet."""
-    tables = [pq.read_table(_chunk_path(out_dir, k)) for k in range(chunks)]
-    table = pa.concat_tables(tables, promote_options="permissive").sort_by("run_id")
+    try:
+        tables = [pq.read_table(_chunk_path(out_dir, k)) for k in range(chunks)]
+        table = pa.concat_tables(tables, promote_options="permissive").sort_by("run_id")
+    except pa.ArrowException as exc:
+        raise SweepError(f"{out_dir}: the committed chunks cannot be merged ({' '.join(str(exc).split())[:200]}); "
+                         f"delete {out_dir / CHUNKS} to fly them again") from None
     return write_atomic(out_dir / RESULTS, lambda tmp: pq.write_table(table, tmp))

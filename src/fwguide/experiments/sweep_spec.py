@@ -125,6 +125,38 @@ def _number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+INT64_MAX = 2**63 - 1
+
+
+def _kind(value) -> str:
+    if isinstance(value, bool):
+        return "boolean"
+    if isinstance(value, (int, float)):
+        return "number"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, list):
+        return "array"
+    return "table"
+
+
+def _check_values(where: str, key: str, values: list) -> None:
+    """One kind of value per key (numbers, strings, booleans or arrays: a results column has one
+    type), numbers finite and integers within int64; `simulation.seed` integers in [0, 2^63)."""
+    kinds = sorted({_kind(v) for v in values})
+    if len(kinds) > 1:
+        raise SweepError(f"{where} {key!r}: mixes {' and '.join(kinds)} values ({values!r}); give one kind per key")
+    for value in values:
+        if kinds[0] == "table":
+            raise SweepError(f"{where} {key!r}: {value!r}; allowed: numbers, strings, booleans or arrays")
+        if kinds[0] == "number" and not math.isfinite(value):
+            raise SweepError(f"{where} {key!r}: {value!r}; numbers must be finite")
+        if isinstance(value, int) and not isinstance(value, bool) and abs(value) > INT64_MAX:
+            raise SweepError(f"{where} {key!r}: {value!r}; integers must be within ±(2^63 − 1)")
+    if key == "simulation.seed" and not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in values):
+        raise SweepError(f"{where} {key!r}: {values!r}; allowed: integers ≥ 0")
+
+
 def _check_key(key: str, base: dict, grid: dict, where: str) -> None:
     parts = key.split(".")
     table = parts[0]
@@ -176,6 +208,7 @@ def parse_sweep(data: dict, source: str = "sweep", folder: Path | None = None) -
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
             raise SweepError(f"{source}: [grid] {key!r} = {values!r}; allowed: a non-empty list of values")
+        _check_values(f"{source}: [grid]", key, values)
     random = dict(data.get("random", {}))
     if not isinstance(random, dict):
         raise SweepError(f"{source}: [random] must be a table")
@@ -183,8 +216,8 @@ def parse_sweep(data: dict, source: str = "sweep", folder: Path | None = None) -
     seed = random.pop("seed", 0)
     if not (isinstance(count, int) and not isinstance(count, bool) and count >= 1):
         raise SweepError(f"{source}: [random] count = {count!r}; allowed: an integer ≥ 1")
-    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-        raise SweepError(f"{source}: [random] seed = {seed!r}; allowed: an integer ≥ 0")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed <= INT64_MAX):
+        raise SweepError(f"{source}: [random] seed = {seed!r}; allowed: an integer in [0, 2^63)")
     for key, dist in random.items():
         where = f"{source}: [random] {key!r}"
         if not isinstance(dist, dict) or len(dist) != 1 or next(iter(dist)) not in DISTRIBUTIONS:
@@ -199,6 +232,10 @@ def parse_sweep(data: dict, source: str = "sweep", folder: Path | None = None) -
             raise SweepError(f"{where}: uniform = {args!r}; allowed: low < high")
         if kind == "normal" and not args[1] > 0:
             raise SweepError(f"{where}: normal = {args!r}; allowed: sd > 0")
+        if kind == "choice":
+            _check_values(f"{source}: [random]", key, args)
+        elif key == "simulation.seed":
+            raise SweepError(f"{where}: {kind} draws are not integers; sweep a seed with choice or [grid]")
         if key in grid:
             raise SweepError(f"{where}: also in [grid]; a key is swept one way")
     for where, keys in (("[grid]", grid), ("[random]", random)):
@@ -213,17 +250,19 @@ def parse_sweep(data: dict, source: str = "sweep", folder: Path | None = None) -
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
+    from fwguide.files import InputFileError, read_text_capped
+
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SweepError(f"{path}: no such sweep file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepError(f"{path}: cannot read: {exc}") from None
+        text = read_text_capped(path, "sweep")
+    except InputFileError as exc:
+        raise SweepError(str(exc)) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SweepError(" ".join(f"{path}: not valid TOML: {exc}".split())) from None
+    except RecursionError:
+        raise SweepError(f"{path}: TOML nested too deeply") from None
     return parse_sweep(data, str(path), path.parent)
 
 

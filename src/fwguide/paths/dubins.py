@@ -24,6 +24,7 @@ from scipy.optimize import brentq
 
 TWO_PI = 2.0 * math.pi
 GRID = 2048
+MAX_ARC_SAMPLES = 20_000
 
 
 @dataclass(frozen=True)
@@ -51,16 +52,19 @@ class OptimalCapture:
         return sum(s.length(self.radius_m) for s in self.segments) / self.speed_mps
 
     def sample(self, dt_s: float = 1e-3, band_m: float | None = None):
-        """(t, y, χ) along the path: arcs at step dt; a straight segment (y linear in t) by its end
-        points and, with `band_m`, the exact instants where |y| = band — so a capture from
-        thousands of kilometres costs no more than one from a hundred metres."""
+        """(t, y, χ) along the path: arcs at step dt, but at most MAX_ARC_SAMPLES per arc (an arc
+        of a 1° bank limit at 300 m/s lasts hours: the step grows instead, keeping memory and time
+        bounded whatever the input); a straight segment (y linear in t) by its end points and, with
+        `band_m`, the exact instants where |y| = band — so a capture from thousands of kilometres
+        costs no more than one from a hundred metres."""
         times, ys, chis = [0.0], [self.start_cross_track_m], [self.start_course_error_rad]
         t, y, chi = 0.0, self.start_cross_track_m, self.start_course_error_rad
         r, v = self.radius_m, self.speed_mps
         for seg in self.segments:
             duration = seg.length(r) / v
             if seg.direction:
-                local = np.arange(dt_s, duration, dt_s)
+                step = max(dt_s, duration / MAX_ARC_SAMPLES)
+                local = np.arange(step, duration, step)
             else:
                 rate = v * math.sin(chi)
                 crossings = [] if band_m is None or rate == 0.0 else \

@@ -130,6 +130,11 @@ def march_to_surface(clearance, t_start, t_end, step, tolerance_m: float = BISEC
     return np.where(found, upper, 0.0), found
 
 
+MAX_MARCH_STEPS = 100_000
+MAX_RANGE_M = 1e5
+"""The longest ray searched (100 km; `fwguide geolocate --max-range-m` is checked against it)."""
+
+
 def _march_limits(height_above_top, height_above_bottom, down, max_range_m: float, curvature: bool):
     """Distances along each ray between the terrain's highest and lowest heights, capped."""
     descending = down > 1e-12
@@ -145,10 +150,13 @@ def _march_limits(height_above_top, height_above_bottom, down, max_range_m: floa
 
 
 def _marching_step(terrain, t_start, t_end):
+    """Half a DEM cell, but never more than MAX_MARCH_STEPS per ray: a DEM of 1e-12° cells would
+    otherwise march in 5.6e-8 m steps for hours (the step then exceeds half a cell, and a ridge
+    narrower than a step can be missed; the bisection that follows is exact)."""
     resolution = terrain.resolution_m
     if not np.isfinite(resolution):  # flat ground: one step brackets it
         return np.maximum(t_end - t_start, 1e-3)
-    return np.full(t_start.shape, 0.5 * resolution)
+    return np.maximum(0.5 * resolution, np.maximum(t_end - t_start, 0.0) / MAX_MARCH_STEPS)
 
 
 def intersect_local(uav_ned: np.ndarray, rays_ned: np.ndarray, terrain, pixel_u, pixel_v,

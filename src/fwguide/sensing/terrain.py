@@ -40,6 +40,10 @@ class FlatTerrain:
     height_geodetic = height_local
 
 
+MAX_DEM_CELLS = 100_000_000
+"""A DEM is read whole: 1e8 cells (800 MB as float64) at most."""
+
+
 def bilinear(heights: np.ndarray, row, col):
     """(value, inside) of a grid at fractional (row, col); NaN cells count as outside."""
     rows, cols = heights.shape
@@ -121,15 +125,27 @@ class GeoTiffTerrain:
 
     @classmethod
     def open(cls, path: str | Path) -> "GeoTiffTerrain":
+        import warnings
+
         import rasterio
 
+        from fwguide.files import MAX_CSV_BYTES, check_regular_file
+
+        check_regular_file(path, MAX_CSV_BYTES, "GeoTIFF DEM")  # InputFileError is a ValueError
         try:
-            with rasterio.open(path) as source:
+            with warnings.catch_warnings():
+                # A plain image (e.g. a PNG) is refused below; rasterio's warning would be a second,
+                # multi-line message.
+                warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
+                source = rasterio.open(path)
+            with source:
+                if source.crs is None:
+                    raise ValueError(f"{path}: the GeoTIFF has no coordinate reference system")
+                if source.width * source.height > MAX_DEM_CELLS:
+                    raise ValueError(f"{path}: {source.width} × {source.height} cells; at most {MAX_DEM_CELLS:.0e}")
                 heights = source.read(1).astype(float)
                 if source.nodata is not None:
                     heights[heights == source.nodata] = np.nan
-                if source.crs is None:
-                    raise ValueError(f"{path}: the GeoTIFF has no coordinate reference system")
                 inverse = ~source.transform
                 # Sample at cell centres: pixel (col + 0.5, row + 0.5) in the affine's convention.
                 shift = (inverse.a, inverse.b, inverse.c - 0.5, inverse.d, inverse.e, inverse.f - 0.5)

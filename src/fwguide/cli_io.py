@@ -1,0 +1,145 @@
+"""What every command shares: one-line errors (exit 2, no traceback), destinations checked before
+any work, and writes staged so that a failure leaves the destination as it was (issue 16).
+
+- `fail`/`warn`: one line on stderr.
+- `OneLineErrors`: click's usage errors (a missing option, a non-number, an unknown command) as
+  one line too, instead of a boxed panel.
+- `output_folder(out, inputs, outputs)`: `--out` must be a non-empty name, not a file, not a
+  dangling link, not resolve to any input; the files are written into a stage beside it (whose
+  creation proves the destination writable before the work starts) and replace OUT's files of the
+  same names only once all are written. Other files in OUT are left alone.
+- `output_file(out, inputs)`: the same for one file, written atomically.
+- `in_place_folder(out, inputs)`: the checks for commands that resume in place (sweep, reproduce).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from pathlib import Path
+from typing import Iterable, Iterator
+
+import typer
+from rich.console import Console
+from typer.core import TyperGroup
+
+try:  # typer ≥ 0.20 carries its own copy of click
+    from typer._click.exceptions import ClickException as _ClickException
+except ImportError:  # pragma: no cover - older typer: plain click
+    from click.exceptions import ClickException as _ClickException
+_Abort = typer.Abort
+
+from fwguide.atomic import atomic_path, make_parents, remove_empty, staged_folder
+
+console = Console()
+error_console = Console(stderr=True, highlight=False, soft_wrap=True)
+NAME_MAX_BYTES = 255
+
+
+def fail(message: str, code: int = 2) -> None:
+    """One line on stderr, no traceback, exit code 2 (bad input)."""
+    error_console.print(f"error: {' '.join(str(message).split())}", markup=False)
+    raise typer.Exit(code)
+
+
+def warn(message: str) -> None:
+    error_console.print(f"warning: {message}", markup=False)
+
+
+class OneLineErrors(TyperGroup):
+    """The command group whose usage errors print as `error: …` on one line (exit 2)."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        try:
+            code = super().main(args=args, prog_name=prog_name, complete_var=complete_var, standalone_mode=False,
+                                **extra)
+        except _ClickException as exc:
+            context = getattr(exc, "ctx", None)
+            command = f" ({context.command_path} --help)" if context is not None and context.command_path else ""
+            error_console.print(f"error: {' '.join(exc.format_message().split())}{command}", markup=False)
+            if not standalone_mode:
+                raise
+            sys.exit(exc.exit_code)
+        except _Abort:
+            error_console.print("interrupted", markup=False)
+            if not standalone_mode:
+                raise
+            sys.exit(130)
+        if standalone_mode:
+            sys.exit(code if isinstance(code, int) else 0)
+        return code
+
+
+def _checked(out: str, flag: str = "--out") -> Path:
+    if out is None or not str(out).strip():
+        fail(f"{flag}: empty; give a path (an unset shell variable?)")
+    path = Path(out)
+    for part in path.parts:
+        if len(part.encode("utf-8", "surrogateescape")) > NAME_MAX_BYTES:
+            fail(f"{flag} {out}: a name in it has more than {NAME_MAX_BYTES} bytes")
+    if os.path.lexists(path) and not path.exists():
+        fail(f"{flag} {out}: is a dangling symbolic link")
+    return path
+
+
+def _refuse_inputs(flag: str, out: str, written: Iterable[Path], inputs: Iterable[Path | None]) -> None:
+    real = {os.path.realpath(p): p for p in inputs if p is not None}
+    for path in written:
+        hit = real.get(os.path.realpath(path))
+        if hit is not None:
+            fail(f"{flag} {out}: would overwrite the input {hit}; write the results elsewhere")
+
+
+def _cannot_write(flag: str, out: str, exc: OSError) -> None:
+    fail(f"{flag} {out}: cannot write: {exc.strerror or exc}")
+
+
+@contextlib.contextmanager
+def output_folder(out: str, inputs: Iterable[Path | None] = (), outputs: Iterable[str] = (),
+                  flag: str = "--out") -> Iterator[Path]:
+    """Check OUT, then yield the stage to write into (module docstring)."""
+    path = _checked(out, flag)
+    if path.exists() and not path.is_dir():
+        fail(f"{flag} {out}: exists and is not a directory")
+    _refuse_inputs(flag, out, [path, *(path / name for name in outputs)], inputs)
+    try:
+        with staged_folder(path) as stage:
+            yield stage
+    except OSError as exc:
+        _cannot_write(flag, out, exc)
+
+
+@contextlib.contextmanager
+def output_file(out: str, inputs: Iterable[Path | None] = (), flag: str = "--out") -> Iterator[Path]:
+    """Check OUT (a file), then yield the temporary file to write; it replaces OUT on success."""
+    path = _checked(out, flag)
+    if path.is_dir():
+        fail(f"{flag} {out}: is a directory; give a file name")
+    _refuse_inputs(flag, out, [path], inputs)
+    created: list[Path] = []
+    try:
+        created = make_parents(path.parent)
+        with atomic_path(path) as tmp:
+            yield tmp
+    except OSError as exc:
+        remove_empty(created)
+        _cannot_write(flag, out, exc)
+    except BaseException:
+        remove_empty(created)
+        raise
+
+
+def in_place_folder(out: str, inputs: Iterable[Path | None] = (), outputs: Iterable[str] = (),
+                    flag: str = "--out") -> Path:
+    """Check OUT for a command that writes into it in place (and resumes there)."""
+    path = _checked(out, flag)
+    if path.exists() and not path.is_dir():
+        fail(f"{flag} {out}: exists and is not a directory")
+    _refuse_inputs(flag, out, [path, *(path / name for name in outputs)], inputs)
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                fail(f"{flag} {out}: {parent} is not a directory")
+            break
+    return path

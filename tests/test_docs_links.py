@@ -1,0 +1,108 @@
+"""Every relative link in README.md and docs/**/*.md points at something tracked by git.
+
+What README and docs cite is in the repository: a relative link or image (``[text](target)``,
+``![alt](target)``, ``[id]: target``) must resolve, from the Markdown file's folder, to a file
+or folder listed by ``git ls-files``. URLs and pure ``#anchors`` are skipped, as is anything
+inside fenced code blocks or inline code spans.
+"""
+
+import os
+import re
+import subprocess
+from pathlib import Path
+from urllib.parse import unquote
+
+import pytest
+
+ROOT = Path(__file__).parents[1]
+MARKDOWN_FILES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+FENCE = re.compile(r"^ {0,3}(`{3,}|~{3,})")
+# A code span: a run of backticks, content that does not cross a blank line, the same run again.
+CODE_SPAN = re.compile(r"(?<!`)(`+)(?!`)((?:[^\n]|\n(?![ \t]*\n))+?)(?<!`)\1(?!`)")
+INLINE_TARGET = re.compile(r"\]\(\s*(<[^>\n]*>|[^\s)]+)")  # `](target` of a link or an image
+REFERENCE_DEFINITION = re.compile(r"^ {0,3}\[[^\]\n]+\]:[ \t]*(<[^>\n]*>|\S+)", re.MULTILINE)
+SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
+
+
+def blank(text: str) -> str:
+    """Replace every character but newlines with a space, so offsets and line numbers survive."""
+    return re.sub(r"[^\n]", " ", text)
+
+
+def strip_code(text: str) -> str:
+    """Blank out fenced code blocks and inline code spans."""
+    lines, fence = [], None
+    for line in text.split("\n"):
+        opened = FENCE.match(line)
+        if fence is None and opened:
+            fence = opened.group(1)
+            lines.append("")
+        elif fence is not None:
+            closes = opened and opened.group(1)[0] == fence[0] and len(opened.group(1)) >= len(fence)
+            if closes and not line.strip().strip(fence[0]):
+                fence = None
+            lines.append("")
+        else:
+            lines.append(line)
+    return CODE_SPAN.sub(lambda m: blank(m.group(0)), "\n".join(lines))
+
+
+def relative_links(text: str) -> list[tuple[int, str]]:
+    """(line number, target) of every relative link, with #fragment and ?query removed."""
+    text = strip_code(text)
+    found = []
+    for match in [*INLINE_TARGET.finditer(text), *REFERENCE_DEFINITION.finditer(text)]:
+        target = match.group(1).strip("<>").strip()
+        if not target or target.startswith(("#", "//")) or SCHEME.match(target):
+            continue
+        target = re.split(r"[#?]", target, maxsplit=1)[0]
+        if target:
+            found.append((text.count("\n", 0, match.start()) + 1, target))
+    return sorted(found)
+
+
+def resolves(markdown: Path, target: str, tracked: set[str]) -> bool:
+    base = ROOT if target.startswith("/") else markdown.parent
+    path = os.path.normpath(os.path.relpath(base / unquote(target).lstrip("/"), ROOT))
+    path = Path(path).as_posix()
+    if path == ".." or path.startswith("../"):
+        return False  # outside the repository
+    return path == "." or path in tracked or any(name.startswith(path + "/") for name in tracked)
+
+
+@pytest.fixture(scope="module")
+def tracked() -> set[str]:
+    try:
+        result = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, text=True)
+    except (FileNotFoundError, PermissionError):
+        pytest.skip("git is not available, so tracked files cannot be listed")
+    if result.returncode != 0:
+        pytest.skip(f"{ROOT} is not a git checkout: {result.stderr.strip()}")
+    return set(filter(None, result.stdout.split("\0")))
+
+
+def test_extractor_keeps_relative_links_and_drops_urls_anchors_and_code():
+    text = (
+        "See [the guide](docs/guide.md#setup) and ![plot](img/a.png?raw=1).\n"
+        "Not these: [site](https://example.org), [mail](mailto:a@b.c), [top](#top).\n"
+        "```\n[in a fence](fenced.md)\n```\n"
+        "Nor `[in code](span.md)` or ``a ` [tick](ticks.md)``.\n"
+        "[ref]: ../other.md \"title\"\n"
+    )
+    assert relative_links(text) == [(1, "docs/guide.md"), (1, "img/a.png"), (7, "../other.md")]
+
+
+def test_docs_have_enough_relative_links_to_check():
+    total = sum(len(relative_links(md.read_text(encoding="utf-8"))) for md in MARKDOWN_FILES)
+    assert total >= 20, f"only {total} relative links found; is the extractor broken?"
+
+
+@pytest.mark.parametrize("markdown", MARKDOWN_FILES, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_relative_links_resolve_to_tracked_files(markdown: Path, tracked: set[str]):
+    links = relative_links(markdown.read_text(encoding="utf-8"))
+    broken = [(line, target) for line, target in links if not resolves(markdown, target, tracked)]
+    name = markdown.relative_to(ROOT).as_posix()
+    assert not broken, f"{name}: links to files git does not track:\n" + "\n".join(
+        f"  line {line}: {target}" for line, target in broken
+    )
