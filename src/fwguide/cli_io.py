@@ -74,6 +74,8 @@ class OneLineErrors(TyperGroup):
 def _checked(out: str, flag: str = "--out") -> Path:
     if out is None or not str(out).strip():
         fail(f"{flag}: empty; give a path (an unset shell variable?)")
+    if str(out).startswith("-"):
+        fail(f"{flag} {out}: starts with '-' (an option where the path should be?); write ./{out} for such a name")
     path = Path(out)
     for part in path.parts:
         if len(part.encode("utf-8", "surrogateescape")) > NAME_MAX_BYTES:

@@ -22,8 +22,8 @@ from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
 from fwguide.scenario_plant import PlantConfig, check_jsbsim_envelope
-from fwguide.scenario_ranges import (MAX_AIRSPEED_MPS, MAX_BANK_LIMIT_DEG, MIN_BANK_LIMIT_DEG, Point, Position, Radius,
-                                     WindComponent, check_legs, check_wind)
+from fwguide.scenario_ranges import (MAX_AIRSPEED_MPS, MAX_BANK_LIMIT_DEG, MIN_BANK_LIMIT_DEG, MIN_RADIUS_M, Point,
+                                     Position, Radius, WindComponent, check_legs, check_wind)
 from fwguide.scenario_tracking import TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig, tracking_warnings
 from fwguide.sensing import NavigationNoise
 from fwguide.turbulence import DrydenTurbulence
@@ -64,6 +64,15 @@ class UAVConfig(_Table):
     east_m: Position = Field(description="start position east, m")
     heading_deg: float = Field(description="start heading, degrees clockwise from north")
     altitude_m: float = Field(100.0, description="altitude, m (held constant)")
+
+    @model_validator(mode="after")
+    def _turn_radius(self) -> "UAVConfig":
+        radius = self.airspeed_mps**2 / (GRAVITY_MPS2 * math.tan(math.radians(self.bank_limit_deg)))
+        if radius < MIN_RADIUS_M:
+            raise ValueError(f"airspeed_mps = {self.airspeed_mps!r} at bank_limit_deg = {self.bank_limit_deg!r} turns "
+                             f"on a radius of {radius:.3g} m; at least {MIN_RADIUS_M:g} m allowed (a faster UAV or a "
+                             "smaller bank limit)")
+        return self
 
 
 class WindConfig(_Table):
