@@ -25,12 +25,16 @@ TELEMETRY_COLUMNS = ["time_s", "lat_deg", "lon_deg", "alt_m", "roll_deg", "pitch
                      "tilt_deg", "pixel_u", "pixel_v"]
 
 
-def snapshot(root: Path) -> dict[str, tuple[bytes, int]]:
-    """Every file and folder under `root` with its bytes and mtime (folders: b'' and 0)."""
+def snapshot(root: Path) -> dict[str, tuple[bytes, int, int]]:
+    """Every file and folder under `root` with its bytes (files up to 16 MiB), size and mtime."""
     out = {}
     for path in sorted(root.rglob("*")):
         key = str(path.relative_to(root))
-        out[key] = (path.read_bytes(), path.stat().st_mtime_ns) if path.is_file() else (b"", 0)
+        if path.is_file() and not path.is_symlink():
+            info = path.stat()
+            out[key] = (path.read_bytes() if info.st_size <= 16 << 20 else b"", info.st_size, info.st_mtime_ns)
+        else:
+            out[key] = (b"", 0, 0)
     return out
 
 
@@ -420,3 +424,22 @@ def test_killed_sweep_takes_its_workers_with_it(tmp_path):
         alive = [pid for pid in alive if Path(f"/proc/{pid}").exists()
                  and "Z" not in (Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[:1] or ["Z"])]
     assert not alive, f"workers {alive} outlived the sweep"
+
+
+def test_csv_over_2_gib_is_refused_without_reading_it(tmp_path):
+    huge = tmp_path / "huge.csv"
+    with huge.open("wb") as handle:  # sparse: no disk used
+        handle.truncate((2 << 30) + 1)
+    result = invoke(["geolocate", huge, *CAMERA, "--terrain-height-m", "0", "--out", tmp_path / "f.csv"], tmp_path,
+                    seconds=5.0)
+    assert "2 GiB" in result.stderr
+
+
+def test_long_waypoint_route_is_bounded(tmp_path):
+    """40 legs of 900 km (36 000 km): the 0.5 m sampling widens to keep ≤ 2e6 samples."""
+    square = [[9e5, 0.0], [9e5, 9e5], [0.0, 9e5], [0.0, 0.0]]
+    points = [[0.0, 0.0]] + square * 10
+    data = with_changes(LINE, "simulation", duration_s=2.0, dt_s=0.05)
+    data["path"] = {"type": "waypoints", "points_m": points, "turn_radius_m": 100.0}
+    invoke(["run", scenario_file(tmp_path, data), "--out", tmp_path / "o"], tmp_path, code=0, seconds=60.0,
+           changes_allowed=True)

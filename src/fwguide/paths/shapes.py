@@ -24,6 +24,13 @@ from scipy.interpolate import CubicSpline
 from fwguide.paths.curve import SAMPLE_SPACING_M, SampledCurve, sampled
 
 DENSE = 20001
+MAX_CURVE_SAMPLES = 2_000_000
+"""A sampled curve has at most this many samples (16 MB an array): the 0.5 m spacing widens for a
+path longer than 1000 km, so a 10 000-leg route of 1000 km legs stays bounded in memory and time."""
+
+
+def _spacing(length_m: float) -> float:
+    return max(SAMPLE_SPACING_M, float(length_m) / MAX_CURVE_SAMPLES)
 
 
 def _orient(theta, n, e, dn, de, ddn, dde, cw: bool):
@@ -94,7 +101,7 @@ def spline(north_m, east_m, points_m, closed=True) -> SampledCurve:
     if np.any(np.diff(chord) <= 0.0):
         raise ValueError("spline points must be distinct, consecutive points apart")
     fit = CubicSpline(chord, points, bc_type="periodic" if closed else "natural")
-    t = np.linspace(0.0, chord[-1], max(DENSE, int(chord[-1] / SAMPLE_SPACING_M) + 1))
+    t = np.linspace(0.0, chord[-1], max(DENSE, int(chord[-1] / _spacing(chord[-1])) + 1))
     p, d1, d2 = fit(t), fit(t, 1), fit(t, 2)
     curve = sampled(t, p[:, 0], p[:, 1], d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1], closed, "spline")
     return _shift(curve, north_m, east_m)
@@ -125,9 +132,10 @@ def waypoints(north_m, east_m, points_m, turn_radius_m, loop=False) -> SampledCu
         if trim_start[i] + trim_end[i] > length + 1e-9:
             raise ValueError(f"waypoints: leg {i + 1} ({length:.1f} m) is too short for its turns at radius {turn_radius_m:g} m")
     north, east, course, curvature = [], [], [], []
+    spacing = _spacing(float(np.sum(lengths)) + turn_radius_m * 2.0 * math.pi * len(turn))
 
     def add_line(start, heading, length):
-        steps = np.arange(0.0, length, SAMPLE_SPACING_M)
+        steps = np.arange(0.0, length, spacing)
         north.extend(start[0] + steps * math.cos(heading))
         east.extend(start[1] + steps * math.sin(heading))
         course.extend(np.full(steps.size, heading))
@@ -136,7 +144,7 @@ def waypoints(north_m, east_m, points_m, turn_radius_m, loop=False) -> SampledCu
     def add_arc(start, heading, delta):
         sign = 1.0 if delta > 0 else -1.0
         length = turn_radius_m * abs(delta)
-        steps = np.arange(0.0, length, SAMPLE_SPACING_M)
+        steps = np.arange(0.0, length, min(spacing, 0.05 * turn_radius_m) if spacing > SAMPLE_SPACING_M else spacing)
         angle = heading + sign * steps / turn_radius_m
         centre = (start[0] - sign * turn_radius_m * math.sin(heading), start[1] + sign * turn_radius_m * math.cos(heading))
         north.extend(centre[0] + sign * turn_radius_m * np.sin(angle))
