@@ -99,7 +99,9 @@ class L1Law(GuidanceLaw):
         return k_l1 * speed * speed / l1 * np.sin(nu), last, integrator
 
     def _loiter(self, errors, kinematics, speed, course_error, l1, k_l1, last_nu, integrator):
-        kappa = errors.curvature_1pm
+        # Rows of a mixed batch that are straight are evaluated here too (and discarded by the
+        # caller): a tiny stand-in curvature keeps their arithmetic finite.
+        kappa = np.where(np.abs(errors.curvature_1pm) > 0.0, errors.curvature_1pm, 1e-12)
         direction = np.sign(kappa)
         radius = 1.0 / np.abs(kappa)
         distance = radius - direction * errors.cross_track_m
