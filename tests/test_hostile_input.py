@@ -443,3 +443,62 @@ def test_long_waypoint_route_is_bounded(tmp_path):
     data["path"] = {"type": "waypoints", "points_m": points, "turn_radius_m": 100.0}
     invoke(["run", scenario_file(tmp_path, data), "--out", tmp_path / "o"], tmp_path, code=0, seconds=60.0,
            changes_allowed=True)
+
+
+# ------------------------------------------------------------------ found by a hostile pass (helper review)
+
+
+@pytest.mark.parametrize("grid", ['"uav.heading_deg.x" = [1.0]', '"navigation.position_sigma_m.a" = [1.0]'])
+def test_sweep_keys_with_two_dots_write_nothing(tmp_path, grid):
+    invoke(["sweep", _sweep_file(tmp_path, grid), "--out", tmp_path / "o", "--processes", "1"], tmp_path)
+
+
+@pytest.mark.parametrize("draw", ['"uav.east_m" = { uniform = [-1e308, 1e308] }',
+                                  '"uav.heading_deg" = { normal = [1.7e308, 1e308] }'])
+def test_overflowing_random_draws_write_nothing(tmp_path, draw):
+    base = scenario_file(tmp_path, name="base.toml")
+    path = tmp_path / "sweep.toml"
+    path.write_text(f'base = "{base.name}"\n[random]\ncount = 2\n{draw}\n')
+    invoke(["sweep", path, "--out", tmp_path / "o", "--processes", "1"], tmp_path)
+
+
+@pytest.mark.parametrize("window", [1e-9, 0.01])
+def test_tiny_estimate_window_exits_2(tmp_path, window):
+    data = {"simulation": {"duration_s": 10.0, "dt_s": 0.05},
+            "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -300.0, "east_m": 0.0, "heading_deg": 0.0},
+            "target": {"motion": "constant-velocity", "speed_mps": 5.0},
+            "tracking": {"standoff_m": 200.0, "estimate_window_s": window}}
+    invoke(["run", scenario_file(tmp_path, data), "--out", tmp_path / "o"], tmp_path)
+
+
+@pytest.mark.parametrize("focal", ["1e200", "1e-200", "0.5"])
+def test_absurd_focal_length_exits_2(tmp_path, focal):
+    invoke(["geolocate", telemetry_file(tmp_path), "--focal-px", focal, "--width", "1280", "--height", "720",
+            "--terrain-height-m", "0", "--out", tmp_path / "f.csv"], tmp_path)
+
+
+@pytest.mark.parametrize("option", ["--laws", "--frames", "--plants"])
+def test_compare_empty_option_names_nothing(tmp_path, option):
+    invoke(["compare", scenario_file(tmp_path), option, "", "--out", tmp_path / "o"], tmp_path)
+
+
+def test_geolocate_out_with_a_trailing_slash(tmp_path):
+    invoke(["geolocate", telemetry_file(tmp_path), *CAMERA, "--terrain-height-m", "0", "--out", f"{tmp_path}/new/"],
+           tmp_path)
+
+
+def test_duration_shorter_than_a_step(tmp_path):
+    data = with_changes(LINE, "simulation", duration_s=0.001, dt_s=0.01)
+    invoke(["run", scenario_file(tmp_path, data), "--out", tmp_path / "o"], tmp_path)
+
+
+def test_output_errors_are_one_line_not_a_traceback():
+    import subprocess
+    import sys
+
+    full = subprocess.run(f"{sys.executable} -m fwguide.cli laws > /dev/full", shell=True, capture_output=True,
+                          text=True, timeout=60)
+    assert full.returncode == 2 and full.stderr.strip().count("\n") == 0 and "error:" in full.stderr
+    ascii_out = subprocess.run([sys.executable, "-m", "fwguide.cli", "laws"], capture_output=True, timeout=60,
+                               env={**os.environ, "PYTHONIOENCODING": "ascii"})
+    assert ascii_out.returncode == 0 and b"\\u03c7" in ascii_out.stdout and not ascii_out.stderr

@@ -113,10 +113,10 @@ def config_warnings(config) -> list[str]:
 def compare(
     scenario: Path = typer.Argument(..., help="Scenario TOML file.", show_default=False),
     out: str = typer.Option(..., "--out", "-o", help=OUT_HELP, show_default=False),
-    laws: str = typer.Option("", "--laws", help="Comma-separated law names (default: every law; see `fwguide laws`)."),
-    frames: str = typer.Option("", "--frames", help="Comma-separated frames: projection, serret-frenet "
+    laws: str = typer.Option(None, "--laws", help="Comma-separated law names (default: every law; see `fwguide laws`)."),
+    frames: str = typer.Option(None, "--frames", help="Comma-separated frames: projection, serret-frenet "
                                "(default: the scenario's [guidance] frame)."),
-    plants: str = typer.Option("", "--plants", help="Comma-separated plants: kinematic, jsbsim (default: the "
+    plants: str = typer.Option(None, "--plants", help="Comma-separated plants: kinematic, jsbsim (default: the "
                                "scenario's; kinematic of a JSBSim scenario uses the identified τ_φ)."),
 ) -> None:
     """Fly SCENARIO with each law (and each frame) and write comparison.csv (one row per law ×
@@ -130,9 +130,10 @@ def compare(
     from fwguide.experiments.compare import compare as run_compare, unknown_laws, write_comparison
     from fwguide.guidance import LAWS
 
-    names = [n.strip() for n in laws.split(",") if n.strip()] if laws else list(LAWS)
-    if not names:
-        fail(f"--laws: {laws!r} names no law; allowed: {', '.join(LAWS)}")
+    for flag, given in (("--laws", laws), ("--frames", frames), ("--plants", plants)):
+        if given is not None and not [n for n in given.split(",") if n.strip()]:
+            fail(f"{flag}: {given!r} names nothing; leave the option out for the default")
+    names = [n.strip() for n in laws.split(",") if n.strip()] if laws is not None else list(LAWS)
     bad = unknown_laws(names)
     if bad:
         fail(f"--laws: unknown law {bad[0]!r}; allowed: {', '.join(LAWS)}")
@@ -302,6 +303,10 @@ def geolocate(
             fail(f"{flag}: {value!r}; must be a finite number > 0")
     from fwguide.sensing.geolocation import MAX_RANGE_M
 
+    if not 1.0 <= focal_px <= 1e7:
+        fail(f"--focal-px: {focal_px!r}; allowed: [1, 1e7] pixels")
+    if str(out).endswith(("/", "/.")):
+        fail(f"--out {out}: names a folder; give a file name, e.g. {str(out).rstrip('/.') or '.'}/fixes.csv")
     if max_range_m > MAX_RANGE_M:
         fail(f"--max-range-m: {max_range_m!r}; allowed: (0, {MAX_RANGE_M:g}]")
     for flag, value in {"--width": width, "--height": height}.items():
@@ -385,6 +390,10 @@ from fwguide import cli_batch  # noqa: E402,F401  (registers `sweep` and `reprod
 
 
 def main() -> None:
+    # A terminal or pipe that cannot encode σ, φ or — gets escapes, not a UnicodeEncodeError.
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
     try:
         app()
     except KeyboardInterrupt:

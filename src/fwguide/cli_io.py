@@ -66,6 +66,14 @@ class OneLineErrors(TyperGroup):
             if not standalone_mode:
                 raise
             sys.exit(130)
+        except OSError as exc:  # standard output unwritable (a full disk, /dev/full); a closed pipe exits 1 quietly
+            if not standalone_mode:
+                raise
+            with contextlib.suppress(OSError):
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())  # the interpreter's last flush must not fail again
+            error_console.print(f"error: cannot write the output: {exc.strerror or exc}", markup=False)
+            sys.exit(2)
         if standalone_mode:
             sys.exit(code if isinstance(code, int) else 0)
         return code

@@ -51,6 +51,8 @@ class SimulationConfig(_Table):
             raise ValueError(
                 f"duration_s/dt_s = {self.duration_s / self.dt_s:.6g} steps; at most {MAX_STEPS:.0e} allowed"
             )
+        if self.duration_s < self.dt_s:
+            raise ValueError(f"duration_s = {self.duration_s!r} is shorter than one step (dt_s = {self.dt_s!r})")
         return self
 
 

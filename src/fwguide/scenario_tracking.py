@@ -75,11 +75,11 @@ class TrackingConfig(_Table):
     standoff_m: Radius = Field(description="desired UAV–target distance R_d, m")
     allowed_error_fraction: float = Field(0.2, gt=0.0, le=1.0, description="allowed distance error, share of R_d")
     direction: Literal["cw", "ccw"] = Field("cw", description="loiter circulation")
-    estimate_window_s: float = Field(10.0, gt=0.0, description="auto: speed-estimation window, s")
+    estimate_window_s: float = Field(10.0, ge=1.0, le=3600.0, description="auto: speed-estimation window, s, [1, 3600]")
 
 
 class CameraConfig(_Table):
-    focal_px: float = Field(gt=0.0, description="focal length, pixels")
+    focal_px: float = Field(ge=1.0, le=1e7, description="focal length, pixels, [1, 1e7]")
     width_px: int = Field(gt=0, description="image width, pixels")
     height_px: int = Field(gt=0, description="image height, pixels")
     position_sigma_m: float = Field(2.0, ge=0.0, description="GPS horizontal σ, m")

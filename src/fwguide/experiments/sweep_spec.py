@@ -160,8 +160,8 @@ def _check_values(where: str, key: str, values: list) -> None:
 def _check_key(key: str, base: dict, grid: dict, where: str) -> None:
     parts = key.split(".")
     table = parts[0]
-    if len(parts) < 2 or not all(parts):
-        raise SweepError(f"{where} {key!r}: a key is 'table.field', e.g. 'uav.heading_deg'")
+    if len(parts) != 2 or not all(parts):
+        raise SweepError(f"{where} {key!r}: a key is 'table.field' (one dot), e.g. 'uav.heading_deg'")
     if table not in {"simulation", "uav", "wind", "navigation", "metrics", "path", "guidance", "plant", "target",
                      "tracking", "camera"}:
         raise SweepError(f"{where} {key!r}: unknown table {table!r}")
@@ -230,8 +230,12 @@ def parse_sweep(data: dict, source: str = "sweep", folder: Path | None = None) -
             raise SweepError(f"{where}: {kind} = {args!r}; allowed: two finite numbers")
         if kind == "uniform" and not args[0] < args[1]:
             raise SweepError(f"{where}: uniform = {args!r}; allowed: low < high")
+        if kind == "uniform" and not math.isfinite(args[1] - args[0]):
+            raise SweepError(f"{where}: uniform = {args!r}; high − low overflows a float")
         if kind == "normal" and not args[1] > 0:
             raise SweepError(f"{where}: normal = {args!r}; allowed: sd > 0")
+        if kind == "normal" and not math.isfinite(abs(args[0]) + 40.0 * args[1]):
+            raise SweepError(f"{where}: normal = {args!r}; mean ± 40 sd must be finite (draws would overflow)")
         if kind == "choice":
             _check_values(f"{source}: [random]", key, args)
         elif key == "simulation.seed":
