@@ -219,3 +219,21 @@ def test_waypoint_mission_runs_and_short_leg_exits_2(tmp_path):
     data["path"]["points_m"] = [[0.0, 0.0], [50.0, 0.0], [50.0, 600.0]]
     result = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(tmp_path / "w2")])
     assert result.exit_code == 2 and "leg 1" in result.stderr and not (tmp_path / "w2").exists()
+
+
+def test_compare_table_reads_at_80_columns(tmp_path):
+    """Issue 19: no number cut to "26…" at 80 columns; --all-columns folds rather than cuts."""
+    scenario = write(tmp_path, short(LINE, 30.0))
+    tables = {}
+    for extra in ([], ["--all-columns"]):
+        result = runner.invoke(app, ["compare", str(scenario), "--laws", "l1,npfg,smc-dubins", "--out",
+                                     str(tmp_path / "o"), *extra], env={"COLUMNS": "80"})
+        assert result.exit_code == 0, result.output
+        table = result.stdout.split("results:")[0]
+        assert "…" not in table
+        assert max(len(line) for line in table.splitlines()) <= 80
+        for law in ("l1", "npfg", "smc-dubins"):
+            assert law in table
+        tables[bool(extra)] = table
+    assert "reach [s]" in tables[False] and "TV" not in tables[False] and "plant" not in tables[False]
+    assert "TV" in tables[True] and "plant" in tables[True]

@@ -106,3 +106,19 @@ def test_relative_links_resolve_to_tracked_files(markdown: Path, tracked: set[st
     assert not broken, f"{name}: links to files git does not track:\n" + "\n".join(
         f"  line {line}: {target}" for line, target in broken
     )
+
+
+def test_package_ships_license_changelog_and_typing_marker():
+    """Issue 19: LICENSE (MIT, as pyproject says), a CHANGELOG entry for the package's version,
+    and py.typed inside the package, declared as package data so a wheel carries it."""
+    import tomllib
+
+    import fwguide
+
+    root = Path(__file__).parents[1]
+    project = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))
+    assert project["project"]["license"] == "MIT" and "MIT License" in (root / "LICENSE").read_text()
+    assert project["project"]["version"] == fwguide.__version__
+    assert f"## {fwguide.__version__} " in (root / "CHANGELOG.md").read_text(encoding="utf-8")
+    assert (Path(fwguide.__file__).parent / "py.typed").exists()
+    assert "py.typed" in project["tool"]["setuptools"]["package-data"]["fwguide"]

@@ -4,4 +4,4 @@ Layers, lowest first (a module imports only from layers below it):
 frames & wind → plants → paths → guidance → sim (engine, metrics, results) → scenario → cli.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

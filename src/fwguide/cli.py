@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from fwguide import __version__
@@ -103,6 +104,32 @@ def _run_tracking(config, scenario: Path, out: str) -> None:
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 
 
+SUMMARY_COLUMNS = {"reach_time_s": "reach [s]", "reach_ratio": "ratio", "overshoot_m": "overshoot [m]",
+                   "rms_cross_track_m": "rms y_e [m]", "max_abs_bank_deg": "max bank [°]",
+                   "bank_total_variation_deg": "bank TV [°]"}
+NARROW_COLUMNS = ("reach_time_s", "reach_ratio", "overshoot_m", "rms_cross_track_m")
+"""What `compare` prints by default: law, the plant and frame where they differ, and these, so
+that every number is whole at 80 columns."""
+
+
+def comparison_table(runs, scenario_name: str, all_columns: bool = False) -> Table:
+    keys = list(SUMMARY_COLUMNS) if all_columns else list(NARROW_COLUMNS)
+    labels = [("law", "law")]
+    for name in ("plant", "frame"):
+        if all_columns or len({run.metrics[name] for run in runs}) > 1:
+            labels.append((name, name))
+    table = Table(title=f"compare: {scenario_name} (every metric in comparison.csv"
+                        f"{'' if all_columns else '; --all-columns for more'})", title_justify="left")
+    for name, heading in labels:
+        table.add_column(heading, no_wrap=True, min_width=max(len(str(run.metrics[name])) for run in runs))
+    for key in keys:  # wider than the terminal (--all-columns): numbers fold onto a second line, never cut
+        table.add_column(escape(SUMMARY_COLUMNS[key]), justify="right", overflow="fold")
+    for run in runs:
+        table.add_row(*(str(run.metrics[name]) for name, _ in labels),
+                      *(_format_short(_nullable(run.metrics[key])) for key in keys))
+    return table
+
+
 def config_warnings(config) -> list[str]:
     from fwguide.scenario import feasibility_warnings
 
@@ -118,6 +145,8 @@ def compare(
                                "(default: the scenario's [guidance] frame)."),
     plants: str = typer.Option(None, "--plants", help="Comma-separated plants: kinematic, jsbsim (default: the "
                                "scenario's; kinematic of a JSBSim scenario uses the identified τ_φ)."),
+    all_columns: bool = typer.Option(False, "--all-columns", help="Print every summary column (default: the ones "
+                                     "that fit 80 columns; comparison.csv always has every metric)."),
 ) -> None:
     """Fly SCENARIO with each law (and each frame) and write comparison.csv (one row per law ×
     frame, every metric, columns law and frame) and comparison.png (overlaid ground tracks;
@@ -168,18 +197,7 @@ def compare(
             except ScenarioError as exc:
                 fail(str(exc))
         written = write_comparison(stage, runs, f"{config.path.type} — {scenario.name}")
-    shown = {"reach_time_s": "reach [s]", "reach_ratio": "ratio", "overshoot_m": "overshoot [m]",
-             "rms_cross_track_m": "rms y_e [m]", "max_abs_bank_deg": "max bank [°]",
-             "bank_total_variation_deg": "bank TV [°]"}
-    table = Table(title=f"comparison on {scenario.name} (all metrics in comparison.csv)")
-    table.add_column("law", no_wrap=True)
-    table.add_column("plant", no_wrap=True)
-    table.add_column("frame", no_wrap=True)
-    for heading in shown.values():
-        table.add_column(heading, justify="right")
-    for run in runs:
-        table.add_row(run.metrics["law"], run.metrics["plant"], run.metrics["frame"], *(_format_short(_nullable(run.metrics[c])) for c in shown))
-    console.print(table)
+    console.print(comparison_table(runs, scenario.name, all_columns))
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 
 
