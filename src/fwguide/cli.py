@@ -12,7 +12,7 @@ from rich.table import Table
 from fwguide import __version__
 from fwguide.cli_io import OneLineErrors, console, error_console, fail, output_file, output_folder, warn
 
-RUN_OUTPUTS = ("metrics.json", "trajectory.parquet", "trajectory.png")
+RUN_OUTPUTS = ("metrics.json", "trajectory.parquet", "trajectory.png", "trajectory.geojson", "trajectory.kml")
 OUT_HELP = "Output folder (created if missing; its files of the same names are replaced once all are written)."
 
 app = typer.Typer(
@@ -93,7 +93,8 @@ def _run_tracking(config, scenario: Path, out: str) -> None:
         for message in run.metrics["warnings"]:
             if message not in config_warnings(config):
                 warn(message)
-        written = write_tracking_run(stage, run, f"{run.metrics['mode']} — {scenario.name}")
+        written = write_tracking_run(stage, run, f"{run.metrics['mode']} — {scenario.name}", config.simulation.origin,
+                                     config.uav.altitude_m)
     table = Table(title=f"tracking ({config.tracking.mode}) on {config.target.motion} target", show_header=True)
     table.add_column("metric")
     table.add_column("value", justify="right")

@@ -44,6 +44,26 @@ class SimulationConfig(_Table):
     dt_s: float = Field(gt=0.0, le=0.1, description="integration step, s, in (0, 0.1]")
     record_every: int = Field(1, ge=1, description="record every k-th step in the trace (metrics use every step)")
     seed: int = Field(0, ge=0, description="every random element of a run derives from it")
+    origin_lat_deg: float | None = Field(None, ge=-90.0, le=90.0, description="WGS-84 latitude of the local origin")
+    origin_lon_deg: float | None = Field(None, ge=-180.0, le=180.0, description="WGS-84 longitude of the local origin")
+    origin_height_m: float = Field(0.0, ge=-1e4, le=1e5, description="ellipsoidal height of the local origin, m")
+
+    @property
+    def origin(self):
+        """The GeoOrigin (maps.GeoOrigin) when the scenario places itself on the earth, else None."""
+        if self.origin_lat_deg is None:
+            return None
+        from fwguide.maps import GeoOrigin
+
+        return GeoOrigin(self.origin_lat_deg, self.origin_lon_deg, self.origin_height_m)
+
+    @model_validator(mode="after")
+    def _origin_pair(self) -> "SimulationConfig":
+        if (self.origin_lat_deg is None) != (self.origin_lon_deg is None):
+            raise ValueError("origin_lat_deg and origin_lon_deg: give both (or neither)")
+        if self.origin_lat_deg is None and "origin_height_m" in self.model_fields_set:
+            raise ValueError("origin_height_m needs origin_lat_deg and origin_lon_deg")
+        return self
 
     @model_validator(mode="after")
     def _bounded_steps(self) -> "SimulationConfig":
@@ -466,8 +486,10 @@ def build_plant(scenario: Scenario):
     if scenario.plant.type == "jsbsim":
         from fwguide.plants.jsbsim_plant import JSBSimPlant
 
+        origin = scenario.simulation.origin
+        extra = {} if origin is None else {"origin_deg": (origin.lat_deg, origin.lon_deg)}
         return JSBSimPlant(scenario.plant.aircraft, uav.airspeed_mps, math.radians(uav.bank_limit_deg),
-                           wind.north_mps, wind.east_mps, physics_dt_s=scenario.simulation.dt_s)
+                           wind.north_mps, wind.east_mps, physics_dt_s=scenario.simulation.dt_s, **extra)
     rate = None if uav.bank_rate_limit_dps is None else math.radians(uav.bank_rate_limit_dps)
     turbulence = None
     if wind.turbulence != "none":

@@ -115,4 +115,4 @@ def fly(scenario: Scenario, law: GuidanceLaw | None = None) -> SingleRun:
 def run_to(scenario: Scenario, out_dir: Path) -> tuple[SingleRun, list[Path]]:
     run = fly(scenario)
     title = f"{run.metrics['law']} on {run.metrics['path_type']}"
-    return run, write_run(out_dir, run.metrics, run.result, run.path, title)
+    return run, write_run(out_dir, run.metrics, run.result, run.path, title, scenario.simulation.origin)

@@ -106,7 +106,10 @@ CAPTURE_KEYS = ("capture_time_s", "capture_time_bound_s", "pattern_period_s", "c
 """Capture metrics (docs/tracking.md, "Capture"); NaN where there is no capture (null in metrics.json)."""
 
 
-def write_tracking_run(out_dir: Path, run: TrackingRun, title: str) -> list[Path]:
+def write_tracking_run(out_dir: Path, run: TrackingRun, title: str, origin=None, altitude_m: float = 100.0) -> list[Path]:
+    """metrics.json, trajectory.parquet, trajectory.png; with a GeoOrigin also the UAV's
+    latitude_deg, longitude_deg, height_ellipsoid_m columns and trajectory.geojson/.kml (the
+    UAV at `altitude_m`, the target and the estimate on the ground at the origin's height)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     result = run.result
     columns = {"time_s": result.time_s}
@@ -115,12 +118,25 @@ def write_tracking_run(out_dir: Path, run: TrackingRun, title: str) -> list[Path
         columns[name if name != "bank_rad" else "bank_deg"] = (np.degrees(result.column(name)) if name == "bank_rad"
                                                                else result.column(name))
     columns["mode"] = [MODE_NAMES[int(c)] for c in result.column("mode")]
+    up = np.full(np.shape(columns["north_m"]), float(altitude_m))
+    if origin is not None:
+        columns["latitude_deg"], columns["longitude_deg"], columns["height_ellipsoid_m"] = origin.geodetic(
+            columns["north_m"], columns["east_m"], up)
     table = pa.table(columns)
-    return [
+    written = [
         write_json_atomic(out_dir / "metrics.json", run.metrics),
         write_atomic(out_dir / "trajectory.parquet", lambda tmp: pq.write_table(table, tmp)),
         write_atomic(out_dir / "trajectory.png", lambda tmp: _plot(run, title, tmp)),
     ]
+    if origin is not None:
+        from fwguide.maps import Track, write_maps
+
+        ground = np.zeros_like(up)
+        tracks = [Track("UAV", "uav", columns["north_m"], columns["east_m"], up),
+                  Track("target", "target", columns["target_north_m"], columns["target_east_m"], ground),
+                  Track("estimate", "estimate", columns["estimate_north_m"], columns["estimate_east_m"], ground)]
+        written += write_maps(out_dir, origin, tracks, title)
+    return written
 
 
 def _plot(run: TrackingRun, title: str, target: Path) -> None:

@@ -105,6 +105,8 @@ class JSBSimPlant:
     physics_dt_s: float = 1.0 / 120.0
     gravity_mps2: float = GRAVITY_MPS2
     turbulence: None = None
+    origin_deg: tuple[float, float] = ORIGIN
+    """Geodetic latitude/longitude of the local NED origin ([simulation] origin_*; else (47°, 8°))."""
     _model: AircraftModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -160,7 +162,7 @@ class JSBSimPlant:
         import pymap3d
 
         fdm.set_dt(self.physics_dt_s)
-        lat, lon, _ = pymap3d.ned2geodetic(north_m, east_m, 0.0, *ORIGIN, 0.0)
+        lat, lon, _ = pymap3d.ned2geodetic(north_m, east_m, 0.0, *self.origin_deg, 0.0)
         fdm["ic/lat-geod-deg"] = float(lat)
         fdm["ic/long-gc-deg"] = float(lon)
         fdm["ic/terrain-elevation-ft"] = 0.0
@@ -203,7 +205,7 @@ class JSBSimPlant:
 
         lat = np.array([f["position/lat-geod-deg"] for f in fdms])
         lon = np.array([f["position/long-gc-deg"] for f in fdms])
-        north, east, _ = pymap3d.geodetic2ned(lat, lon, 0.0, *ORIGIN, 0.0)
+        north, east, _ = pymap3d.geodetic2ned(lat, lon, 0.0, *self.origin_deg, 0.0)
         v_north = np.array([f["velocities/v-north-fps"] for f in fdms]) * FT
         v_east = np.array([f["velocities/v-east-fps"] for f in fdms]) * FT
         return JSBSimState(

@@ -18,8 +18,9 @@ TRAJECTORY_COLUMNS = ("time_s", "north_m", "east_m", "altitude_m", "heading_deg"
                       "bank_cmd_deg", "cross_track_m", "course_error_deg", "ground_speed_mps")
 
 
-def trajectory_table(result: SimulationResult, uav: int = 0) -> pa.Table:
-    """One UAV's recorded trace, degrees at this edge."""
+def trajectory_table(result: SimulationResult, uav: int = 0, origin=None) -> pa.Table:
+    """One UAV's recorded trace, degrees at this edge; with a GeoOrigin also latitude_deg,
+    longitude_deg and height_ellipsoid_m (WGS-84, `maps.GeoOrigin.geodetic`)."""
     trace = result.trace
     columns: dict[str, np.ndarray] = {"time_s": trace.time_s}
     for name, values in trace.fields.items():
@@ -28,21 +29,38 @@ def trajectory_table(result: SimulationResult, uav: int = 0) -> pa.Table:
             columns[ANGLE_FIELDS[name]] = np.degrees(column)
         else:
             columns[name] = column
-    return pa.table({name: columns[name] for name in TRAJECTORY_COLUMNS})
+    table = {name: columns[name] for name in TRAJECTORY_COLUMNS}
+    if origin is not None:
+        table["latitude_deg"], table["longitude_deg"], table["height_ellipsoid_m"] = origin.geodetic(
+            columns["north_m"], columns["east_m"], columns["altitude_m"])
+    return pa.table(table)
 
 
 def metrics_of(result: SimulationResult, uav: int = 0) -> dict[str, float | None]:
     return {name: float(values[uav]) for name, values in result.metrics.items()}
 
 
-def write_run(out_dir: Path, metrics: dict[str, Any], result: SimulationResult, path, title: str) -> list[Path]:
-    """metrics.json, trajectory.parquet and trajectory.png, each written atomically."""
+def write_run(out_dir: Path, metrics: dict[str, Any], result: SimulationResult, path, title: str,
+              origin=None) -> list[Path]:
+    """metrics.json, trajectory.parquet and trajectory.png, each written atomically; with a
+    GeoOrigin also trajectory.geojson and trajectory.kml (the UAV's track and the path)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     written = [
         write_json_atomic(out_dir / "metrics.json", metrics),
-        write_atomic(out_dir / "trajectory.parquet", lambda tmp: pq.write_table(trajectory_table(result), tmp)),
+        write_atomic(out_dir / "trajectory.parquet", lambda tmp: pq.write_table(trajectory_table(result, 0, origin),
+                                                                                tmp)),
         write_atomic(out_dir / "trajectory.png", lambda tmp: plot_run(result, path, title, tmp)),
     ]
+    if origin is not None:
+        from fwguide.maps import Track, write_maps
+
+        trace = result.trace
+        north, east = trace.column("north_m", 0), trace.column("east_m", 0)
+        altitude = trace.column("altitude_m", 0)
+        path_north, path_east = path.sample(north, east)
+        tracks = [Track("UAV", "uav", north, east, altitude),
+                  Track("path", "path", path_north, path_east, np.full(np.shape(path_north), float(altitude[0])))]
+        written += write_maps(out_dir, origin, tracks, title)
     return written
 
 

@@ -1,0 +1,104 @@
+"""Runs on a map: local NED metres to WGS-84 through a scenario's geographic origin, and the
+GeoJSON (RFC 7946) and KML files a GIS or Google Earth opens (issue 19).
+
+Heights are ellipsoidal (WGS-84), as pymap3d and the DEM code use them: a UAV at `altitude_m`
+above the origin is at origin_height_m + altitude_m on the ellipsoid's normal through the origin's
+tangent plane (exactly: pymap3d.ned2geodetic of (north, east, −altitude)). GeoJSON: a
+FeatureCollection of LineStrings with [longitude, latitude, height] positions (RFC 7946 order, no
+"crs" member; WGS-84 is implied). KML: simplekml — maintained, pure Python, no GDAL/lxml
+dependency, and it writes the <LineString> with absolute altitude that Google Earth draws in the
+air (fastkml needs lxml/pygeoif and is built for reading as much as for writing).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GeoOrigin:
+    """The geodetic point of the local frame's origin (degrees; height on the WGS-84 ellipsoid, m)."""
+
+    lat_deg: float
+    lon_deg: float
+    height_m: float = 0.0
+
+    def geodetic(self, north_m, east_m, up_m):
+        """(latitude_deg, longitude_deg, height_ellipsoid_m) of local points."""
+        import pymap3d
+
+        lat, lon, height = pymap3d.ned2geodetic(np.asarray(north_m, dtype=float), np.asarray(east_m, dtype=float),
+                                                -np.asarray(up_m, dtype=float), self.lat_deg, self.lon_deg,
+                                                self.height_m)
+        return np.asarray(lat, dtype=float), np.asarray(lon, dtype=float), np.asarray(height, dtype=float)
+
+
+@dataclass(frozen=True)
+class Track:
+    """A named polyline in local metres (north, east, up)."""
+
+    name: str
+    kind: str  # "uav", "path", "target", "estimate"
+    north_m: np.ndarray
+    east_m: np.ndarray
+    up_m: np.ndarray
+
+
+def _finite_positions(origin: GeoOrigin, track: Track) -> list[list[float]]:
+    north, east, up = (np.broadcast_to(np.asarray(v, dtype=float), np.shape(track.north_m))
+                       for v in (track.north_m, track.east_m, track.up_m))
+    keep = np.isfinite(north) & np.isfinite(east) & np.isfinite(up)
+    lat, lon, height = origin.geodetic(north[keep], east[keep], up[keep])
+    return [[float(a), float(b), float(c)] for a, b, c in zip(np.atleast_1d(lon), np.atleast_1d(lat),
+                                                               np.atleast_1d(height))]
+
+
+def geojson(origin: GeoOrigin, tracks: list[Track]) -> dict:
+    """A FeatureCollection with one LineString per track (tracks of fewer than 2 finite points
+    are left out: a LineString needs two positions)."""
+    features = []
+    for track in tracks:
+        positions = _finite_positions(origin, track)
+        if len(positions) < 2:
+            continue
+        features.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": positions},
+                         "properties": {"name": track.name, "kind": track.kind}})
+    return {"type": "FeatureCollection", "features": features}
+
+
+def write_geojson(target: Path, origin: GeoOrigin, tracks: list[Track]) -> None:
+    target.write_text(json.dumps(geojson(origin, tracks), allow_nan=False) + "\n", encoding="utf-8")
+
+
+def write_kml(target: Path, origin: GeoOrigin, tracks: list[Track], title: str) -> None:
+    import simplekml
+
+    colours = {"uav": simplekml.Color.red, "path": simplekml.Color.white, "target": simplekml.Color.yellow,
+               "estimate": simplekml.Color.cyan}
+    document = simplekml.Kml(name=title)
+    for track in tracks:
+        positions = _finite_positions(origin, track)
+        if len(positions) < 2:
+            continue
+        line = document.newlinestring(name=track.name, coords=[tuple(p) for p in positions])
+        line.altitudemode = simplekml.AltitudeMode.absolute
+        line.style.linestyle.color = colours.get(track.kind, simplekml.Color.red)
+        line.style.linestyle.width = 3
+    document.save(str(target))
+
+
+def write_maps(out_dir: Path, origin: GeoOrigin, tracks: list[Track], title: str) -> list[Path]:
+    """trajectory.geojson and trajectory.kml in `out_dir`, each atomically (the KML needs the
+    `maps` extra, simplekml; without it only the GeoJSON is written)."""
+    import importlib.util
+
+    from fwguide.atomic import write_atomic
+
+    written = [write_atomic(out_dir / "trajectory.geojson", lambda tmp: write_geojson(tmp, origin, tracks))]
+    if importlib.util.find_spec("simplekml") is not None:
+        written.append(write_atomic(out_dir / "trajectory.kml", lambda tmp: write_kml(tmp, origin, tracks, title)))
+    return written
