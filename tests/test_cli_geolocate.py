@@ -156,3 +156,35 @@ def test_missing_column_and_terrain_options(moving, tmp_path):
         assert result.exit_code == 2, (args, result.output)
         assert expected in result.output and "Traceback" not in result.output, result.output
         assert not out.exists()
+
+
+def test_geojson_beside_the_csv_matches_it(moving, tmp_path):
+    """Issue 19: OUT.geojson (RFC 7946: [lon, lat, h]) holds a Point per located frame with σ and
+    the estimate's track; coordinates equal the exact truth to 1e-9° (filter none)."""
+    import json
+
+    path, truth = moving
+    out = tmp_path / "fixes.csv"
+    result = runner.invoke(app, ["geolocate", str(path), *CAMERA_ARGS, "--terrain-height-m", "400", "--filter", "none",
+                                 "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    collection = json.loads(out.with_suffix(".geojson").read_text())
+    points = [f for f in collection["features"] if f["geometry"]["type"] == "Point"]
+    lines = [f for f in collection["features"] if f["geometry"]["type"] == "LineString"]
+    assert len(points) == len(truth) - 40 and len(lines) == 1  # 40 frames without a detection
+    located = [k for k in range(len(truth)) if not 200 <= k < 240]
+    for feature, k in zip(points, located):
+        lon, lat, _ = feature["geometry"]["coordinates"]
+        assert abs(lat - truth[k][0]) < 1e-9 and abs(lon - truth[k][1]) < 1e-9
+        assert feature["properties"]["status"] == "measured" and feature["properties"]["sigma_north_m"] > 0
+    assert len(lines[0]["geometry"]["coordinates"]) == len(points)
+
+
+def test_geojson_sibling_that_is_an_input_is_refused(moving, tmp_path):
+    path, _ = moving
+    telemetry = tmp_path / "t.geojson"
+    telemetry.write_bytes(path.read_bytes())
+    result = runner.invoke(app, ["geolocate", str(telemetry), *CAMERA_ARGS, "--terrain-height-m", "400",
+                                 "--out", str(tmp_path / "t.csv")])
+    assert result.exit_code == 2 and "would overwrite the input" in result.stderr
+    assert not (tmp_path / "t.csv").exists()

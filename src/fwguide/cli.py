@@ -273,8 +273,8 @@ def identify(
 @app.command()
 def geolocate(
     telemetry: Path = typer.Argument(..., help="Telemetry CSV (columns: see below).", show_default=False),
-    out: str = typer.Option(..., "--out", "-o", help="Output CSV (written atomically; never an input).",
-                            show_default=False),
+    out: str = typer.Option(..., "--out", "-o", help="Output CSV (written atomically; never an input); the GeoJSON "
+                            "of the fixes goes beside it (same stem, .geojson).", show_default=False),
     focal_px: float = typer.Option(..., "--focal-px", help="Focal length in pixels.", show_default=False),
     width: int = typer.Option(..., "--width", help="Image width in pixels.", show_default=False),
     height: int = typer.Option(..., "--height", help="Image height in pixels.", show_default=False),
@@ -305,7 +305,7 @@ def geolocate(
     import math
 
     from fwguide.experiments.geolocate import (FILTERS, TelemetryError, geolocate_frames, read_telemetry,
-                                               write_geolocation_csv)
+                                               write_geolocation_csv, write_geolocation_geojson)
     from fwguide.sensing.camera import PinholeCamera
     from fwguide.sensing.camera_noise import CameraNoise
     from fwguide.sensing.estimation import TargetFilter
@@ -358,12 +358,17 @@ def geolocate(
         fail(str(exc))
     noise = CameraNoise(position_sigma_m, vertical_sigma_m, math.radians(attitude_sigma_deg), (0.0, 0.0, 0.0),
                         math.radians(gimbal_sigma_deg), (0.0, 0.0), pixel_sigma_px, terrain_sigma_m)
-    with output_file(out, [telemetry, dem]) as tmp:
+    # OUT.csv and OUT.geojson (the stem of --out): both checked first, both written, or neither.
+    geo_out = str(Path(out).with_suffix(".geojson")) if Path(out).name not in ("", ".", "..") else out
+    if Path(out).suffix == ".geojson":
+        fail(f"--out {out}: ends in .geojson; give the CSV's name (the GeoJSON goes beside it)")
+    with output_file(out, [telemetry, dem]) as tmp, output_file(geo_out, [telemetry, dem]) as geo_tmp:
         run = geolocate_frames(frames, Geolocator(camera, terrain, max_range_m), noise, filter_name, target_filter)
         write_geolocation_csv(tmp, run)
+        write_geolocation_geojson(geo_tmp, run)
     counts = {name: run.status.count(name) for name in ("measured", "predicted", "no-detection", "no-intersection")}
     console.print(f"{len(run.status)} frames: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
-    console.print(f"results: {out}")
+    console.print(f"results: {out}, {geo_out}")
 
 
 def _nullable(value):

@@ -176,3 +176,34 @@ def write_geolocation_csv(out: str | Path, run: GeolocationRun) -> Path:
                                number(run.sigma_ne[k, 0], 4), number(run.sigma_ne[k, 1], 4)])
 
     return write_atomic(out, writer)
+
+
+def geolocation_geojson(run: GeolocationRun) -> dict:
+    """RFC 7946 FeatureCollection: a Point per frame with a position ([lon, lat, h]; time, status,
+    σ north/east and velocity as properties), and the estimate's track as one LineString."""
+    def finite_or_none(value):
+        return float(value) if math.isfinite(value) else None
+
+    features, track = [], []
+    for k in range(len(run.frames)):
+        lat, lon, alt = (float(v) for v in run.target_geodetic[k])
+        if not (math.isfinite(lat) and math.isfinite(lon) and math.isfinite(alt)):
+            continue
+        track.append([lon, lat, alt])
+        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [lon, lat, alt]},
+                         "properties": {"time_s": float(run.frames.time_s[k]), "status": run.status[k],
+                                        "sigma_north_m": finite_or_none(run.sigma_ne[k, 0]),
+                                        "sigma_east_m": finite_or_none(run.sigma_ne[k, 1]),
+                                        "target_north_mps": finite_or_none(run.velocity_ned[k, 0]),
+                                        "target_east_mps": finite_or_none(run.velocity_ned[k, 1])}})
+    if len(track) >= 2:
+        features.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": track},
+                         "properties": {"name": "estimate track"}})
+    return {"type": "FeatureCollection", "features": features}
+
+
+def write_geolocation_geojson(out: str | Path, run: GeolocationRun) -> Path:
+    import json
+
+    text = json.dumps(geolocation_geojson(run), allow_nan=False) + "\n"
+    return write_atomic(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
