@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture reproduce clean
+.PHONY: demo test docs bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2
+
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict
+	@echo "Docs site: $(abspath site)/index.html"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/engine.py

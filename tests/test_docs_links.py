@@ -122,3 +122,27 @@ def test_package_ships_license_changelog_and_typing_marker():
     assert f"## {fwguide.__version__} " in (root / "CHANGELOG.md").read_text(encoding="utf-8")
     assert (Path(fwguide.__file__).parent / "py.typed").exists()
     assert "py.typed" in project["tool"]["setuptools"]["package-data"]["fwguide"]
+
+
+def test_docs_site_builds_strict_and_fails_on_a_broken_link(tmp_path):
+    """Issue 19: `make docs` (mkdocs --strict, with the API reference from the docstrings) builds,
+    and a page with a broken link makes the build fail."""
+    import shutil
+    import subprocess
+    import sys
+
+    root = Path(__file__).parents[1]
+    mkdocs = [sys.executable, "-m", "mkdocs", "build", "--strict"]  # not -q: it hides the warnings strict counts
+    built = subprocess.run([*mkdocs, "-f", str(root / "mkdocs.yml"), "-d", str(tmp_path / "site")],
+                           capture_output=True, text=True, timeout=120)
+    assert built.returncode == 0, built.stderr
+    assert (tmp_path / "site" / "api" / "index.html").read_text().count("TrackingController") > 0
+    broken = tmp_path / "copy"
+    shutil.copytree(root / "docs", broken / "docs")
+    shutil.copy(root / "mkdocs.yml", broken / "mkdocs.yml")
+    (broken / "docs" / "index.md").write_text("# x\n\n[gone](nowhere.md)\n")
+    config = (broken / "mkdocs.yml").read_text().replace("paths: [src]", f"paths: [{root / 'src'}]")
+    (broken / "mkdocs.yml").write_text(config)
+    failed = subprocess.run([*mkdocs, "-f", str(broken / "mkdocs.yml"), "-d", str(tmp_path / "site2")],
+                            capture_output=True, text=True, timeout=120)
+    assert failed.returncode != 0 and "nowhere.md" in failed.stderr
