@@ -146,3 +146,19 @@ def test_docs_site_builds_strict_and_fails_on_a_broken_link(tmp_path):
     failed = subprocess.run([*mkdocs, "-f", str(broken / "mkdocs.yml"), "-d", str(tmp_path / "site2")],
                             capture_output=True, text=True, timeout=120)
     assert failed.returncode != 0 and "nowhere.md" in failed.stderr
+
+
+def test_report_evidence_is_a_table_of_named_values():
+    """Issue 19: a claim's evidence reads as named values (dotted names for nested tables, long
+    lists summarised), not a JSON dump."""
+    from fwguide.experiments.report_html import Section, evidence_rows
+
+    rows = dict(evidence_rows({"max_error": 0.0123456, "cells": {"rho_0.5": [0.1, 0.2], "all": list(range(50))},
+                               "note": "held"}))
+    assert rows == {"max_error": "0.01235", "cells.rho_0.5": "0.1, 0.2", "cells.all": "50 values, 0 … 49",
+                    "note": "held"}
+    section = Section("t")
+    section.claims([{"id": "C1", "statement": "s", "verdict": "confirmed", "evidence": {"a": 1.5},
+                     "figure": "fig-1"}])
+    page = "".join(section.parts)
+    assert "<pre>" not in page and "<td>a</td><td>1.5</td>" in page and 'href="#fig-1"' in page

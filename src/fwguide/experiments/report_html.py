@@ -45,12 +45,47 @@ class Section:
         rows = []
         for claim in claims:
             colour = VERDICT_COLOURS.get(claim["verdict"], "#1f2328")
-            evidence = html.escape(json.dumps(claim["evidence"], indent=1, default=str)[:3000])
+            figure = claim.get("figure")
+            link = f'<p><a href="#{html.escape(str(figure))}">its figure</a></p>' if figure else ""
             rows.append(f"<tr><td>{claim['id']}</td><td>{html.escape(claim['statement'])}</td>"
                         f'<td class="verdict" style="color:{colour}">{claim["verdict"]}</td>'
-                        f"<td><details><summary>evidence</summary><pre>{evidence}</pre></details></td></tr>")
+                        f"<td>{evidence_table(claim.get('evidence'))}{link}</td></tr>")
         self.parts.append("<table><tr><th>claim</th><th>statement</th><th>verdict</th><th>evidence</th></tr>"
                           + "".join(rows) + "</table>")
+
+
+def evidence_rows(evidence, prefix: str = "") -> list[tuple[str, str]]:
+    """(name, value) pairs of a claim's evidence: nested tables flattened to dotted names, a list
+    of numbers summarised (its values when few, else count, min and max)."""
+    if isinstance(evidence, dict):
+        rows = []
+        for key, value in evidence.items():
+            rows += evidence_rows(value, f"{prefix}.{key}" if prefix else str(key))
+        return rows
+    if isinstance(evidence, (list, tuple)):
+        numbers = [v for v in evidence if isinstance(v, (int, float)) and not isinstance(v, bool)]
+        if evidence and len(numbers) == len(evidence):
+            if len(numbers) <= 6:
+                return [(prefix, ", ".join(format_short(float(v)) for v in numbers))]
+            return [(prefix, f"{len(numbers)} values, {format_short(float(min(numbers)))} … "
+                             f"{format_short(float(max(numbers)))}")]
+        if all(isinstance(v, dict) for v in evidence) and len(evidence) <= 12:
+            rows = []
+            for index, value in enumerate(evidence):
+                rows += evidence_rows(value, f"{prefix}[{index}]")
+            return rows
+        return [(prefix, json.dumps(evidence, default=str)[:200])]
+    return [(prefix or "value", format_short(float(evidence)) if isinstance(evidence, float) else str(evidence))]
+
+
+def evidence_table(evidence) -> str:
+    """A claim's evidence as a table of named values (at most 40 rows, then a count)."""
+    if evidence is None:
+        return ""
+    rows = evidence_rows(evidence)
+    shown = "".join(f"<tr><td>{html.escape(name)}</td><td>{html.escape(value)}</td></tr>" for name, value in rows[:40])
+    more = f"<tr><td colspan=2>… {len(rows) - 40} more in claims.json</td></tr>" if len(rows) > 40 else ""
+    return f"<table class=\"evidence\"><tr><th>evidence</th><th>value</th></tr>{shown}{more}</table>"
 
 
 def format_short(value) -> str:
