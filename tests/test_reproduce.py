@@ -43,7 +43,12 @@ def test_quick_reproduce_judges_every_claim_and_resumes(tmp_path):
     assert {c["id"]: c["verdict"] for c in claims} == EXPECTED
     page = _Images()
     page.feed((out / "report.html").read_text())
-    assert len(page.sources) >= 4 and all(src.startswith("data:image/png;base64,") for src in page.sources)
+    assert len(page.sources) >= 7 and all(src.startswith("data:image/png;base64,") for src in page.sources)
+    # Every chapter has its figure (issue 19), and evidence is a table, not a JSON dump.
+    text = (out / "report.html").read_text()
+    chapters = text.split("<h2 ")[2:]  # after the verdicts
+    assert len(chapters) == 7 and all("<figure" in chapter for chapter in chapters)
+    assert "<pre>" not in text and text.count('class="evidence"') >= 12
     assert any("Chapter 2" in h for h in page.headings) and any("Chapter 3" in h for h in page.headings)
     assert "http://" not in (out / "report.html").read_text() and "https://" not in (out / "report.html").read_text()
     # An interrupted run resumes: finished steps are kept (here: all of them, nothing recomputed).

@@ -130,7 +130,19 @@ def step_geolocation(settings: Settings) -> tuple[Section, list[dict]]:
     velocity = claims[1]["evidence"]["velocity_rms_mps"]
     section.table(["velocity estimator (10 m/s target)", "RMS error after 20 s [m/s]"],
                   [[k, v] for k, v in velocity.items()])
+    plt, fig, ax = _figure(8.0, 4.0)
+    labels = ("single frame", "Kalman", "stationary filter", "bias-calibrated")
+    width = 0.2
+    for j, label in enumerate(labels):
+        ax.bar(np.arange(len(rows)) + (j - 1.5) * width, [row[j + 1] for row in rows], width, label=label)
+    ax.set_xticks(np.arange(len(rows)), [row[0] for row in rows])
+    ax.set_ylabel("CEP [m]")
+    ax.legend()
+    section.figure(fig, "Geolocation CEP per error case and estimator (C6, C7)", "fig-geolocation")
+    plt.close(fig)
     section.claims(claims)
+    for claim in claims:
+        claim["figure"] = "fig-geolocation"
     return section, claims
 
 
@@ -239,7 +251,16 @@ def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
         "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -300.0, "east_m": 50.0, "heading_deg": 0.0},
         "target": {"motion": "constant-velocity", "speed_mps": 15.0, "course_deg": 0.0},
         "tracking": {"mode": "auto", "standoff_m": 150.0, "allowed_error_fraction": 0.2}})
-    metrics = fly_tracking(scenario).metrics
+    run = fly_tracking(scenario)
+    metrics = run.metrics
+    plt, fig, ax = _figure(8.0, 3.5)
+    ax.plot(run.result.time_s, run.result.column("distance_m") / 150.0, lw=1)
+    ax.axhline(1.0, color="k", lw=0.5)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("distance / R_d")
+    section.figure(fig, f"Auto mode after a 15 m/s target: distance to it (mode chosen: {metrics['mode']})",
+                   "fig-modes")
+    plt.close(fig)
     section.text(f"Auto mode after a 15 m/s target, R_d = 150 m (examples/track_auto_convoy.toml): estimated "
                  f"speed {metrics['estimated_target_speed_mps']:.2f} m/s, mode {metrics['mode']}, mean distance "
                  f"error {100 * metrics['mean_distance_error_fraction']:.2f} %, max deviation "
@@ -260,8 +281,17 @@ def step_jsbsim(settings: Settings) -> tuple[Section, list[dict]]:
         "wind": {"east_mps": 5.0}, "metrics": {"reach_band_m": 2.0},
         "path": {"type": "line", "north_m": 0.0, "east_m": 0.0, "course_deg": 0.0},
         "guidance": {"law": "smc-dubins"}})
-    six_dof = fly(scenario).metrics
-    kinematic = fly(with_plant(scenario, "kinematic")).metrics
+    six_dof_run = fly(scenario)
+    kinematic_run = fly(with_plant(scenario, "kinematic"))
+    six_dof, kinematic = six_dof_run.metrics, kinematic_run.metrics
+    plt, fig, ax = _figure(8.0, 3.5)
+    for run, label in ((six_dof_run, "JSBSim J3Cub"), (kinematic_run, "kinematic, identified τ_φ")):
+        ax.plot(run.result.trace.time_s, run.result.trace.column("cross_track_m", 0), lw=1, label=label)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("cross-track [m]")
+    ax.legend()
+    section.figure(fig, "smc-dubins capturing a line in a 5 m/s crosswind: 6-DOF against kinematic", "fig-jsbsim")
+    plt.close(fig)
     section.text("smc-dubins capturing a line from 120 m in a 5 m/s crosswind on the J3Cub (our inner loops), "
                  "against the kinematic plant with the identified bank time constant.")
     keys = ("reach_time_s", "rms_cross_track_m", "max_abs_bank_deg")
