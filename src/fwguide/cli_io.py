@@ -55,10 +55,10 @@ class OneLineErrors(TyperGroup):
             code = super().main(args=args, prog_name=prog_name, complete_var=complete_var, standalone_mode=False,
                                 **extra)
         except _ClickException as exc:
-            if not exc.format_message().strip():  # `fwguide` alone: the help was printed, nothing more to say
+            if not exc.format_message().strip():  # `fwguide` alone: the help was printed, as --help would
                 if not standalone_mode:
                     raise
-                sys.exit(exc.exit_code)
+                sys.exit(0)
             context = getattr(exc, "ctx", None)
             command = f" ({context.command_path} --help)" if context is not None and context.command_path else ""
             error_console.print(f"error: {' '.join(exc.format_message().split())}{command}", markup=False)
