@@ -8,7 +8,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from fwguide.cli import app
-from fwguide.cli_io import console, fail, in_place_folder
+from fwguide.cli_io import cannot_write, console, fail, in_place_folder
 
 
 def _progress() -> Progress:
@@ -31,7 +31,7 @@ def sweep(
     """Fly every run of SWEEP and write OUT/results.parquet (one row per run: run_id, the swept
     parameters, seed, status, error, every metric). Interrupted? Run the same command again: the
     committed chunks are kept, the rest is flown, no run twice."""
-    from fwguide.experiments.sweep import run_sweep
+    from fwguide.experiments.sweep import MANIFEST, RESULTS, run_sweep
     from fwguide.experiments.sweep_spec import SweepError, load_sweep
 
     if workers is not None and scheduler is not None:
@@ -50,7 +50,7 @@ def sweep(
         spec = load_sweep(sweep_file)
     except SweepError as exc:
         fail(str(exc))
-    out = in_place_folder(out, [sweep_file], ("results.parquet", "sweep.json"))
+    out = in_place_folder(out, [sweep_file], (RESULTS, MANIFEST))
     where = (f"Dask cluster {scheduler}" if scheduler else f"Dask LocalCluster of {workers}" if workers
              else f"{processes or 'one per core'} local process(es)")
     console.print(f"{spec.runs} runs ({spec.grid_points} grid points × {spec.count}) on {where}")
@@ -62,7 +62,7 @@ def sweep(
     except SweepError as exc:
         fail(str(exc))
     except OSError as exc:
-        fail(f"--out {out}: cannot write: {exc.strerror or exc}")
+        cannot_write(out, exc)
     console.print(f"{outcome.runs} runs, {outcome.failed} failed; chunks flown {outcome.chunks_computed}, "
                   f"kept from before {outcome.chunks_reused}")
     console.print(f"results: {outcome.results}")
@@ -94,7 +94,7 @@ def reproduce(
         try:
             written, claims = run_reproduce(out, quick=quick, fresh=fresh, progress=advance)
         except OSError as exc:
-            fail(f"--out {out}: cannot write: {exc.strerror or exc}")
+            cannot_write(out, exc)
         progress.advance(task)
     verdicts = ", ".join(f"{c['id']} {c['verdict']}" for c in claims)
     console.print(f"claims: {verdicts}")

@@ -28,7 +28,6 @@ try:  # typer ≥ 0.20 carries its own copy of click
     from typer._click.exceptions import ClickException as _ClickException
 except ImportError:  # pragma: no cover - older typer: plain click
     from click.exceptions import ClickException as _ClickException
-_Abort = typer.Abort
 
 from fwguide.atomic import atomic_path, make_parents, remove_empty, staged_folder
 
@@ -55,17 +54,18 @@ class OneLineErrors(TyperGroup):
             code = super().main(args=args, prog_name=prog_name, complete_var=complete_var, standalone_mode=False,
                                 **extra)
         except _ClickException as exc:
-            if not exc.format_message().strip():  # `fwguide` alone: the help was printed, as --help would
+            message = exc.format_message()
+            if not message.strip():  # `fwguide` alone: the help was printed, as --help would
                 if not standalone_mode:
                     raise
                 sys.exit(0)
             context = getattr(exc, "ctx", None)
             command = f" ({context.command_path} --help)" if context is not None and context.command_path else ""
-            error_console.print(f"error: {' '.join(exc.format_message().split())}{command}", markup=False)
+            error_console.print(f"error: {' '.join(message.split())}{command}", markup=False)
             if not standalone_mode:
                 raise
             sys.exit(exc.exit_code)
-        except _Abort:
+        except typer.Abort:
             error_console.print("interrupted", markup=False)
             if not standalone_mode:
                 raise
@@ -105,23 +105,29 @@ def _refuse_inputs(flag: str, out: str, written: Iterable[Path], inputs: Iterabl
             fail(f"{flag} {out}: would overwrite the input {hit}; write the results elsewhere")
 
 
-def _cannot_write(flag: str, out: str, exc: OSError) -> None:
+def cannot_write(out, exc: OSError, flag: str = "--out") -> None:
+    """The one-line exit 2 for a file-system error on a destination."""
     fail(f"{flag} {out}: cannot write: {exc.strerror or exc}")
+
+
+def _checked_folder(out: str, inputs, outputs, flag: str) -> Path:
+    path = _checked(out, flag)
+    if path.exists() and not path.is_dir():
+        fail(f"{flag} {out}: exists and is not a directory")
+    _refuse_inputs(flag, out, [path, *(path / name for name in outputs)], inputs)
+    return path
 
 
 @contextlib.contextmanager
 def output_folder(out: str, inputs: Iterable[Path | None] = (), outputs: Iterable[str] = (),
                   flag: str = "--out") -> Iterator[Path]:
     """Check OUT, then yield the stage to write into (module docstring)."""
-    path = _checked(out, flag)
-    if path.exists() and not path.is_dir():
-        fail(f"{flag} {out}: exists and is not a directory")
-    _refuse_inputs(flag, out, [path, *(path / name for name in outputs)], inputs)
+    path = _checked_folder(out, inputs, outputs, flag)
     try:
         with staged_folder(path) as stage:
             yield stage
     except OSError as exc:
-        _cannot_write(flag, out, exc)
+        cannot_write(out, exc, flag)
 
 
 @contextlib.contextmanager
@@ -136,21 +142,17 @@ def output_file(out: str, inputs: Iterable[Path | None] = (), flag: str = "--out
         created = make_parents(path.parent)
         with atomic_path(path) as tmp:
             yield tmp
-    except OSError as exc:
+    except BaseException as exc:
         remove_empty(created)
-        _cannot_write(flag, out, exc)
-    except BaseException:
-        remove_empty(created)
+        if isinstance(exc, OSError):
+            cannot_write(out, exc, flag)
         raise
 
 
 def in_place_folder(out: str, inputs: Iterable[Path | None] = (), outputs: Iterable[str] = (),
                     flag: str = "--out") -> Path:
     """Check OUT for a command that writes into it in place (and resumes there)."""
-    path = _checked(out, flag)
-    if path.exists() and not path.is_dir():
-        fail(f"{flag} {out}: exists and is not a directory")
-    _refuse_inputs(flag, out, [path, *(path / name for name in outputs)], inputs)
+    path = _checked_folder(out, inputs, outputs, flag)
     for parent in path.parents:
         if parent.exists():
             if not parent.is_dir():

@@ -57,33 +57,31 @@ def _finite_positions(origin: GeoOrigin, track: Track) -> list[list[float]]:
                                                                np.atleast_1d(height))]
 
 
-def geojson(origin: GeoOrigin, tracks: list[Track]) -> dict:
-    """A FeatureCollection with one LineString per track (tracks of fewer than 2 finite points
-    are left out: a LineString needs two positions)."""
-    features = []
-    for track in tracks:
-        positions = _finite_positions(origin, track)
-        if len(positions) < 2:
-            continue
-        features.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": positions},
-                         "properties": {"name": track.name, "kind": track.kind}})
+def geodetic_lines(origin: GeoOrigin, tracks: list[Track]) -> list[tuple[Track, list[list[float]]]]:
+    """Each track with its [lon, lat, h] positions, converted once for both files; tracks of
+    fewer than 2 finite points are left out (a LineString needs two positions)."""
+    lines = [(track, _finite_positions(origin, track)) for track in tracks]
+    return [(track, positions) for track, positions in lines if len(positions) >= 2]
+
+
+def geojson(lines: list[tuple[Track, list[list[float]]]]) -> dict:
+    """A FeatureCollection with one LineString per track of `geodetic_lines`."""
+    features = [{"type": "Feature", "geometry": {"type": "LineString", "coordinates": positions},
+                 "properties": {"name": track.name, "kind": track.kind}} for track, positions in lines]
     return {"type": "FeatureCollection", "features": features}
 
 
-def write_geojson(target: Path, origin: GeoOrigin, tracks: list[Track]) -> None:
-    target.write_text(json.dumps(geojson(origin, tracks), allow_nan=False) + "\n", encoding="utf-8")
+def write_geojson(target: Path, lines) -> None:
+    target.write_text(json.dumps(geojson(lines), allow_nan=False) + "\n", encoding="utf-8")
 
 
-def write_kml(target: Path, origin: GeoOrigin, tracks: list[Track], title: str) -> None:
+def write_kml(target: Path, lines, title: str) -> None:
     import simplekml
 
     colours = {"uav": simplekml.Color.red, "path": simplekml.Color.white, "target": simplekml.Color.yellow,
                "estimate": simplekml.Color.cyan}
     document = simplekml.Kml(name=title)
-    for track in tracks:
-        positions = _finite_positions(origin, track)
-        if len(positions) < 2:
-            continue
+    for track, positions in lines:
         line = document.newlinestring(name=track.name, coords=[tuple(p) for p in positions])
         line.altitudemode = simplekml.AltitudeMode.absolute
         line.style.linestyle.color = colours.get(track.kind, simplekml.Color.red)
@@ -98,7 +96,8 @@ def write_maps(out_dir: Path, origin: GeoOrigin, tracks: list[Track], title: str
 
     from fwguide.atomic import write_atomic
 
-    written = [write_atomic(out_dir / "trajectory.geojson", lambda tmp: write_geojson(tmp, origin, tracks))]
+    lines = geodetic_lines(origin, tracks)
+    written = [write_atomic(out_dir / "trajectory.geojson", lambda tmp: write_geojson(tmp, lines))]
     if importlib.util.find_spec("simplekml") is not None:
-        written.append(write_atomic(out_dir / "trajectory.kml", lambda tmp: write_kml(tmp, origin, tracks, title)))
+        written.append(write_atomic(out_dir / "trajectory.kml", lambda tmp: write_kml(tmp, lines, title)))
     return written

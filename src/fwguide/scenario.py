@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, create_model, model_validator
 
-from fwguide.frames import GRAVITY_MPS2
+from fwguide.frames import GRAVITY_MPS2, min_turn_radius
 from fwguide.guidance import LAWS, GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.frames import SerretFrenetFrame
@@ -89,7 +89,7 @@ class UAVConfig(_Table):
 
     @model_validator(mode="after")
     def _turn_radius(self) -> "UAVConfig":
-        radius = self.airspeed_mps**2 / (GRAVITY_MPS2 * math.tan(math.radians(self.bank_limit_deg)))
+        radius = float(min_turn_radius(self.airspeed_mps, math.radians(self.bank_limit_deg)))
         if radius < MIN_RADIUS_M:
             raise ValueError(f"airspeed_mps = {self.airspeed_mps!r} at bank_limit_deg = {self.bank_limit_deg!r} turns "
                              f"on a radius of {radius:.3g} m; at least {MIN_RADIUS_M:g} m allowed (a faster UAV or a "

@@ -28,8 +28,8 @@ Point = Annotated[list[Position], Field(min_length=2, max_length=2)]
 
 
 def check_legs(points, closed: bool, what: str) -> None:
-    """Every leg between consecutive points (and the closing one) at most MAX_LEG_M, and no two
-    consecutive points equal (a leg of zero length has no direction)."""
+    """Every leg between consecutive points (and the closing one) at most MAX_LEG_M (coincident
+    points are the path constructions' own error)."""
     pairs = list(zip(points, points[1:])) + ([(points[-1], points[0])] if closed and len(points) > 2 else [])
     for index, (a, b) in enumerate(pairs):
         length = math.hypot(b[0] - a[0], b[1] - a[1])

@@ -30,7 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from fwguide.scenario import TAGGED_TABLES as TAGS, ScenarioError, _allowed_keys, load_scenario
+from fwguide.files import InputFileError, read_text_capped
+from fwguide.scenario import TAGGED_TABLES as TAGS, ScenarioError, _allowed_keys, parse_scenario_text
 
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 MAX_RUNS = 10_000_000
@@ -188,11 +189,12 @@ def parse_sweep(data: dict, source: str = "sweep", folder: Path | None = None) -
     base = data["base"]
     if isinstance(base, str):
         path = (folder or Path(".")) / base
-        try:
-            load_scenario(path)
-            base = tomllib.loads(path.read_text(encoding="utf-8"))
-        except ScenarioError as exc:
-            raise SweepError(f"{source}: base: {exc}") from None
+        try:  # read once: validated as a scenario, kept as its table
+            text = read_text_capped(path, "scenario")
+            parse_scenario_text(text, str(path))
+        except (InputFileError, ScenarioError) as exc:
+            raise SweepError(f"{source}: base: {' '.join(str(exc).split())}") from None
+        base = tomllib.loads(text)
     elif isinstance(base, dict):
         from fwguide.scenario import scenario_from_mapping
 
@@ -254,8 +256,6 @@ def parse_sweep(data: dict, source: str = "sweep", folder: Path | None = None) -
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
-    from fwguide.files import InputFileError, read_text_capped
-
     path = Path(path)
     try:
         text = read_text_capped(path, "sweep")

@@ -28,7 +28,7 @@ from fwguide.paths.base import PathErrors, select_errors
 from fwguide.targets import TargetState, velocity_through_air
 from fwguide.tracking.intercept import collision_course
 from fwguide.tracking.loiter import LoiterGeometry
-from fwguide.tracking.rendezvous import rendezvous_plans
+from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plans
 from fwguide.tracking.weave import (chord_angle_exact, chord_angle_for_gap_change, line_offset,
                                    predicted_convoy_deviation, weave_entry_gap)
 
@@ -44,7 +44,6 @@ PLAN_ALIGNED_RAD = math.radians(3.0)
 PLAN_OVERRUN = 2.0
 """A rendezvous that has not handed over after this many times its planned duration (+ one
 full turn) is abandoned for the line-following capture (a target that turned, a gust)."""
-TWO_PI = 2.0 * math.pi
 RENDEZVOUS_OPENING_FRACTION = 0.25
 """Plan a rendezvous when capture starts with the UAV flying away from the target through the air
 faster than this share of v_a, and the target through the air at least RENDEZVOUS_MIN_SPEED_RATIO·v_a."""
@@ -178,11 +177,9 @@ class ConvoyGeometry:
         )
         # Far behind the entry point E, JOIN closes on E on the collision course (in the air mass:
         # E moves at u) rather than flying to the line first and then along it.
-        to_along, to_lateral = -state.entry_gap_m - along, state.side * state.offset_m - lateral
-        far = (state.phase == JOIN) & (to_along > 0.0) & \
-            (np.hypot(to_along, to_lateral) > np.asarray(self.standoff_m, dtype=float)
-             + INTERCEPT_BEYOND_TURN_RADII * np.asarray(self.radius_m, dtype=float))
+        far = (state.phase == JOIN) & self._far_behind_entry(state, along, lateral)
         if np.any(far):
+            to_along, to_lateral = -state.entry_gap_m - along, state.side * state.offset_m - lateral
             speed_u = np.hypot(*velocity_through_air(target, kinematics))
             wanted = collision_course(to_along * t_n - to_lateral * t_e, to_along * t_e + to_lateral * t_n,
                                       speed_u * t_n, speed_u * t_e, airspeed)
@@ -197,6 +194,13 @@ class ConvoyGeometry:
         if np.any(fall_back):
             errors = select_errors(fall_back, self._fall_back_errors(north_m, east_m, kinematics, target, state), errors)
         return errors, state
+
+    def _far_behind_entry(self, state: ConvoyState, along, lateral):
+        """Behind the entry point E on the UAV's capture line and farther from it than R_d +
+        INTERCEPT_BEYOND_TURN_RADII·r: where JOIN closes on E on the collision course."""
+        to_along, to_lateral = -state.entry_gap_m - along, state.side * state.offset_m - lateral
+        return (to_along > 0.0) & (np.hypot(to_along, to_lateral) > np.asarray(self.standoff_m, dtype=float)
+                                   + INTERCEPT_BEYOND_TURN_RADII * np.asarray(self.radius_m, dtype=float))
 
     def _fall_back_errors(self, north_m, east_m, kinematics, target: TargetState, state: ConvoyState) -> PathErrors:
         """The loiter field about the target on the circle through the weave's entry point (at
@@ -246,8 +250,7 @@ class ConvoyGeometry:
                         period_time_s=np.where(mask, 0.0, state.period_time_s))
         # Near the entry point (not closing on it from far behind), the quickest safe rendezvous
         # replaces falling back or following the line (`tracking.rendezvous`: why).
-        to_along, to_lateral = -state.entry_gap_m - along, side * state.offset_m - lateral
-        far = (to_along > 0.0) & (np.hypot(to_along, to_lateral) > standoff + INTERCEPT_BEYOND_TURN_RADII * radius)
+        far = self._far_behind_entry(state, along, lateral)
         opening = (p_n * rel_n + p_e * rel_e) / distance  # the range rate through the air
         candidates = np.flatnonzero(mask & ~far & (opening > RENDEZVOUS_OPENING_FRACTION * airspeed)
                                     & (ratio >= RENDEZVOUS_MIN_SPEED_RATIO))
@@ -352,7 +355,7 @@ class ConvoyGeometry:
             remaining = np.mod(plan_turn * (state.plan_heading_rad - off_track), TWO_PI)
             aligned = (plan_turn == 0.0) | (remaining <= PLAN_ALIGNED_RAD) | (remaining >= TWO_PI - PLAN_ALIGNED_RAD)
             plan_turn = np.where(rendezvous & aligned, 0.0, plan_turn)
-            landing = lateral - state.plan_final_turn * radius * (1.0 - np.cos(off_track))
+            landing = _landing_lateral(lateral, off_track, radius, state.plan_final_turn)
             to_go = state.side * state.offset_m - landing
             reached = aligned & ((to_go * np.sign(np.sin(off_track)) <= 0.0) | (np.abs(to_go) <= 1.0))
             overrun = state.period_time_s > state.plan_deadline_s
@@ -417,9 +420,11 @@ def _predicted_along(along, off_track_rad, speed_ratio, radius_m):
     return along + radius_m * (np.sin(off_track_rad) - speed_ratio * off_track_rad)
 
 
-def _landing_lateral(lateral, off_track_rad, radius_m):
-    """Where the same turn lands across the track: y + sgn φ·r(1 − cos φ)."""
-    return lateral + np.sign(off_track_rad) * radius_m * (1.0 - np.cos(off_track_rad))
+def _landing_lateral(lateral, off_track_rad, radius_m, final_turn=None):
+    """Where a full-rate turn onto û lands across the track: y − d·r(1 − cos φ) for a turn of
+    direction d (+1 right), by default the short way, d = −sgn φ: y + sgn φ·r(1 − cos φ)."""
+    direction = -np.sign(off_track_rad) if final_turn is None else final_turn
+    return lateral - direction * radius_m * (1.0 - np.cos(off_track_rad))
 
 
 def _begin_weave(state: ConvoyState, begin) -> ConvoyState:
