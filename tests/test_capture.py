@@ -16,7 +16,7 @@ from fwguide.sim.capture_metrics import CaptureMeter
 from fwguide.sim.tracking import simulate_tracking
 from fwguide.targets import ConstantVelocityTargets
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bound_s
-from fwguide.tracking.convoy import FALL_BACK, JOIN, WEAVE
+from fwguide.tracking.convoy import FALL_BACK, JOIN, REGULATED, WEAVE
 from fwguide.tracking.modes import TrackingController
 
 from conftest import finite
@@ -163,27 +163,30 @@ def test_geometric_minimum_undershoot_is_zero_when_escaping_is_easy_and_positive
     assert beside[0] == 0.0 and head_on[0] > 0.2
 
 
-def _convoy_run(north, east, heading, ratio=0.75, standoff_over_r=1.5, wind=(0.0, 0.0), duration=600.0):
+def _convoy_run(north, east, heading, ratio=0.75, standoff_over_r=1.5, wind=(0.0, 0.0), duration=600.0,
+                pattern="regulated"):
     plant = KinematicPlant(V, BANK_LIMIT_RAD, wind_north_mps=wind[0], wind_east_mps=wind[1])
     count = len(north)
     target = ConstantVelocityTargets(np.zeros(count), np.zeros(count), np.full(count, ratio * V), np.zeros(count))
-    controller = TrackingController("convoy", standoff_over_r * R, R, V)
+    controller = TrackingController("convoy", standoff_over_r * R, R, V, convoy_pattern=pattern)
     return simulate_tracking(plant, DubinsSMC(dubins_radius_m=R), controller, target,
                              plant.initial_state(np.asarray(north, float), np.asarray(east, float),
                                                  np.asarray(heading, float)), duration_s=duration, dt_s=0.05,
                              record_every=20)
 
 
-def test_convoy_captures_from_far_ahead_behind_and_beside_as_documented():
+@pytest.mark.parametrize("pattern, weave", [("regulated", REGULATED), ("thesis", WEAVE)])
+def test_convoy_captures_from_far_ahead_behind_and_beside_as_documented(pattern, weave):
     """The phases a UAV goes through: ahead → falls back round the target, then joins; far behind
-    → joins and catches up; then the weave. The issue's measured failures (ahead and ≥ 4·R_d) hold."""
+    → joins and catches up; then the weave (the regulated one by default, which fits at ρ = 0.75,
+    R_d = 1.5·r). The issue's measured failures (ahead and ≥ 4·R_d) hold."""
     standoff = 1.5 * R
     north = np.array([8 * standoff, -8 * standoff, 0.0, 15 * standoff])
     east = np.array([0.0, 0.0, 4 * standoff, 0.0])
-    result = _convoy_run(north, east, np.array([0.0, 0.0, 0.0, math.pi]), duration=900.0)
+    result = _convoy_run(north, east, np.array([0.0, 0.0, 0.0, math.pi]), duration=900.0, pattern=pattern)
     phases = result.trace["convoy_phase"]
     assert phases[1, 0] == FALL_BACK and phases[1, 1] == JOIN
-    assert (phases[-1] == WEAVE).all()
+    assert (phases[-1] == weave).all()
     m = result.metrics
     assert np.isfinite(m["capture_time_s"]).all()
     assert (m["capture_time_s"] >= m["capture_time_bound_s"]).all()
@@ -192,14 +195,15 @@ def test_convoy_captures_from_far_ahead_behind_and_beside_as_documented():
 
 
 def test_the_guard_recaptures_when_the_target_turns_back():
-    """A car that drives 2 km north and comes back: the UAV weaving behind it is suddenly ahead.
-    The guard sends it back to capture; it falls back round the car and weaves behind it again."""
+    """A car that drives 2 km north and comes back: the UAV weaving behind it (the thesis's weave)
+    is suddenly ahead. The guard sends it back to capture; it falls back round the car and weaves
+    behind it again. (The regulated weave passes instead: tests/test_regulated.py.)"""
     from fwguide.targets import route
 
     standoff = 1.5 * R
     plant = KinematicPlant(V, BANK_LIMIT_RAD)
     target = route(0.0, 0.0, [[2000.0, 0.0], [-8000.0, 0.0]], [15.0])
-    controller = TrackingController("convoy", standoff, R, V)
+    controller = TrackingController("convoy", standoff, R, V, convoy_pattern="thesis")
     result = simulate_tracking(plant, DubinsSMC(dubins_radius_m=R), controller, target,
                                plant.initial_state(np.array([-standoff]), np.array([0.0]), np.array([0.0])),
                                duration_s=700.0, dt_s=0.05, record_every=20)

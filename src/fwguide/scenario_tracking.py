@@ -105,6 +105,8 @@ class TrackingConfig(Table):
     allowed_error_fraction: float = Field(0.2, gt=0.0, le=1.0, description="allowed distance error, share of R_d")
     direction: Literal["cw", "ccw"] = Field("cw", description="loiter circulation")
     estimate_window_s: float = Field(10.0, ge=1.0, le=3600.0, description="auto: speed-estimation window, s, [1, 3600]")
+    convoy_pattern: Literal["regulated", "thesis"] = Field(
+        "regulated", description="convoy: the gap-regulated weave (where it fits) or the thesis's adaptive weave")
 
 
 class CameraConfig(Table):

@@ -10,7 +10,8 @@ against the floors of docs/tracking.md ("Manoeuvres"):
 - in view: `target_in_view_fraction_after_capture` ≥ 0.99 (occlusions left out);
 - reacquisition ≤ 10 s after each occlusion;
 - auto mode: a switch within two estimate windows of each crossing of the loiter/convoy boundary
-  by the target's speed, and never more than one switch per crossing.
+  by the target's speed that lasts at least that long (a car braking for a corner for a few
+  seconds dips below it without asking for a switch), and never more than one switch per crossing.
 
 The UAV flies at 20 m/s with a 30° bank limit (r = 70.6 m) at 100 m, its roll lagging (τ = 0.3 s,
 at most 60°/s); R_d = 150 m, so loiter is
@@ -185,6 +186,7 @@ def _switch_verdict(result: Any, track: TargetTrack, scenario: Any) -> dict[str,
     window = scenario.tracking.estimate_window_s
     crossings = np.flatnonzero(np.diff(wanted) != 0) + 1
     late, extra = 0, 0
+    allowed = SWITCH_WITHIN_WINDOWS * window
     for i, k in enumerate(crossings):
         if wanted[k] not in (LOITER, CONVOY):
             continue
@@ -193,7 +195,10 @@ def _switch_verdict(result: Any, track: TargetTrack, scenario: Any) -> dict[str,
         segment = mode[k:stop]
         switches = int(np.count_nonzero(np.diff(segment)))
         reached = np.flatnonzero(segment == wanted[k])
-        if reached.size == 0 or t[k + reached[0]] - t[k] > SWITCH_WITHIN_WINDOWS * window:
+        # A speed change is one that lasts as long as the switch is allowed to take: a car braking
+        # for a corner for a few seconds crosses the boundary without asking for a switch.
+        sustained = t[stop - 1] - t[k] >= allowed
+        if sustained and (reached.size == 0 or t[k + reached[0]] - t[k] > allowed):
             late += 1
         extra += max(switches - 1, 0)
     return {"boundary_crossings": int(crossings.size), "late_switches": late, "extra_switches": extra,
@@ -202,7 +207,8 @@ def _switch_verdict(result: Any, track: TargetTrack, scenario: Any) -> dict[str,
 
 def quick_set() -> list[tuple[Case, str]]:
     """The reduced set CI flies (tests/test_manoeuvres.py): loitering a car through a 90° turn in
-    still air, through stop-and-go in wind, and through a 20 s occlusion."""
+    still air, through stop-and-go in wind, and through a 20 s occlusion; convoying a fast car
+    through a 90° turn."""
     everything = {c.name: c for c in cases() + occlusion_cases()}
     return [(everything["turn90/loiter-6mps"], "still"), (everything["stop-and-go/loiter"], "wind"),
-            (everything["occlusion/loiter"], "still")]
+            (everything["occlusion/loiter"], "still"), (everything["turn90/convoy-14mps"], "still")]

@@ -71,8 +71,9 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
         law = make_law("smc-dubins", {"dubins_radius_m": radius}, roll_time_constant_s=tau)
     controller = TrackingController(tracking.mode, tracking.standoff_m, radius, uav.airspeed_mps,
                                     tracking.allowed_error_fraction, 1 if tracking.direction == "cw" else -1,
-                                    tracking.estimate_window_s,
-                                    CAMERA_VELOCITY_SMOOTHING_S if scenario.camera is not None else 0.0)
+                                    tracking.estimate_window_s, convoy_pattern=tracking.convoy_pattern,
+                                    velocity_smoothing_s=(
+                                        CAMERA_VELOCITY_SMOOTHING_S if scenario.camera is not None else 0.0))
     try:
         state = plant.initial_state(np.array([uav.north_m]), np.array([uav.east_m]),
                                     np.array([math.radians(uav.heading_deg)]), np.array([uav.altitude_m]))

@@ -29,6 +29,7 @@ from fwguide.frames import wrap_angle
 from fwguide.paths.base import PathErrors, select_errors
 from fwguide.plants.kinematic import Kinematics
 from fwguide.targets import TargetState, velocity_through_air
+from fwguide.tracking import regulated
 from fwguide.tracking.intercept import collision_course
 from fwguide.tracking.loiter import LoiterGeometry
 from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plans
@@ -39,9 +40,16 @@ SWITCH_COURSE_RAD = math.radians(5.0)
 CENTRE_LINE_BELOW_M = 2.0
 
 WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN, RENDEZVOUS = 0, 1, 2, 3, 4, 5
+REGULATED, CIRCLING = regulated.WEAVING, regulated.CIRCLING
 """Convoy phases: flying the weave; capture by joining the capture line; by falling back past the
 target first; by an S-turn out to a parallel line and back that loses a chosen gap; by the
-quickest turn–straight–turn path onto the moving entry point (`tracking.rendezvous`)."""
+quickest turn–straight–turn path onto the moving entry point (`tracking.rendezvous`); then the
+gap-regulated pattern's (`tracking.regulated`): its weave, and its circle about a target slow
+enough to be circled at R_d (a car at a junction: the weave's frame, the target's course, is lost
+when it stops)."""
+PATTERNS = ("regulated", "thesis")
+"""Convoy's patterns: the weave with its chord angle set every step from the gap error
+(`tracking.regulated`), or the thesis's per-period adaptive weave and its capture (this module)."""
 PLAN_ALIGNED_RAD = math.radians(3.0)
 """A rendezvous' first turn ends within this of the planned heading."""
 PLAN_OVERRUN = 2.0
@@ -53,6 +61,8 @@ faster than this share of v_a, and the target through the air at least RENDEZVOU
 RENDEZVOUS_MIN_SPEED_RATIO = 0.7
 INTERCEPT_BEYOND_TURN_RADII = 3.0
 """JOIN closes on the entry point on the collision course while farther than R_d + this many r."""
+NEAR_LINE_FRACTION, NEAR_LINE_MIN_M, NEAR_LINE_COURSE_RAD = 0.25, 5.0, math.radians(20.0)
+"""Near the capture line, for the handover to the regulated weave: within max(q/4, 5 m) and 20°."""
 SETTLE_TOLERANCE_FRACTION = 0.1
 """A capture-line arrival within this share of r of the entry gap begins the weave."""
 SAFE_DISTANCE_FRACTION = 0.95
@@ -101,6 +111,8 @@ class ConvoyState:
     the target has turned well away from it."""
     speed_ratio: np.ndarray
     """ρ the weave's geometry (α, q, g_e, deviation) was built for."""
+    gap_integral_ms: np.ndarray
+    """The regulated weave's distance-error integral (`regulated.next_integral`, m·s)."""
 
 
 @dataclass(frozen=True)
@@ -133,6 +145,12 @@ class ConvoyGeometry:
     integral_gain: float = 0.1
     switch_band_fraction: float = 0.02
     switch_band_min_m: float = 0.5
+    pattern: str = "regulated"
+    """"regulated" (`tracking.regulated`) or "thesis" (the per-period adaptive weave and its capture)."""
+
+    def __post_init__(self) -> None:
+        if self.pattern not in PATTERNS:
+            raise ValueError(f"convoy pattern = {self.pattern!r}: allowed: {', '.join(PATTERNS)}")
 
     def start(self, count: int, speed_ratio: ArrayLike, target_course_rad: ArrayLike) -> ConvoyState:
         ratio = np.broadcast_to(np.asarray(speed_ratio, dtype=float), (count,))
@@ -145,12 +163,13 @@ class ConvoyGeometry:
         zeros = np.zeros(count)
         return ConvoyState(np.ones(count), alpha, offset, zeros.copy(), zeros.copy(),
                            zeros.copy(), zeros.copy(), np.broadcast_to(target_course_rad, (count,)).astype(float),
-                           zeros.copy(), np.full(count, float(JOIN)), np.ones(count), entry, zeros.copy(),
+                           zeros.copy(), np.full(count, float(JOIN)),
+                           np.ones(count), entry, zeros.copy(),
                            np.array([predicted_convoy_deviation(min(max(r, 1e-3), 0.999), s / q)
                                      for r, s, q in zip(ratio, standoff, radius)]), np.ones(count),
                            zeros.copy(), zeros.copy(), np.ones(count), zeros.copy(),
                            np.broadcast_to(target_course_rad, (count,)).astype(float),
-                           np.clip(ratio, 1e-3, 0.999).astype(float))
+                           np.clip(ratio, 1e-3, 0.999).astype(float), zeros.copy())
 
     def _frame(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics, target: TargetState,
                state: ConvoyState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -204,6 +223,22 @@ class ConvoyGeometry:
         fall_back = state.phase == FALL_BACK
         if np.any(fall_back):
             errors = select_errors(fall_back, self._fall_back_errors(north_m, east_m, kinematics, target, state), errors)
+        circling = state.phase == CIRCLING
+        if np.any(circling):
+            circle = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
+            errors = select_errors(circling, self._air_circle_errors(north_m, east_m, kinematics, target, circle,
+                                                                     state.circulation), errors)
+        regulating = state.phase == REGULATED
+        if np.any(regulating):
+            off_track = wrap_angle(kinematics.heading_rad - course_t)
+            error = regulated.anticipated_error(regulated.gap_error(
+                along, lateral, self.standoff_m, regulated.half_width(state.speed_ratio, self.radius_m)),
+                off_track, state.speed_ratio, airspeed)
+            relative = regulated.relative_heading(error, state.gap_integral_ms, state.speed_ratio,
+                                                  airspeed, state.active, lateral, self.radius_m)
+            heading_error = regulated.course_error(off_track, relative)
+            direct = _heading_errors(course_t + relative, heading_error, airspeed, along)
+            errors = select_errors(regulating, direct, errors)
         return errors, state
 
     def _far_behind_entry(self, state: ConvoyState, along: np.ndarray, lateral: np.ndarray) -> np.ndarray:
@@ -221,11 +256,18 @@ class ConvoyGeometry:
         the circle passes the capture lines at the entry gap. A UAV already on that circle ahead of
         the target keeps the sense it circles in (reversing there would turn it across the
         target's path) and goes round the front instead."""
+        return self._air_circle_errors(north_m, east_m, kinematics, target, self._fall_back_radius(state),
+                                       state.circulation)
+
+    @staticmethod
+    def _air_circle_errors(north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics, target: TargetState,
+                           radius_m: np.ndarray, circulation: np.ndarray) -> PathErrors:
+        """The loiter field about the target in the air mass (target velocity u, no wind)."""
         airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
         in_air = TargetState(target.north_m, target.east_m, *velocity_through_air(target, kinematics),
                              target.turn_rate_rps)
-        return LoiterGeometry(self._fall_back_radius(state), state.circulation).errors(north_m, east_m, airspeed * kinematics.cos_heading,
-                                                         airspeed * kinematics.sin_heading, in_air, airspeed)
+        return LoiterGeometry(radius_m, circulation).errors(north_m, east_m, airspeed * kinematics.cos_heading,
+                                                            airspeed * kinematics.sin_heading, in_air, airspeed)
 
     def _fall_back_radius(self, state: ConvoyState) -> np.ndarray:
         """The fall-back circle: through the weave's entry point, at least R_d."""
@@ -303,9 +345,31 @@ class ConvoyGeometry:
         return along, lateral, wrap_angle(kinematics.heading_rad - course_t)
 
     def update(self, state: ConvoyState, errors: PathErrors, distance_m: np.ndarray, speed_ratio: ArrayLike,
-               dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> ConvoyState:
+               dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+               airspeed_mps: np.ndarray | float = 1.0) -> ConvoyState:
         """Capture transitions; accumulate the period's distance; switch lines on arrival; adapt
-        α once per period."""
+        α once per period. The regulated weave: flip its heading's sign across the track and
+        integrate its gap error."""
+        regulating = state.phase >= REGULATED
+        if np.any(regulating) and track_coordinates is not None:
+            along, lateral, off_track = track_coordinates
+            phase, active, circulation = regulated.next_phase(state.phase, state.active, state.circulation, along,
+                                                              lateral, off_track, state.speed_ratio, self.standoff_m,
+                                                              self.radius_m)
+            state = replace(state, phase=np.where(regulating, phase, state.phase),
+                            circulation=np.where(regulating, circulation, state.circulation),
+                            active=np.where(regulating, regulated.next_sign(active, lateral), state.active),
+                            gap_integral_ms=np.where(state.phase == REGULATED, regulated.next_integral(
+                                state.gap_integral_ms, along, lateral, self.standoff_m, airspeed_mps, dt_s),
+                                state.gap_integral_ms))
+            if np.all(regulating):
+                return state
+            return _where_state(regulating, state, self._thesis_update(state, errors, distance_m, speed_ratio, dt_s,
+                                                                       track_coordinates))
+        return self._thesis_update(state, errors, distance_m, speed_ratio, dt_s, track_coordinates)
+
+    def _thesis_update(self, state: ConvoyState, errors: PathErrors, distance_m: np.ndarray, speed_ratio: ArrayLike,
+                       dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> ConvoyState:
         band = np.minimum(np.maximum(self.switch_band_fraction * state.offset_m, self.switch_band_min_m),
                           0.25 * state.offset_m)
         on_line = (np.abs(errors.cross_track_m) <= band) & (np.abs(errors.course_error_rad) <= SWITCH_COURSE_RAD)
@@ -394,8 +458,20 @@ class ConvoyGeometry:
         judged = ((state.phase == JOIN) & (phase == JOIN) | (state.phase == SETTLE_IN)) & on_line
         excess = state.entry_gap_m + along  # > 0: ahead of the entry gap
         tolerance = SETTLE_TOLERANCE_FRACTION * radius
-        begin = judged & (np.abs(excess) <= tolerance)
-        settle = judged & (excess > tolerance)
+        if self.pattern == "regulated":  # the regulated weave takes any gap from the entry gap on
+            regulate = regulated.fits(ratio, radius, standoff)
+            # The regulated weave needs no exact arrival (a lagging roll can keep a UAV from ever
+            # meeting the thesis's sub-metre band): on its capture line's side, near the line and
+            # nearly parallel to it, at or ahead of the entry gap, is enough.
+            near_line = (np.abs(lateral - state.side * state.offset_m)
+                         <= np.maximum(NEAR_LINE_FRACTION * state.offset_m, NEAR_LINE_MIN_M)) \
+                & (np.abs(off_track) <= NEAR_LINE_COURSE_RAD)
+            handed = (state.phase == JOIN) & (phase == JOIN) & regulate & near_line & (excess >= -tolerance)
+            begin = (judged & ((np.abs(excess) <= tolerance) | (regulate & (excess > tolerance)))) | handed
+            settle = judged & ~regulate & (excess > tolerance)
+        else:
+            begin = judged & (np.abs(excess) <= tolerance)
+            settle = judged & (excess > tolerance)
         phase = np.where(judged & (excess < -tolerance), float(JOIN), phase)
         settle_offset = state.settle_offset_m
         if np.any(settle):
@@ -406,8 +482,9 @@ class ConvoyGeometry:
                 settle_offset[i] = 2.0 * radius[i] * (1.0 - math.cos(theta))
         # The capture line is on the side the UAV has come round to.
         side = np.where(handover, np.where(near_line, landing_side, np.where(lateral >= 0.0, 1.0, -1.0)), state.side)
+        fits = regulated.fits(ratio, radius, standoff) if self.pattern == "regulated" else np.zeros(along.shape, bool)
         return _begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side, plan_turn=plan_turn),
-                            begin)
+                            begin, fits)
 
 
 def _heading_errors(wanted_course_rad: np.ndarray | float, course_error_rad: np.ndarray,
@@ -446,16 +523,28 @@ def _landing_lateral(lateral: np.ndarray, off_track_rad: np.ndarray, radius_m: n
     return lateral - direction * radius_m * (1.0 - np.cos(off_track_rad))
 
 
-def _begin_weave(state: ConvoyState, begin: np.ndarray) -> ConvoyState:
+def _begin_weave(state: ConvoyState, begin: np.ndarray, regulate: np.ndarray | None = None) -> ConvoyState:
     """Hand the UAVs in `begin` (arriving on their line `side`, at the entry gap) to the weave and
     its adaptive law, from scratch: this arrival is then the weave's first (update() switches the
-    line, and on the right-hand line the arrival ends the approach, as a first arrival does)."""
+    line, and on the right-hand line the arrival ends the approach, as a first arrival does). Those
+    in `regulate` begin the regulated weave instead, heading for the track, its integral at 0."""
     if not np.any(begin):
         return state
     zeros = np.zeros_like(state.alpha_rad)
+    if regulate is not None and np.any(begin & regulate):
+        state = replace(state, phase=np.where(begin & regulate, float(REGULATED), state.phase),
+                        active=np.where(begin & regulate, -state.side, state.active),
+                        gap_integral_ms=np.where(begin & regulate, zeros, state.gap_integral_ms))
+        begin = begin & ~regulate
     return replace(state, phase=np.where(begin, float(WEAVE), state.phase),
                    active=np.where(begin, state.side, state.active),
                    periods=np.where(begin, zeros, state.periods),
                    distance_integral=np.where(begin, zeros, state.distance_integral),
                    period_time_s=np.where(begin, zeros, state.period_time_s),
                    error_sum_m=np.where(begin, zeros, state.error_sum_m))
+
+
+def _where_state(mask: np.ndarray, a: ConvoyState, b: ConvoyState) -> ConvoyState:
+    """Per UAV: a where mask, else b."""
+    return ConvoyState(*(np.where(mask, np.broadcast_to(getattr(a, f), mask.shape), getattr(b, f))
+                         for f in ConvoyState.__dataclass_fields__))

@@ -26,8 +26,8 @@ from fwguide.paths.base import PathErrors, select_errors
 from fwguide.plants.kinematic import Kinematics
 from fwguide.targets import TargetState, velocity_through_air
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
-from fwguide.tracking.convoy import (FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, SETTLE_IN, SETTLE_OUT, WEAVE, ConvoyGeometry,
-                                    ConvoyState)
+from fwguide.tracking.convoy import (FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, REGULATED, SETTLE_IN, SETTLE_OUT, WEAVE,
+                                    ConvoyGeometry, ConvoyState, _where_state)
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, relative_period_s
 from fwguide.tracking.weave import predicted_convoy_deviation, weave_period_s
 
@@ -45,6 +45,8 @@ PATTERN_TURN_RAD = np.radians(30.0)
 the pattern (a route's corner, a U-turn): capture again along the new course."""
 APPROACH_MARGIN = 1.05
 """Auto mode approaches on a circle this much wider than the smallest flyable one, r(1 + ρ)²."""
+RECHOICE_HOLD_WINDOWS = 1.0
+"""Auto re-chooses once the new choice has held for this many estimate windows."""
 MODE_NAMES = {NONE: "none", LOITER: "loiter", CONVOY: "convoy", APPROACH: "approach"}
 
 
@@ -119,6 +121,8 @@ class ControllerState:
     approached with convoy's capture rather than on a circle)."""
     smoothed_velocity_mps: np.ndarray | None = None
     """(N, 2) the target's ground velocity, smoothed (`TrackingController.velocity_smoothing_s`)."""
+    decision_estimate_mps: np.ndarray | None = None
+    """Auto: the speed estimate its re-choice is made on (time constant estimate_window_s/2)."""
 
 
 def air_relative_speed(seen: TargetState, kinematics: Kinematics) -> np.ndarray:
@@ -155,6 +159,8 @@ class TrackingController:
     allowed_error_fraction: float = 0.2
     direction: int = 1
     estimate_window_s: float = 10.0
+    convoy_pattern: str = "regulated"
+    """Convoy's pattern (`tracking.convoy.PATTERNS`): the gap-regulated weave or the thesis's."""
     velocity_smoothing_s: float = 0.0
     """With a camera: the patterns fly on the estimate's velocity smoothed with this time constant
     (a filtered velocity is noisy from frame to frame; the weave's lines are laid along it)."""
@@ -170,7 +176,7 @@ class TrackingController:
 
     @property
     def convoy(self) -> ConvoyGeometry:
-        return ConvoyGeometry(self.standoff_m, self.turn_radius_m)
+        return ConvoyGeometry(self.standoff_m, self.turn_radius_m, pattern=self.convoy_pattern)
 
     def _decide(self, speed_mps: np.ndarray) -> np.ndarray:
         ratio = np.asarray(speed_mps, dtype=float) / self.airspeed_mps
@@ -253,16 +259,25 @@ class TrackingController:
         else:
             weight = min(dt_s / self.estimate_window_s, 1.0)
         estimate = estimate + weight * (speed_seen - estimate)
+        deciding = state.decision_estimate_mps
         if self.mode == "auto":
+            # The re-choice's own estimate: time constant W/2, which delays a step change as much
+            # as a running mean over the window W does (after the first window's running mean),
+            # and a choice that holds for W: a sustained change is followed within 2·W, and a car
+            # that slows for a U-turn for 10 s (W = 10 s) is not.
+            if deciding is None or time_s <= self.estimate_window_s:
+                deciding = estimate
+            else:
+                deciding = deciding + min(2.0 * dt_s / self.estimate_window_s, 1.0) * (speed_seen - deciding)
             if time_s >= self.estimate_window_s:
-                wanted = self._decide(estimate)
+                wanted = self._decide(deciding)
                 first = mode == APPROACH
                 mode = np.where(first, wanted, mode)
                 candidate = np.where(first | (wanted == mode), wanted, candidate)
                 changed = (wanted != mode) & (wanted == candidate)
                 since = np.where(changed, since + dt_s, 0.0)
                 candidate = np.where(wanted != mode, wanted, candidate)
-                commit = since >= self.estimate_window_s
+                commit = since >= RECHOICE_HOLD_WINDOWS * self.estimate_window_s
                 switches = switches + commit
                 mode = np.where(commit, candidate, mode)
                 since = np.where(commit, 0.0, since)
@@ -306,6 +321,10 @@ class TrackingController:
             convoy_state = replace(convoy_state, **{name: np.where(drifted, getattr(fresh, name), getattr(convoy_state, name))
                                                    for name in ("alpha_rad", "offset_m", "entry_gap_m",
                                                                 "predicted_deviation", "speed_ratio")})
+        # The regulated weave's feed-forward is the running speed estimate: a car braking for a
+        # corner for a few seconds should not send the UAV into loops.
+        convoy_state = replace(convoy_state, speed_ratio=np.where(convoy_state.phase >= REGULATED, ratio,
+                                                                  convoy_state.speed_ratio))
         errors = loiter_errors
         if np.any(convoying):
             distance = np.hypot(north_m - seen.north_m, east_m - seen.east_m)
@@ -319,12 +338,14 @@ class TrackingController:
                 convoy_state = self.convoy.capture(convoy_state, north_m, east_m, kinematics, seen, lost[0])
                 outside = np.where(lost[0], 0.0, outside)
             convoy_errors, convoy_state = self.convoy.errors(north_m, east_m, kinematics, seen, convoy_state)
-            updated = self.convoy.update(convoy_state, convoy_errors, distance, ratio, dt_s, coordinates)
+            updated = self.convoy.update(convoy_state, convoy_errors, distance, ratio, dt_s, coordinates,
+                                         kinematics.airspeed_mps)
             convoy_state = _where_state(convoying, updated, convoy_state)
             errors = select_errors(convoying, convoy_errors, loiter_errors)
         return errors, replace(state, mode=mode, convoy=convoy_state, speed_estimate_mps=estimate, candidate=candidate,
                                candidate_time_s=since, switches=switches, time_s=time_s, outside_band_s=outside,
-                               recaptures=recaptures, provisional=provisional, smoothed_velocity_mps=smoothed)
+                               recaptures=recaptures, provisional=provisional, smoothed_velocity_mps=smoothed,
+                               decision_estimate_mps=deciding)
 
     def _guard(self, convoy_state: ConvoyState, convoying: np.ndarray, distance: np.ndarray, along: np.ndarray,
                course_now: np.ndarray, outside: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -364,8 +385,4 @@ def _flies_convoy(mode: np.ndarray, provisional: np.ndarray, slower: np.ndarray)
 
     return convoy_of(mode) | ((mode == APPROACH) & convoy_of(provisional))
 
-
-def _where_state(mask: np.ndarray, a: ConvoyState, b: ConvoyState) -> ConvoyState:
-    return ConvoyState(*(np.where(mask, np.broadcast_to(getattr(a, f), mask.shape), getattr(b, f))
-                         for f in ConvoyState.__dataclass_fields__))
 
