@@ -40,13 +40,13 @@ SWITCH_COURSE_RAD = math.radians(5.0)
 CENTRE_LINE_BELOW_M = 2.0
 
 WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN, RENDEZVOUS = 0, 1, 2, 3, 4, 5
-REGULATED, CIRCLING = regulated.WEAVING, regulated.CIRCLING
 """Convoy phases: flying the weave; capture by joining the capture line; by falling back past the
 target first; by an S-turn out to a parallel line and back that loses a chosen gap; by the
 quickest turn–straight–turn path onto the moving entry point (`tracking.rendezvous`); then the
 gap-regulated pattern's (`tracking.regulated`): its weave, and its circle about a target slow
 enough to be circled at R_d (a car at a junction: the weave's frame, the target's course, is lost
 when it stops)."""
+REGULATED, CIRCLING = regulated.WEAVING, regulated.CIRCLING
 PATTERNS = ("regulated", "thesis")
 """Convoy's patterns: the weave with its chord angle set every step from the gap error
 (`tracking.regulated`), or the thesis's per-period adaptive weave and its capture (this module)."""
@@ -77,10 +77,11 @@ small excess cheaply; being behind costs (v_a − |u|) of catch-up)."""
 
 @dataclass(frozen=True)
 class ConvoyState:
-    """Per UAV (N,): active line (+1 right, −1 left), chord angle α, offset q, the running
+    """Per UAV (N,): active line (+1 right, −1 left; the regulated weave: the side its heading points
+    to), chord angle α, offset q, the running
     distance integral and time of the current period, completed periods, switches, last course of
     the target through the air, the adaptive law's error sum; the phase (WEAVE, JOIN, FALL_BACK,
-    SETTLE_OUT, SETTLE_IN), the side of the target's track it captures on (±1), the weave's entry
+    SETTLE_OUT, SETTLE_IN, RENDEZVOUS, REGULATED, CIRCLING), the side of the target's track it captures on (±1), the weave's entry
     gap g_e (m), the S-turn's line spacing beyond the capture line (m), the ideal weave's
     deviation (a share of R_d), and the sense the fall-back circles the target in (+1 clockwise);
     a rendezvous' straight heading relative to û (rad), its first turn (±1; 0 once on the
@@ -110,7 +111,8 @@ class ConvoyState:
     """The target's course through the air when the pattern was captured: the guard recaptures once
     the target has turned well away from it."""
     speed_ratio: np.ndarray
-    """ρ the weave's geometry (α, q, g_e, deviation) was built for."""
+    """ρ the weave's geometry (α, q, g_e, deviation) was built for; in the regulated phases the
+    running speed estimate, updated every step (`TrackingController.step`)."""
     gap_integral_ms: np.ndarray
     """The regulated weave's distance-error integral (`regulated.next_integral`, m·s)."""
 
@@ -345,23 +347,27 @@ class ConvoyGeometry:
         return along, lateral, wrap_angle(kinematics.heading_rad - course_t)
 
     def update(self, state: ConvoyState, errors: PathErrors, distance_m: np.ndarray, speed_ratio: ArrayLike,
-               dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-               airspeed_mps: np.ndarray | float = 1.0) -> ConvoyState:
+               dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+               airspeed_mps: np.ndarray | float) -> ConvoyState:
         """Capture transitions; accumulate the period's distance; switch lines on arrival; adapt
         α once per period. The regulated weave: flip its heading's sign across the track and
         integrate its gap error."""
         regulating = state.phase >= REGULATED
-        if np.any(regulating) and track_coordinates is not None:
+        if np.any(regulating):
+            if track_coordinates is None:
+                raise ValueError("the regulated weave needs track_coordinates (ConvoyGeometry.track_coordinates)")
             along, lateral, off_track = track_coordinates
             phase, active, circulation = regulated.next_phase(state.phase, state.active, state.circulation, along,
                                                               lateral, off_track, state.speed_ratio, self.standoff_m,
                                                               self.radius_m)
+            integral = np.where(state.phase == REGULATED, regulated.next_integral(
+                state.gap_integral_ms, along, lateral, self.standoff_m, airspeed_mps, dt_s), state.gap_integral_ms)
+            # Back from a circle the weave starts afresh, as at capture.
+            integral = np.where((state.phase == CIRCLING) & (phase == REGULATED), 0.0, integral)
             state = replace(state, phase=np.where(regulating, phase, state.phase),
                             circulation=np.where(regulating, circulation, state.circulation),
                             active=np.where(regulating, regulated.next_sign(active, lateral), state.active),
-                            gap_integral_ms=np.where(state.phase == REGULATED, regulated.next_integral(
-                                state.gap_integral_ms, along, lateral, self.standoff_m, airspeed_mps, dt_s),
-                                state.gap_integral_ms))
+                            gap_integral_ms=np.where(regulating, integral, state.gap_integral_ms))
             if np.all(regulating):
                 return state
             return _where_state(regulating, state, self._thesis_update(state, errors, distance_m, speed_ratio, dt_s,
@@ -458,20 +464,17 @@ class ConvoyGeometry:
         judged = ((state.phase == JOIN) & (phase == JOIN) | (state.phase == SETTLE_IN)) & on_line
         excess = state.entry_gap_m + along  # > 0: ahead of the entry gap
         tolerance = SETTLE_TOLERANCE_FRACTION * radius
-        if self.pattern == "regulated":  # the regulated weave takes any gap from the entry gap on
-            regulate = regulated.fits(ratio, radius, standoff)
-            # The regulated weave needs no exact arrival (a lagging roll can keep a UAV from ever
-            # meeting the thesis's sub-metre band): on its capture line's side, near the line and
-            # nearly parallel to it, at or ahead of the entry gap, is enough.
-            near_line = (np.abs(lateral - state.side * state.offset_m)
-                         <= np.maximum(NEAR_LINE_FRACTION * state.offset_m, NEAR_LINE_MIN_M)) \
-                & (np.abs(off_track) <= NEAR_LINE_COURSE_RAD)
-            handed = (state.phase == JOIN) & (phase == JOIN) & regulate & near_line & (excess >= -tolerance)
-            begin = (judged & ((np.abs(excess) <= tolerance) | (regulate & (excess > tolerance)))) | handed
-            settle = judged & ~regulate & (excess > tolerance)
-        else:
-            begin = judged & (np.abs(excess) <= tolerance)
-            settle = judged & (excess > tolerance)
+        regulate = regulated.fits(ratio, radius, standoff) if self.pattern == "regulated" else \
+            np.zeros(along.shape, dtype=bool)
+        # The regulated weave takes any gap from the entry gap (less the tolerance) on, and needs
+        # no exact arrival (a lagging roll can keep a UAV from ever meeting the thesis's sub-metre
+        # band): near its capture line and nearly parallel to it is enough.
+        near_capture_line = (np.abs(lateral - state.side * state.offset_m)
+                             <= np.maximum(NEAR_LINE_FRACTION * state.offset_m, NEAR_LINE_MIN_M)) \
+            & (np.abs(off_track) <= NEAR_LINE_COURSE_RAD)
+        handed = (state.phase == JOIN) & (phase == JOIN) & regulate & near_capture_line & (excess >= -tolerance)
+        begin = (judged & ((np.abs(excess) <= tolerance) | (regulate & (excess > tolerance)))) | handed
+        settle = judged & ~regulate & (excess > tolerance)
         phase = np.where(judged & (excess < -tolerance), float(JOIN), phase)
         settle_offset = state.settle_offset_m
         if np.any(settle):
@@ -482,9 +485,8 @@ class ConvoyGeometry:
                 settle_offset[i] = 2.0 * radius[i] * (1.0 - math.cos(theta))
         # The capture line is on the side the UAV has come round to.
         side = np.where(handover, np.where(near_line, landing_side, np.where(lateral >= 0.0, 1.0, -1.0)), state.side)
-        fits = regulated.fits(ratio, radius, standoff) if self.pattern == "regulated" else np.zeros(along.shape, bool)
         return _begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side, plan_turn=plan_turn),
-                            begin, fits)
+                            begin, regulate)
 
 
 def _heading_errors(wanted_course_rad: np.ndarray | float, course_error_rad: np.ndarray,

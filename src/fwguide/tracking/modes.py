@@ -7,8 +7,9 @@ fraction, else neither — with the reason. `TrackingController` runs a mode per
 "convoy" are the operator's choice (with a warning and the expected error when infeasible);
 "auto" approaches the target while it averages the target's speed over `estimate_window_s` —
 with convoy's capture when the running estimate points to convoy, else on a loiter circle that
-can be flown at that speed — then chooses, and re-chooses when the running estimate (time constant
-`estimate_window_s`) moves the choice for longer than a window. When neither mode is feasible
+can be flown at that speed — then chooses, and re-chooses when an estimate of time constant
+`estimate_window_s`/2 has moved the choice for a window (docs/tracking.md, "Auto mode's
+re-choice"). When neither mode is feasible
 the UAV keeps convoying (loiter if the target is faster than the UAV) and the mode is "none".
 Capture and the guard: `TrackingController` (docs/tracking.md, "Capture and the guard").
 """
@@ -149,8 +150,10 @@ class TrackingController:
     Capture and guard (docs/tracking.md, "Capture"): loiter's vector field captures the circle
     from anywhere by itself. A convoying UAV starts in capture (`ConvoyGeometry`: join a line from
     behind, or fall back first when ahead) and hands over to the weave at its entry phase. The
-    guard sends a weaving UAV back to capture when it is ahead of the target, or out of the band
-    R_d·(1 ± b) for longer than one weave period (b = `capture.capture_band_fraction`)."""
+    guard sends a UAV on the thesis's weave back to capture when it is ahead of the target, or out
+    of the band R_d·(1 ± b) for longer than one weave period (b = `capture.capture_band_fraction`).
+    The regulated weave and its circle (phases REGULATED, CIRCLING) have no guard: they follow the
+    target from wherever they are."""
 
     mode: str
     standoff_m: float | np.ndarray
@@ -159,11 +162,12 @@ class TrackingController:
     allowed_error_fraction: float = 0.2
     direction: int = 1
     estimate_window_s: float = 10.0
-    convoy_pattern: str = "regulated"
-    """Convoy's pattern (`tracking.convoy.PATTERNS`): the gap-regulated weave or the thesis's."""
     velocity_smoothing_s: float = 0.0
     """With a camera: the patterns fly on the estimate's velocity smoothed with this time constant
     (a filtered velocity is noisy from frame to frame; the weave's lines are laid along it)."""
+    convoy_pattern: str = "regulated"
+    """Convoy's pattern (`tracking.convoy.PATTERNS`): the gap-regulated weave (where it fits) or the
+    thesis's."""
 
     def __post_init__(self) -> None:
         if self.mode not in ("auto", "loiter", "convoy"):

@@ -179,8 +179,10 @@ def next_phase(phase: np.ndarray, active: np.ndarray, circulation: np.ndarray, a
     over = np.asarray(standoff_m, dtype=float) / np.asarray(radius_m, dtype=float)
     to_circle = (phase == WEAVING) & (over >= (1.0 + speed_ratio + CIRCLE_ENTRY_MARGIN) ** 2)
     to_weave = (phase == CIRCLING) & (over < (1.0 + speed_ratio) ** 2)
-    # Clockwise (+1) when the UAV's angular rate about the target is positive (north towards east).
-    sense = np.where(along_m * np.sin(off_track_rad) - lateral_m * np.cos(off_track_rad) >= 0.0, 1.0, -1.0)
+    # Clockwise (+1) when the UAV's angular rate about the target, in the air mass (relative
+    # velocity v_a(cos φ − ρ, sin φ)), is positive (north towards east).
+    sense = np.where(along_m * np.sin(off_track_rad) - lateral_m * (np.cos(off_track_rad) - speed_ratio) >= 0.0,
+                     1.0, -1.0)
     new_phase = np.where(to_circle, float(CIRCLING), np.where(to_weave, float(WEAVING), phase))
     return new_phase, np.where(to_weave, np.where(lateral_m >= 0.0, -1.0, 1.0), active), \
         np.where(to_circle, sense, circulation)
