@@ -472,8 +472,10 @@ class ConvoyGeometry:
         near_capture_line = (np.abs(lateral - state.side * state.offset_m)
                              <= np.maximum(NEAR_LINE_FRACTION * state.offset_m, NEAR_LINE_MIN_M)) \
             & (np.abs(off_track) <= NEAR_LINE_COURSE_RAD)
+        # Near the line geometrically, not merely "on" what is flown: far behind, JOIN flies a
+        # collision course onto the entry point, whose along-track gap is the entry gap itself.
         handed = (state.phase == JOIN) & (phase == JOIN) & regulate & near_capture_line & (excess >= -tolerance)
-        begin = (judged & ((np.abs(excess) <= tolerance) | (regulate & (excess > tolerance)))) | handed
+        begin = (judged & ~regulate & (np.abs(excess) <= tolerance)) | handed
         settle = judged & ~regulate & (excess > tolerance)
         phase = np.where(judged & (excess < -tolerance), float(JOIN), phase)
         settle_offset = state.settle_offset_m
