@@ -78,12 +78,12 @@ small excess cheaply; being behind costs (v_a − |u|) of catch-up)."""
 @dataclass(frozen=True)
 class ConvoyState:
     """Per UAV (N,): active line (+1 right, −1 left; the regulated weave: the side its heading points
-    to), chord angle α, offset q, the running
-    distance integral and time of the current period, completed periods, switches, last course of
-    the target through the air, the adaptive law's error sum; the phase (WEAVE, JOIN, FALL_BACK,
-    SETTLE_OUT, SETTLE_IN, RENDEZVOUS, REGULATED, CIRCLING), the side of the target's track it captures on (±1), the weave's entry
-    gap g_e (m), the S-turn's line spacing beyond the capture line (m), the ideal weave's
-    deviation (a share of R_d), and the sense the fall-back circles the target in (+1 clockwise);
+    to), chord angle α, offset q, the running distance integral and time of the current period,
+    completed periods, switches, last course of the target through the air, the adaptive law's
+    error sum; the phase (WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN, RENDEZVOUS, REGULATED,
+    CIRCLING), the side of the target's track it captures on (±1), the weave's entry gap g_e (m),
+    the S-turn's line spacing beyond the capture line (m), the ideal weave's deviation (a share of
+    R_d), and the sense the fall-back circles the target in (+1 clockwise);
     a rendezvous' straight heading relative to û (rad), its first turn (±1; 0 once on the
     heading), its final turn (±1) and when it is abandoned (s; its clock is period_time_s, which
     capture restarts)."""
@@ -165,8 +165,7 @@ class ConvoyGeometry:
         zeros = np.zeros(count)
         return ConvoyState(np.ones(count), alpha, offset, zeros.copy(), zeros.copy(),
                            zeros.copy(), zeros.copy(), np.broadcast_to(target_course_rad, (count,)).astype(float),
-                           zeros.copy(), np.full(count, float(JOIN)),
-                           np.ones(count), entry, zeros.copy(),
+                           zeros.copy(), np.full(count, float(JOIN)), np.ones(count), entry, zeros.copy(),
                            np.array([predicted_convoy_deviation(min(max(r, 1e-3), 0.999), s / q)
                                      for r, s, q in zip(ratio, standoff, radius)]), np.ones(count),
                            zeros.copy(), zeros.copy(), np.ones(count), zeros.copy(),
@@ -233,11 +232,11 @@ class ConvoyGeometry:
         regulating = state.phase == REGULATED
         if np.any(regulating):
             off_track = wrap_angle(kinematics.heading_rad - course_t)
-            error = regulated.anticipated_error(regulated.gap_error(
-                along, lateral, self.standoff_m, regulated.half_width(state.speed_ratio, self.radius_m)),
-                off_track, state.speed_ratio, airspeed)
+            width = regulated.half_width(state.speed_ratio, self.radius_m)
+            error = regulated.anticipated_error(regulated.gap_error(along, lateral, self.standoff_m, width),
+                                                off_track, state.speed_ratio, airspeed)
             relative = regulated.relative_heading(error, state.gap_integral_ms, state.speed_ratio,
-                                                  airspeed, state.active, lateral, self.radius_m)
+                                                  airspeed, state.active, lateral, width)
             heading_error = regulated.course_error(off_track, relative)
             direct = _heading_errors(course_t + relative, heading_error, airspeed, along)
             errors = select_errors(regulating, direct, errors)
@@ -527,7 +526,7 @@ def _landing_lateral(lateral: np.ndarray, off_track_rad: np.ndarray, radius_m: n
     return lateral - direction * radius_m * (1.0 - np.cos(off_track_rad))
 
 
-def _begin_weave(state: ConvoyState, begin: np.ndarray, regulate: np.ndarray | None = None) -> ConvoyState:
+def _begin_weave(state: ConvoyState, begin: np.ndarray, regulate: np.ndarray) -> ConvoyState:
     """Hand the UAVs in `begin` (arriving on their line `side`, at the entry gap) to the weave and
     its adaptive law, from scratch: this arrival is then the weave's first (update() switches the
     line, and on the right-hand line the arrival ends the approach, as a first arrival does). Those
@@ -535,7 +534,7 @@ def _begin_weave(state: ConvoyState, begin: np.ndarray, regulate: np.ndarray | N
     if not np.any(begin):
         return state
     zeros = np.zeros_like(state.alpha_rad)
-    if regulate is not None and np.any(begin & regulate):
+    if np.any(begin & regulate):
         state = replace(state, phase=np.where(begin & regulate, float(REGULATED), state.phase),
                         active=np.where(begin & regulate, -state.side, state.active),
                         gap_integral_ms=np.where(begin & regulate, zeros, state.gap_integral_ms))

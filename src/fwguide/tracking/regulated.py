@@ -125,12 +125,13 @@ def commanded_ratio(error_m: np.ndarray, error_integral_ms: np.ndarray, speed_ra
 
 def relative_heading(error_m: np.ndarray, error_integral_ms: np.ndarray, speed_ratio: np.ndarray,
                      airspeed_mps: np.ndarray | float, sign: np.ndarray, lateral_m: np.ndarray,
-                     radius_m: np.ndarray | float) -> np.ndarray:
+                     half_width_m: np.ndarray | float) -> np.ndarray:
     """The heading wanted relative to û: sign·α, α from `commanded_ratio`, and at least the
-    angle that closes on the track when the UAV is beyond the weave's half-width q(ρ)."""
+    angle that closes on the track when the UAV is beyond the weave's half-width q(ρ)
+    (`half_width`)."""
     airspeed = np.asarray(airspeed_mps, dtype=float)
     alpha = chord_angle_for_ratio(commanded_ratio(error_m, error_integral_ms, speed_ratio, airspeed))
-    outside = np.maximum(np.abs(lateral_m) - half_width(speed_ratio, radius_m) - LATERAL_MARGIN_M, 0.0)
+    outside = np.maximum(np.abs(lateral_m) - half_width_m - LATERAL_MARGIN_M, 0.0)
     closing = np.minimum(LATERAL_GAIN_PER_S * outside / airspeed, math.sin(LATERAL_ANGLE_MAX_RAD))
     return sign * np.maximum(alpha, np.arcsin(closing))
 
