@@ -154,3 +154,37 @@ def test_the_thesis_pattern_is_still_flown_on_request():
     phases = result.column("convoy_phase")
     assert set(np.unique(phases)) <= {WEAVE, 1.0, FALL_BACK, 3.0, 4.0, 5.0}
     assert REGULATED not in phases
+
+
+@pytest.mark.parametrize("start", [(-300.0, -150.0), (-1800.0, 400.0), (250.0, 0.0), (0.0, 320.0)],
+                         ids=["behind", "far-behind", "ahead", "beside"])
+def test_convoy_circles_a_target_slow_enough_to_circle_from_wherever_capture_is(start):
+    """A 6 m/s car (ρ = 0.3, R_d = 2.1·r ≥ r(1.35)²) in convoy mode: the capture hands over to the
+    circle at once, from behind, far behind, ahead and beside, and never flies the thesis's
+    S-turn; after capture never beyond 2·R_d, and within 10 % of R_d over the last 100 s."""
+    standoff = 2.1 * R
+    result = _fly_route("regulated", [[5000.0, 0.0]], 6.0, 300.0, start)
+    phases = result.column("convoy_phase")
+    assert phases[-1] == CIRCLING
+    assert not np.isin(phases, [WEAVE, 3.0, 4.0]).any()  # no thesis weave, no S-turn
+    capture = float(result.metrics["capture_time_s"][0])
+    assert math.isfinite(capture) and result.metrics["recaptures"][0] == 0.0
+    t, distance = result.time_s, result.column("distance_m") / standoff
+    assert distance[t >= capture].max() <= 2.0
+    last = distance[t >= t[-1] - 100.0]
+    assert last.min() >= 0.9 and last.max() <= 1.1
+    assert finite(result.trace["bank_rad"])
+
+
+def test_the_thesis_pattern_does_not_circle_a_slow_target():
+    phases = _fly_route("thesis", [[5000.0, 0.0]], 6.0, 150.0, (-300.0, -150.0)).column("convoy_phase")
+    assert CIRCLING not in phases and REGULATED not in phases
+
+
+def test_capture_circling_sense_follows_the_uav_round_the_target():
+    # South-west of a northbound target (ρ = 0.3), heading north-east, the UAV passes south-east
+    # of it: anticlockwise (−1); heading north-west it passes west and north: clockwise (+1).
+    sense = regulated.circling_sense(np.array([-100.0, -100.0]), np.array([-50.0, -50.0]),
+                                     np.array([0.8, -0.8]), 0.3)
+    assert sense.tolist() == [-1.0, 1.0]
+    assert regulated.can_circle(0.3, 2.1 * R, R) and not regulated.can_circle(0.5, 2.1 * R, R)

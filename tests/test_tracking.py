@@ -17,7 +17,7 @@ from fwguide.scenario import ScenarioError, scenario_from_mapping
 from fwguide.targets import TargetState, constant_velocity, random_manoeuvres, route, stop_and_go
 from fwguide.tracking.weave import chord_angle_exact, chord_angle_start, gap_change, predicted_convoy_deviation
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, required_turn_rate_ratio
-from fwguide.tracking.modes import CONVOY, LOITER, NONE, choose_mode
+from fwguide.tracking.modes import APPROACH, CONVOY, LOITER, NONE, choose_mode
 
 from conftest import to_toml
 
@@ -264,3 +264,53 @@ def test_pattern_optimisation_from_the_weave_finds_no_better_non_winding_pattern
     assert flat.converged
     weave = predicted_convoy_deviation(0.8, 1.2)
     assert weave - 0.01 <= flat.deviation <= weave + 1e-3  # the weave is (locally) optimal
+
+
+def _auto_route(waypoints, speeds, duration_s, wind_north=0.0, wind_east=0.0):
+    """Auto mode after a route car, without a camera (the estimate is the truth): 20 m/s, 30° bank,
+    roll lag 0.3 s, R_d = 150 m, so loiter is feasible up to 9.14 m/s through the air."""
+    return scenario_from_mapping({
+        "simulation": {"duration_s": duration_s, "dt_s": 0.05},
+        "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -300.0, "east_m": -150.0,
+                "heading_deg": 0.0, "roll_time_constant_s": 0.3, "bank_rate_limit_dps": 60.0},
+        "wind": {"north_mps": wind_north, "east_mps": wind_east},
+        "target": {"motion": "route", "waypoints_m": waypoints, "leg_speeds_mps": speeds},
+        "tracking": {"mode": "auto", "standoff_m": 150.0}})
+
+
+@pytest.mark.parametrize("wind", [(0.0, 0.0), (0.0, 4.0), (4.0, 0.0), (0.0, -4.0)], ids=["still", "west", "south", "east"])
+def test_auto_does_not_switch_for_a_car_braking_through_a_corner(wind):
+    """A 14 m/s car slows for a 90° corner (in a 4 m/s wind its speed through the air dips to
+    about 2 m/s for ~8 s): a dip, not a speed change, so auto stays in convoy."""
+    from fwguide.experiments.track import fly_tracking
+
+    run = fly_tracking(_auto_route([[2000.0, 0.0], [2000.0, 3000.0]], [14.0], 2000.0 / 14.0 + 150.0, *wind))
+    mode = run.result.column("mode")
+    assert run.metrics["mode_switches"] == 0 and (mode[run.result.time_s >= 20.0] == CONVOY).all()
+
+
+@pytest.mark.parametrize("wind", [(0.0, 0.0), (0.0, 4.0)], ids=["still", "west"])
+def test_auto_switches_once_within_two_windows_of_a_sustained_speed_change(wind):
+    from fwguide.experiments.track import fly_tracking
+    from fwguide.scenario_tracking import build_target
+
+    scenario = _auto_route([[2000.0, 0.0], [4000.0, 0.0]], [14.0, 4.0], 2000.0 / 14.0 + 120.0, *wind)
+    run = fly_tracking(scenario)
+    t, mode = run.result.time_s, run.result.column("mode")
+    truth = build_target(scenario.target).state(t)
+    air = np.hypot(truth.north_mps - wind[0], truth.east_mps - wind[1])
+    crossing = t[np.argmax(air < 9.14)]
+    switch = t[1:][(np.diff(mode) != 0) & (mode[:-1] != APPROACH)]  # after the first choice
+    assert run.metrics["mode_switches"] == 1 and switch.size == 1 and mode[-1] == LOITER
+    assert crossing < switch[0] <= crossing + 2.0 * scenario.tracking.estimate_window_s
+
+
+def test_auto_convoys_where_neither_mode_meets_the_allowance_and_warns():
+    from fwguide.experiments.track import fly_tracking
+
+    assert choose_mode(9.5 / 20.0, 150.0 / (20.0**2 / (9.80665 * math.tan(math.radians(30.0)))), 0.2)[0] == NONE
+    run = fly_tracking(_auto_route([[5000.0, 0.0]], [9.5], 200.0))
+    mode = run.result.column("mode")
+    assert run.metrics["mode"] == "convoy" and run.metrics["mode_switches"] == 0
+    assert (mode[run.result.time_s >= 10.0] == CONVOY).all()
+    assert any("neither feasible" in w for w in run.metrics["warnings"])

@@ -18,7 +18,7 @@ from fwguide.scenario import (Scenario, ScenarioError, build_law, build_plant, f
                               inner_loop_time_constant)
 from fwguide.scenario_tracking import build_target, dubins_radius
 from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult, simulate_tracking
-from fwguide.tracking.modes import MODE_NAMES, ControllerState, TrackingController, choose_mode
+from fwguide.tracking.modes import MODE_NAMES, NONE, ControllerState, TrackingController, choose_mode
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -91,9 +91,9 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
     warnings = list(feasibility_warnings(scenario))
     estimate = float(control.speed_estimate_mps[0])
     if tracking.mode == "auto":
-        _, reason = choose_mode(estimate / uav.airspeed_mps, tracking.standoff_m / radius,
-                                tracking.allowed_error_fraction)
-        if mode == "none":
+        chosen, reason = choose_mode(estimate / uav.airspeed_mps, tracking.standoff_m / radius,
+                                     tracking.allowed_error_fraction)
+        if chosen == NONE:  # auto then convoys at the larger error, or chases a faster target
             warnings.append(reason)
     m = result.metrics
     metrics = {

@@ -24,6 +24,7 @@ from fwguide.sim.sight_metrics import SightMeter
 from fwguide.sim.engine import Plant, StateT
 from fwguide.sim.heap import reserve_heap
 from fwguide.targets import ConstantVelocityTargets, TargetTrack, velocity_through_air
+from fwguide.tracking.convoy import CIRCLING
 from fwguide.tracking.modes import TrackingController, air_frame_kinematics
 
 if TYPE_CHECKING:
@@ -135,7 +136,8 @@ def simulate_tracking(plant: Plant[StateT], law: GuidanceLaw, controller: Tracki
         offset_n, offset_e = state.north_m - truth.north_m, state.east_m - truth.east_m
         distance = np.hypot(offset_n, offset_e)
         u_n, u_e = velocity_through_air(truth, kinematics)
-        ahead = offset_n * u_n + offset_e * u_e > 0.0
+        # Ahead of the target does not count against a convoy capture that is circling it.
+        ahead = (offset_n * u_n + offset_e * u_e > 0.0) & (control.convoy.phase != CIRCLING)
         meter.update(time_s, distance, ahead)
         if k >= settle_step:
             settled += 1

@@ -486,8 +486,21 @@ class ConvoyGeometry:
                 settle_offset[i] = 2.0 * radius[i] * (1.0 - math.cos(theta))
         # The capture line is on the side the UAV has come round to.
         side = np.where(handover, np.where(near_line, landing_side, np.where(lateral >= 0.0, 1.0, -1.0)), state.side)
-        return _begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side, plan_turn=plan_turn),
-                            begin, regulate)
+        state = _begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side, plan_turn=plan_turn),
+                             begin, regulate)
+        if self.pattern == "regulated":
+            # A target slow enough to circle at R_d (a car slowing for a junction while the UAV is
+            # still capturing) is circled from wherever the capture has got to: the capture line
+            # runs along the target's course, which such a target can change faster than the
+            # capture follows it (measured: a random car at ρ 0.4–0.9 in wind, overflown at
+            # 0.07·R_d and then 2.45·R_d away through a thesis S-turn).
+            circle = (state.phase != WEAVE) & (state.phase < REGULATED) & regulated.can_circle(ratio, standoff, radius)
+            if np.any(circle):
+                state = replace(state, phase=np.where(circle, float(CIRCLING), state.phase),
+                                circulation=np.where(circle, regulated.circling_sense(along, lateral, off_track, ratio),
+                                                     state.circulation),
+                                gap_integral_ms=np.where(circle, 0.0, state.gap_integral_ms))
+        return state
 
 
 def _heading_errors(wanted_course_rad: np.ndarray | float, course_error_rad: np.ndarray,

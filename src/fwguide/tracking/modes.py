@@ -7,10 +7,10 @@ fraction, else neither — with the reason. `TrackingController` runs a mode per
 "convoy" are the operator's choice (with a warning and the expected error when infeasible);
 "auto" approaches the target while it averages the target's speed over `estimate_window_s` —
 with convoy's capture when the running estimate points to convoy, else on a loiter circle that
-can be flown at that speed — then chooses, and re-chooses when an estimate of time constant
-`estimate_window_s`/2 has moved the choice for a window (docs/tracking.md, "Auto mode's
-re-choice"). When neither mode is feasible
-the UAV keeps convoying (loiter if the target is faster than the UAV) and the mode is "none".
+can be flown at that speed — then chooses, and re-chooses when a lightly smoothed estimate has
+pointed to the other pattern for 1.5 windows net (docs/tracking.md, "Auto mode's re-choice").
+Where neither mode meets the allowed error, auto convoys (the run warns); for a target that is not
+slower than the UAV its mode is "none", and it chases on the loiter circle.
 Capture and the guard: `TrackingController` (docs/tracking.md, "Capture and the guard").
 """
 
@@ -46,8 +46,13 @@ PATTERN_TURN_RAD = np.radians(30.0)
 the pattern (a route's corner, a U-turn): capture again along the new course."""
 APPROACH_MARGIN = 1.05
 """Auto mode approaches on a circle this much wider than the smallest flyable one, r(1 + ρ)²."""
-RECHOICE_HOLD_WINDOWS = 1.0
-"""Auto re-chooses once the new choice has held for this many estimate windows."""
+RECHOICE_HOLD_WINDOWS = 1.5
+"""Auto re-chooses once the new choice has been wanted for this many estimate windows, net: the
+hold clock runs up while the decision estimate points to another pattern and back down while it
+points to the one flown (an estimate that hovers at the boundary does not restart it)."""
+DECISION_TIME_CONSTANT_WINDOWS = 0.1
+"""The re-choice's speed estimate: time constant this many estimate windows (it only has to
+smooth the camera's frame-to-frame noise; the hold does the rest)."""
 MODE_NAMES = {NONE: "none", LOITER: "loiter", CONVOY: "convoy", APPROACH: "approach"}
 
 
@@ -123,7 +128,8 @@ class ControllerState:
     smoothed_velocity_mps: np.ndarray | None = None
     """(N, 2) the target's ground velocity, smoothed (`TrackingController.velocity_smoothing_s`)."""
     decision_estimate_mps: np.ndarray | None = None
-    """Auto: the speed estimate its re-choice is made on (time constant estimate_window_s/2)."""
+    """Auto: the speed estimate its re-choice is made on (time constant
+    DECISION_TIME_CONSTANT_WINDOWS·estimate_window_s)."""
 
 
 def air_relative_speed(seen: TargetState, kinematics: Kinematics) -> np.ndarray:
@@ -183,9 +189,14 @@ class TrackingController:
         return ConvoyGeometry(self.standoff_m, self.turn_radius_m, pattern=self.convoy_pattern)
 
     def _decide(self, speed_mps: np.ndarray) -> np.ndarray:
+        """Auto's choice: the pattern it flies. Where neither mode meets the allowed error and the
+        target is slower than the UAV, that is convoy (flown at the larger error; the run's
+        warnings say so): "none" and "convoy" are then the same flight, and a choice hovering
+        between them must not count as a switch."""
         ratio = np.asarray(speed_mps, dtype=float) / self.airspeed_mps
-        return choose_modes(ratio, np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m,
-                            self.allowed_error_fraction)
+        chosen = choose_modes(ratio, np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m,
+                              self.allowed_error_fraction)
+        return np.where((chosen == NONE) & (ratio > 0.0) & (ratio < 1.0), float(CONVOY), chosen)
 
     def initial(self, count: int, target_speed_mps: ArrayLike, target_course_rad: ArrayLike) -> ControllerState:
         """`target_speed_mps`: the target's speed through the air, |v_t − w|."""
@@ -265,21 +276,20 @@ class TrackingController:
         estimate = estimate + weight * (speed_seen - estimate)
         deciding = state.decision_estimate_mps
         if self.mode == "auto":
-            # The re-choice's own estimate: time constant W/2, which delays a step change as much
-            # as a running mean over the window W does (after the first window's running mean),
-            # and a choice that holds for W: a sustained change is followed within 2·W, and a car
-            # that slows for a U-turn for 10 s (W = 10 s) is not.
+            # The re-choice's own estimate (after the first window's running mean): time
+            # constant W/10, and a choice wanted for 1.5·W net. A sustained change is followed
+            # within 2·W; a car that slows for a corner for 10 s (W = 10 s) is not followed
+            # (measured: with W/2 and a hold of W that restarted, it was; docs/tracking.md).
             if deciding is None or time_s <= self.estimate_window_s:
                 deciding = estimate
             else:
-                deciding = deciding + min(2.0 * dt_s / self.estimate_window_s, 1.0) * (speed_seen - deciding)
+                gain = min(dt_s / (DECISION_TIME_CONSTANT_WINDOWS * self.estimate_window_s), 1.0)
+                deciding = deciding + gain * (speed_seen - deciding)
             if time_s >= self.estimate_window_s:
                 wanted = self._decide(deciding)
                 first = mode == APPROACH
                 mode = np.where(first, wanted, mode)
-                candidate = np.where(first | (wanted == mode), wanted, candidate)
-                changed = (wanted != mode) & (wanted == candidate)
-                since = np.where(changed, since + dt_s, 0.0)
+                since = np.where(wanted != mode, since + dt_s, np.maximum(since - dt_s, 0.0))
                 candidate = np.where(wanted != mode, wanted, candidate)
                 commit = since >= RECHOICE_HOLD_WINDOWS * self.estimate_window_s
                 switches = switches + commit

@@ -170,6 +170,22 @@ def next_integral(error_integral_ms: np.ndarray, along_m: np.ndarray, lateral_m:
     return np.clip(error_integral_ms + weighted * dt_s, -limit, limit)
 
 
+def can_circle(speed_ratio: np.ndarray | float, standoff_m: np.ndarray | float,
+               radius_m: np.ndarray | float) -> np.ndarray:
+    """Whether the target is slow enough to be circled at R_d: R_d ≥ r(1 + ρ + CIRCLE_ENTRY_MARGIN)²
+    (loiter's feasibility, 3.56, with a margin for the estimate)."""
+    over = np.asarray(standoff_m, dtype=float) / np.asarray(radius_m, dtype=float)
+    return np.asarray(over >= (1.0 + np.asarray(speed_ratio, dtype=float) + CIRCLE_ENTRY_MARGIN) ** 2)
+
+
+def circling_sense(along_m: np.ndarray, lateral_m: np.ndarray, off_track_rad: np.ndarray,
+                   speed_ratio: np.ndarray | float) -> np.ndarray:
+    """The way the UAV is going round the target now, in the air mass: +1 (clockwise) when its
+    angular rate about the target (relative velocity v_a(cos φ − ρ, sin φ)) is positive."""
+    rate = along_m * np.sin(off_track_rad) - lateral_m * (np.cos(off_track_rad) - speed_ratio)
+    return np.where(rate >= 0.0, 1.0, -1.0)
+
+
 def next_phase(phase: np.ndarray, active: np.ndarray, circulation: np.ndarray, along_m: np.ndarray,
                lateral_m: np.ndarray, off_track_rad: np.ndarray, speed_ratio: np.ndarray,
                standoff_m: np.ndarray | float, radius_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -178,12 +194,9 @@ def next_phase(phase: np.ndarray, active: np.ndarray, circulation: np.ndarray, a
     circled, the way the UAV is going round it now; back to the weave, heading for the track, once
     R_d < r(1 + ρ)²."""
     over = np.asarray(standoff_m, dtype=float) / np.asarray(radius_m, dtype=float)
-    to_circle = (phase == WEAVING) & (over >= (1.0 + speed_ratio + CIRCLE_ENTRY_MARGIN) ** 2)
+    to_circle = (phase == WEAVING) & can_circle(speed_ratio, standoff_m, radius_m)
     to_weave = (phase == CIRCLING) & (over < (1.0 + speed_ratio) ** 2)
-    # Clockwise (+1) when the UAV's angular rate about the target, in the air mass (relative
-    # velocity v_a(cos φ − ρ, sin φ)), is positive (north towards east).
-    sense = np.where(along_m * np.sin(off_track_rad) - lateral_m * (np.cos(off_track_rad) - speed_ratio) >= 0.0,
-                     1.0, -1.0)
+    sense = circling_sense(along_m, lateral_m, off_track_rad, speed_ratio)
     new_phase = np.where(to_circle, float(CIRCLING), np.where(to_weave, float(WEAVING), phase))
     return new_phase, np.where(to_weave, np.where(lateral_m >= 0.0, -1.0, 1.0), active), \
         np.where(to_circle, sense, circulation)
