@@ -314,3 +314,20 @@ def test_auto_convoys_where_neither_mode_meets_the_allowance_and_warns():
     assert run.metrics["mode"] == "convoy" and run.metrics["mode_switches"] == 0
     assert (mode[run.result.time_s >= 10.0] == CONVOY).all()
     assert any("neither feasible" in w for w in run.metrics["warnings"])
+
+
+@pytest.mark.parametrize("east", [-150.0, 150.0], ids=["left", "right"])
+def test_auto_keeps_the_circles_sense_when_a_stopping_car_turns_convoy_into_loiter(east):
+    """A 14 m/s car stops at the end of its route: convoy circles it, auto then switches to
+    loiter, which goes on round the same way (whichever way that is) rather than reversing."""
+    from fwguide.experiments.track import fly_tracking
+
+    scenario = _auto_route([[1500.0, 0.0]], [14.0], 1500.0 / 14.0 + 150.0)
+    scenario = scenario.model_copy(update={"uav": scenario.uav.model_copy(update={"east_m": east})})
+    run = fly_tracking(scenario)
+    t, mode, distance = run.result.time_s, run.result.column("mode"), run.result.column("distance_m")
+    switched = t[1:][(np.diff(mode) != 0) & (mode[:-1] != APPROACH)]
+    assert mode[-1] == LOITER and switched.size == 1
+    assert distance[t >= switched[0]].max() <= 1.3 * 150.0
+    control = run.result.controller_state
+    assert control.loiter_direction is not None and abs(control.loiter_direction[0]) == 1.0

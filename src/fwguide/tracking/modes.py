@@ -27,7 +27,7 @@ from fwguide.paths.base import PathErrors, select_errors
 from fwguide.plants.kinematic import Kinematics
 from fwguide.targets import TargetState, velocity_through_air
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
-from fwguide.tracking.convoy import (FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, REGULATED, SETTLE_IN, SETTLE_OUT, WEAVE,
+from fwguide.tracking.convoy import (CIRCLING, FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, REGULATED, SETTLE_IN, SETTLE_OUT, WEAVE,
                                     ConvoyGeometry, ConvoyState, _where_state)
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, relative_period_s
 from fwguide.tracking.weave import predicted_convoy_deviation, weave_period_s
@@ -130,6 +130,10 @@ class ControllerState:
     decision_estimate_mps: np.ndarray | None = None
     """Auto: the speed estimate its re-choice is made on (time constant
     DECISION_TIME_CONSTANT_WINDOWS·estimate_window_s)."""
+    loiter_direction: np.ndarray | None = None
+    """Per UAV, the loiter circle's sense (+1 clockwise); None: `TrackingController.direction`.
+    Auto switching to loiter from convoy's circle keeps the sense it circles in (reversing at R_d
+    took the UAV out to 2.16·R_d, measured)."""
 
 
 def air_relative_speed(seen: TargetState, kinematics: Kinematics) -> np.ndarray:
@@ -261,6 +265,7 @@ class TrackingController:
         speed_seen = air_relative_speed(seen, kinematics)
         estimate = state.speed_estimate_mps
         mode, candidate, since, switches = state.mode, state.candidate, state.candidate_time_s, state.switches
+        loiter_direction = state.loiter_direction
         provisional = state.provisional
         if self.mode == "auto" and np.any(mode == APPROACH):
             first_estimate = np.where(state.time_s == 0.0, speed_seen, estimate)
@@ -293,12 +298,19 @@ class TrackingController:
                 candidate = np.where(wanted != mode, wanted, candidate)
                 commit = since >= RECHOICE_HOLD_WINDOWS * self.estimate_window_s
                 switches = switches + commit
+                to_loiter = commit & (candidate == LOITER)
+                if np.any(to_loiter):
+                    circling = state.convoy.phase == CIRCLING
+                    default = np.full(mode.shape, float(self.direction))
+                    previous = default if loiter_direction is None else loiter_direction
+                    loiter_direction = np.where(to_loiter, np.where(circling, state.convoy.circulation, default),
+                                                previous)
                 mode = np.where(commit, candidate, mode)
                 since = np.where(commit, 0.0, since)
         ground_n, ground_e = kinematics.ground_north_mps, kinematics.ground_east_mps
         wind_n, wind_e = kinematics.wind_north_mps, kinematics.wind_east_mps
-        loiter_errors = self.loiter.errors(north_m, east_m, ground_n, ground_e, seen, kinematics.airspeed_mps,
-                                           wind_n, wind_e)
+        loiter = self.loiter if loiter_direction is None else replace(self.loiter, direction=loiter_direction)
+        loiter_errors = loiter.errors(north_m, east_m, ground_n, ground_e, seen, kinematics.airspeed_mps, wind_n, wind_e)
         slower = speed_seen < self.airspeed_mps
         convoying = _flies_convoy(mode, provisional, slower)
         approaching = (mode == APPROACH) & ~convoying
@@ -359,7 +371,7 @@ class TrackingController:
         return errors, replace(state, mode=mode, convoy=convoy_state, speed_estimate_mps=estimate, candidate=candidate,
                                candidate_time_s=since, switches=switches, time_s=time_s, outside_band_s=outside,
                                recaptures=recaptures, provisional=provisional, smoothed_velocity_mps=smoothed,
-                               decision_estimate_mps=deciding)
+                               decision_estimate_mps=deciding, loiter_direction=loiter_direction)
 
     def _guard(self, convoy_state: ConvoyState, convoying: np.ndarray, distance: np.ndarray, along: np.ndarray,
                course_now: np.ndarray, outside: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
