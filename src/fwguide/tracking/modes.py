@@ -26,6 +26,7 @@ from fwguide.frames import wrap_angle
 from fwguide.paths.base import PathErrors, select_errors
 from fwguide.plants.kinematic import Kinematics
 from fwguide.targets import TargetState, velocity_through_air
+from fwguide.tracking import regulated
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.convoy import (CIRCLING, FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, REGULATED, SETTLE_IN, SETTLE_OUT, WEAVE,
                                     ConvoyGeometry, ConvoyState, _where_state)
@@ -214,7 +215,8 @@ class TrackingController:
 
     def capture_plan(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics,
                      target: TargetState) -> dict[str, np.ndarray]:
-        """Before flying, per UAV: the pattern it will fly (convoy or not), the capture band b,
+        """Before flying, per UAV: the pattern it will fly (convoy's weave or not: a target slow
+        enough for the regulated pattern's circle is judged as loiter), the capture band b,
         the pattern period and the capture-time lower bound (`capture.capture_time_bound_s`),
         for the target's velocity now. Auto mode is judged by the mode it would choose."""
         count = np.shape(north_m)[0]
@@ -231,6 +233,10 @@ class TrackingController:
             convoy = (chosen == CONVOY) | ((chosen == NONE) & (ratio < 1.0))
         else:
             convoy = np.full(count, self.mode == "convoy")
+        if self.convoy_pattern == "regulated":
+            # Convoy's capture circles a target slow enough to circle: that is loiter's pattern,
+            # judged by loiter's band, period and bound.
+            convoy = convoy & ~regulated.can_circle(ratio, standoff, radius)
         feasible = ratio < 1.0
         clipped = np.clip(ratio, 1e-3, 0.999)
         deviation = np.array([predicted_convoy_deviation(rho, c) if is_convoy else 0.0
