@@ -18,7 +18,7 @@ ROOT = Path(__file__).parent.parent
 runner = CliRunner()
 
 REQUIRED_COLUMNS = {"time_s", "north_m", "east_m", "heading_deg", "course_deg", "bank_deg", "bank_cmd_deg",
-                    "cross_track_m", "course_error_deg", "ground_speed_mps"}
+                    "cross_track_m", "course_error_deg", "ground_speed_mps", "airspeed_mps"}
 REQUIRED_METRICS = {"law", "path_type", "min_turn_radius_m", "reach_time_s", "overshoot_m", "rms_cross_track_m",
                     "max_abs_bank_deg", "bank_total_variation_deg", "control_effort_rad2s", "warnings"}
 

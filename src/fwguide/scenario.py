@@ -23,6 +23,7 @@ from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
+from fwguide.plants.kinematic import check_airspeed_range
 from fwguide.scenario_paths import PATH_MODELS, PathConfig
 from fwguide.scenario_plant import PlantConfig, check_jsbsim_envelope
 from fwguide.scenario_ranges import (MAX_AIRSPEED_MPS, MAX_BANK_LIMIT_DEG, MIN_BANK_LIMIT_DEG, MIN_RADIUS_M,
@@ -90,6 +91,22 @@ class UAVConfig(Table):
     east_m: Position = Field(description="start position east, m")
     heading_deg: float = Field(description="start heading, degrees clockwise from north")
     altitude_m: float = Field(100.0, description="altitude, m (held constant)")
+    min_airspeed_mps: float | None = Field(None, gt=0.0, le=MAX_AIRSPEED_MPS,
+                                           description="with max_airspeed_mps: the airspeed range a command is flown "
+                                                       "in, m/s; absent = constant airspeed_mps")
+    max_airspeed_mps: float | None = Field(None, gt=0.0, le=MAX_AIRSPEED_MPS,
+                                           description="top of the airspeed range, m/s")
+    airspeed_time_constant_s: float = Field(0.0, ge=0.0, le=600.0,
+                                            description="airspeed response time constant τ_v, s; 0 = at once")
+
+    @model_validator(mode="after")
+    def _airspeed_range(self) -> "UAVConfig":
+        try:
+            check_airspeed_range(self.airspeed_mps, self.min_airspeed_mps, self.max_airspeed_mps,
+                                 self.airspeed_time_constant_s)
+        except ValueError as error:
+            raise ValueError(str(error)) from None
+        return self
 
     @model_validator(mode="after")
     def _turn_radius(self) -> "UAVConfig":
@@ -418,7 +435,8 @@ def build_plant(scenario: Scenario) -> KinematicPlant | JSBSimPlant:
         origin = scenario.simulation.origin
         origin_deg = ORIGIN if origin is None else (origin.lat_deg, origin.lon_deg)  # ORIGIN: JSBSimPlant's default
         return JSBSimPlant(scenario.plant.aircraft, uav.airspeed_mps, math.radians(uav.bank_limit_deg),
-                           wind.north_mps, wind.east_mps, physics_dt_s=scenario.simulation.dt_s, origin_deg=origin_deg)
+                           wind.north_mps, wind.east_mps, physics_dt_s=scenario.simulation.dt_s, origin_deg=origin_deg,
+                           min_airspeed_mps=uav.min_airspeed_mps, max_airspeed_mps=uav.max_airspeed_mps)
     rate = None if uav.bank_rate_limit_dps is None else math.radians(uav.bank_rate_limit_dps)
     turbulence = None
     if wind.turbulence != "none":
@@ -431,6 +449,9 @@ def build_plant(scenario: Scenario) -> KinematicPlant | JSBSimPlant:
         wind_north_mps=wind.north_mps,
         wind_east_mps=wind.east_mps,
         turbulence=turbulence,
+        min_airspeed_mps=uav.min_airspeed_mps,
+        max_airspeed_mps=uav.max_airspeed_mps,
+        airspeed_time_constant_s=uav.airspeed_time_constant_s,
     )
 
 

@@ -17,6 +17,7 @@ from fwguide.guidance import make_law
 from fwguide.scenario import (Scenario, ScenarioError, build_law, build_plant, feasibility_warnings, guidance_step_s,
                               inner_loop_time_constant)
 from fwguide.scenario_tracking import build_target, dubins_radius
+from fwguide.sim.results import plot_airspeed_if_varying
 from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult, simulate_tracking
 from fwguide.tracking.modes import MODE_NAMES, NONE, ControllerState, TrackingController, choose_mode
 
@@ -132,7 +133,7 @@ def write_tracking_run(out_dir: Path, run: TrackingRun, title: str, origin: GeoO
     result = run.result
     columns: dict[str, Any] = {"time_s": result.time_s}  # the table's columns: arrays, and the mode names (a list)
     for name in ("north_m", "east_m", "target_north_m", "target_east_m", "estimate_north_m", "estimate_east_m",
-                 "distance_m", "bank_rad"):
+                 "distance_m", "bank_rad", "airspeed_mps"):
         columns[name if name != "bank_rad" else "bank_deg"] = (np.degrees(result.column(name)) if name == "bank_rad"
                                                                else result.column(name))
     columns["mode"] = [MODE_NAMES[int(c)] for c in result.column("mode")]
@@ -197,6 +198,7 @@ def _plot(run: TrackingRun, title: str, target: Path) -> None:
     bank.set_ylabel("bank [deg]")
     bank.set_xlabel("time [s]")
     bank.grid(alpha=0.3)
+    plot_airspeed_if_varying(bank, t, result.column("airspeed_mps"))
     fig.savefig(target, format="png", dpi=110)
     plt.close(fig)
 

@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike
 from fwguide.frames import GRAVITY_MPS2, wrap_angle
 from fwguide.plants.aircraft import AIRCRAFT, AircraftModel
 from fwguide.plants.inner_loops import InnerLoopState, InnerLoops
-from fwguide.plants.kinematic import Kinematics, UAVState
+from fwguide.plants.kinematic import Kinematics, UAVState, check_airspeed_range
 
 if TYPE_CHECKING:
     from jsbsim import FGFDMExec
@@ -114,6 +114,10 @@ class JSBSimPlant:
     turbulence: None = None
     origin_deg: tuple[float, float] = ORIGIN
     """Geodetic latitude/longitude of the local NED origin ([simulation] origin_*; else (47°, 8°))."""
+    min_airspeed_mps: float | None = None
+    """With `max_airspeed_mps`: the range the throttle loop's airspeed command is clipped to (inside
+    the aircraft's envelope); the laws then see the measured true airspeed. None: constant."""
+    max_airspeed_mps: float | None = None
     _model: AircraftModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -124,6 +128,14 @@ class JSBSimPlant:
         if not low <= self.airspeed_mps <= high:
             raise JSBSimError(f"airspeed {self.airspeed_mps:g} m/s is outside {self.aircraft}'s envelope "
                               f"[{low:g}, {high:g}] m/s")
+        try:
+            check_airspeed_range(self.airspeed_mps, self.min_airspeed_mps, self.max_airspeed_mps, 0.0)
+        except ValueError as error:
+            raise JSBSimError(str(error)) from None
+        if self.min_airspeed_mps is not None and self.max_airspeed_mps is not None and \
+                not low <= self.min_airspeed_mps < self.max_airspeed_mps <= high:
+            raise JSBSimError(f"airspeed range [{self.min_airspeed_mps:g}, {self.max_airspeed_mps:g}] m/s is outside "
+                              f"{self.aircraft}'s envelope [{low:g}, {high:g}] m/s")
         if not 0.0 < self.bank_limit_rad <= math.radians(model.max_bank_deg):
             raise JSBSimError(f"bank limit {math.degrees(self.bank_limit_rad):g}° is outside (0, {model.max_bank_deg:g}°] "
                               f"for {self.aircraft}")
@@ -134,6 +146,17 @@ class JSBSimPlant:
     @property
     def model(self) -> AircraftModel:
         return self._model
+
+    @property
+    def airspeed_range_mps(self) -> tuple[float, float] | None:
+        """(v_min, v_max) of the airspeed command, or None at constant airspeed."""
+        if self.min_airspeed_mps is None or self.max_airspeed_mps is None:
+            return None
+        return self.min_airspeed_mps, self.max_airspeed_mps
+
+    @property
+    def variable_airspeed(self) -> bool:
+        return self.airspeed_range_mps is not None
 
     @property
     def min_turn_radius_m(self) -> float:
@@ -218,13 +241,15 @@ class JSBSimPlant:
         north, east, _ = pymap3d.geodetic2ned(lat, lon, 0.0, *self.origin_deg, 0.0)
         v_north = np.array([f["velocities/v-north-fps"] for f in fdms]) * FT
         v_east = np.array([f["velocities/v-east-fps"] for f in fdms]) * FT
+        true_airspeed = np.array([f["velocities/vt-fps"] for f in fdms]) * FT
         return JSBSimState(
             north_m=np.asarray(north, dtype=float), east_m=np.asarray(east, dtype=float),
             heading_rad=wrap_angle(np.array([f["attitude/psi-rad"] for f in fdms])),
             bank_rad=np.array([f["attitude/phi-rad"] for f in fdms]),
             altitude_m=np.array([f["position/h-sl-meters"] for f in fdms]),
             fdms=fdms, loops=loops, ground_north_mps=v_north, ground_east_mps=v_east,
-            airspeed_true_mps=np.array([f["velocities/vt-fps"] for f in fdms]) * FT,
+            airspeed_true_mps=true_airspeed,
+            airspeed_mps=true_airspeed if self.variable_airspeed else None,
             altitude_command_m=altitude_command, max_altitude_deviation_m=max_dev, max_sideslip_rad=max_beta,
             time_s=time_s,
         )
@@ -235,7 +260,7 @@ class JSBSimPlant:
         return Kinematics(
             ground_north_mps=state.ground_north_mps, ground_east_mps=state.ground_east_mps, heading_rad=heading,
             cos_heading=np.cos(heading), sin_heading=np.sin(heading), bank_rad=state.bank_rad,
-            airspeed_mps=self.airspeed_mps, bank_limit_rad=self.bank_limit_rad, gravity_mps2=self.gravity_mps2,
+            airspeed_mps=self.airspeed_mps if state.airspeed_mps is None else state.airspeed_mps, bank_limit_rad=self.bank_limit_rad, gravity_mps2=self.gravity_mps2,
             wind_north_mps=self.wind_north_mps, wind_east_mps=self.wind_east_mps,
         )
 
@@ -247,8 +272,10 @@ class JSBSimPlant:
         return count
 
     def step(self, state: JSBSimState, bank_cmd_rad: np.ndarray, dt_s: float,
-             rng: np.random.Generator | None = None) -> JSBSimState:
-        """Hold the bank command over dt_s (whole physics steps), inner loops at physics rate."""
+             rng: np.random.Generator | None = None, airspeed_cmd_mps: np.ndarray | None = None) -> JSBSimState:
+        """Hold the bank command over dt_s (whole physics steps), inner loops at physics rate.
+        `airspeed_cmd_mps` (N,): the throttle loop's airspeed command where an airspeed range is
+        set (clipped to it; None: cruise); ignored at constant airspeed."""
         fdms = state.fdms
         loops = InnerLoops(self._model)
         loop_state = state.loops
@@ -257,7 +284,9 @@ class JSBSimPlant:
         bank_cmd = np.clip(np.asarray(bank_cmd_rad, dtype=float), -self.bank_limit_rad, self.bank_limit_rad)
         max_dev = state.max_altitude_deviation_m.copy()
         max_beta = state.max_sideslip_rad.copy()
-        speed_cmd = self.airspeed_mps
+        speed_cmd: np.ndarray | float = self.airspeed_mps
+        if self.airspeed_range_mps is not None and airspeed_cmd_mps is not None:
+            speed_cmd = np.clip(np.asarray(airspeed_cmd_mps, dtype=float), *self.airspeed_range_mps)
         for _ in range(self.substeps(dt_s)):
             values = np.array([[f[name] for name in READ] for f in fdms])
             phi, theta, _, p, q, r, h, hdot_fps, vt_fps, beta = values.T

@@ -34,6 +34,7 @@ TRACE_FIELDS = (
     "cross_track_m",
     "course_error_rad",
     "ground_speed_mps",
+    "airspeed_mps",
     "altitude_m",
     "reference_north_m",
     "reference_east_m",
@@ -49,7 +50,7 @@ class Plant(Protocol[StateT]):
     def kinematics(self, state: StateT) -> Kinematics: ...
 
     def step(self, state: StateT, bank_cmd_rad: np.ndarray, dt_s: float,
-             rng: np.random.Generator | None = None) -> StateT: ...
+             rng: np.random.Generator | None = None, airspeed_cmd_mps: np.ndarray | None = None) -> StateT: ...
 
 
 class ProjectedPath(Protocol):
@@ -197,6 +198,7 @@ def simulate(
                 ("cross_track_m", errors.cross_track_m),
                 ("course_error_rad", errors.course_error_rad),
                 ("ground_speed_mps", kinematics.ground_speed_mps),
+                ("airspeed_mps", kinematics.airspeed_mps),
                 ("altitude_m", state.altitude_m),
             ):
                 buffers[name][sample] = values

@@ -46,7 +46,9 @@ TWO_PI = 2.0 * math.pi
 def supports(plant: object, path: object, law: GuidanceLaw, navigation: NavigationNoise | None) -> bool:
     if numba is None or os.environ.get("FWGUIDE_FUSED", "1") == "0":
         return False
-    if type(plant) is not KinematicPlant or plant.turbulence is not None or navigation is not None:
+    # At constant airspeed only: the fused step keeps v_a a parameter, not a state.
+    if type(plant) is not KinematicPlant or plant.turbulence is not None or navigation is not None \
+            or plant.variable_airspeed:
         return False
     if type(path) is not LinePath or type(law) is not DubinsSMC:
         return False

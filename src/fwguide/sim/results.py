@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 ANGLE_FIELDS = {"heading_rad": "heading_deg", "course_rad": "course_deg", "bank_rad": "bank_deg",
                 "bank_cmd_rad": "bank_cmd_deg", "course_error_rad": "course_error_deg"}
 TRAJECTORY_COLUMNS = ("time_s", "north_m", "east_m", "altitude_m", "heading_deg", "course_deg", "bank_deg",
-                      "bank_cmd_deg", "cross_track_m", "course_error_deg", "ground_speed_mps")
+                      "bank_cmd_deg", "cross_track_m", "course_error_deg", "ground_speed_mps", "airspeed_mps")
 
 
 class PlottablePath(Protocol):
@@ -118,5 +118,16 @@ def plot_run(result: SimulationResult, path: PlottablePath, title: str, target: 
     bank.set_ylabel("bank [deg]")
     bank.legend(loc="best")
     bank.grid(alpha=0.3)
+    plot_airspeed_if_varying(bank, time_s, trace.column("airspeed_mps", 0))
     fig.savefig(target, format="png", dpi=110)
     plt.close(fig)
+
+
+def plot_airspeed_if_varying(axes: Any, time_s: np.ndarray, airspeed_mps: np.ndarray) -> None:
+    """The airspeed on a second y-axis of `axes`, when it varies (an airspeed range is flown)."""
+    finite = airspeed_mps[np.isfinite(airspeed_mps)]
+    if finite.size == 0 or float(np.ptp(finite)) <= 1e-9:
+        return
+    speed = axes.twinx()
+    speed.plot(time_s, airspeed_mps, "C2", lw=1)
+    speed.set_ylabel("airspeed [m/s]", color="C2")

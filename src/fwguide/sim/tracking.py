@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
 TRACKING_TRACE = ("north_m", "east_m", "bank_rad", "target_north_m", "target_east_m", "estimate_north_m",
                   "estimate_east_m", "distance_m", "mode", "heading_rad",
-                  "convoy_phase", "target_visible", "searching")
+                  "convoy_phase", "target_visible", "searching", "airspeed_mps")
 SIGHT_METRICS = ("target_in_view_fraction", "target_in_view_fraction_after_capture", "reacquisition_time_s",
                  "reacquisitions_missed")
 """The camera's metrics (`sight_metrics`), NaN without a camera."""
@@ -153,11 +153,12 @@ def simulate_tracking(plant: Plant[StateT], law: GuidanceLaw, controller: Tracki
                                  ("estimate_north_m", seen.north_m), ("estimate_east_m", seen.east_m),
                                  ("distance_m", distance), ("mode", control.mode), ("heading_rad", state.heading_rad),
                                  ("convoy_phase", np.where(convoying, control.convoy.phase, np.nan)),
-                                 ("target_visible", visible), ("searching", searching)):
+                                 ("target_visible", visible), ("searching", searching),
+                                 ("airspeed_mps", kinematics.airspeed_mps)):
                 trace[name][sample] = values
             sample += 1
         if k < steps:
-            state = plant.step(state, bank_cmd, dt_s, plant_rng)
+            state = plant.step(state, bank_cmd, dt_s, plant_rng, airspeed_cmd_mps=control.airspeed_command_mps)
     mean = sum_r / settled
     capture = meter.metrics()
     standoff = controller.standoff_m

@@ -131,6 +131,9 @@ class ControllerState:
     decision_estimate_mps: np.ndarray | None = None
     """Auto: the speed estimate its re-choice is made on (time constant
     DECISION_TIME_CONSTANT_WINDOWS·estimate_window_s)."""
+    airspeed_command_mps: np.ndarray | None = None
+    """Per UAV, the airspeed the pattern asks of the plant (None: the plant's cruise). The
+    tracking mode is the path provider: it returns this beside its errors."""
     loiter_direction: np.ndarray | None = None
     """Per UAV, the loiter circle's sense (+1 clockwise); None: `TrackingController.direction`.
     Auto switching to loiter from convoy's circle keeps the sense it circles in (reversing at R_d
