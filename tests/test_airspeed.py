@@ -139,3 +139,65 @@ def test_jsbsim_flies_an_airspeed_command_through_its_throttle_loop():
         JSBSimPlant("J3Cub", 32.0, BANK, min_airspeed_mps=15.0, max_airspeed_mps=40.0)
     constant = JSBSimPlant("J3Cub", 32.0, BANK)
     assert constant.kinematics(constant.initial_state(0.0, 0.0, 0.0, altitude_m=300.0)).airspeed_mps == 32.0
+
+
+# -- tracking with an airspeed range ------------------------------------------------------------
+
+def test_loiter_feasibility_with_a_range_is_the_derived_condition():
+    from fwguide.tracking.loiter import feasible_exact
+    from fwguide.tracking.speed_range import loiter_feasible_with_range
+
+    capability = G * math.tan(BANK)  # 5.66 m/s²; R_d = 150 m allows (v + |u|)² ≤ 849
+    feasible = loiter_feasible_with_range(np.array([12.0, 13.5, 14.0]), 150.0, BANK, 14.0, 20.0)
+    # 12: flown at 14, (26)² = 676; 13.5: at 15, (28.5)² = 812; 14: at 15.6, (29.6)² = 873.
+    assert feasible.tolist() == [True, True, False]
+    # Below v_min it is R ≥ r(1 + ρ)² at v_min.
+    speeds = np.linspace(0.5, 12.5, 25)
+    for radius in (80.0, 150.0, 300.0):
+        expected = feasible_exact(speeds, 14.0, radius, 14.0**2 / capability)
+        np.testing.assert_array_equal(loiter_feasible_with_range(speeds, radius, BANK, 14.0, 20.0), expected)
+
+
+def _tracking(mode, speed, start, wind_east, ranged_speed=True, duration=500.0):
+    uav = {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": start[0], "east_m": start[1],
+           "heading_deg": start[2], "roll_time_constant_s": 0.3, "bank_rate_limit_dps": 60.0}
+    if ranged_speed:
+        uav.update(min_airspeed_mps=14.0, max_airspeed_mps=20.0, airspeed_time_constant_s=2.0)
+    return scenario_from_mapping({
+        "simulation": {"duration_s": duration, "dt_s": 0.05}, "uav": uav, "wind": {"east_mps": wind_east},
+        "target": {"motion": "constant-velocity", "speed_mps": speed, "course_deg": 0.0},
+        "tracking": {"mode": mode, "standoff_m": 150.0}})
+
+
+@pytest.mark.parametrize("wind", [0.0, 4.0], ids=["still", "crosswind"])
+@pytest.mark.parametrize("start", [(-300.0, -150.0, 0.0), (400.0, 100.0, 180.0), (0.0, 400.0, 90.0)],
+                         ids=["behind", "ahead", "beside"])
+@pytest.mark.parametrize("mode,speed", [("loiter", 10.0), ("loiter", 13.0), ("convoy", 11.0), ("convoy", 15.0),
+                                        ("auto", 12.0)])
+def test_tracking_with_a_range_holds_from_every_start(mode, speed, start, wind):
+    """20 m/s cruise, 14–20 m/s range, τ_v = 2 s, R_d = 150 m: captured, never beyond 2·R_d after
+    capture, the last 100 s within 2 % of R_d on average and 10 % at most, the airspeed inside
+    the range. Loiter at 10–13 m/s is infeasible at the constant cruise (R_d < r(1 + ρ)²)."""
+    from fwguide.experiments.track import fly_tracking
+
+    run = fly_tracking(_tracking(mode, speed, start, wind))
+    result, m = run.result, run.metrics
+    t, distance = result.time_s, result.column("distance_m") / 150.0
+    airspeed = result.column("airspeed_mps")
+    capture = m["capture_time_s"]
+    assert capture is not None and math.isfinite(capture)
+    assert distance[t >= capture].max() <= 2.0
+    last = distance[t >= t[-1] - 100.0]
+    assert abs(last.mean() - 1.0) <= 0.02 and np.abs(last - 1.0).max() <= 0.10
+    assert finite(airspeed) and airspeed.min() >= 14.0 - 1e-9 and airspeed.max() <= 20.0 + 1e-9
+
+
+def test_a_range_takes_the_loiter_deviation_from_a_quarter_of_r_d_to_none():
+    """A 13 m/s target in loiter: at constant 20 m/s the circle is infeasible and the distance
+    swings; flown at 14.4 m/s (13/0.9) it is held."""
+    from fwguide.experiments.track import fly_tracking
+
+    constant = fly_tracking(_tracking("loiter", 13.0, (-300.0, -150.0, 0.0), 0.0, ranged_speed=False)).metrics
+    ranged_run = fly_tracking(_tracking("loiter", 13.0, (-300.0, -150.0, 0.0), 0.0)).metrics
+    assert constant["max_distance_deviation_fraction"] > 0.15
+    assert ranged_run["max_distance_deviation_fraction"] < 0.01

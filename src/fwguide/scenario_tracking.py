@@ -183,7 +183,17 @@ def tracking_warnings(scenario: Scenario, r_min: float) -> list[str]:
     _, fastest = target_speed_bounds(scenario.target)
     ratio, over = fastest / scenario.uav.airspeed_mps, tracking.standoff_m / radius
     warnings: list[str] = []
-    if tracking.mode != "auto":
+    uav = scenario.uav
+    if tracking.mode == "loiter" and uav.min_airspeed_mps is not None and uav.max_airspeed_mps is not None:
+        from fwguide.tracking.speed_range import loiter_feasible_with_range
+
+        # The speed range's condition (tracking.speed_range): R ≥ (v* + |u|)²/(g·tan φ_max).
+        if not loiter_feasible_with_range(fastest, tracking.standoff_m, math.radians(uav.bank_limit_deg),
+                                          uav.min_airspeed_mps, uav.max_airspeed_mps):
+            warnings.append(f"[tracking] mode = 'loiter' at the target's top speed {fastest:g} m/s: loiter infeasible "
+                            f"with the airspeed range [{uav.min_airspeed_mps:g}, {uav.max_airspeed_mps:g}] m/s "
+                            f"(R_d = {tracking.standoff_m:g} m < (v* + v_t)²/(g·tan φ_max))")
+    elif tracking.mode != "auto":
         feasible, message = expected_error(tracking.mode, ratio, over)
         if not feasible:
             warnings.append(f"[tracking] mode = {tracking.mode!r} at the target's top speed {fastest:g} m/s: {message}")

@@ -19,7 +19,7 @@ from fwguide.scenario import (Scenario, ScenarioError, build_law, build_plant, f
 from fwguide.scenario_tracking import build_target, dubins_radius
 from fwguide.sim.results import plot_airspeed_if_varying
 from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult, simulate_tracking
-from fwguide.tracking.modes import MODE_NAMES, NONE, ControllerState, TrackingController, choose_mode
+from fwguide.tracking.modes import CONVOY, MODE_NAMES, NONE, ControllerState, TrackingController, choose_mode
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -63,7 +63,10 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
     uav, tracking = scenario.uav, scenario.tracking
     assert tracking is not None and scenario.target is not None  # a tracking scenario has both (validated)
     plant = build_plant(scenario)
-    r_min = float(min_turn_radius(uav.airspeed_mps, math.radians(uav.bank_limit_deg)))
+    # With an airspeed range the law's radius comes from the fastest airspeed: a turn it asks for
+    # is then flyable at every airspeed the patterns command.
+    fastest = uav.airspeed_mps if uav.max_airspeed_mps is None else uav.max_airspeed_mps
+    r_min = float(min_turn_radius(fastest, math.radians(uav.bank_limit_deg)))
     radius = dubins_radius(scenario, r_min)
     tau = inner_loop_time_constant(scenario)
     if scenario.guidance is not None:
@@ -74,7 +77,9 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
                                     tracking.allowed_error_fraction, 1 if tracking.direction == "cw" else -1,
                                     tracking.estimate_window_s, convoy_pattern=tracking.convoy_pattern,
                                     velocity_smoothing_s=(
-                                        CAMERA_VELOCITY_SMOOTHING_S if scenario.camera is not None else 0.0))
+                                        CAMERA_VELOCITY_SMOOTHING_S if scenario.camera is not None else 0.0),
+                                    min_airspeed_mps=uav.min_airspeed_mps, max_airspeed_mps=uav.max_airspeed_mps,
+                                    bank_limit_rad=math.radians(uav.bank_limit_deg))
     try:
         state = plant.initial_state(np.array([uav.north_m]), np.array([uav.east_m]),
                                     np.array([math.radians(uav.heading_deg)]), np.array([uav.altitude_m]))
@@ -94,6 +99,8 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
     if tracking.mode == "auto":
         chosen, reason = choose_mode(estimate / uav.airspeed_mps, tracking.standoff_m / radius,
                                      tracking.allowed_error_fraction)
+        if uav.max_airspeed_mps is not None:  # with a range the choice is the controller's own
+            chosen = NONE if mode == "none" else CONVOY
         if chosen == NONE:  # auto then convoys at the larger error, or chases a faster target
             warnings.append(reason)
     m = result.metrics

@@ -26,9 +26,10 @@ from fwguide.frames import wrap_angle
 from fwguide.paths.base import PathErrors, select_errors
 from fwguide.plants.kinematic import Kinematics
 from fwguide.targets import TargetState, velocity_through_air
-from fwguide.tracking import regulated
+from fwguide.tracking import regulated, speed_range
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
-from fwguide.tracking.convoy import (CIRCLING, FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, REGULATED, SETTLE_IN, SETTLE_OUT, WEAVE,
+from fwguide.tracking.convoy import (CIRCLING, FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, REGULATED, RENDEZVOUS,
+                                    SETTLE_IN, SETTLE_OUT, WEAVE,
                                     ConvoyGeometry, ConvoyState, _where_state)
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, relative_period_s
 from fwguide.tracking.weave import predicted_convoy_deviation, weave_period_s
@@ -54,6 +55,8 @@ points to the one flown (an estimate that hovers at the boundary does not restar
 DECISION_TIME_CONSTANT_WINDOWS = 0.1
 """The re-choice's speed estimate: time constant this many estimate windows (it only has to
 smooth the camera's frame-to-frame noise; the hold does the rest)."""
+CATCH_UP_DISTANCE_FRACTION = 1.5
+"""With an airspeed range, a UAV farther than this many R_d from the target flies the top speed."""
 MODE_NAMES = {NONE: "none", LOITER: "loiter", CONVOY: "convoy", APPROACH: "approach"}
 
 
@@ -75,13 +78,14 @@ def choose_mode(speed_ratio: float, standoff_over_r: float, allowed_error_fracti
 
 
 def choose_modes(speed_ratio: ArrayLike, standoff_over_r: ArrayLike,
-                 allowed_error_fraction: np.ndarray | float) -> np.ndarray:
+                 allowed_error_fraction: np.ndarray | float, loiter_feasible: np.ndarray | None = None) -> np.ndarray:
     """`choose_mode`'s mode for arrays (N,), vectorised: the convoy's predicted deviation is
     evaluated once per distinct (ρ, R_d/r) rounded as `predicted_convoy_deviation` rounds them
-    (auto mode decides every step)."""
+    (auto mode decides every step). `loiter_feasible` (N,) replaces the constant-airspeed loiter
+    test (with an airspeed range: `speed_range.loiter_feasible_with_range`; ρ is then convoy's)."""
     ratio = np.asarray(speed_ratio, dtype=float)
     over = np.broadcast_to(np.asarray(standoff_over_r, dtype=float), ratio.shape)
-    loiter = feasible_exact(ratio, 1.0, over, 1.0)
+    loiter = feasible_exact(ratio, 1.0, over, 1.0) if loiter_feasible is None else np.asarray(loiter_feasible)
     slower = (ratio > 0.0) & (ratio < 1.0)
     candidates = slower & ~loiter
     deviation = np.full(ratio.shape, np.inf)
@@ -182,10 +186,55 @@ class TrackingController:
     convoy_pattern: str = "regulated"
     """Convoy's pattern (`tracking.convoy.PATTERNS`): the gap-regulated weave (where it fits) or the
     thesis's."""
+    min_airspeed_mps: float | None = None
+    """With `max_airspeed_mps`: the airspeed range the patterns may command (`tracking.speed_range`;
+    `airspeed_mps` is then the cruise). None: every pattern at `airspeed_mps`."""
+    max_airspeed_mps: float | None = None
+    bank_limit_rad: float | None = None
+    """φ_max, for loiter's feasibility with an airspeed range (needed with one)."""
 
     def __post_init__(self) -> None:
         if self.mode not in ("auto", "loiter", "convoy"):
             raise ValueError(f"mode = {self.mode!r}: allowed: auto, loiter, convoy")
+        if (self.min_airspeed_mps is None) != (self.max_airspeed_mps is None) or \
+                (self.min_airspeed_mps is not None and self.bank_limit_rad is None):
+            raise ValueError("an airspeed range needs min_airspeed_mps, max_airspeed_mps and bank_limit_rad")
+
+    @property
+    def _fastest_mps(self) -> float:
+        return float(self.airspeed_mps if self.max_airspeed_mps is None else self.max_airspeed_mps)
+
+    @property
+    def speed_range(self) -> tuple[float, float] | None:
+        if self.min_airspeed_mps is None or self.max_airspeed_mps is None:
+            return None
+        return self.min_airspeed_mps, self.max_airspeed_mps
+
+    def pattern_airspeed(self, target_speed_mps: ArrayLike, convoy: ArrayLike) -> np.ndarray:
+        """The airspeed each UAV's pattern flies for a target at |u| through the air: loiter's or
+        convoy's (`speed_range.pattern_airspeed`); the cruise without a range."""
+        speed = np.asarray(target_speed_mps, dtype=float)
+        limits = self.speed_range
+        if limits is None:
+            return np.full(speed.shape, float(self.airspeed_mps))
+        convoy_speed = speed_range.pattern_airspeed(speed, *limits, speed_range.CONVOY_SPEED_RATIO)
+        if self.convoy_pattern == "regulated":
+            # A target the regulated pattern circles at top speed is circled there (as without a
+            # range), not weaved around at a lower speed whose wider weave does worse.
+            fastest = limits[1]
+            circled = regulated.can_circle(speed / fastest, self.standoff_m, self.turn_radius_m)
+            convoy_speed = np.where(circled, fastest, convoy_speed)
+        return np.where(convoy, convoy_speed, speed_range.pattern_airspeed(speed, *limits, speed_range.LOITER_SPEED_RATIO))
+
+    def commanded_airspeed(self, pattern_mps: np.ndarray, distance_m: np.ndarray, convoying: np.ndarray,
+                           phase: np.ndarray) -> np.ndarray:
+        """The airspeed command: the pattern's, but the top of the range while catching up (farther
+        than CATCH_UP_DISTANCE_FRACTION·R_d, or joining convoy's capture line or on a
+        rendezvous): the pattern's airspeed is only just above the target's."""
+        assert self.max_airspeed_mps is not None  # called with a range only
+        far = distance_m > CATCH_UP_DISTANCE_FRACTION * np.asarray(self.standoff_m, dtype=float)
+        joining = convoying & ((phase == JOIN) | (phase == RENDEZVOUS))
+        return np.where(far | joining, self.max_airspeed_mps, pattern_mps)
 
     @property
     def loiter(self) -> LoiterGeometry:
@@ -201,9 +250,17 @@ class TrackingController:
         target is slower than the UAV, that is convoy (flown at the larger error; the run's
         warnings say so): "none" and "convoy" are then the same flight, and a choice hovering
         between them must not count as a switch."""
-        ratio = np.asarray(speed_mps, dtype=float) / self.airspeed_mps
-        chosen = choose_modes(ratio, np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m,
-                              self.allowed_error_fraction)
+        speed = np.asarray(speed_mps, dtype=float)
+        over = np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m
+        limits = self.speed_range
+        if limits is None:
+            ratio = speed / self.airspeed_mps
+            chosen = choose_modes(ratio, over, self.allowed_error_fraction)
+        else:
+            assert self.bank_limit_rad is not None  # __post_init__: a range comes with the bank limit
+            ratio = speed / self.pattern_airspeed(speed, True)
+            loiter = speed_range.loiter_feasible_with_range(speed, self.standoff_m, self.bank_limit_rad, *limits)
+            chosen = choose_modes(ratio, over, self.allowed_error_fraction, loiter_feasible=loiter)
         return np.where((chosen == NONE) & (ratio > 0.0) & (ratio < 1.0), float(CONVOY), chosen)
 
     def initial(self, count: int, target_speed_mps: ArrayLike, target_course_rad: ArrayLike) -> ControllerState:
@@ -228,14 +285,14 @@ class TrackingController:
         target_n = np.broadcast_to(target.north_mps, (count,))
         target_e = np.broadcast_to(target.east_mps, (count,))
         speed = np.hypot(target_n - wind_n, target_e - wind_e)
-        ratio = speed / self.airspeed_mps
         standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), (count,))
         radius = np.broadcast_to(np.asarray(self.turn_radius_m, dtype=float), (count,))
         if self.mode == "auto":
-            chosen = choose_modes(ratio, standoff / radius, self.allowed_error_fraction)
-            convoy = (chosen == CONVOY) | ((chosen == NONE) & (ratio < 1.0))
+            convoy = self._decide(speed) == CONVOY
         else:
             convoy = np.full(count, self.mode == "convoy")
+        flown = self.pattern_airspeed(speed, convoy)
+        ratio = speed / flown
         if self.convoy_pattern == "regulated":
             # Convoy's capture circles a target slow enough to circle: that is loiter's pattern,
             # judged by loiter's band, period and bound.
@@ -245,17 +302,19 @@ class TrackingController:
         deviation = np.array([predicted_convoy_deviation(rho, c) if is_convoy else 0.0
                               for rho, c, is_convoy in zip(clipped, standoff / radius, convoy)])
         band = cast(np.ndarray, capture_band_fraction(self.allowed_error_fraction, deviation))  # deviation is (N,)
-        period = np.where(convoy, weave_period_s(clipped, radius, self.airspeed_mps),
-                          [relative_period_s(rho, s, self.airspeed_mps) if ok else np.inf
-                           for rho, s, ok in zip(clipped, standoff, feasible)])
+        period = np.where(convoy, weave_period_s(clipped, radius, flown),
+                          [relative_period_s(rho, s, v) if ok else np.inf
+                           for rho, s, v, ok in zip(clipped, standoff, flown, feasible)])
+        # The bound holds for the fastest the UAV may fly (a lower bound on the capture time).
+        fastest = self.airspeed_mps if self.max_airspeed_mps is None else self.max_airspeed_mps
         bound = capture_time_bounds_s(north_m - target.north_m, east_m - target.east_m, kinematics.heading_rad,
-                                      target_n, target_e, self.airspeed_mps, radius, standoff, band,
+                                      target_n, target_e, fastest, radius, standoff, band,
                                       wind_north_mps=wind_n, wind_east_mps=wind_e, convoy=convoy)
         return {"convoy": convoy, "band_fraction": band, "period_s": period, "bound_s": bound}
 
     def convoying(self, state: ControllerState, seen: TargetState, kinematics: Kinematics) -> np.ndarray:
         """UAVs flying convoy mode now (its capture or its weave)."""
-        return _flies_convoy(state.mode, state.provisional, air_relative_speed(seen, kinematics) < self.airspeed_mps)
+        return _flies_convoy(state.mode, state.provisional, air_relative_speed(seen, kinematics) < self._fastest_mps)
 
     def weaving(self, state: ControllerState, seen: TargetState, kinematics: Kinematics) -> np.ndarray:
         """UAVs on the weave itself, which the full-domain Dubins surface flies."""
@@ -320,7 +379,7 @@ class TrackingController:
         wind_n, wind_e = kinematics.wind_north_mps, kinematics.wind_east_mps
         loiter = self.loiter if loiter_direction is None else replace(self.loiter, direction=loiter_direction)
         loiter_errors = loiter.errors(north_m, east_m, ground_n, ground_e, seen, kinematics.airspeed_mps, wind_n, wind_e)
-        slower = speed_seen < self.airspeed_mps
+        slower = speed_seen < self._fastest_mps
         convoying = _flies_convoy(mode, provisional, slower)
         approaching = (mode == APPROACH) & ~convoying
         if np.any(approaching):
@@ -337,7 +396,9 @@ class TrackingController:
         convoy_state = state.convoy
         outside, recaptures = state.outside_band_s, state.recaptures
         entering = convoying & ~was
-        ratio = np.clip(estimate / self.airspeed_mps, 1e-3, 0.999)
+        # The pattern's airspeed (with a range, commanded to the plant below) sets ρ for its geometry.
+        flown = self.pattern_airspeed(estimate, convoying)
+        ratio = np.clip(estimate / flown, 1e-3, 0.999)
         if state.time_s == 0.0:
             entering = convoying  # the first step: every convoying UAV starts in capture
         if np.any(entering):  # start from the exact chord angle of the speed now estimated, in capture
@@ -377,10 +438,15 @@ class TrackingController:
                                          kinematics.airspeed_mps)
             convoy_state = _where_state(convoying, updated, convoy_state)
             errors = select_errors(convoying, convoy_errors, loiter_errors)
+        command = None
+        if self.speed_range is not None:
+            command = self.commanded_airspeed(flown, np.hypot(north_m - seen.north_m, east_m - seen.east_m),
+                                              convoying, convoy_state.phase)
         return errors, replace(state, mode=mode, convoy=convoy_state, speed_estimate_mps=estimate, candidate=candidate,
                                candidate_time_s=since, switches=switches, time_s=time_s, outside_band_s=outside,
                                recaptures=recaptures, provisional=provisional, smoothed_velocity_mps=smoothed,
-                               decision_estimate_mps=deciding, loiter_direction=loiter_direction)
+                               decision_estimate_mps=deciding, loiter_direction=loiter_direction,
+                               airspeed_command_mps=command)
 
     def _guard(self, convoy_state: ConvoyState, convoying: np.ndarray, distance: np.ndarray, along: np.ndarray,
                course_now: np.ndarray, outside: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
