@@ -201,3 +201,16 @@ def test_a_range_takes_the_loiter_deviation_from_a_quarter_of_r_d_to_none():
     ranged_run = fly_tracking(_tracking("loiter", 13.0, (-300.0, -150.0, 0.0), 0.0)).metrics
     assert constant["max_distance_deviation_fraction"] > 0.15
     assert ranged_run["max_distance_deviation_fraction"] < 0.01
+
+
+def test_the_thesis_convoy_flies_its_constant_airspeed_pattern_at_cruise_with_a_range():
+    from fwguide.experiments.track import fly_tracking
+
+    runs = []
+    for ranged_speed in (True, False):
+        scenario = _tracking("convoy", 12.0, (-300.0, -150.0, 0.0), 0.0, ranged_speed=ranged_speed, duration=300.0)
+        tracking = scenario.tracking.model_copy(update={"convoy_pattern": "thesis"})
+        runs.append(fly_tracking(scenario.model_copy(update={"tracking": tracking})).result)
+    t, airspeed = runs[0].time_s, runs[0].column("airspeed_mps")
+    np.testing.assert_allclose(airspeed[t >= 100.0], 20.0)  # cruise, once joined at top speed (= cruise here)
+    np.testing.assert_allclose(runs[0].column("distance_m"), runs[1].column("distance_m"), rtol=0, atol=1e-6)

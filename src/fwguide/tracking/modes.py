@@ -217,7 +217,12 @@ class TrackingController:
         limits = self.speed_range
         if limits is None:
             return np.full(speed.shape, float(self.airspeed_mps))
-        convoy_speed = speed_range.pattern_airspeed(speed, *limits, speed_range.CONVOY_SPEED_RATIO)
+        if self.convoy_pattern == "thesis":
+            # The thesis's weave is a constant-airspeed pattern (its S-turn capture, measured with a
+            # range, kept gaining the gap it is there to lose): it flies the cruise.
+            convoy_speed = np.full(speed.shape, float(self.airspeed_mps))
+        else:
+            convoy_speed = speed_range.pattern_airspeed(speed, *limits, speed_range.CONVOY_SPEED_RATIO)
         if self.convoy_pattern == "regulated":
             # A target the regulated pattern circles at top speed is circled there (as without a
             # range), not weaved around at a lower speed whose wider weave does worse.
@@ -427,7 +432,8 @@ class TrackingController:
             coordinates = self.convoy.track_coordinates(north_m, east_m, kinematics, seen, convoy_state)
             along = coordinates[0]
             course_now = wrap_angle(kinematics.heading_rad - coordinates[2])
-            lost = self._guard(convoy_state, convoying, distance, along, course_now, outside, dt_s)
+            lost = self._guard(convoy_state, convoying, distance, along, course_now, outside, dt_s,
+                               kinematics.airspeed_mps)
             outside = np.where(convoying & (convoy_state.phase == WEAVE), lost[1], 0.0)
             if np.any(lost[0]):
                 recaptures = recaptures + lost[0]
@@ -449,7 +455,8 @@ class TrackingController:
                                airspeed_command_mps=command)
 
     def _guard(self, convoy_state: ConvoyState, convoying: np.ndarray, distance: np.ndarray, along: np.ndarray,
-               course_now: np.ndarray, outside: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+               course_now: np.ndarray, outside: np.ndarray, dt_s: float,
+               airspeed_mps: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """(lost, new out-of-band clock): a UAV on the pattern (weaving or settling into it) has
         lost it when it is ahead of the target or when the target has turned more than
         PATTERN_TURN_RAD from the course the pattern was captured on (the pattern is laid along
@@ -462,7 +469,7 @@ class TrackingController:
         out = np.abs(distance - self.standoff_m) > np.maximum(GUARD_BAND_FACTOR * band, GUARD_BAND_MIN) * self.standoff_m
         weaving = convoying & (convoy_state.phase == WEAVE)
         clock = np.where(weaving & out, outside + dt_s, 0.0)
-        period = 4.0 * self.turn_radius_m * convoy_state.alpha_rad / self.airspeed_mps
+        period = 4.0 * self.turn_radius_m * convoy_state.alpha_rad / airspeed_mps  # the weave as flown now
         # Ahead means clearly ahead: where R_d is small against the weave's width (e.g. ρ = 0.3,
         # R_d = 1.2·r) the ideal weave itself comes alongside the target.
         ahead = along > AHEAD_MARGIN_TURN_RADII * self.turn_radius_m
