@@ -112,15 +112,22 @@ def test_table1_reproduces_the_thesis_within_the_floor(table):
     for cell in table:
         # The bound holds for the weave (a non-winding pattern), flown or ideal.
         assert cell.bound <= cell.ours and cell.bound <= cell.ideal_weave, cell
-        # Slowing down within 70–100 % of cruise narrows the weave: never worse, and the mean holds.
-        assert cell.airspeed_modulated <= cell.ours + 1e-3, cell
-        assert abs(cell.airspeed_modulated_mean_error_fraction) < 0.02, cell
+        # Flown with an airspeed range of 70–100 % of cruise: never worse than the weave, the mean
+        # holds; below the printed table everywhere, ≤ 0.02 in rows 0.7–0.8 (issue 15's floors).
+        assert cell.airspeed_modulated_flown <= cell.ours + 1e-3, cell
+        assert abs(cell.airspeed_modulated_flown_mean_error_fraction) < 0.02, cell
+        if cell.thesis is not None:
+            assert cell.airspeed_modulated_flown < cell.thesis, cell
+        if cell.vt_over_vu >= 0.7:
+            assert cell.airspeed_modulated_flown <= 0.02, cell
         # The better convoy: never worse than the weave, and it holds the mean as convoy mode does.
         # (Rows 0.3–0.4 are the weave's slowest to converge: (0.3, 1.2) is still 8 % short at 600 s.)
         assert cell.better <= cell.ours, cell
         if cell.better_pattern != "weave" or cell.vt_over_vu >= 0.5:
             assert abs(cell.better_mean_error_fraction) < 0.02, cell
         assert cell.better_pattern == "weave" or cell.better_pattern.startswith("loiter-"), cell
+    printed = [c for c in table if c.thesis is not None]
+    assert np.mean([c.airspeed_modulated_flown / c.thesis for c in printed]) <= 0.5
     by_cell = {(c.vt_over_vu, c.rd_over_r): c for c in table}
     # Near loiter feasibility the adapted loiter beats the weave by far (0.5, 2.0: R_d/r(1+ρ)² = 0.89).
     assert by_cell[(0.5, 2.0)].better < 0.5 * by_cell[(0.5, 2.0)].thesis

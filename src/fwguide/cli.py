@@ -220,7 +220,7 @@ def table1(
                                          help="Starts per optimised winding pattern of the better convoy (0: none)."),
 ) -> None:
     """Reproduce the thesis's Table 1 (convoy distance deviation) by simulation: DIR/table1.csv
-    (vt_over_vu, rd_over_r, ours, thesis, difference, bound, airspeed_modulated, ...) and
+    (vt_over_vu, rd_over_r, ours, thesis, difference, bound, airspeed_modulated_flown, ...) and
     DIR/table1.png."""
     import math
 
@@ -235,13 +235,13 @@ def table1(
             cells = run_table1(duration_s=duration_s, pattern_restarts=pattern_restarts)
         written = write_table1(stage, cells)
     table = Table(title="Table 1: max |R − R̄|/R_d in convoy mode")
-    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod."):
+    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod. (flown)"):
         table.add_column(name, justify="right")
     for c in cells:
         table.add_row(f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", f"{c.ours:.3f}", _format_short(c.thesis),
                       "–" if c.difference is None else f"{c.difference:+.3f}", f"{c.better:.3f}", c.better_pattern,
                       f"{c.bound:.3f}",
-                      f"{c.airspeed_modulated:.3f}")
+                      f"{c.airspeed_modulated_flown:.3f}")
     console.print(table)
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 

@@ -27,17 +27,24 @@ def reference_radius_m() -> float:
 def fly_reference_cells(mode: str, ratios: ArrayLike, standoffs_over_r: ArrayLike, start_north_m: ArrayLike,
                         start_east_m: ArrayLike, start_heading_rad: ArrayLike, *,
                         duration_s: float, dt_s: float = 0.05, record_every: int = 10,
-                        convoy_pattern: str = "thesis") -> TrackingResult:
+                        convoy_pattern: str = "thesis", airspeed_range_fraction: tuple[float, float] | None = None,
+                        airspeed_time_constant_s: float = 0.0) -> TrackingResult:
     """One vectorised tracking run: cell i has target speed ratios[i]·v_u and standoff
     standoffs_over_r[i]·r; starts in metres relative to the target's start at the origin. Convoy
-    flies the thesis's weave by default: this is the setup its claims are checked on."""
+    flies the thesis's weave by default: this is the setup its claims are checked on. With
+    `airspeed_range_fraction` (low, high) the plant flies an airspeed command within low·v_u …
+    high·v_u (lag `airspeed_time_constant_s`), which the modes set (`tracking.speed_range`)."""
     ratios = np.asarray(ratios, dtype=float)
     count = ratios.size
     r = reference_radius_m()
-    plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD)
+    low, high = (None, None) if airspeed_range_fraction is None else \
+        (airspeed_range_fraction[0] * AIRSPEED_MPS, airspeed_range_fraction[1] * AIRSPEED_MPS)
+    plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD, min_airspeed_mps=low, max_airspeed_mps=high,
+                           airspeed_time_constant_s=airspeed_time_constant_s)
     target = ConstantVelocityTargets(np.zeros(count), np.zeros(count), ratios * AIRSPEED_MPS, np.zeros(count))
     controller = TrackingController(mode, np.asarray(standoffs_over_r, dtype=float) * r, r, AIRSPEED_MPS,
-                                    convoy_pattern=convoy_pattern)
+                                    convoy_pattern=convoy_pattern, min_airspeed_mps=low, max_airspeed_mps=high,
+                                    bank_limit_rad=BANK_LIMIT_RAD if low is not None else None)
     start = plant.initial_state(start_north_m, start_east_m, start_heading_rad)
     return simulate_tracking(plant, DubinsSMC(dubins_radius_m=r), controller, target, start, duration_s=duration_s,
                              dt_s=dt_s, record_every=record_every)

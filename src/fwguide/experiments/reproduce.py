@@ -200,14 +200,14 @@ def step_convoy(settings: Settings) -> tuple[Section, list[dict]]:
                  "the settled half, R̄ the mean distance (which the adaptive law holds at R_d). 'better' is the best "
                  "flown constant-airspeed pattern (weave, adapted-radius loiter"
                  + ("" if settings.quick else ", optimised winding pattern") + "); 'bound' the lower bound for "
-                 "non-winding patterns; 'airspeed mod.' the convoy flying 70–100 % of cruise.")
+                 "non-winding patterns; 'airspeed mod. (flown)' convoy flown with an airspeed range of 70–100 % of cruise (τ_v = 2 s).")
     fig = table1_figure(cells, _pyplot())
     section.figure(fig, "Table 1: ours (o), thesis (x), ideal weave (dotted), bound (dashed), airspeed-modulated "
                    "(squares), better convoy (triangles)", "fig-table1")
     _pyplot().close(fig)
-    section.table(["v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod."],
+    section.table(["v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod. (flown)"],
                   [[c.vt_over_vu, c.rd_over_r, c.ours, c.thesis, c.difference, c.better, c.better_pattern, c.bound,
-                    c.airspeed_modulated] for c in cells])
+                    c.airspeed_modulated_flown] for c in cells])
     held = sum(r["held"] for r in capture_runs)
     section.text(f"From other starts (capture, docs/tracking.md): convoy flown from {len(capture_runs)} starts "
                  f"({_capture_starts_text(settings)}) in rows 0.5–0.8 at R_d/r = 1.4 and 2.0: {held} held; "

@@ -10,9 +10,12 @@ Columns: ours (the simulation), thesis (THESIS §9, empty where it has none), di
 and better_pattern (the better convoy, flown: the best of the weave, an adapted-radius loiter and
 an optimised winding pattern, `better_convoy`), bound
 (the lower bound for non-winding constant-airspeed patterns, `deviation_bound`),
-airspeed_modulated (the same convoy flying `modulated_airspeed`, within 70–100 % of cruise),
+airspeed_modulated_flown (convoy flown with an airspeed range of 70–100 % of cruise,
+`airspeed_time_constant_s` = 2 s, from the same start and by the same measure: the regulated
+pattern, which commands the airspeed, `tracking.speed_range`; the thesis's weave is a
+constant-airspeed pattern),
 ideal_weave (the same measure on the ideal four-arc weave of the exact chord angle), and the
-mean-distance errors (mean − R_d)/R_d of ours and of the modulated variant.
+mean-distance errors (mean − R_d)/R_d of ours and of the flown modulated variant.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -56,8 +59,8 @@ class Table1Cell:
     ideal_weave: float
     mean_distance_error_fraction: float
     bound: float
-    airspeed_modulated: float
-    airspeed_modulated_mean_error_fraction: float
+    airspeed_modulated_flown: float
+    airspeed_modulated_flown_mean_error_fraction: float
     better: float
     better_pattern: str
     better_mean_error_fraction: float
@@ -70,27 +73,31 @@ class Table1Cell:
 AIRSPEED_RANGE_FRACTION = (0.7, 1.0)
 """The airspeed-modulated variant may fly anywhere in 70–100 % of cruise (a TECS airspeed
 command; 14 m/s at the 20 m/s cruise keeps a stall margin for a small UAV)."""
-MODULATED_WEAVE_RATIO = 0.95
+AIRSPEED_TIME_CONSTANT_S = 2.0
+"""τ_v of the modulated variant's airspeed response."""
 
 
-def modulated_airspeed(target_speed_mps: ArrayLike, cruise_mps: float = AIRSPEED_MPS) -> np.ndarray | float:
-    """The airspeed the modulated convoy flies: just above the target's (v_t/0.95, a narrow
-    weave), within AIRSPEED_RANGE_FRACTION of cruise."""
-    low, high = AIRSPEED_RANGE_FRACTION
-    return np.clip(np.asarray(target_speed_mps, dtype=float) / MODULATED_WEAVE_RATIO, low * cruise_mps, high * cruise_mps)
+def simulate_modulated_cells(ratios: ArrayLike, standoffs_over_r: ArrayLike, duration_s: float = 900.0,
+                             dt_s: float = 0.05) -> tuple[dict[str, np.ndarray], TrackingResult]:
+    """`simulate_convoy_cells` with the airspeed range AIRSPEED_RANGE_FRACTION flown (lag
+    AIRSPEED_TIME_CONSTANT_S) by the regulated pattern, from the same starts."""
+    return simulate_convoy_cells(ratios, standoffs_over_r, duration_s, dt_s, convoy_pattern="regulated",
+                                 airspeed_range_fraction=AIRSPEED_RANGE_FRACTION,
+                                 airspeed_time_constant_s=AIRSPEED_TIME_CONSTANT_S)
 
 
 def simulate_convoy_cells(ratios: ArrayLike, standoffs_over_r: ArrayLike, duration_s: float = 900.0,
-                          dt_s: float = 0.05) -> tuple[dict[str, np.ndarray], TrackingResult]:
+                          dt_s: float = 0.05, **flight: Any) -> tuple[dict[str, np.ndarray], TrackingResult]:
     """(metrics dict of (N,) arrays, result) for convoy runs at each (ρ, R_d/r) pair, each UAV
-    starting R_d behind its target on the right-hand line of the exact weave."""
+    starting R_d behind its target on the right-hand line of the exact weave; `flight`: keywords
+    of `fly_reference_cells` (pattern, airspeed range)."""
     ratios = np.asarray(ratios, dtype=float)
     r = reference_radius_m()
     standoff = np.asarray(standoffs_over_r, dtype=float) * r
     alpha = np.array([chord_angle_exact(rho) for rho in ratios])
     result = fly_reference_cells("convoy", ratios, standoffs_over_r, -standoff, line_offset(alpha, r),
                                  np.zeros(ratios.size), duration_s=duration_s, dt_s=dt_s,
-                                 record_every=max(1, int(round(0.5 / dt_s))))
+                                 record_every=max(1, int(round(0.5 / dt_s))), **flight)
     return result.metrics, result
 
 
@@ -110,12 +117,7 @@ def table1(rows: Sequence[float] = ROWS, columns: Sequence[float] = COLUMNS, dur
     metrics, _ = simulate_convoy_cells(ratios, standoffs, duration_s)
     better = better_cells(grid, metrics["max_distance_deviation_fraction"], metrics["mean_distance_error_fraction"],
                           restarts=pattern_restarts, workers=workers, duration_s=duration_s)
-    # The modulated UAV flies v_f ≤ v_u, so its r_f = r·(v_f/v_u)²: by similarity (kinematic plant,
-    # fixed bank limit) its deviation fraction is the cruise simulation's at ρ' = v_t/v_f and
-    # R_d/r_f, with time stretched by v_u/v_f (which the fraction does not see).
-    flown = np.asarray(modulated_airspeed(np.asarray(ratios) * AIRSPEED_MPS)) / AIRSPEED_MPS  # (N,) in, (N,) out
-    modulated, _ = simulate_convoy_cells(np.asarray(ratios) / flown, np.asarray(standoffs) / flown**2,
-                                         duration_s / float(flown.min()))
+    modulated, _ = simulate_modulated_cells(ratios, standoffs, duration_s)
     cells = []
     for i, (rho, c) in enumerate(grid):
         thesis_row = THESIS_TABLE1.get(rho)
@@ -134,17 +136,17 @@ def write_table1(out_dir: Path, cells: list[Table1Cell]) -> list[Path]:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["vt_over_vu", "rd_over_r", "ours", "thesis", "difference", "better", "better_pattern", "bound",
-                     "airspeed_modulated", "ideal_weave", "mean_distance_error_fraction",
-                     "better_mean_error_fraction", "airspeed_modulated_mean_error_fraction"])
+                     "airspeed_modulated_flown", "ideal_weave", "mean_distance_error_fraction",
+                     "better_mean_error_fraction", "airspeed_modulated_flown_mean_error_fraction"])
 
     def cell(value: float | None) -> str:
         return "" if value is None else f"{value:.4f}"
 
     for c in cells:
         writer.writerow([f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", cell(c.ours), cell(c.thesis), cell(c.difference),
-                         cell(c.better), c.better_pattern, cell(c.bound), cell(c.airspeed_modulated),
+                         cell(c.better), c.better_pattern, cell(c.bound), cell(c.airspeed_modulated_flown),
                          cell(c.ideal_weave), cell(c.mean_distance_error_fraction),
-                         cell(c.better_mean_error_fraction), cell(c.airspeed_modulated_mean_error_fraction)])
+                         cell(c.better_mean_error_fraction), cell(c.airspeed_modulated_flown_mean_error_fraction)])
     text = buffer.getvalue()
 
     def write_csv(tmp: Path) -> None:
@@ -175,7 +177,7 @@ def table1_figure(cells: list[Table1Cell], plt: ModuleType) -> Figure:
         ax.plot(x, [c.ours for c in row], "o-", color=colour, label=f"ours, v_t/v_u = {rho:g}")
         ax.plot(x, [c.ideal_weave for c in row], ":", color=colour)
         ax.plot(x, [c.bound for c in row], "--", color=colour, lw=0.8)
-        ax.plot(x, [c.airspeed_modulated for c in row], "s", color=colour, ms=3)
+        ax.plot(x, [c.airspeed_modulated_flown for c in row], "s", color=colour, ms=3)
         ax.plot(x, [c.better for c in row], "^", color=colour, ms=5)
         thesis = [(c.rd_over_r, c.thesis) for c in row if c.thesis is not None]
         if thesis:
@@ -183,7 +185,7 @@ def table1_figure(cells: list[Table1Cell], plt: ModuleType) -> Figure:
     ax.set_xlabel("R_d / r")
     ax.set_ylabel("max |R − R̄| / R_d")
     ax.set_title("Table 1: convoy deviation (o ours, x thesis, dotted ideal weave, dashed bound,\n"
-                 "squares airspeed-modulated, triangles better convoy)", fontsize=9)
+                 "squares airspeed-modulated (flown, 70–100 % of cruise), triangles better convoy)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     return fig

@@ -223,6 +223,11 @@ class TrackingController:
             convoy_speed = np.full(speed.shape, float(self.airspeed_mps))
         else:
             convoy_speed = speed_range.pattern_airspeed(speed, *limits, speed_range.CONVOY_SPEED_RATIO)
+            # Slower only where the regulated weave fits at that speed: elsewhere the thesis's
+            # weave is flown, a constant-airspeed pattern (measured: at ρ = 0.3–0.4, R_d ≤ 1.6·r the
+            # slower weave went to 0.4–1.05·R_d of deviation, the cruise holds the thesis's value).
+            fits = regulated.fits(speed / convoy_speed, self.turn_radius_m, self.standoff_m)
+            convoy_speed = np.where(fits, convoy_speed, float(self.airspeed_mps))
         if self.convoy_pattern == "regulated":
             # A target the regulated pattern circles at top speed is circled there (as without a
             # range), not weaved around at a lower speed whose wider weave does worse.
