@@ -101,11 +101,8 @@ class UAVConfig(Table):
 
     @model_validator(mode="after")
     def _airspeed_range(self) -> "UAVConfig":
-        try:
-            check_airspeed_range(self.airspeed_mps, self.min_airspeed_mps, self.max_airspeed_mps,
-                                 self.airspeed_time_constant_s)
-        except ValueError as error:
-            raise ValueError(str(error)) from None
+        check_airspeed_range(self.airspeed_mps, self.min_airspeed_mps, self.max_airspeed_mps,
+                             self.airspeed_time_constant_s)
         return self
 
     @model_validator(mode="after")

@@ -132,9 +132,9 @@ class JSBSimPlant:
             check_airspeed_range(self.airspeed_mps, self.min_airspeed_mps, self.max_airspeed_mps, 0.0)
         except ValueError as error:
             raise JSBSimError(str(error)) from None
-        if self.min_airspeed_mps is not None and self.max_airspeed_mps is not None and \
-                not low <= self.min_airspeed_mps < self.max_airspeed_mps <= high:
-            raise JSBSimError(f"airspeed range [{self.min_airspeed_mps:g}, {self.max_airspeed_mps:g}] m/s is outside "
+        limits = self.airspeed_range_mps
+        if limits is not None and not (low <= limits[0] and limits[1] <= high):
+            raise JSBSimError(f"airspeed range [{limits[0]:g}, {limits[1]:g}] m/s is outside "
                               f"{self.aircraft}'s envelope [{low:g}, {high:g}] m/s")
         if not 0.0 < self.bank_limit_rad <= math.radians(model.max_bank_deg):
             raise JSBSimError(f"bank limit {math.degrees(self.bank_limit_rad):g}° is outside (0, {model.max_bank_deg:g}°] "
@@ -260,7 +260,8 @@ class JSBSimPlant:
         return Kinematics(
             ground_north_mps=state.ground_north_mps, ground_east_mps=state.ground_east_mps, heading_rad=heading,
             cos_heading=np.cos(heading), sin_heading=np.sin(heading), bank_rad=state.bank_rad,
-            airspeed_mps=self.airspeed_mps if state.airspeed_mps is None else state.airspeed_mps, bank_limit_rad=self.bank_limit_rad, gravity_mps2=self.gravity_mps2,
+            airspeed_mps=self.airspeed_mps if state.airspeed_mps is None else state.airspeed_mps,
+            bank_limit_rad=self.bank_limit_rad, gravity_mps2=self.gravity_mps2,
             wind_north_mps=self.wind_north_mps, wind_east_mps=self.wind_east_mps,
         )
 

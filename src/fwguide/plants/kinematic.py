@@ -249,10 +249,11 @@ class KinematicPlant:
     def _airspeed_over_step(self, state: UAVState, command_mps: np.ndarray | None,
                             dt_s: float) -> tuple[np.ndarray | float, np.ndarray | None]:
         """(mean airspeed over the step, airspeed at its end; None at constant airspeed)."""
-        if state.airspeed_mps is None or self.min_airspeed_mps is None or self.max_airspeed_mps is None:
+        limits = self.airspeed_range_mps
+        if state.airspeed_mps is None or limits is None:
             return self.airspeed_mps, None
         wanted = self.airspeed_mps if command_mps is None else command_mps
-        command = np.clip(np.asarray(wanted, dtype=float), self.min_airspeed_mps, self.max_airspeed_mps)
+        command = np.clip(np.asarray(wanted, dtype=float), *limits)
         now = state.airspeed_mps
         tau = self.airspeed_time_constant_s
         if tau <= 0.0:

@@ -224,16 +224,15 @@ class TrackingController:
         else:
             convoy_speed = speed_range.pattern_airspeed(speed, *limits, speed_range.CONVOY_SPEED_RATIO)
             # Slower only where the regulated weave fits at that speed: elsewhere the thesis's
-            # weave is flown, a constant-airspeed pattern (measured: at ρ = 0.3–0.4, R_d ≤ 1.6·r the
-            # slower weave went to 0.4–1.05·R_d of deviation, the cruise holds the thesis's value).
+            # weave is flown, a constant-airspeed pattern (measured on Table 1's cells: at
+            # ρ = 0.3–0.4, R_d ≤ 1.6·r its mean distance drifted 27–113 % off R_d at the slower
+            # airspeed; at the cruise it holds).
             fits = regulated.fits(speed / convoy_speed, self.turn_radius_m, self.standoff_m)
             convoy_speed = np.where(fits, convoy_speed, float(self.airspeed_mps))
-        if self.convoy_pattern == "regulated":
             # A target the regulated pattern circles at top speed is circled there (as without a
             # range), not weaved around at a lower speed whose wider weave does worse.
-            fastest = limits[1]
-            circled = regulated.can_circle(speed / fastest, self.standoff_m, self.turn_radius_m)
-            convoy_speed = np.where(circled, fastest, convoy_speed)
+            circled = regulated.can_circle(speed / limits[1], self.standoff_m, self.turn_radius_m)
+            convoy_speed = np.where(circled, limits[1], convoy_speed)
         return np.where(convoy, convoy_speed, speed_range.pattern_airspeed(speed, *limits, speed_range.LOITER_SPEED_RATIO))
 
     def commanded_airspeed(self, pattern_mps: np.ndarray, distance_m: np.ndarray, convoying: np.ndarray,
@@ -316,9 +315,8 @@ class TrackingController:
                           [relative_period_s(rho, s, v) if ok else np.inf
                            for rho, s, v, ok in zip(clipped, standoff, flown, feasible)])
         # The bound holds for the fastest the UAV may fly (a lower bound on the capture time).
-        fastest = self.airspeed_mps if self.max_airspeed_mps is None else self.max_airspeed_mps
         bound = capture_time_bounds_s(north_m - target.north_m, east_m - target.east_m, kinematics.heading_rad,
-                                      target_n, target_e, fastest, radius, standoff, band,
+                                      target_n, target_e, self._fastest_mps, radius, standoff, band,
                                       wind_north_mps=wind_n, wind_east_mps=wind_e, convoy=convoy)
         return {"convoy": convoy, "band_fraction": band, "period_s": period, "bound_s": bound}
 
