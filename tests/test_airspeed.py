@@ -141,6 +141,42 @@ def test_jsbsim_flies_an_airspeed_command_through_its_throttle_loop():
     assert constant.kinematics(constant.initial_state(0.0, 0.0, 0.0, altitude_m=300.0)).airspeed_mps == 32.0
 
 
+@pytest.mark.parametrize("aircraft, cruise, low, high, commands", [
+    ("J3Cub", 32.0, 22.4, 32.0, (22.4, 23.6, 27.0, 32.0)),
+    ("c172x", 50.0, 35.0, 60.0, (35.0, 45.0, 55.0)),
+])
+def test_jsbsim_holds_any_speed_of_its_range_in_alternating_turns(aircraft, cruise, low, high, commands):
+    """The energy loop with its trim schedule: after slowing from the cruise, ±30° turns reversed
+    every 12 s. With separate loops (a throttle PI on speed, the elevator on height) J3Cub swung
+    19.5–25.2 m/s at a 22.4 m/s command and strayed 6 m in height."""
+    from fwguide.plants.jsbsim_plant import JSBSimPlant
+
+    plant = JSBSimPlant(aircraft, cruise, BANK, min_airspeed_mps=low, max_airspeed_mps=high)
+    count = len(commands)
+    state = plant.initial_state(np.zeros(count), np.zeros(count), np.zeros(count), altitude_m=300.0)
+    command = np.array(commands)
+    speeds, heights = [], []
+    for k in range(3000):
+        t = k * 0.05
+        bank = 0.0 if t < 30.0 else BANK * np.sign(math.sin(2.0 * math.pi * (t - 30.0) / 24.0))
+        state = plant.step(state, np.full(count, bank), 0.05, airspeed_cmd_mps=command)
+        if t >= 60.0:
+            speeds.append(plant.kinematics(state).airspeed_mps)
+            heights.append(state.altitude_m)
+    speed, height = np.array(speeds), np.array(heights)
+    assert np.all(np.sqrt(np.mean((speed - command) ** 2, axis=0)) <= 0.3), speed
+    assert np.all(np.abs(speed - command).max(axis=0) <= 0.8)
+    assert np.all(np.abs(height - 300.0).max(axis=0) <= 3.0)
+
+
+def test_jsbsim_range_whose_slow_end_cannot_turn_at_the_bank_limit_is_refused():
+    from fwguide.plants.jsbsim_plant import JSBSimError, JSBSimPlant
+
+    plant = JSBSimPlant("J3Cub", 30.0, math.radians(45.0), min_airspeed_mps=22.0, max_airspeed_mps=40.0)
+    with pytest.raises(JSBSimError, match="min_airspeed_mps .*bank_limit_deg"):
+        plant.initial_state(0.0, 0.0, 0.0, altitude_m=300.0)
+
+
 # -- tracking with an airspeed range ------------------------------------------------------------
 
 def test_loiter_feasibility_with_a_range_is_the_derived_condition():
@@ -214,3 +250,25 @@ def test_the_thesis_convoy_flies_its_constant_airspeed_pattern_at_cruise_with_a_
     t, airspeed = runs[0].time_s, runs[0].column("airspeed_mps")
     np.testing.assert_allclose(airspeed[t >= 100.0], 20.0)  # cruise, once joined at top speed (= cruise here)
     np.testing.assert_allclose(runs[0].column("distance_m"), runs[1].column("distance_m"), rtol=0, atol=1e-6)
+
+
+def test_the_mode_map_with_the_range_only_widens_what_can_be_flown():
+    """`reproduce`'s mode map with Table 1's range (14–20 m/s): a cell that loiters at constant
+    airspeed still loiters, none is left to 'none', and the loiter cells are exactly those of the
+    derived condition at v_min, R_d ≥ (v_min + v_t)²/(g·tan φ_max) (every target here is slower
+    than v_min)."""
+    from fwguide.experiments.reproduce import mode_map_with_range
+    from fwguide.tracking.modes import MODE_NAMES, choose_mode
+
+    ratios, standoffs = (0.2, 0.4, 0.5, 0.6, 0.7, 0.8), (1.4, 2.0, 3.0, 4.0)
+    r = 20.0**2 / (G * math.tan(BANK))
+    for row in mode_map_with_range(ratios, standoffs):
+        rho, choices = row[0], row[1:]
+        for c, ranged in zip(standoffs, choices):
+            constant = MODE_NAMES[choose_mode(rho, c, 0.2)[0]]
+            assert ranged != "none"
+            if constant == "loiter":
+                assert ranged == "loiter", (rho, c)
+            speed = rho * 20.0
+            if speed < 14.0:
+                assert (ranged == "loiter") == (c * r * G * math.tan(BANK) >= (14.0 + speed) ** 2), (rho, c)

@@ -142,6 +142,35 @@ def test_every_mode_captures_and_holds_from_the_reduced_grid(reduced_grid):
         assert abs(r["mean_distance_error_fraction_after_capture"]) <= 0.03
 
 
+@pytest.fixture(scope="module")
+def reduced_grid_with_range():
+    """The reduced grid with Table 1's airspeed range (70–100 % of cruise, τ_v = 2 s): loiter at
+    ρ = 0.55, R_d = 2·r, feasible only with the range (R_d ≥ (v_min + |u|)²/(g·tan φ_max) = 1.56·r,
+    against r(1 + ρ)² = 2.40·r at constant airspeed), convoy in crosswind, auto."""
+    from fwguide.experiments.table1 import AIRSPEED_RANGE_FRACTION
+
+    starts = grid_starts((1.5, 4.0), range(0, 360, 45))
+    flight = {"airspeed_range_fraction": AIRSPEED_RANGE_FRACTION, "airspeed_time_constant_s": 2.0}
+    loiter, _ = cells_for((0.55,), (2.0,), ("still",), ("loiter",), airspeed_range_fraction=AIRSPEED_RANGE_FRACTION)
+    assert loiter and not cells_for((0.55,), (2.0,), ("still",), ("loiter",))[0]
+    convoy, _ = cells_for((0.7,), (2.0,), ("across",), ("convoy",), airspeed_range_fraction=AIRSPEED_RANGE_FRACTION)
+    auto, _ = cells_for((0.55,), (1.4,), ("still",), ("auto",), airspeed_range_fraction=AIRSPEED_RANGE_FRACTION)
+    return [run for cells in (loiter, convoy, auto) for run in fly_mode(cells, starts, extra_s=300.0, **flight)]
+
+
+def test_the_reduced_grid_with_an_airspeed_range_is_held(reduced_grid_with_range):
+    runs = reduced_grid_with_range
+    assert len(runs) == 96
+    assert [(r["mode"], r["start_distance_over_rd"], r["start_bearing_deg"], r["heading"]) for r in runs
+            if not r["held"]] == []
+    for r in runs:
+        assert r["capture_time_s"] >= r["capture_time_bound_s"] - 1e-9
+        assert abs(r["mean_distance_error_fraction_after_capture"]) <= 0.03
+    # Auto at (0.55, 1.4): loiter needs (14 + 11)²/(g·tan 30°) = 110 m > R_d = 99 m even at v_min, so
+    # it convoys; 0.55 < 0.7 of cruise: at v_min the convoy ratio is 11/14 = 0.79.
+    assert {r["auto_choice"] for r in runs if r["mode"] == "auto"} == {"convoy"}
+
+
 def test_undershoot_from_the_reduced_grid(reduced_grid):
     far = [r["capture_undershoot_fraction"] for r in reduced_grid if r["start_distance_over_rd"] >= 4.0]
     assert max(far) <= 0.15

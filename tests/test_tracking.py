@@ -128,6 +128,14 @@ def test_table1_reproduces_the_thesis_within_the_floor(table):
         assert cell.better_pattern == "weave" or cell.better_pattern.startswith("loiter-"), cell
     printed = [c for c in table if c.thesis is not None]
     assert np.mean([c.airspeed_modulated_flown / c.thesis for c in printed]) <= 0.5
+    # The same flight on J3Cub (6-DOF, 22.4–32 m/s through its energy loop) in rows 0.6–0.8:
+    # within 0.03 of the kinematic column (issue 15's floor), and there only.
+    for cell in table:
+        if cell.vt_over_vu in (0.6, 0.7, 0.8):
+            assert cell.airspeed_modulated_jsbsim is not None, cell
+            assert abs(cell.airspeed_modulated_jsbsim - cell.airspeed_modulated_flown) <= 0.03, cell
+        else:
+            assert cell.airspeed_modulated_jsbsim is None, cell
     by_cell = {(c.vt_over_vu, c.rd_over_r): c for c in table}
     # Near loiter feasibility the adapted loiter beats the weave by far (0.5, 2.0: R_d/r(1+ρ)² = 0.89).
     assert by_cell[(0.5, 2.0)].better < 0.5 * by_cell[(0.5, 2.0)].thesis

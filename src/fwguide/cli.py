@@ -220,8 +220,8 @@ def table1(
                                          help="Starts per optimised winding pattern of the better convoy (0: none)."),
 ) -> None:
     """Reproduce the thesis's Table 1 (convoy distance deviation) by simulation: DIR/table1.csv
-    (vt_over_vu, rd_over_r, ours, thesis, difference, bound, airspeed_modulated_flown, ...) and
-    DIR/table1.png."""
+    (vt_over_vu, rd_over_r, ours, thesis, difference, bound, airspeed_modulated_flown,
+    airspeed_modulated_jsbsim, ...) and DIR/table1.png."""
     import math
 
     from fwguide.experiments.table1 import table1 as run_table1, write_table1
@@ -231,17 +231,17 @@ def table1(
     if not 0 <= pattern_restarts <= 6:
         fail(f"--pattern-restarts: {pattern_restarts!r}; allowed: 0 to 6")
     with output_folder(out, (), ("table1.csv", "table1.png")) as stage:
-        with console.status("flying every cell of Table 1 and the better convoy's candidates"):
+        with console.status("flying every cell of Table 1, the better convoy's candidates and the J3Cub column"):
             cells = run_table1(duration_s=duration_s, pattern_restarts=pattern_restarts)
         written = write_table1(stage, cells)
     table = Table(title="Table 1: max |R − R̄|/R_d in convoy mode")
-    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod. (flown)"):
+    for name in ("v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod. (flown)",
+                 "on J3Cub"):
         table.add_column(name, justify="right")
     for c in cells:
         table.add_row(f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", f"{c.ours:.3f}", _format_short(c.thesis),
                       "–" if c.difference is None else f"{c.difference:+.3f}", f"{c.better:.3f}", c.better_pattern,
-                      f"{c.bound:.3f}",
-                      f"{c.airspeed_modulated_flown:.3f}")
+                      f"{c.bound:.3f}", f"{c.airspeed_modulated_flown:.3f}", _format_short(c.airspeed_modulated_jsbsim))
     console.print(table)
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 
@@ -396,7 +396,7 @@ def laws() -> None:
     symbols = {"gt": ">", "ge": "≥", "lt": "<", "le": "≤"}
     for name, law in LAWS.items():
         table = Table(title=f"law = \"{name}\" — {law.summary}", title_justify="left", show_lines=False)
-        table.add_column("key")
+        table.add_column("key", no_wrap=True)  # a key is copied into scenarios whole
         table.add_column("default", justify="right")
         table.add_column("allowed")
         table.add_column("meaning")

@@ -18,7 +18,7 @@ from pydantic import BaseModel, Field, ValidationError, create_model, model_vali
 from pydantic_core import ErrorDetails
 
 from fwguide.frames import GRAVITY_MPS2, min_turn_radius
-from fwguide.guidance import LAWS, GuidanceLaw, make_law
+from fwguide.guidance import AIRSPEED_KEYS, LAWS, GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.frames import SerretFrenetFrame
@@ -214,6 +214,30 @@ class Scenario(Table):
         return self
 
     @model_validator(mode="after")
+    def _law_airspeeds(self) -> "Scenario":
+        """A law's airspeed keys (npfg's nominal and max airspeed) need, and lie within, the [uav] range."""
+        guidance, uav = self.guidance, self.uav
+        if guidance is None:
+            return self
+        given = {key: getattr(guidance, key) for key in AIRSPEED_KEYS if getattr(guidance, key, None) is not None}
+        if not given:
+            return self
+        if uav.min_airspeed_mps is None or uav.max_airspeed_mps is None:
+            key, value = next(iter(given.items()))
+            raise ValueError(f"[guidance] {key} = {value:g}: the law's airspeed reference needs an airspeed range; set "
+                             "[uav] min_airspeed_mps and max_airspeed_mps")
+        for key, value in given.items():
+            if not uav.min_airspeed_mps <= value <= uav.max_airspeed_mps:
+                raise ValueError(f"[guidance] {key} = {value:g} m/s is outside the [uav] airspeed range "
+                                 f"[{uav.min_airspeed_mps:g}, {uav.max_airspeed_mps:g}] m/s")
+        nominal = given.get("nominal_airspeed_mps", uav.airspeed_mps)
+        ceiling = given.get("max_airspeed_mps", uav.max_airspeed_mps)
+        if ceiling < nominal:
+            raise ValueError(f"[guidance] max_airspeed_mps = {ceiling:g} is below the nominal airspeed {nominal:g} m/s; "
+                             "allowed: max ≥ nominal")
+        return self
+
+    @model_validator(mode="after")
     def _jsbsim_envelope(self) -> "Scenario":
         check_jsbsim_envelope(self)
         return self
@@ -378,9 +402,17 @@ def build_frame(path: LinePath | OrbitPath | SampledCurve,
     return path
 
 
-def build_law(config: GuidanceConfig, roll_time_constant_s: float = 0.0) -> GuidanceLaw:
+def build_law(config: GuidanceConfig, roll_time_constant_s: float = 0.0, uav: UAVConfig | None = None) -> GuidanceLaw:
+    """The [guidance] law; with `uav` (its [uav]) a law with an airspeed part takes the UAV's
+    cruise and maximum airspeed where an airspeed range is set."""
     values = config.model_dump(exclude={"frame", "virtual_point_gain_per_s"})
-    return make_law(values.pop("law"), values, roll_time_constant_s=roll_time_constant_s)
+    return make_law(values.pop("law"), values, roll_time_constant_s=roll_time_constant_s,
+                    airspeed_range_mps=None if uav is None else law_airspeeds(uav))
+
+
+def law_airspeeds(uav: UAVConfig) -> tuple[float, float] | None:
+    """(cruise, max airspeed) a law with an airspeed part takes from [uav]; None at constant airspeed."""
+    return None if uav.max_airspeed_mps is None else (uav.airspeed_mps, uav.max_airspeed_mps)
 
 
 def feasibility_warnings(scenario: Scenario) -> list[str]:
@@ -492,7 +524,7 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
     return FlightSetup(
         plant=plant,
         path=build_frame(build_path(scenario.path), scenario.guidance),
-        law=build_law(scenario.guidance, inner_loop_time_constant(scenario)),
+        law=build_law(scenario.guidance, inner_loop_time_constant(scenario), uav),
         initial_state=state,
         duration_s=sim.duration_s,
         dt_s=guidance_step_s(scenario),

@@ -29,7 +29,8 @@ from fwguide.plants import KinematicPlant
 from fwguide.sim.tracking import simulate_tracking
 from fwguide.targets import ConstantVelocityTargets
 from fwguide.tracking.loiter import feasible_exact
-from fwguide.tracking.modes import CONVOY, LOITER, NONE, TrackingController, choose_modes
+from fwguide.tracking.modes import CONVOY, LOITER, NONE, TrackingController
+from fwguide.tracking.speed_range import loiter_feasible_with_range
 
 WINDS = {"still": (0.0, 0.0), "across": (0.0, 0.2), "against": (-0.2, 0.0)}
 """Wind (north, east) as shares of v_u for a target moving north: none, across its course, against it."""
@@ -53,18 +54,27 @@ def grid_starts(distances: Sequence[float], bearings_deg: Sequence[float],
 
 
 def cells_for(ratios: Sequence[float], standoffs_over_r: Sequence[float], winds: Sequence[str],
-              modes: Sequence[str] = ("loiter", "convoy", "auto")) -> tuple[list[Cell], list[Cell]]:
-    """(cells flown, cells infeasible): loiter where the circle is flyable, convoy for ρ ≥ 0.5,
-    auto always; a target the UAV cannot follow through the air is infeasible."""
+              modes: Sequence[str] = ("loiter", "convoy", "auto"),
+              airspeed_range_fraction: tuple[float, float] | None = None) -> tuple[list[Cell], list[Cell]]:
+    """(cells flown, cells infeasible): loiter where the circle is flyable (with the airspeed range
+    `airspeed_range_fraction` of v_u where given: its exact condition, `speed_range`), convoy for
+    ρ ≥ 0.5, auto always; a target the UAV cannot follow through the air is infeasible."""
     flown: list[Cell] = []
     infeasible: list[Cell] = []
+    r = reference_radius_m()
     for rho in ratios:
         for c in standoffs_over_r:
             for wind in winds:
                 wn, we = WINDS[wind]
                 air_ratio = math.hypot(rho - wn, -we)
+                if airspeed_range_fraction is None:
+                    loiter_ok = bool(feasible_exact(air_ratio, 1.0, c, 1.0))
+                else:
+                    low, high = (f * AIRSPEED_MPS for f in airspeed_range_fraction)
+                    loiter_ok = bool(loiter_feasible_with_range(air_ratio * AIRSPEED_MPS, c * r, BANK_LIMIT_RAD, low,
+                                                                high))
                 for mode in modes:
-                    if mode == "loiter" and not feasible_exact(air_ratio, 1.0, c, 1.0):
+                    if mode == "loiter" and not loiter_ok:
                         continue
                     if mode == "convoy" and rho < 0.5:
                         continue
@@ -111,8 +121,11 @@ def geometric_minimum_undershoot(start_north_m: ArrayLike, start_east_m: ArrayLi
 
 
 def fly_mode(cells: list[Cell], starts: Sequence[tuple[float, float, str]], dt_s: float = 0.05,
-             extra_s: float = EXTRA_S) -> list[dict]:
-    """Fly every (cell, start) of one mode in one batch; one record per run."""
+             extra_s: float = EXTRA_S, airspeed_range_fraction: tuple[float, float] | None = None,
+             airspeed_time_constant_s: float = 0.0) -> list[dict]:
+    """Fly every (cell, start) of one mode in one batch; one record per run. With
+    `airspeed_range_fraction` (low, high) the plant flies an airspeed command within low·v_u …
+    high·v_u (lag `airspeed_time_constant_s`) and the modes command it."""
     if not cells:
         return []
     modes = {c.mode for c in cells}
@@ -131,16 +144,21 @@ def fly_mode(cells: list[Cell], starts: Sequence[tuple[float, float, str]], dt_s
     towards = np.arctan2(-east, -north)
     heading = np.where(np.array([s[2] == "towards" for _, s in rows]), towards, towards + math.pi)
     count = len(rows)
-    plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD, wind_north_mps=wind_n, wind_east_mps=wind_e)
+    low, high = (None, None) if airspeed_range_fraction is None else \
+        (airspeed_range_fraction[0] * AIRSPEED_MPS, airspeed_range_fraction[1] * AIRSPEED_MPS)
+    plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD, wind_north_mps=wind_n, wind_east_mps=wind_e,
+                           min_airspeed_mps=low, max_airspeed_mps=high, airspeed_time_constant_s=airspeed_time_constant_s)
     target = ConstantVelocityTargets(np.zeros(count), np.zeros(count), rho * AIRSPEED_MPS, np.zeros(count))
-    controller = TrackingController(mode, standoff, r, AIRSPEED_MPS, allowed_error_fraction=0.2)
+    controller = TrackingController(mode, standoff, r, AIRSPEED_MPS, allowed_error_fraction=0.2,
+                                    min_airspeed_mps=low, max_airspeed_mps=high,
+                                    bank_limit_rad=None if low is None else BANK_LIMIT_RAD)
     state = plant.initial_state(north, east, heading)
     plan = controller.capture_plan(north, east, plant.kinematics(state), target.state(0.0))
     own_duration = plan["bound_s"] + extra_s
     result = simulate_tracking(plant, DubinsSMC(dubins_radius_m=r), controller, target, state,
                                duration_s=float(np.max(own_duration)), dt_s=dt_s, record_every=max(1, int(2.0 / dt_s)))
     m = result.metrics
-    chosen = choose_modes(np.hypot(rho * AIRSPEED_MPS - wind_n, wind_e) / AIRSPEED_MPS, standoff / r, 0.2)
+    chosen = controller.mode_choice(np.hypot(rho * AIRSPEED_MPS - wind_n, wind_e))
     choice = {LOITER: "loiter", CONVOY: "convoy", NONE: "none"}
     geometric = np.zeros(count)
     near = distance < 4.0 * standoff  # the floor compares nearer starts with their geometric minimum

@@ -17,6 +17,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
@@ -200,14 +201,16 @@ def step_convoy(settings: Settings) -> tuple[Section, list[dict]]:
                  "the settled half, R̄ the mean distance (which the adaptive law holds at R_d). 'better' is the best "
                  "flown constant-airspeed pattern (weave, adapted-radius loiter"
                  + ("" if settings.quick else ", optimised winding pattern") + "); 'bound' the lower bound for "
-                 "non-winding patterns; 'airspeed mod. (flown)' convoy flown with an airspeed range of 70–100 % of cruise (τ_v = 2 s).")
+                 "non-winding patterns; 'airspeed mod. (flown)' convoy flown with an airspeed range of 70–100 % of cruise (τ_v = 2 s); "
+                 "'on J3Cub' the same on JSBSim's J3Cub at a 32 m/s cruise (22.4–32 m/s, its TECS loop), rows 0.6–0.8.")
     fig = table1_figure(cells, _pyplot())
     section.figure(fig, "Table 1: ours (o), thesis (x), ideal weave (dotted), bound (dashed), airspeed-modulated "
                    "(squares), better convoy (triangles)", "fig-table1")
     _pyplot().close(fig)
-    section.table(["v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod. (flown)"],
+    section.table(["v_t/v_u", "R_d/r", "ours", "thesis", "difference", "better", "pattern", "bound", "airspeed mod. (flown)",
+                   "on J3Cub"],
                   [[c.vt_over_vu, c.rd_over_r, c.ours, c.thesis, c.difference, c.better, c.better_pattern, c.bound,
-                    c.airspeed_modulated_flown] for c in cells])
+                    c.airspeed_modulated_flown, c.airspeed_modulated_jsbsim] for c in cells])
     held = sum(r["held"] for r in capture_runs)
     section.text(f"From other starts (capture, docs/tracking.md): convoy flown from {len(capture_runs)} starts "
                  f"({_capture_starts_text(settings)}) in rows 0.5–0.8 at R_d/r = 1.4 and 2.0: {held} held; "
@@ -241,6 +244,22 @@ def _convoy_capture_runs(settings: Settings) -> list[dict]:
     return fly_mode(cells, grid_starts(distances, bearings), extra_s=600.0)
 
 
+def mode_map_with_range(ratios: Sequence[float], standoffs_over_r: Sequence[float]) -> list[list]:
+    """Rows [ρ, mode name per R_d/r] of auto's choice (allowed error 20 %) on the reference setup
+    flown with Table 1's airspeed range."""
+    from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
+    from fwguide.experiments.table1 import AIRSPEED_RANGE_FRACTION
+    from fwguide.tracking.modes import MODE_NAMES, TrackingController
+
+    r = reference_radius_m()
+    low, high = (f * AIRSPEED_MPS for f in AIRSPEED_RANGE_FRACTION)
+    controller = TrackingController("auto", np.asarray(standoffs_over_r, dtype=float) * r, r, AIRSPEED_MPS,
+                                    allowed_error_fraction=0.2, min_airspeed_mps=low, max_airspeed_mps=high,
+                                    bank_limit_rad=BANK_LIMIT_RAD)
+    return [[rho] + [MODE_NAMES[int(m)] for m in controller.mode_choice(np.full(len(standoffs_over_r), rho * AIRSPEED_MPS))]
+            for rho in ratios]
+
+
 def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
     from fwguide.experiments.track import fly_tracking
     from fwguide.scenario import scenario_from_mapping
@@ -251,8 +270,13 @@ def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
     rows = []
     for rho in ratios:
         rows.append([rho] + [MODE_NAMES[choose_mode(rho, c, 0.2)[0]] for c in standoffs])
-    section.text("Mode chosen for an allowed error of 20 % of R_d (rows v_t/v_u, columns R_d/r).")
+    section.text("Mode chosen for an allowed error of 20 % of R_d (rows v_t/v_u, columns R_d/r; 'none': neither "
+                 "mode meets it, and auto flies convoy with a warning).")
     section.table(["v_t/v_u"] + [f"R_d/r = {c:g}" for c in standoffs], rows)
+    section.text("The same with Table 1's airspeed range, 70–100 % of cruise (v_t/v_u and r at the cruise): loiter "
+                 "where R_d ≥ (v* + v_t)²/(g·tan φ_max) at the airspeed it flies, convoy judged at the airspeed its "
+                 "pattern flies (docs/tracking.md, 'Airspeed as a control').")
+    section.table(["v_t/v_u"] + [f"R_d/r = {c:g}" for c in standoffs], mode_map_with_range(ratios, standoffs))
     scenario = scenario_from_mapping({
         "simulation": {"duration_s": 400.0, "dt_s": 0.05},
         "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -300.0, "east_m": 50.0, "heading_deg": 0.0},

@@ -15,7 +15,7 @@ from fwguide.guidance import GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.frames import SerretFrenetFrame
-from fwguide.scenario import FlightSetup, Scenario, build_law, build_setup, inner_loop_time_constant
+from fwguide.scenario import FlightSetup, Scenario, build_law, build_setup, inner_loop_time_constant, law_airspeeds
 from fwguide.sim.engine import Plant, SimulationResult, simulate
 from fwguide.sim.limit import limit_metrics
 from fwguide.sim.results import metrics_of, write_run
@@ -106,8 +106,8 @@ def law_for(scenario: Scenario, name: str) -> GuidanceLaw:
     assert scenario.guidance is not None  # a path-following scenario ([guidance] is required with [path])
     tau = inner_loop_time_constant(scenario)
     if scenario.guidance.law == name:
-        return build_law(scenario.guidance, tau)
-    return make_law(name, roll_time_constant_s=tau)
+        return build_law(scenario.guidance, tau, scenario.uav)
+    return make_law(name, roll_time_constant_s=tau, airspeed_range_mps=law_airspeeds(scenario.uav))
 
 
 def fly(scenario: Scenario, law: GuidanceLaw | None = None) -> SingleRun:

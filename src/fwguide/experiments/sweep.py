@@ -211,7 +211,7 @@ def _fly_batched(scenarios: Sequence[Scenario]) -> list[dict]:
     laws = []
     for s in scenarios:
         assert s.guidance is not None  # batchable: path following, whose [guidance] is required
-        laws.append(build_law(s.guidance, inner_loop_time_constant(s)))
+        laws.append(build_law(s.guidance, inner_loop_time_constant(s), s.uav))
     law = replace(laws[0], **{f.name: _stack([getattr(x, f.name) for x in laws]) for f in fields(laws[0])
                               if f.init and not all(_same(getattr(x, f.name), getattr(laws[0], f.name)) for x in laws)})
     setup = replace(first, plant=plant, law=law, initial_state=state)

@@ -14,6 +14,9 @@ airspeed_modulated_flown (convoy flown with an airspeed range of 70–100 % of c
 `airspeed_time_constant_s` = 2 s, from the same start and by the same measure: the regulated
 pattern, which commands the airspeed, `tracking.speed_range`; the thesis's weave is a
 constant-airspeed pattern),
+airspeed_modulated_jsbsim (the same flight on JSBSim's J3Cub at a 32 m/s cruise, 22.4–32 m/s,
+r = r_min at 32 m/s, in rows JSBSIM_ROWS; empty elsewhere: the range's 70 % is inside the J3Cub's
+envelope there, and the 6-DOF run costs about a minute),
 ideal_weave (the same measure on the ideal four-arc weave of the exact chord angle), and the
 mean-distance errors (mean − R_d)/R_d of ours and of the flown modulated variant.
 """
@@ -64,6 +67,7 @@ class Table1Cell:
     better: float
     better_pattern: str
     better_mean_error_fraction: float
+    airspeed_modulated_jsbsim: float | None = None
 
     @property
     def difference(self) -> float | None:
@@ -75,6 +79,10 @@ AIRSPEED_RANGE_FRACTION = (0.7, 1.0)
 command; 14 m/s at the 20 m/s cruise keeps a stall margin for a small UAV)."""
 AIRSPEED_TIME_CONSTANT_S = 2.0
 """τ_v of the modulated variant's airspeed response."""
+JSBSIM_AIRCRAFT = "J3Cub"
+JSBSIM_CRUISE_MPS = 32.0
+"""The J3Cub's cruise for the 6-DOF column: 70 % of it, 22.4 m/s, is inside its 22–40 m/s envelope."""
+JSBSIM_ROWS = (0.6, 0.7, 0.8)
 
 
 def simulate_modulated_cells(ratios: ArrayLike, standoffs_over_r: ArrayLike, duration_s: float = 900.0,
@@ -86,13 +94,22 @@ def simulate_modulated_cells(ratios: ArrayLike, standoffs_over_r: ArrayLike, dur
                                  airspeed_time_constant_s=AIRSPEED_TIME_CONSTANT_S)
 
 
+def simulate_modulated_jsbsim_cells(ratios: ArrayLike, standoffs_over_r: ArrayLike, duration_s: float = 900.0,
+                                    dt_s: float = 0.05) -> tuple[dict[str, np.ndarray], TrackingResult]:
+    """`simulate_modulated_cells` on JSBSim's JSBSIM_AIRCRAFT at JSBSIM_CRUISE_MPS (its airspeed loop
+    in place of the lag), the same starts in units of its r."""
+    return simulate_convoy_cells(ratios, standoffs_over_r, duration_s, dt_s, convoy_pattern="regulated",
+                                 airspeed_range_fraction=AIRSPEED_RANGE_FRACTION, aircraft=JSBSIM_AIRCRAFT,
+                                 airspeed_mps=JSBSIM_CRUISE_MPS)
+
+
 def simulate_convoy_cells(ratios: ArrayLike, standoffs_over_r: ArrayLike, duration_s: float = 900.0,
                           dt_s: float = 0.05, **flight: Any) -> tuple[dict[str, np.ndarray], TrackingResult]:
     """(metrics dict of (N,) arrays, result) for convoy runs at each (ρ, R_d/r) pair, each UAV
     starting R_d behind its target on the right-hand line of the exact weave; `flight`: keywords
-    of `fly_reference_cells` (pattern, airspeed range)."""
+    of `fly_reference_cells` (pattern, airspeed range, aircraft and cruise)."""
     ratios = np.asarray(ratios, dtype=float)
-    r = reference_radius_m()
+    r = reference_radius_m(flight.get("airspeed_mps", AIRSPEED_MPS))
     standoff = np.asarray(standoffs_over_r, dtype=float) * r
     alpha = np.array([chord_angle_exact(rho) for rho in ratios])
     result = fly_reference_cells("convoy", ratios, standoffs_over_r, -standoff, line_offset(alpha, r),
@@ -109,15 +126,22 @@ def deviation_bound(speed_ratio: ArrayLike, standoff_over_r: ArrayLike) -> np.nd
 
 
 def table1(rows: Sequence[float] = ROWS, columns: Sequence[float] = COLUMNS, duration_s: float = 900.0,
-           pattern_restarts: int = 2, workers: int = 2) -> list[Table1Cell]:
+           pattern_restarts: int = 2, workers: int = 2, jsbsim: bool = True) -> list[Table1Cell]:
     """Every cell; `pattern_restarts` starts per optimised winding pattern of the better convoy
-    (0: the better convoy's candidates are the weave and the adapted loiter only)."""
+    (0: the better convoy's candidates are the weave and the adapted loiter only); `jsbsim`: fly
+    the airspeed_modulated_jsbsim column."""
     grid = [(rho, c) for rho in rows for c in columns]
     ratios, standoffs = [g[0] for g in grid], [g[1] for g in grid]
     metrics, _ = simulate_convoy_cells(ratios, standoffs, duration_s)
     better = better_cells(grid, metrics["max_distance_deviation_fraction"], metrics["mean_distance_error_fraction"],
                           restarts=pattern_restarts, workers=workers, duration_s=duration_s)
     modulated, _ = simulate_modulated_cells(ratios, standoffs, duration_s)
+    on_jsbsim = [i for i, (rho, _) in enumerate(grid) if jsbsim and rho in JSBSIM_ROWS]
+    six_dof: dict[int, float] = {}
+    if on_jsbsim:
+        flown, _ = simulate_modulated_jsbsim_cells([ratios[i] for i in on_jsbsim], [standoffs[i] for i in on_jsbsim],
+                                                   duration_s)
+        six_dof = dict(zip(on_jsbsim, (float(v) for v in flown["max_distance_deviation_fraction"])))
     cells = []
     for i, (rho, c) in enumerate(grid):
         thesis_row = THESIS_TABLE1.get(rho)
@@ -127,7 +151,8 @@ def table1(rows: Sequence[float] = ROWS, columns: Sequence[float] = COLUMNS, dur
                                 float(deviation_bound(rho, c)),
                                 float(modulated["max_distance_deviation_fraction"][i]),
                                 float(modulated["mean_distance_error_fraction"][i]),
-                                better[i].better, better[i].better_pattern, better[i].better_mean_error_fraction))
+                                better[i].better, better[i].better_pattern, better[i].better_mean_error_fraction,
+                                six_dof.get(i)))
     return cells
 
 
@@ -137,7 +162,8 @@ def write_table1(out_dir: Path, cells: list[Table1Cell]) -> list[Path]:
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["vt_over_vu", "rd_over_r", "ours", "thesis", "difference", "better", "better_pattern", "bound",
                      "airspeed_modulated_flown", "ideal_weave", "mean_distance_error_fraction",
-                     "better_mean_error_fraction", "airspeed_modulated_flown_mean_error_fraction"])
+                     "better_mean_error_fraction", "airspeed_modulated_flown_mean_error_fraction",
+                     "airspeed_modulated_jsbsim"])
 
     def cell(value: float | None) -> str:
         return "" if value is None else f"{value:.4f}"
@@ -146,7 +172,8 @@ def write_table1(out_dir: Path, cells: list[Table1Cell]) -> list[Path]:
         writer.writerow([f"{c.vt_over_vu:g}", f"{c.rd_over_r:g}", cell(c.ours), cell(c.thesis), cell(c.difference),
                          cell(c.better), c.better_pattern, cell(c.bound), cell(c.airspeed_modulated_flown),
                          cell(c.ideal_weave), cell(c.mean_distance_error_fraction),
-                         cell(c.better_mean_error_fraction), cell(c.airspeed_modulated_flown_mean_error_fraction)])
+                         cell(c.better_mean_error_fraction), cell(c.airspeed_modulated_flown_mean_error_fraction),
+                         cell(c.airspeed_modulated_jsbsim)])
     text = buffer.getvalue()
 
     def write_csv(tmp: Path) -> None:
@@ -178,6 +205,9 @@ def table1_figure(cells: list[Table1Cell], plt: ModuleType) -> Figure:
         ax.plot(x, [c.ideal_weave for c in row], ":", color=colour)
         ax.plot(x, [c.bound for c in row], "--", color=colour, lw=0.8)
         ax.plot(x, [c.airspeed_modulated_flown for c in row], "s", color=colour, ms=3)
+        six_dof = [(c.rd_over_r, c.airspeed_modulated_jsbsim) for c in row if c.airspeed_modulated_jsbsim is not None]
+        if six_dof:
+            ax.plot(*zip(*six_dof), "D", color=colour, ms=4, mfc="none")
         ax.plot(x, [c.better for c in row], "^", color=colour, ms=5)
         thesis = [(c.rd_over_r, c.thesis) for c in row if c.thesis is not None]
         if thesis:
@@ -185,7 +215,7 @@ def table1_figure(cells: list[Table1Cell], plt: ModuleType) -> Figure:
     ax.set_xlabel("R_d / r")
     ax.set_ylabel("max |R − R̄| / R_d")
     ax.set_title("Table 1: convoy deviation (o ours, x thesis, dotted ideal weave, dashed bound,\n"
-                 "squares airspeed-modulated (flown, 70–100 % of cruise), triangles better convoy)", fontsize=9)
+                 "squares airspeed-modulated (flown, 70–100 % of cruise; open diamonds on J3Cub), triangles better convoy)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     return fig

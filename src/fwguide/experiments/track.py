@@ -70,7 +70,7 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
     radius = dubins_radius(scenario, r_min)
     tau = inner_loop_time_constant(scenario)
     if scenario.guidance is not None:
-        law = build_law(scenario.guidance, tau)
+        law = build_law(scenario.guidance, tau, uav)
     else:
         law = make_law("smc-dubins", {"dubins_radius_m": radius}, roll_time_constant_s=tau)
     controller = TrackingController(tracking.mode, tracking.standoff_m, radius, uav.airspeed_mps,

@@ -106,6 +106,12 @@ class GuidanceLaw(abc.ABC):
                 dt_s: float) -> tuple[np.ndarray, np.ndarray | None]:
         """(bank_cmd (N,), next memory)."""
 
+    def airspeed_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray | None:
+        """Airspeed command (N,), m/s, for a plant with an airspeed range; None (the default): the
+        law is lateral only and the plant flies its cruise. NPFG overrides it (its airspeed
+        reference)."""
+        return None
+
     @classmethod
     def parameter_specs(cls) -> list[ParamSpec]:
         specs = []

@@ -37,6 +37,12 @@ class AircraftModel:
     # rudder from sideslip (per rad) and its integral
     sideslip_kp: float
     sideslip_ki: float
+    # total energy control, with an airspeed range (inner_loops): speed error → acceleration
+    # command (1/s, limited to ±m/s²), throttle per rad of specific energy rate error and its integral
+    energy_speed_gain_per_s: float
+    energy_max_acceleration_mps2: float
+    energy_throttle_kp: float
+    energy_throttle_ki: float
 
 
 AIRCRAFT: dict[str, AircraftModel] = {
@@ -46,6 +52,7 @@ AIRCRAFT: dict[str, AircraftModel] = {
         bank_kp=2.0, bank_kd=0.4, bank_ki=1.0, bank_integrator_band_rad=0.1,
         altitude_gain_per_s=0.3, climb_limit_mps=5.0, climb_kp=0.1, climb_ki=0.05, pitch_rate_kd=0.5,
         turn_elevator=0.3, speed_kp=0.1, speed_ki=0.03, sideslip_kp=3.0, sideslip_ki=1.0,
+        energy_speed_gain_per_s=0.5, energy_max_acceleration_mps2=1.5, energy_throttle_kp=3.0, energy_throttle_ki=0.5,
     ),
     "J3Cub": AircraftModel(
         name="J3Cub", description="Piper J-3 Cub (JSBSim's J3Cub), cruise ≈ 30 m/s",
@@ -53,5 +60,6 @@ AIRCRAFT: dict[str, AircraftModel] = {
         bank_kp=2.0, bank_kd=0.4, bank_ki=1.0, bank_integrator_band_rad=0.1,
         altitude_gain_per_s=0.3, climb_limit_mps=3.0, climb_kp=0.1, climb_ki=0.05, pitch_rate_kd=0.5,
         turn_elevator=0.6, speed_kp=0.1, speed_ki=0.03, sideslip_kp=3.0, sideslip_ki=1.0,
+        energy_speed_gain_per_s=0.5, energy_max_acceleration_mps2=1.5, energy_throttle_kp=3.0, energy_throttle_ki=0.5,
     ),
 }

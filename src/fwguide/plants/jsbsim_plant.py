@@ -18,6 +18,7 @@ the kinematic plant.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import math
 import os
@@ -33,7 +34,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.frames import GRAVITY_MPS2, wrap_angle
 from fwguide.plants.aircraft import AIRCRAFT, AircraftModel
-from fwguide.plants.inner_loops import InnerLoopState, InnerLoops
+from fwguide.plants.inner_loops import InnerLoops, InnerLoopState, TrimSchedule
 from fwguide.plants.kinematic import Kinematics, UAVState, check_airspeed_range
 
 if TYPE_CHECKING:
@@ -97,6 +98,21 @@ def _quiet_jsbsim() -> types.ModuleType:
 
     jsbsim.FGJSBBase().debug_lvl = 0
     return jsbsim
+
+
+TRIM_SCHEDULE_POINTS = 5
+"""Level-flight trims across an airspeed range: J3Cub's elevator trim moves by 0.5 of its travel
+between 22.4 and 32 m/s and is close to linear in speed there (5 points: within 0.01)."""
+
+
+def _take_trims(fdm: FGFDMExec) -> list[float]:
+    """(aileron, elevator, rudder, throttle) of a trimmed FDM, the elevator's pitch trim folded
+    into it: JSBSim's trim sets `fcs/pitch-trim-cmd-norm`, and the FCS clips the sum of the two, so a
+    trim left there would take its share of the elevator's travel from our altitude loop."""
+    elevator = fdm["fcs/elevator-cmd-norm"] + fdm["fcs/pitch-trim-cmd-norm"]
+    fdm["fcs/pitch-trim-cmd-norm"] = 0.0
+    fdm["fcs/elevator-cmd-norm"] = elevator
+    return [fdm["fcs/aileron-cmd-norm"], elevator, fdm["fcs/rudder-cmd-norm"], fdm["fcs/throttle-cmd-norm"]]
 
 
 @dataclass(frozen=True)
@@ -225,10 +241,39 @@ class JSBSimPlant:
             raise JSBSimError(f"altitude {altitude.min():g} m: {self.aircraft} needs ≥ {self._model.min_altitude_m:g} m "
                               "above the (sea-level) ground")
         fdms = tuple(self._new_fdm(n, e, h, a) for n, e, h, a in zip(north, east, heading, altitude))
-        trims = np.array([[f["fcs/aileron-cmd-norm"], f["fcs/elevator-cmd-norm"], f["fcs/rudder-cmd-norm"],
-                           f["fcs/throttle-cmd-norm"]] for f in fdms])
-        loops = InnerLoops(self._model).initial(trims)
+        trims = np.array([_take_trims(f) for f in fdms])
+        schedule = self._trim_schedule(float(np.median(altitude))) if self.variable_airspeed else None
+        loops = InnerLoops(self._model).initial(trims, schedule)
         return self._read(fdms, loops, altitude, np.zeros(north.size), np.zeros(north.size), 0.0)
+
+    def _trim_schedule(self, altitude_m: float) -> TrimSchedule:
+        """Trims (still air) at TRIM_SCHEDULE_POINTS airspeeds spanning the range, level and in a
+        level turn at the bank limit (JSBSim's turn trim, `do_simple_trim` = 5)."""
+        assert self.airspeed_range_mps is not None
+        speeds = np.linspace(*self.airspeed_range_mps, TRIM_SCHEDULE_POINTS)
+        level, turn = [], []
+        for speed in speeds:
+            still = dataclasses.replace(self, airspeed_mps=float(speed), wind_north_mps=0.0, wind_east_mps=0.0,
+                                        min_airspeed_mps=None, max_airspeed_mps=None)
+            fdm = still._new_fdm(0.0, 0.0, 0.0, altitude_m)
+            level.append(_take_trims(fdm))
+            turn.append(still._turn_trims(fdm))
+        level_table, turn_table = np.array(level), np.array(turn)
+        return TrimSchedule(speeds, level_table[:, 1], level_table[:, 3], turn_table[:, 1], turn_table[:, 3],
+                            self.bank_limit_rad)
+
+    def _turn_trims(self, fdm: FGFDMExec) -> list[float]:
+        with _silenced_stdout():
+            fdm["ic/phi-deg"] = math.degrees(self.bank_limit_rad)
+            fdm.run_ic()
+            fdm["propulsion/set-running"] = -1
+            try:
+                fdm["simulation/do_simple_trim"] = 5
+            except Exception as exc:  # jsbsim.TrimFailureError and friends
+                raise JSBSimError(f"{self.aircraft} does not trim in a level turn at the bank limit "
+                                  f"{math.degrees(self.bank_limit_rad):g}° at {self.airspeed_mps:g} m/s, a speed of "
+                                  f"its airspeed range ({exc}): raise min_airspeed_mps or lower bank_limit_deg") from None
+        return _take_trims(fdm)
 
     # -- the interface the engine uses ---------------------------------------------------------
 

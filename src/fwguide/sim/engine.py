@@ -49,6 +49,9 @@ class Plant(Protocol[StateT]):
 
     def kinematics(self, state: StateT) -> Kinematics: ...
 
+    @property
+    def variable_airspeed(self) -> bool: ...
+
     def step(self, state: StateT, bank_cmd_rad: np.ndarray, dt_s: float,
              rng: np.random.Generator | None = None, airspeed_cmd_mps: np.ndarray | None = None) -> StateT: ...
 
@@ -168,7 +171,7 @@ def simulate(
                                                           frame_kin.ground_east_mps, frame_arc)
             errors = seen_errors if not noisy else frame.frame_errors(
                 state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps, frame_arc)[0]
-            bank_cmd, memory = law.command(seen_errors, frame_kin, memory, dt_s)
+            law_errors, law_kinematics = seen_errors, frame_kin
             if noisy:
                 assert navigation is not None and nav_errors is not None
                 nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
@@ -179,11 +182,14 @@ def simulate(
             if noisy:
                 assert navigation is not None and nav_errors is not None
                 seen_north, seen_east, seen = navigation.observe(state.north_m, state.east_m, kinematics, nav_errors)
-                seen_errors = projected.errors(seen_north, seen_east, seen.ground_north_mps, seen.ground_east_mps)
-                bank_cmd, memory = law.command(seen_errors, seen, memory, dt_s)
+                law_errors = projected.errors(seen_north, seen_east, seen.ground_north_mps, seen.ground_east_mps)
+                law_kinematics = seen
                 nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
             else:
-                bank_cmd, memory = law.command(errors, kinematics, memory, dt_s)
+                law_errors, law_kinematics = errors, kinematics
+        bank_cmd, memory = law.command(law_errors, law_kinematics, memory, dt_s)
+        # A law with an airspeed part commands it where the plant flies a range; else the cruise.
+        airspeed_cmd = law.airspeed_command(law_errors, law_kinematics) if plant.variable_airspeed else None
         progress.update(errors.along_track_m)
         metrics.update(time_s, errors.cross_track_m, state.bank_rad, bank_cmd, last=k == steps)
         if record and sample < samples and record_steps[sample] == k:
@@ -208,7 +214,7 @@ def simulate(
             buffers["reference_east_m"][sample - 1] = errors.reference_east_m
             buffers["along_track_error_m"][sample - 1] = errors.along_track_error_m
         if k < steps:
-            state = plant.step(state, bank_cmd, dt_s, plant_rng)
+            state = plant.step(state, bank_cmd, dt_s, plant_rng, airspeed_cmd_mps=airspeed_cmd)
             if moving_frame:
                 assert frame_arc is not None
                 frame_arc = frame_arc + point_speed * dt_s

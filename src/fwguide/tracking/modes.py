@@ -254,23 +254,29 @@ class TrackingController:
     def convoy(self) -> ConvoyGeometry:
         return ConvoyGeometry(self.standoff_m, self.turn_radius_m, pattern=self.convoy_pattern)
 
+    def mode_choice(self, speed_mps: ArrayLike) -> np.ndarray:
+        """`choose_modes` for a target at |u| through the air (LOITER, CONVOY or NONE), with the
+        airspeed range where one is set: loiter's exact condition with the range, convoy's ratio
+        at the airspeed its pattern flies."""
+        speed = np.asarray(speed_mps, dtype=float)
+        over = np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m
+        limits = self.speed_range
+        if limits is None:
+            return choose_modes(speed / self.airspeed_mps, over, self.allowed_error_fraction)
+        assert self.bank_limit_rad is not None  # __post_init__: a range comes with the bank limit
+        loiter = speed_range.loiter_feasible_with_range(speed, self.standoff_m, self.bank_limit_rad, *limits)
+        return choose_modes(speed / self.pattern_airspeed(speed, True), over, self.allowed_error_fraction,
+                            loiter_feasible=loiter)
+
     def _decide(self, speed_mps: np.ndarray) -> np.ndarray:
         """Auto's choice: the pattern it flies. Where neither mode meets the allowed error and the
         target is slower than the UAV, that is convoy (flown at the larger error; the run's
         warnings say so): "none" and "convoy" are then the same flight, and a choice hovering
         between them must not count as a switch."""
         speed = np.asarray(speed_mps, dtype=float)
-        over = np.asarray(self.standoff_m, dtype=float) / self.turn_radius_m
-        limits = self.speed_range
-        if limits is None:
-            ratio = speed / self.airspeed_mps
-            chosen = choose_modes(ratio, over, self.allowed_error_fraction)
-        else:
-            assert self.bank_limit_rad is not None  # __post_init__: a range comes with the bank limit
-            ratio = speed / self.pattern_airspeed(speed, True)
-            loiter = speed_range.loiter_feasible_with_range(speed, self.standoff_m, self.bank_limit_rad, *limits)
-            chosen = choose_modes(ratio, over, self.allowed_error_fraction, loiter_feasible=loiter)
-        return np.where((chosen == NONE) & (ratio > 0.0) & (ratio < 1.0), float(CONVOY), chosen)
+        chosen = self.mode_choice(speed)
+        slower = (speed > 0.0) & (speed < self.pattern_airspeed(speed, True))
+        return np.where((chosen == NONE) & slower, float(CONVOY), chosen)
 
     def initial(self, count: int, target_speed_mps: ArrayLike, target_course_rad: ArrayLike) -> ControllerState:
         """`target_speed_mps`: the target's speed through the air, |v_t − w|."""
