@@ -272,3 +272,20 @@ def test_the_mode_map_with_the_range_only_widens_what_can_be_flown():
             speed = rho * 20.0
             if speed < 14.0:
                 assert (ranged == "loiter") == (c * r * G * math.tan(BANK) >= (14.0 + speed) ** 2), (rho, c)
+
+
+@pytest.mark.parametrize("limits, message", [
+    ({"min_airspeed_mps": 20.0, "max_airspeed_mps": 35.0}, r"\[uav\] min_airspeed_mps = 20.0: below J3Cub's envelope"),
+    ({"min_airspeed_mps": 25.0, "max_airspeed_mps": 45.0}, r"\[uav\] max_airspeed_mps = 45.0: above J3Cub's envelope"),
+])
+def test_a_jsbsim_range_outside_the_envelope_is_a_scenario_error(limits, message):
+    scenario = {
+        "simulation": {"duration_s": 10.0, "dt_s": 1.0 / 120.0},
+        "plant": {"type": "jsbsim", "aircraft": "J3Cub", "guidance_rate_hz": 20.0},
+        "uav": {"airspeed_mps": 30.0, "bank_limit_deg": 30.0, "north_m": 0.0, "east_m": 0.0, "heading_deg": 0.0,
+                "altitude_m": 300.0, **limits},
+        "path": {"type": "line", "north_m": 0.0, "east_m": 100.0, "course_deg": 0.0},
+        "guidance": {"law": "npfg"},
+    }
+    with pytest.raises(ScenarioError, match=message):
+        scenario_from_mapping(scenario)

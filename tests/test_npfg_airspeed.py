@@ -54,6 +54,27 @@ def test_excess_headwind_is_regulated_not_run_away_from(headwind):
     assert np.all(np.isfinite(trace["airspeed_mps"]))
 
 
+@pytest.mark.parametrize("headwind", [17.0, 21.0])
+def test_without_track_keeping_the_into_wind_reference_stops_the_uav(headwind):
+    """Track keeping and g_min off: the pure regulation branch, v_ref = −w (PX4's code has +w,
+    which flew this case 4.8 km downwind). It regulates, it does not overcome: the UAV stops over
+    the ground where the wind caught it, off the line if it was (regaining the line is track
+    keeping's job, above)."""
+    result = _fly(-headwind, STARTS, _regulating(track_keeping_ground_speed_mps=0.0))
+    trace, late = result.trace, result.trace.time_s > 100.0
+    assert np.all(trace["ground_speed_mps"][late] < 0.1)
+    assert np.all(np.abs(trace["airspeed_mps"][late] - headwind) < 0.1)
+    settled = trace.time_s >= 30.0
+    for axis in ("north_m", "east_m"):
+        assert np.all(np.ptp(trace[axis][settled], axis=0) < 1.0)  # held where it stopped
+    assert np.all(np.hypot(trace["north_m"][-1], trace["east_m"][-1] - trace["east_m"][0]) < 320.0)
+
+
+def test_regulation_needs_a_nominal_airspeed():
+    with pytest.raises(ValueError, match="needs nominal_airspeed_mps"):
+        NPFGLaw(max_airspeed_mps=HIGH)
+
+
 def test_a_minimum_ground_speed_is_held_into_the_wind():
     result = _fly(-17.0, STARTS, _regulating(min_ground_speed_mps=3.0))
     trace, late = result.trace, result.trace.time_s > 100.0

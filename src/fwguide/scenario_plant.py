@@ -47,6 +47,12 @@ def check_jsbsim_envelope(scenario: Scenario) -> None:
          f"[simulation] dt_s = {dt!r}"),
         (not low <= scenario.uav.airspeed_mps <= high,
          f"[uav] airspeed_mps = {scenario.uav.airspeed_mps!r}: outside {model.name}'s envelope [{low:g}, {high:g}] m/s"),
+        (scenario.uav.min_airspeed_mps is not None and scenario.uav.min_airspeed_mps < low,
+         f"[uav] min_airspeed_mps = {scenario.uav.min_airspeed_mps!r}: below {model.name}'s envelope "
+         f"[{low:g}, {high:g}] m/s"),
+        (scenario.uav.max_airspeed_mps is not None and scenario.uav.max_airspeed_mps > high,
+         f"[uav] max_airspeed_mps = {scenario.uav.max_airspeed_mps!r}: above {model.name}'s envelope "
+         f"[{low:g}, {high:g}] m/s"),
         (scenario.uav.bank_limit_deg > model.max_bank_deg,
          f"[uav] bank_limit_deg = {scenario.uav.bank_limit_deg!r}: {model.name} allows at most {model.max_bank_deg:g}"),
         (scenario.uav.altitude_m < model.min_altitude_m,

@@ -15,8 +15,8 @@ airspeed_modulated_flown (convoy flown with an airspeed range of 70–100 % of c
 pattern, which commands the airspeed, `tracking.speed_range`; the thesis's weave is a
 constant-airspeed pattern),
 airspeed_modulated_jsbsim (the same flight on JSBSim's J3Cub at a 32 m/s cruise, 22.4–32 m/s,
-r = r_min at 32 m/s, in rows JSBSIM_ROWS; empty elsewhere: the range's 70 % is inside the J3Cub's
-envelope there, and the 6-DOF run costs about a minute),
+r = r_min at 32 m/s; in rows JSBSIM_ROWS only, where issue 15 compares the 6-DOF plant with the
+kinematic one; those 15 cells cost about a minute; empty elsewhere),
 ideal_weave (the same measure on the ideal four-arc weave of the exact chord angle), and the
 mean-distance errors (mean − R_d)/R_d of ours and of the flown modulated variant.
 """

@@ -1,5 +1,6 @@
 """PX4's nonlinear path following guidance, NPFG (src/lib/npfg; Stastny & Siegwart, IROS 2019;
-Stastny, ETH thesis 2020), at constant airspeed, re-derived on the path errors.
+Stastny, ETH thesis 2020), re-derived on the path errors; with an airspeed range it also commands
+the airspeed (below).
 
 Track-error bound e_b = v_g·T·ζ (ground speeds below 1 m/s use 0.5·T·ζ·(v_g² + 1)); normalised
 error ê = sat(|y_e|/e_b, 0, 1); look-ahead angle θ = (π/2)(ê − 1)²; bearing
@@ -20,7 +21,9 @@ Airspeed reference (PX4's wind-excess regulation), on when `max_airspeed_mps` is
 [uav] airspeed range): the reference air velocity is solved at the nominal airspeed v_nom while
 the bearing is feasible there; beyond, up to v_max: into the wind (w·b ≤ 0) the reference is the
 wind itself (regulate the excess, ground speed → 0), else the air velocity at right angles to the
-bearing (the least airspeed that holds it); beyond v_max the run-away mitigation at v_max. A
+bearing (the least airspeed that holds it); beyond v_max the run-away mitigation at v_max. (PX4's
+code sets the into-wind reference to +w, a ground velocity of 2w, against its own comment "a zero
+ground velocity configuration"; this is −w, what the comment describes.) A
 minimum forward ground speed g_min = max(track keeping, `min_ground_speed_mps`) along the bearing,
 track keeping (1 − f)·g_tk·sat(ê/2) (PX4 NPFG_GSP_MAX_TK), raises the reference to the airspeed
 √((g_min − w·b)² + (w×b)²) that gives it, within v_nom … v_max. The airspeed command is |v_ref|;
@@ -46,6 +49,8 @@ EPSILON = 1e-6
 MIN_RADIUS_M = 0.5
 AIRSPEED_BUFFER_MPS = 1.5
 PERIOD_SAFETY_FACTOR = 1.5
+MAX_GROUND_SPEED_DEMAND_MPS = 300.0
+"""Upper bound of the ground-speed demands (the scenario's airspeed bound)."""
 TRACK_KEEPING_RAMP = 0.5
 """PX4's inverse normalised track-error fraction: the track-keeping ground speed ramps in as 0.5·ê."""
 
@@ -107,15 +112,18 @@ class NPFGLaw(StatelessLaw):
             "max_airspeed_mps; without one, wind-excess regulation is off",
     )
     track_keeping_ground_speed_mps: float = law_param(
-        5.0, key="track_keeping_ground_speed_mps", ge=0.0,
+        5.0, key="track_keeping_ground_speed_mps", ge=0.0, le=MAX_GROUND_SPEED_DEMAND_MPS,
         doc="g_tk: largest ground speed demanded to regain the track in excess wind (NPFG_GSP_MAX_TK), m/s",
     )
     min_ground_speed_mps: float = law_param(
-        0.0, key="min_ground_speed_mps", ge=0.0,
+        0.0, key="min_ground_speed_mps", ge=0.0, le=MAX_GROUND_SPEED_DEMAND_MPS,
         doc="g_min: forward ground speed always demanded along the bearing, with a range (FW_GND_SPD_MIN), m/s",
     )
 
     def __post_init__(self) -> None:
+        if self.max_airspeed_mps is not None and self.nominal_airspeed_mps is None:
+            # Without v_nom the reference would follow the airspeed flown and never come back down.
+            raise ValueError(f"max_airspeed_mps = {self.max_airspeed_mps!r} needs nominal_airspeed_mps (v_nom)")
         if self.max_airspeed_mps is not None and self.nominal_airspeed_mps is not None \
                 and np.any(np.asarray(self.max_airspeed_mps) < np.asarray(self.nominal_airspeed_mps)):
             raise ValueError(f"max_airspeed_mps = {self.max_airspeed_mps!r} is below nominal_airspeed_mps = "
@@ -177,7 +185,7 @@ class NPFGLaw(StatelessLaw):
         feas = self._feasibility(wind_cross_b, wind_dot_b, airspeed, wind_speed)
         bearing = _Bearing(b_n, b_e, wind_cross_b, wind_dot_b, wn, we, wind_speed)
         if self.regulates_airspeed:
-            ref_n, ref_e = self._regulated_reference(bearing, normalised, feas * feas_on_track, airspeed)
+            ref_n, ref_e = self._regulated_reference(bearing, normalised, feas * feas_on_track)
         else:
             ref_n, ref_e = bearing.reference_at(airspeed)
         ref_speed = np.maximum(np.sqrt(ref_n * ref_n + ref_e * ref_e), EPSILON)
@@ -192,12 +200,11 @@ class NPFGLaw(StatelessLaw):
         feed_forward = airspeed * speed_ratio * frame_curvature * tangent_speed
         return lateral + feas * feas_on_track * proximity * feed_forward, ref_speed
 
-    def _regulated_reference(self, bearing: _Bearing, normalised: np.ndarray | float, feas_combined: np.ndarray | float,
-                             airspeed: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    def _regulated_reference(self, bearing: _Bearing, normalised: np.ndarray | float,
+                             feas_combined: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """PX4's reference air velocity with wind-excess regulation (module docstring)."""
-        nominal = airspeed if self.nominal_airspeed_mps is None else self.nominal_airspeed_mps
-        ceiling = self.max_airspeed_mps
-        assert ceiling is not None  # regulates_airspeed
+        nominal, ceiling = self.nominal_airspeed_mps, self.max_airspeed_mps
+        assert nominal is not None and ceiling is not None  # regulates_airspeed; __post_init__
         wind_cross_b, wind_dot_b = bearing.wind_cross, bearing.wind_dot
         track_keeping = (1.0 - feas_combined) * self.track_keeping_ground_speed_mps * _sat01(normalised * TRACK_KEEPING_RAMP)
         min_ground_speed = np.maximum(track_keeping, self.min_ground_speed_mps)
@@ -211,8 +218,9 @@ class NPFGLaw(StatelessLaw):
         nominal_n, nominal_e = bearing.triangle(nominal)
         beside_n, beside_e = -wind_cross_b * bearing.b_e, wind_cross_b * bearing.b_n  # the triangle at zero along b
         into = wind_dot_b <= 0.0
-        excess_n = np.where(into, bearing.wind_n, beside_n)
-        excess_e = np.where(into, bearing.wind_e, beside_e)
+        # Into the wind: the air velocity −w, zero ground velocity (see the module docstring).
+        excess_n = np.where(into, -bearing.wind_n, beside_n)
+        excess_e = np.where(into, -bearing.wind_e, beside_e)
         feasible_nominal = bearing.feasible(nominal)
         feasible_max = bearing.feasible(ceiling)
         regulate_n = np.where(feasible_nominal, nominal_n, np.where(feasible_max, excess_n, at_max_n))

@@ -17,7 +17,7 @@
     the two separate PIs: with V̇_c = sat(k_V·(V_c − V), ±a_max), the throttle's PI closes the
     specific total-energy rate error (ḣ_c − ḣ)/V + (V̇_c − V̇)/g, the elevator's climb-rate loop the
     balance (ḣ_c − ḣ) − V·(V̇_c − V̇)/g;
-  - the bank gains scale with (V_cruise/V)² (clipped to 0.5–2), 1/q̄.
+  - the bank gains scale with (V_cruise/V)² (clipped to 0.5–2), 1/q̄, V_cruise the plant's airspeed_mps.
 - Rudder: δr = δr_trim − k_β·β − k_βi·∫β, driving sideslip to zero (a coordinated turn, and
   straight flight at zero bank despite propeller yaw).
 """
@@ -63,6 +63,8 @@ class TrimSchedule:
     turn_elevator: np.ndarray
     turn_throttle: np.ndarray
     turn_bank_rad: float
+    reference_airspeed_mps: float
+    """The plant's cruise: the bank gains are scaled by (this/V)²."""
 
     def _turn_share(self, bank_rad: np.ndarray) -> np.ndarray:
         return (1.0 / np.maximum(np.cos(bank_rad), 0.3) - 1.0) / (1.0 / np.cos(self.turn_bank_rad) - 1.0)
@@ -103,9 +105,10 @@ class InnerLoops:
         bank_error = bank_cmd - bank
         gain = 1.0
         if state.schedule is not None:
-            # The bank gains were tuned at the cruise: scaled with 1/q̄ they keep the loop's
-            # bandwidth across the range (unscaled, J3Cub at 22.4 m/s hung at 41° for a 30° command).
-            gain = np.clip((m.cruise_airspeed_mps / np.maximum(airspeed, 1.0)) ** 2, 0.5, 2.0)
+            # Scaled with 1/q̄ the bank gains keep the loop's bandwidth across the range (unscaled,
+            # J3Cub at 22.4 m/s hung at 41° for a 30° command); at the plant's cruise they are the
+            # constant-airspeed gains, so the τ_φ identified there still describes the loop.
+            gain = np.clip((state.schedule.reference_airspeed_mps / np.maximum(airspeed, 1.0)) ** 2, 0.5, 2.0)
         aileron_free = trims[:, 0] + gain * (m.bank_kp * bank_error - m.bank_kd * roll_rate)
         aileron = aileron_free + m.bank_ki * state.bank_integral
         saturated = ((aileron >= 1.0) & (bank_error > 0)) | ((aileron <= -1.0) & (bank_error < 0))

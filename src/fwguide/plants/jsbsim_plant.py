@@ -260,7 +260,7 @@ class JSBSimPlant:
             turn.append(still._turn_trims(fdm))
         level_table, turn_table = np.array(level), np.array(turn)
         return TrimSchedule(speeds, level_table[:, 1], level_table[:, 3], turn_table[:, 1], turn_table[:, 3],
-                            self.bank_limit_rad)
+                            self.bank_limit_rad, self.airspeed_mps)
 
     def _turn_trims(self, fdm: FGFDMExec) -> list[float]:
         with _silenced_stdout():
