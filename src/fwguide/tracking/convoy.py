@@ -347,10 +347,15 @@ class ConvoyGeometry:
 
     def update(self, state: ConvoyState, errors: PathErrors, distance_m: np.ndarray, speed_ratio: ArrayLike,
                dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
-               airspeed_mps: np.ndarray | float) -> ConvoyState:
+               airspeed_mps: np.ndarray | float, capture_speed_ratio: ArrayLike | None = None,
+               capture_turn_radius_m: ArrayLike | None = None) -> ConvoyState:
         """Capture transitions; accumulate the period's distance; switch lines on arrival; adapt
         α once per period. The regulated weave: flip its heading's sign across the track and
-        integrate its gap error."""
+        integrate its gap error. `speed_ratio` is ρ of the pattern's geometry (at the airspeed it
+        flies). The capture predicts where a full-rate turn onto û lands with ρ and the turn radius
+        at the airspeed flown now, `capture_speed_ratio` and `capture_turn_radius_m` (defaults: ρ
+        and r): with an airspeed range the UAV may still be slowing to the pattern's airspeed, and
+        below the top speed its full-rate turn is tighter than r."""
         regulating = state.phase >= REGULATED
         if np.any(regulating):
             if track_coordinates is None:
@@ -369,17 +374,22 @@ class ConvoyGeometry:
                             gap_integral_ms=np.where(regulating, integral, state.gap_integral_ms))
             if np.all(regulating):
                 return state
-            return _where_state(regulating, state, self._thesis_update(state, errors, distance_m, speed_ratio, dt_s,
-                                                                       track_coordinates))
-        return self._thesis_update(state, errors, distance_m, speed_ratio, dt_s, track_coordinates)
+            return _where_state(regulating, state, self._thesis_update(
+                state, errors, distance_m, speed_ratio, dt_s, track_coordinates, capture_speed_ratio,
+                capture_turn_radius_m))
+        return self._thesis_update(state, errors, distance_m, speed_ratio, dt_s, track_coordinates, capture_speed_ratio,
+                                   capture_turn_radius_m)
 
     def _thesis_update(self, state: ConvoyState, errors: PathErrors, distance_m: np.ndarray, speed_ratio: ArrayLike,
-                       dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> ConvoyState:
+                       dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+                       capture_speed_ratio: ArrayLike | None = None,
+                       capture_turn_radius_m: ArrayLike | None = None) -> ConvoyState:
         band = np.minimum(np.maximum(self.switch_band_fraction * state.offset_m, self.switch_band_min_m),
                           0.25 * state.offset_m)
         on_line = (np.abs(errors.cross_track_m) <= band) & (np.abs(errors.course_error_rad) <= SWITCH_COURSE_RAD)
         if track_coordinates is not None and np.any(state.phase != WEAVE):
-            state = self._capture_step(state, on_line, *track_coordinates, speed_ratio)
+            state = self._capture_step(state, on_line, *track_coordinates, speed_ratio, capture_speed_ratio,
+                                       capture_turn_radius_m)
         weaving = state.phase == WEAVE
         integral = state.distance_integral + distance_m * dt_s
         period_time = state.period_time_s + dt_s
@@ -425,12 +435,19 @@ class ConvoyGeometry:
         )
 
     def _capture_step(self, state: ConvoyState, on_line: np.ndarray, along: np.ndarray, lateral: np.ndarray,
-                      off_track: np.ndarray, speed_ratio: ArrayLike) -> ConvoyState:
+                      off_track: np.ndarray, speed_ratio: ArrayLike, turn_speed_ratio: ArrayLike | None = None,
+                      turn_radius_m: ArrayLike | None = None) -> ConvoyState:
         """The capture phases' transitions (class docstring); a UAV joining, or back from an
-        S-turn, begins the weave on its capture line at the entry gap, its adaptive law from scratch."""
+        S-turn, begins the weave on its capture line at the entry gap, its adaptive law from scratch.
+        `turn_speed_ratio`, `turn_radius_m` (defaults ρ, r): ρ and the full-rate turn radius at the
+        airspeed flown now, for where a turn onto û lands."""
         phase = state.phase
         radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), along.shape)
         ratio = np.broadcast_to(np.asarray(speed_ratio, dtype=float), along.shape)
+        turning = ratio if turn_speed_ratio is None else np.broadcast_to(np.asarray(turn_speed_ratio, dtype=float),
+                                                                        along.shape)
+        turn_radius = radius if turn_radius_m is None else np.broadcast_to(np.asarray(turn_radius_m, dtype=float),
+                                                                          along.shape)
         plan_turn = state.plan_turn
         rendezvous = phase == RENDEZVOUS
         if np.any(rendezvous):
@@ -445,11 +462,11 @@ class ConvoyGeometry:
             reached = aligned & ((to_go * np.sign(np.sin(off_track)) <= 0.0) | (np.abs(to_go) <= 1.0))
             overrun = state.period_time_s > state.plan_deadline_s
             phase = np.where(rendezvous & (reached | overrun), float(JOIN), phase)
-        predicted = _predicted_along(along, np.abs(off_track), ratio, radius)
+        predicted = _predicted_along(along, np.abs(off_track), turning, turn_radius)
         # Where the turn onto û lands sideways; hand over when that is near a capture line (on
         # whichever side), at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer
         # the target than SAFE_DISTANCE_FRACTION·R_d — or once the UAV is r behind the entry gap anyway.
-        landing_lateral = _landing_lateral(lateral, off_track, radius)
+        landing_lateral = _landing_lateral(lateral, off_track, turn_radius)
         landing_side = np.where(landing_lateral >= 0.0, 1.0, -1.0)
         standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
         near_line = (np.abs(landing_lateral - landing_side * state.offset_m) <= 0.5 * radius) & \

@@ -22,7 +22,7 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.frames import wrap_angle
+from fwguide.frames import min_turn_radius, wrap_angle
 from fwguide.paths.base import PathErrors, select_errors
 from fwguide.plants.kinematic import Kinematics
 from fwguide.targets import TargetState, velocity_through_air
@@ -57,6 +57,11 @@ DECISION_TIME_CONSTANT_WINDOWS = 0.1
 smooth the camera's frame-to-frame noise; the hold does the rest)."""
 CATCH_UP_DISTANCE_FRACTION = 1.5
 """With an airspeed range, a UAV farther than this many R_d from the target flies the top speed."""
+JOIN_SLOWING_FRACTION = 1.0
+"""Joining convoy's capture line with a range, the command falls from v_max to the pattern's
+airspeed over the last R_d to the entry point. Joining at v_max onto a geometry built for the
+pattern's slower airspeed overran it: on the capture grid with the 70–100 % range, 87 of 1536
+convoy runs dipped below 0.85·R_d during capture (to 0.35·R_d)."""
 MODE_NAMES = {NONE: "none", LOITER: "loiter", CONVOY: "convoy", APPROACH: "approach"}
 
 
@@ -236,14 +241,20 @@ class TrackingController:
         return np.where(convoy, convoy_speed, speed_range.pattern_airspeed(speed, *limits, speed_range.LOITER_SPEED_RATIO))
 
     def commanded_airspeed(self, pattern_mps: np.ndarray, distance_m: np.ndarray, convoying: np.ndarray,
-                           phase: np.ndarray) -> np.ndarray:
+                           phase: np.ndarray, to_entry_m: np.ndarray) -> np.ndarray:
         """The airspeed command: the pattern's, but the top of the range while catching up (farther
-        than CATCH_UP_DISTANCE_FRACTION·R_d, or joining convoy's capture line or on a
-        rendezvous): the pattern's airspeed is only just above the target's."""
+        than CATCH_UP_DISTANCE_FRACTION·R_d, or on convoy's rendezvous): the pattern's airspeed is
+        only just above the target's. Joining convoy's capture line, v_max while farther than
+        JOIN_SLOWING_FRACTION·R_d from the entry point (`to_entry_m`: the distance to it, its
+        along-track part counted only behind it), then linearly down to the pattern's airspeed."""
         assert self.max_airspeed_mps is not None  # called with a range only
-        far = distance_m > CATCH_UP_DISTANCE_FRACTION * np.asarray(self.standoff_m, dtype=float)
-        joining = convoying & ((phase == JOIN) | (phase == RENDEZVOUS))
-        return np.where(far | joining, self.max_airspeed_mps, pattern_mps)
+        standoff = np.asarray(self.standoff_m, dtype=float)
+        far = distance_m > CATCH_UP_DISTANCE_FRACTION * standoff
+        rendezvous = convoying & (phase == RENDEZVOUS)
+        joining = convoying & (phase == JOIN)
+        share = np.clip(to_entry_m / (JOIN_SLOWING_FRACTION * standoff), 0.0, 1.0)
+        joined = pattern_mps + (self.max_airspeed_mps - pattern_mps) * share
+        return np.where(joining, joined, np.where(far | rendezvous, self.max_airspeed_mps, pattern_mps))
 
     @property
     def loiter(self) -> LoiterGeometry:
@@ -320,9 +331,16 @@ class TrackingController:
         period = np.where(convoy, weave_period_s(clipped, radius, flown),
                           [relative_period_s(rho, s, v) if ok else np.inf
                            for rho, s, v, ok in zip(clipped, standoff, flown, feasible)])
-        # The bound holds for the fastest the UAV may fly (a lower bound on the capture time).
+        # The bound holds for the fastest the UAV may fly and, with a range, its tightest turn (at
+        # v_min: measured, a UAV turning round at 14 m/s beat the bound taken with r at 20 m/s), so
+        # it stays a lower bound on the capture time.
+        bound_radius = radius
+        if self.speed_range is not None:
+            assert self.bank_limit_rad is not None  # __post_init__: a range comes with the bank limit
+            bound_radius = np.minimum(radius, min_turn_radius(self.speed_range[0], self.bank_limit_rad,
+                                                              kinematics.gravity_mps2))
         bound = capture_time_bounds_s(north_m - target.north_m, east_m - target.east_m, kinematics.heading_rad,
-                                      target_n, target_e, self._fastest_mps, radius, standoff, band,
+                                      target_n, target_e, self._fastest_mps, bound_radius, standoff, band,
                                       wind_north_mps=wind_n, wind_east_mps=wind_e, convoy=convoy)
         return {"convoy": convoy, "band_fraction": band, "period_s": period, "bound_s": bound}
 
@@ -449,14 +467,28 @@ class TrackingController:
                 convoy_state = self.convoy.capture(convoy_state, north_m, east_m, kinematics, seen, lost[0])
                 outside = np.where(lost[0], 0.0, outside)
             convoy_errors, convoy_state = self.convoy.errors(north_m, east_m, kinematics, seen, convoy_state)
+            flying = turn_radius = None
+            if self.speed_range is not None:
+                flying = np.clip(estimate / kinematics.airspeed_mps, 1e-3, 0.999)
+                turn_radius = np.minimum(self.turn_radius_m, min_turn_radius(kinematics.airspeed_mps, kinematics.bank_limit_rad,
+                                                                             kinematics.gravity_mps2))
             updated = self.convoy.update(convoy_state, convoy_errors, distance, ratio, dt_s, coordinates,
-                                         kinematics.airspeed_mps)
+                                         kinematics.airspeed_mps, capture_speed_ratio=flying,
+                                         capture_turn_radius_m=turn_radius)
             convoy_state = _where_state(convoying, updated, convoy_state)
             errors = select_errors(convoying, convoy_errors, loiter_errors)
         command = None
         if self.speed_range is not None:
+            to_entry = np.zeros(convoying.shape)
+            if np.any(convoying):
+                behind = np.maximum(-convoy_state.entry_gap_m - along, 0.0)
+                to_entry = np.hypot(behind, convoy_state.side * convoy_state.offset_m - coordinates[1])
+                # Still turning round onto û (heading more than 90° off it), the pattern's airspeed:
+                # the hand-over to JOIN predicted where that turn lands at the airspeed flown, and
+                # speeding up in the turn lands it nearer the target.
+                to_entry = np.where(np.abs(coordinates[2]) > 0.5 * np.pi, 0.0, to_entry)
             command = self.commanded_airspeed(flown, np.hypot(north_m - seen.north_m, east_m - seen.east_m),
-                                              convoying, convoy_state.phase)
+                                              convoying, convoy_state.phase, to_entry)
         return errors, replace(state, mode=mode, convoy=convoy_state, speed_estimate_mps=estimate, candidate=candidate,
                                candidate_time_s=since, switches=switches, time_s=time_s, outside_band_s=outside,
                                recaptures=recaptures, provisional=provisional, smoothed_velocity_mps=smoothed,
