@@ -9,6 +9,8 @@ from typer.testing import CliRunner
 
 from fwguide.cli import app
 
+from reference_metrics import REFERENCE, plain, compare
+
 # Our verdicts (docs/tracking.md, docs/paths.md, docs/geolocation.md and README give the evidence).
 EXPECTED = {"C1": "confirmed", "C2": "confirmed", "C3": "confirmed", "C4": "confirmed", "C5": "partly",
             "C6": "confirmed", "C7": "partly", "C8": "refuted", "C9": "partly", "C10": "partly",
@@ -41,6 +43,10 @@ def test_quick_reproduce_judges_every_claim_and_resumes(tmp_path):
         assert set(claim) >= {"id", "statement", "verdict", "evidence", "figure"}
         assert claim["statement"] and claim["evidence"]
     assert {c["id"]: c["verdict"] for c in claims} == EXPECTED
+    # Issue 17's reference: every claim's evidence as recorded before the restructuring.
+    reference = json.loads(REFERENCE.read_text(encoding="utf-8"))["reproduce_quick"]
+    assert compare(reference, {c["id"]: plain({"verdict": c["verdict"], "evidence": c["evidence"]}) for c in claims},
+                   "reproduce") == []
     page = _Images()
     page.feed((out / "report.html").read_text())
     assert len(page.sources) >= 7 and all(src.startswith("data:image/png;base64,") for src in page.sources)
