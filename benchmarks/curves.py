@@ -15,7 +15,7 @@ import numpy as np
 
 from fwguide.guidance import make_law
 from fwguide.paths import shapes
-from fwguide.paths.frames import SerretFrenetFrame
+from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant
 from fwguide.sim import simulate
 

@@ -7,7 +7,7 @@ import pytest
 
 from fwguide.guidance import LAWS, make_law
 from fwguide.paths import OrbitPath, shapes
-from fwguide.paths.frames import SerretFrenetFrame
+from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant
 from fwguide.sim import simulate
 

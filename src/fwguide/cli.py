@@ -178,7 +178,7 @@ def compare(
         fail(f"--laws: unknown law {bad[0]!r}; allowed: {', '.join(LAWS)}")
     if len(set(names)) != len(names):
         fail(f"--laws: a law is named twice in {laws!r}")
-    from fwguide.paths.frames import FRAMES
+    from fwguide.paths.error_frames import FRAMES
 
     frame_names = [f.strip() for f in frames.split(",") if f.strip()] if frames else None
     for frame in frame_names or []:
@@ -421,7 +421,9 @@ def _format_value(value: object) -> str:
     return str(value)
 
 
-from fwguide import cli_batch  # noqa: E402,F401  (registers `sweep` and `reproduce` on app)
+from fwguide import cli_batch  # noqa: E402  (after the commands above: `fwguide --help` lists them first)
+
+cli_batch.register(app)
 
 
 def main() -> None:

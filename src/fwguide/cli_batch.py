@@ -1,4 +1,5 @@
-"""The batch commands of `fwguide`: `sweep` and `reproduce` (registered on cli.app)."""
+"""The batch commands of `fwguide`: `sweep` and `reproduce`; `register(app)` adds them to the CLI
+(cli.py calls it: this module does not import cli, so the two do not import each other)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,6 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from fwguide.cli import app
 from fwguide.cli_io import cannot_write, console, fail, in_place_folder
 
 
@@ -16,7 +16,6 @@ def _progress() -> Progress:
                     TimeRemainingColumn(), console=console, transient=False)
 
 
-@app.command()
 def sweep(
     sweep_file: Path = typer.Argument(..., metavar="SWEEP", help="Sweep TOML file (base scenario + [grid] / [random]).",
                                       show_default=False),
@@ -68,7 +67,6 @@ def sweep(
     console.print(f"results: {outcome.results}")
 
 
-@app.command()
 def reproduce(
     out: str = typer.Option(..., "--out", "-o", help="Output folder (created if missing; resumed in place).",
                             show_default=False),
@@ -99,3 +97,9 @@ def reproduce(
     verdicts = ", ".join(f"{c['id']} {c['verdict']}" for c in claims)
     console.print(f"claims: {verdicts}")
     console.print(f"results: {out_dir}/ ({', '.join(p.name for p in written)}); open {written[0]}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add `sweep` and `reproduce` to `app`."""
+    app.command()(sweep)
+    app.command()(reproduce)

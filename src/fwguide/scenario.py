@@ -21,7 +21,7 @@ from fwguide.frames import GRAVITY_MPS2, min_turn_radius
 from fwguide.guidance import AIRSPEED_KEYS, LAWS, GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.curve import SampledCurve
-from fwguide.paths.frames import SerretFrenetFrame
+from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant, UAVState
 from fwguide.plants.kinematic import check_airspeed_range
 from fwguide.scenario_paths import PATH_MODELS, PathConfig
@@ -260,7 +260,8 @@ def _format_location(loc: tuple[int | str, ...]) -> tuple[str, str | None]:
     return where, tag
 
 
-def _allowed_keys(table: str, tag: str | None) -> list[str]:
+def allowed_keys(table: str, tag: str | None) -> list[str]:
+    """The keys table `table` (with its tag's model for [path], [guidance] and [target]) allows."""
     model: type[BaseModel] | None
     if table == "path" and tag is not None:
         model = PATH_MODELS.get(tag)
@@ -288,7 +289,7 @@ def _describe(error: ErrorDetails) -> str:
     if kind == "extra_forbidden":
         if len(loc) == 1:
             return f"[{table}] is not a known table (allowed: {', '.join(Scenario.model_fields)})"
-        allowed = ", ".join(_allowed_keys(table, tag))
+        allowed = ", ".join(allowed_keys(table, tag))
         owner = f" of {TAGGED_TABLES[table]} '{tag}'" if tag else ""
         return f"{where} = {value!r} is not a key{owner} (allowed: {allowed})"
     if kind == "union_tag_invalid":
@@ -487,7 +488,10 @@ def build_plant(scenario: Scenario) -> KinematicPlant | JSBSimPlant:
 def inner_loop_time_constant(scenario: Scenario) -> float:
     """τ_φ the laws may model: [uav] roll_time_constant_s, or the JSBSim bank loop's, identified."""
     if scenario.plant.type == "jsbsim":
-        return float(build_plant(scenario).roll_time_constant_s)
+        from fwguide.plants.identification import identify_bank_response
+
+        assert scenario.plant.aircraft is not None  # PlantConfig requires it with type = 'jsbsim'
+        return float(identify_bank_response(scenario.plant.aircraft, scenario.uav.airspeed_mps).roll_time_constant_s)
     return scenario.uav.roll_time_constant_s
 
 

@@ -33,7 +33,7 @@ from fwguide.experiments.patterns import PatternOptimum, best_patterns, integrat
 from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, fly_reference_cells, reference_radius_m
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.paths.curve import SampledCurve
-from fwguide.paths.frames import SerretFrenetFrame
+from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant
 from fwguide.sim.engine import simulate
 

@@ -132,7 +132,7 @@ def c5_runs(dt_s: float = 0.01) -> list[dict]:
     """smc-dubins in the Serret–Frenet frame on three curves from 80 m right of the path, the
     virtual point 150 m behind the UAV's projection: |x_s|, |y_s| against time."""
     from fwguide.paths import shapes
-    from fwguide.paths.frames import SerretFrenetFrame
+    from fwguide.paths.error_frames import SerretFrenetFrame
 
     r_min = SPEED_MPS**2 / (9.80665 * math.tan(BANK_LIMIT_RAD))
     curves = [shapes.lemniscate(0.0, 0.0, 600.0), shapes.varying_radius_loop(0.0, 0.0, 4 * r_min, 0.15, 3),

@@ -14,7 +14,7 @@ from fwguide.frames import min_turn_radius
 from fwguide.guidance import GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.paths.curve import SampledCurve
-from fwguide.paths.frames import SerretFrenetFrame
+from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.scenario import FlightSetup, Scenario, build_law, build_setup, inner_loop_time_constant, law_airspeeds
 from fwguide.sim.engine import Plant, SimulationResult, simulate
 from fwguide.sim.limit import limit_metrics

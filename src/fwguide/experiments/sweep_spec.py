@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from fwguide.files import InputFileError, read_text_capped
-from fwguide.scenario import TAGGED_TABLES as TAGS, ScenarioError, _allowed_keys, parse_scenario_text
+from fwguide.scenario import TAGGED_TABLES as TAGS, ScenarioError, allowed_keys, parse_scenario_text
 
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 MAX_RUNS = 10_000_000
@@ -174,7 +174,7 @@ def _check_key(key: str, base: dict, grid: dict, where: str) -> None:
     tags = {base.get(table, {}).get(TAGS[table], default)} if table in TAGS else {None}
     if tag_key in grid:
         tags |= set(grid[tag_key])
-    allowed = sorted({k for tag in tags for k in _allowed_keys(table, tag)} | ({TAGS[table]} if table in TAGS else set()))
+    allowed = sorted({k for tag in tags for k in allowed_keys(table, tag)} | ({TAGS[table]} if table in TAGS else set()))
     if parts[1] not in allowed:
         raise SweepError(f"{where} {key!r}: unknown key {parts[1]!r} in [{table}]; allowed: {', '.join(allowed)}")
 

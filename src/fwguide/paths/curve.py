@@ -5,7 +5,7 @@ A `SampledCurve` holds dense tables s → (north, east, course χ_p, curvature �
 right, clockwise, turn); `at(s)` interpolates them (wrapping s on a closed curve, extending an open
 one by straight lines beyond its ends). `errors(...)` is the projection frame: the nearest point
 of the curve — ambiguous where the curve comes close to itself (a lemniscate's crossing, an
-orbit's centre), which is what the Serret–Frenet frame (paths/frames.py) avoids.
+orbit's centre), which is what the Serret–Frenet frame (paths/error_frames.py) avoids.
 
 Shapes are given analytically in a parameter θ with first and second derivatives, so curvature
 κ = (n′e″ − e′n″)/|r′|³ is exact at the samples.

@@ -178,13 +178,6 @@ class JSBSimPlant:
     def min_turn_radius_m(self) -> float:
         return self.airspeed_mps**2 / (self.gravity_mps2 * math.tan(self.bank_limit_rad))
 
-    @functools.cached_property
-    def roll_time_constant_s(self) -> float:
-        """τ_φ of the bank loop, identified on this aircraft at this airspeed (fwguide identify)."""
-        from fwguide.plants.identification import identify_bank_response
-
-        return identify_bank_response(self.aircraft, self.airspeed_mps).roll_time_constant_s
-
     # -- building -------------------------------------------------------------------------------
 
     def _new_fdm(self, north_m: float, east_m: float, heading_rad: float, altitude_m: float) -> FGFDMExec:

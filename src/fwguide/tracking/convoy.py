@@ -374,7 +374,7 @@ class ConvoyGeometry:
                             gap_integral_ms=np.where(regulating, integral, state.gap_integral_ms))
             if np.all(regulating):
                 return state
-            return _where_state(regulating, state, self._thesis_update(
+            return where_state(regulating, state, self._thesis_update(
                 state, errors, distance_m, speed_ratio, dt_s, track_coordinates, capture_speed_ratio,
                 capture_turn_radius_m))
         return self._thesis_update(state, errors, distance_m, speed_ratio, dt_s, track_coordinates, capture_speed_ratio,
@@ -577,7 +577,7 @@ def _begin_weave(state: ConvoyState, begin: np.ndarray, regulate: np.ndarray) ->
                    error_sum_m=np.where(begin, zeros, state.error_sum_m))
 
 
-def _where_state(mask: np.ndarray, a: ConvoyState, b: ConvoyState) -> ConvoyState:
+def where_state(mask: np.ndarray, a: ConvoyState, b: ConvoyState) -> ConvoyState:
     """Per UAV: a where mask, else b."""
     return ConvoyState(*(np.where(mask, np.broadcast_to(getattr(a, f), mask.shape), getattr(b, f))
                          for f in ConvoyState.__dataclass_fields__))

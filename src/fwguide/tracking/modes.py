@@ -30,7 +30,7 @@ from fwguide.tracking import regulated, speed_range
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.convoy import (CIRCLING, FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, REGULATED, RENDEZVOUS,
                                     SETTLE_IN, SETTLE_OUT, WEAVE,
-                                    ConvoyGeometry, ConvoyState, _where_state)
+                                    ConvoyGeometry, ConvoyState, where_state)
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, relative_period_s
 from fwguide.tracking.weave import predicted_convoy_deviation, weave_period_s
 
@@ -436,7 +436,7 @@ class TrackingController:
         if np.any(entering):  # start from the exact chord angle of the speed now estimated, in capture
             u_n, u_e = velocity_through_air(seen, kinematics)
             fresh = self.convoy.start(entering.size, ratio, np.arctan2(u_e, u_n))
-            convoy_state = _where_state(entering, fresh, convoy_state)
+            convoy_state = where_state(entering, fresh, convoy_state)
             convoy_state = self.convoy.capture(convoy_state, north_m, east_m, kinematics, seen, entering)
             outside = np.where(entering, 0.0, outside)
         # Until the weave begins, its geometry follows the speed estimate (a hand-off cue's speed
@@ -475,7 +475,7 @@ class TrackingController:
             updated = self.convoy.update(convoy_state, convoy_errors, distance, ratio, dt_s, coordinates,
                                          kinematics.airspeed_mps, capture_speed_ratio=flying,
                                          capture_turn_radius_m=turn_radius)
-            convoy_state = _where_state(convoying, updated, convoy_state)
+            convoy_state = where_state(convoying, updated, convoy_state)
             errors = select_errors(convoying, convoy_errors, loiter_errors)
         command = None
         if self.speed_range is not None:
