@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.frames import wrap_angle
+
 
 @dataclass(frozen=True)
 class PathErrors:
@@ -22,7 +24,7 @@ class PathErrors:
     cross_track_rate_mps  ẏ_e = v_g·sin χ_e, THESIS (1.21)
     along_path_speed_mps  v_g·cos χ_e, the ground speed along the path direction
     course_error_rad   χ_e = wrap(χ − χ_p), in (−π, π]
-    path_course_rad    χ_p, the path's course at the UAV's projection
+    path_course_rad    χ_p, the path's course at the UAV's projection, in (−π, π]
     curvature_1pm      κ of the path at the projection, positive for a right (clockwise) turn
     path_course_rate_rps  χ̇_p = κ·v_g·cos χ_e / (1 − κ·y_e), the rate at which the projected
                        path course turns as the UAV moves (THESIS (1.21) feed-forward u₂)
@@ -86,7 +88,7 @@ def errors_in_frame(arc_m: ArrayLike, reference: tuple[np.ndarray, np.ndarray, n
         cross_track_rate_mps=cross_rate,
         along_path_speed_mps=along_speed,
         course_error_rad=course_error,
-        path_course_rad=np.mod(chi + np.pi, 2.0 * np.pi) - np.pi,
+        path_course_rad=wrap_angle(chi),  # (−π, π], the package's one convention
         curvature_1pm=kappa,
         path_course_rate_rps=path_rate,
         along_track_m=np.asarray(arc_m, dtype=float) + 0.0 * cross,
