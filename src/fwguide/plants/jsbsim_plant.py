@@ -105,6 +105,21 @@ TRIM_SCHEDULE_POINTS = 5
 between 22.4 and 32 m/s and is close to linear in speed there (5 points: within 0.01)."""
 
 
+LEVEL_TRIM, TURN_TRIM = 1, 5
+"""JSBSim's `simulation/do_simple_trim` modes: full (level flight) and turn."""
+
+
+def _trim(fdm: FGFDMExec, mode: int, failure: str) -> None:
+    """Apply the initial conditions, start the engines and trim in `mode`; on failure a
+    JSBSimError of `failure` with JSBSim's reason in its {} (e.g. "Trim Failed")."""
+    fdm.run_ic()
+    fdm["propulsion/set-running"] = -1
+    try:
+        fdm["simulation/do_simple_trim"] = mode
+    except Exception as exc:  # jsbsim.TrimFailureError and friends
+        raise JSBSimError(failure.format(exc)) from None
+
+
 def _take_trims(fdm: FGFDMExec) -> list[float]:
     """(aileron, elevator, rudder, throttle) of a trimmed FDM, the elevator's pitch trim folded
     into it: JSBSim's trim sets `fcs/pitch-trim-cmd-norm`, and the FCS clips the sum of the two, so a
@@ -216,13 +231,7 @@ class JSBSimPlant:
             fdm["ic/vn-fps"] = (self.airspeed_mps * math.cos(heading_rad) + self.wind_north_mps) / FT
             fdm["ic/ve-fps"] = (self.airspeed_mps * math.sin(heading_rad) + self.wind_east_mps) / FT
             fdm["ic/vd-fps"] = 0.0
-        fdm.run_ic()
-        fdm["propulsion/set-running"] = -1
-        try:
-            fdm["simulation/do_simple_trim"] = 1
-        except Exception as exc:  # jsbsim.TrimFailureError and friends
-            raise JSBSimError(f"{self.aircraft} does not trim at {self.airspeed_mps:g} m/s, "
-                              f"{altitude_m:g} m ({exc})") from None
+        _trim(fdm, LEVEL_TRIM, f"{self.aircraft} does not trim at {self.airspeed_mps:g} m/s, {altitude_m:g} m ({{}})")
         return fdm
 
     def initial_state(self, north_m: ArrayLike, east_m: ArrayLike, heading_rad: ArrayLike, altitude_m: ArrayLike = 300.0,
@@ -258,14 +267,9 @@ class JSBSimPlant:
     def _turn_trims(self, fdm: FGFDMExec) -> list[float]:
         with _silenced_stdout():
             fdm["ic/phi-deg"] = math.degrees(self.bank_limit_rad)
-            fdm.run_ic()
-            fdm["propulsion/set-running"] = -1
-            try:
-                fdm["simulation/do_simple_trim"] = 5
-            except Exception as exc:  # jsbsim.TrimFailureError and friends
-                raise JSBSimError(f"{self.aircraft} does not trim in a level turn at the bank limit "
-                                  f"{math.degrees(self.bank_limit_rad):g}° at {self.airspeed_mps:g} m/s, a speed of "
-                                  f"its airspeed range ({exc}): raise min_airspeed_mps or lower bank_limit_deg") from None
+            _trim(fdm, TURN_TRIM, f"{self.aircraft} does not trim in a level turn at the bank limit "
+                                  f"{math.degrees(self.bank_limit_rad):g}° at {self.airspeed_mps:g} m/s, a speed of its "
+                                  "airspeed range ({}): raise min_airspeed_mps or lower bank_limit_deg")
         return _take_trims(fdm)
 
     # -- the interface the engine uses ---------------------------------------------------------
