@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test docs bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture bench-manoeuvres bench-airspeed reproduce clean
+.PHONY: demo test docs bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture bench-manoeuvres bench-airspeed bench-laws reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -46,6 +46,9 @@ bench-capture: $(STAMP)
 
 bench-manoeuvres: $(STAMP)
 	$(BIN)/python benchmarks/tracking_manoeuvres.py --out docs/results/tracking_manoeuvres.md
+
+bench-laws: $(STAMP)
+	$(BIN)/python benchmarks/tracking_laws.py --out docs/results/tracking_laws.md
 
 bench-airspeed: $(STAMP)
 	$(BIN)/python benchmarks/tracking_airspeed.py --out docs/results/tracking_airspeed.md

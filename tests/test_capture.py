@@ -12,7 +12,7 @@ from fwguide.experiments.capture_grid import cells_for, fly_mode, geometric_mini
 from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.plants import KinematicPlant
-from fwguide.sim.capture_metrics import CaptureMeter
+from fwguide.tracking.capture_metrics import CaptureMeter
 from fwguide.sim.tracking import simulate_tracking
 from fwguide.targets import ConstantVelocityTargets
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bound_s

@@ -166,7 +166,7 @@ def test_hiding_without_a_camera_is_refused(tmp_path):
 
 
 def test_reacquisition_counts_from_the_end_of_merged_occlusions():
-    from fwguide.sim.sight_metrics import SightMeter
+    from fwguide.tracking.sight_metrics import SightMeter
     from fwguide.tracking.camera_loop import merged_intervals
 
     intervals = merged_intervals([[10.0, 30.0], [20.0, 25.0], [40.0, 41.0]])

@@ -1,6 +1,7 @@
 """The package's import graph (issue 17): no module imports, at run time, a module that imports it
-back, directly or through others; and no private name (leading underscore) is imported from
-another module. Imports under `if TYPE_CHECKING:` are not run and do not count."""
+back, directly or through others; none imports from a layer above its own (LAYERS); and no
+private name (leading underscore) is imported from another module. Imports under
+`if TYPE_CHECKING:` are not run and do not count."""
 
 from __future__ import annotations
 
@@ -93,3 +94,47 @@ def test_no_private_name_is_imported_from_another_module():
     private = [(name, module, n) for name, path in MODULES.items() for module, names in _runtime_imports(path)
                for n in names if n.startswith("_") and not n.startswith("__")]
     assert private == []
+
+
+LAYERS = (
+    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.files", "fwguide.frames", "fwguide.wind", "fwguide.rotations",
+                  "fwguide.turbulence", "fwguide.paths")),
+    ("plants", ("fwguide.plants",)),
+    ("guidance", ("fwguide.guidance",)),
+    ("sensing", ("fwguide.sensing", "fwguide.targets", "fwguide.maps")),
+    ("tracking", ("fwguide.tracking",)),
+    ("engine", ("fwguide.sim",)),
+    ("scenario", ("fwguide.scenario", "fwguide.scenario_paths", "fwguide.scenario_plant", "fwguide.scenario_ranges",
+                  "fwguide.scenario_tracking")),
+    ("experiments", ("fwguide.experiments",)),
+    ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_io", "fwguide.__main__")),
+)
+"""The layers, lowest first (README's package map): a module imports only from its own layer or below."""
+
+
+def _layer(module: str) -> int:
+    """The layer of a module: the longest prefix that names it (a package covers its modules; the
+    top package `fwguide` only itself, its __version__); -1 for none."""
+    best, depth = -1, -1
+    for index, (_, prefixes) in enumerate(LAYERS):
+        for prefix in prefixes:
+            covers = module == prefix or (prefix != "fwguide" and module.startswith(prefix + "."))
+            if covers and prefix.count(".") > depth:
+                best, depth = index, prefix.count(".")
+    return best
+
+
+def test_every_module_has_a_layer():
+    assert [name for name in MODULES if _layer(name) < 0] == []
+
+
+def test_no_module_imports_from_a_layer_above_it():
+    upward = [(a, LAYERS[_layer(a)][0], b, LAYERS[_layer(b)][0]) for a, targets in _graph().items() for b in targets
+              if _layer(b) > _layer(a)]
+    assert upward == []
+
+
+def test_the_layer_check_sees_an_upward_import():
+    assert _layer("fwguide.sim.engine") > _layer("fwguide.tracking.provider") > _layer("fwguide.guidance.smc")
+    assert _layer("fwguide.cli_batch") == len(LAYERS) - 1 and _layer("fwguide.frames") == 0
+    assert _layer("fwguide.unmapped") == -1

@@ -203,7 +203,7 @@ def test_tracking_scenarios_validate():
         (changed("tracking", mode="orbit"), "[tracking] mode"),
         (changed("target", motion="teleport"), "[target]"),
         ({k: v for k, v in TRACK.items() if k != "tracking"}, "[tracking] is missing"),
-        (changed("guidance", law="l1"), "Dubins law"),
+        (changed("guidance", law="l1", frame="serret-frenet"), "drop frame"),
         (changed("path", type="line", north_m=0.0, east_m=0.0, course_deg=0.0), "exclude each other"),
         (changed("target", motion="random", speed_min_mps=9.0, speed_max_mps=3.0, speed_mps=None), "speed"),
     ]

@@ -207,8 +207,6 @@ class Scenario(Table):
             raise ValueError("[path] and [target] exclude each other: a tracking scenario follows its target")
         if self.target.hidden_intervals_s and self.camera is None:
             raise ValueError("[target] hidden_intervals_s hides the target from the camera: it needs a [camera] table")
-        if self.guidance is not None and self.guidance.law != "smc-dubins":
-            raise ValueError(f"[guidance] law = {self.guidance.law!r}: tracking flies the Dubins law; use 'smc-dubins'")
         if self.guidance is not None and self.guidance.frame != "projection":
             raise ValueError("[guidance] frame: tracking measures its errors itself; drop frame")
         return self

@@ -1,7 +1,7 @@
 """Scenario tables of a tracking scenario: [target], [tracking], [camera] (pydantic v2, strict).
 
-A tracking scenario has [target] and [tracking] in place of [path]; [guidance] is optional and,
-when given, must be the Dubins law (its `dubins_radius_m` sets r). See docs/tracking.md.
+A tracking scenario has [target] and [tracking] in place of [path]; [guidance] is optional (any law;
+default the Dubins law; `dubins_radius_m` of smc-dubins sets the patterns' r). See docs/tracking.md.
 """
 
 from __future__ import annotations

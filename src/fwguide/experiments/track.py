@@ -15,7 +15,7 @@ from fwguide.atomic import write_atomic, write_json_atomic
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import make_law
 from fwguide.scenario import (Scenario, ScenarioError, build_law, build_plant, feasibility_warnings, guidance_step_s,
-                              inner_loop_time_constant)
+                              inner_loop_time_constant, navigation_noise)
 from fwguide.scenario_tracking import build_target, dubins_radius
 from fwguide.sim.results import plot_airspeed_if_varying
 from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult, simulate_tracking
@@ -88,9 +88,11 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
     sim = scenario.simulation
     dt = guidance_step_s(scenario)
     flown: Plant[Any] = plant  # kinematic or JSBSim; `state` is of the state type it made
+    navigation = navigation_noise(scenario)
     result = simulate_tracking(flown, law, controller, build_target(scenario.target), state,
                                duration_s=sim.duration_s, dt_s=dt, record_every=sim.record_every, seed=sim.seed,
-                               sensor=_sensor(scenario))
+                               sensor=_sensor(scenario), navigation=navigation if navigation.active else None,
+                               roll_time_constant_s=tau)
     control = result.controller_state
     assert isinstance(control, ControllerState)
     mode = MODE_NAMES[int(control.mode[0])]

@@ -112,6 +112,15 @@ class GuidanceLaw(abc.ABC):
         reference)."""
         return None
 
+    def weave_law(self) -> GuidanceLaw | None:
+        """This law's own way of flying convoy's weave (`tracking.convoy`), or None. The weave
+        switches between two lines 2q = 2r(1 − cos α) apart and its geometry assumes the switch is
+        the two arcs of chord angle α at the pattern's turn radius r (THESIS (3.66)–(3.68)). The
+        Dubins law has it: its surface over the full domain |e₁| ≤ 2r (`smc.WeaveDubinsSMC`) is
+        exactly those arcs. None (the default): the pattern flies its arcs with that surface at
+        its own r (`tracking.provider.TrackingProvider.weave_law`); the law flies the rest."""
+        return None
+
     @classmethod
     def parameter_specs(cls) -> list[ParamSpec]:
         specs = []

@@ -51,6 +51,7 @@ to ±φ_max.
 from __future__ import annotations
 
 import abc
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -310,6 +311,12 @@ class DubinsSMC(SlidingModeLaw):
         if self.dubins_radius_m is not None:
             return self.dubins_radius_m
         return super().direction_radius(min_radius_m)
+
+    def weave_law(self) -> GuidanceLaw | None:
+        """The same parameters on the full-domain surface (`WeaveDubinsSMC`)."""
+        if isinstance(self, WeaveDubinsSMC):
+            return self
+        return WeaveDubinsSMC(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
 
     def surface(self, cross_track_m: np.ndarray, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:
         r = self.radius(kinematics)

@@ -1,7 +1,14 @@
-"""The engine: N UAVs stepped in lock-step with NumPy.
+"""The engine: N UAVs stepped in lock-step with NumPy, for every kind of run.
 
-Each step: plant kinematics → path errors → guidance law → plant step. Metrics accumulate at
-every step; the trace is recorded every `record_every` steps (and always at the last one).
+Each step: plant kinematics → (navigation solution) → path errors → guidance law → plant step.
+What gives the errors is one of three kinds:
+- a path the UAVs are projected on (`ProjectedPath`: line, orbit, sampled curve);
+- a moving frame whose reference point has its own law (`MovingFrame`: Serret–Frenet);
+- a path provider (`PathProvider`: a tracking mode, `tracking.provider`), which moves with the
+  target estimate, keeps its own state, may command an airspeed, asks for its law's weave variant
+  on convoy's weave, and supplies its own metrics and trace fields.
+Metrics accumulate at every step; the trace is recorded every `record_every` steps (and always at
+the last one).
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ from fwguide.sim.metrics import MetricsAccumulator
 
 if TYPE_CHECKING:
     from fwguide.sensing.navigation import NavigationNoise
+    from fwguide.tracking.provider import ProvidedErrors
 
 TRACE_FIELDS = (
     "north_m",
@@ -73,6 +81,31 @@ class MovingFrame(Protocol):
                      ground_east_mps: np.ndarray, arc_m: np.ndarray) -> tuple[PathErrors, np.ndarray]: ...
 
 
+class ProviderSession(Protocol):
+    """One run of a path provider (`tracking.provider.TrackingSession`)."""
+
+    def step(self, k: int, time_s: float, state: UAVState, kinematics: Kinematics, seen_north_m: np.ndarray,
+             seen_east_m: np.ndarray, seen_kinematics: Kinematics) -> ProvidedErrors: ...
+
+    def trace_values(self) -> dict[str, np.ndarray]: ...
+
+    @property
+    def weave_law(self) -> GuidanceLaw:
+        """What flies the provider's pattern where it asks for it (`ProvidedErrors.weaving`)."""
+
+    def metrics(self) -> dict[str, np.ndarray]: ...
+
+    @property
+    def final_state(self) -> object: ...
+
+
+class PathProvider(Protocol):
+    """A path that moves with what the UAVs know and has its own state (a tracking mode)."""
+
+    def begin(self, law: GuidanceLaw, initial_state: UAVState, kinematics: Kinematics, steps: int, dt_s: float,
+              rng: np.random.Generator) -> ProviderSession: ...
+
+
 @dataclass(frozen=True)
 class Trace:
     """Recorded samples: `time_s` (T,), and every TRACE_FIELDS entry as an array (T, N)."""
@@ -93,6 +126,8 @@ class SimulationResult:
     metrics: dict[str, np.ndarray]
     final_state: object
     steps: int
+    provider_state: object = None
+    """A path provider's final state (the tracking controller's); None for a path."""
 
 
 def step_count(duration_s: float, dt_s: float) -> int:
@@ -102,7 +137,7 @@ def step_count(duration_s: float, dt_s: float) -> int:
 
 def simulate(
     plant: Plant[StateT],
-    path: ProjectedPath | MovingFrame,
+    path: ProjectedPath | MovingFrame | PathProvider,
     law: GuidanceLaw,
     initial_state: StateT,
     *,
@@ -114,11 +149,14 @@ def simulate(
     seed: int = 0,
     navigation: NavigationNoise | None = None,
 ) -> SimulationResult:
-    """Fly every UAV of `initial_state` along `path` with `law` on `plant`.
+    """Fly every UAV of `initial_state` along `path` (a path, a moving frame or a path provider)
+    with `law` on `plant`.
 
     The path and law are shared by all N UAVs; their parameters may be (N,) arrays. Every
-    random element (turbulence, navigation noise) draws from streams derived from `seed`. With
-    `navigation` (a NavigationNoise) the law sees noisy positions and course; metrics use the truth.
+    random element (turbulence, navigation noise, a provider's camera) draws from its own stream
+    derived from `seed`. With `navigation` (a NavigationNoise) the law (and a provider) sees noisy
+    positions and course; metrics use the truth. A provider's run returns its own metrics (and the
+    plant's), its trace fields beside TRACE_FIELDS, and its final state as `provider_state`.
     """
     if record_every < 1:
         raise ValueError(f"record_every must be ≥ 1, got {record_every}")
@@ -130,15 +168,25 @@ def simulate(
     if record_steps[-1] != steps:
         record_steps.append(steps)
     samples = len(record_steps) if record else 0
+    state = initial_state
+    # Stream 0: the plant; 1: navigation on a path, a provider's own (its camera) on a provider;
+    # 2: navigation on a provider. (SeedSequence children depend only on their index.)
+    streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3)]
+    plant_rng = streams[0]
+    providing = hasattr(path, "begin")
+    navigation_rng = streams[2] if providing else streams[1]
+    session = cast(PathProvider, path).begin(law, initial_state, plant.kinematics(initial_state), steps, dt_s,
+                                             streams[1]) if providing else None
+    provider_fields: tuple[str, ...] = ()
     buffers = {name: np.full((samples, count), np.nan) for name in TRACE_FIELDS}
     times = np.empty(samples)
     memory = law.initial_memory(count)
-    state = initial_state
-    plant_rng, navigation_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    weave_law = session.weave_law if session is not None else law
+    weave_memory = weave_law.initial_memory(count) if weave_law is not law else None
     noisy = navigation is not None and navigation.active
     nav_errors = navigation.initial_state(count, navigation_rng) if noisy and navigation is not None else None
-    moving_frame = hasattr(path, "frame_errors")
-    # Typed views of `path` for the two kinds, told apart by the duck test above.
+    moving_frame = not providing and hasattr(path, "frame_errors")
+    # Typed views of `path` for the kinds, told apart by the duck tests above.
     frame = cast(MovingFrame, path)
     projected = cast(ProjectedPath, path)
     frame_arc = frame.initial_frame_memory(initial_state) if moving_frame else None
@@ -146,7 +194,8 @@ def simulate(
     sample = 0
     # The fused loop (sim/fused.py) runs the steps between recorded ones where it applies; the
     # first step, the last and every recorded step run here, on the NumPy reference code.
-    fused_path = not moving_frame and not noisy and fused.supports(plant, path, law, navigation)
+    fused_path = not providing and not moving_frame and not noisy and fused.supports(plant, path, law, navigation)
+    airspeed_cmd: np.ndarray | None = None
     k = 0
     while k <= steps:
         if fused_path and 0 < k < steps and not (record and sample < samples and record_steps[sample] == k):
@@ -160,7 +209,19 @@ def simulate(
             continue
         time_s = k * dt_s
         kinematics = plant.kinematics(state)
-        if moving_frame:
+        weaving = None
+        if session is not None:
+            seen_north, seen_east, seen_kinematics = state.north_m, state.east_m, kinematics
+            if noisy:
+                assert navigation is not None and nav_errors is not None
+                seen_north, seen_east, seen_kinematics = navigation.observe(state.north_m, state.east_m, kinematics,
+                                                                            nav_errors)
+                nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
+            provided = session.step(k, time_s, state, kinematics, seen_north, seen_east, seen_kinematics)
+            errors = law_errors = provided.errors
+            law_kinematics, weaving = provided.law_kinematics, provided.weaving
+            airspeed_cmd = provided.airspeed_command_mps
+        elif moving_frame:
             # The virtual point is where the law looks; it moves on the navigation solution.
             frame_north, frame_east, frame_kin = state.north_m, state.east_m, kinematics
             assert frame_arc is not None
@@ -187,11 +248,15 @@ def simulate(
                 nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
             else:
                 law_errors, law_kinematics = errors, kinematics
-        bank_cmd, memory = law.command(law_errors, law_kinematics, memory, dt_s)
-        # A law with an airspeed part commands it where the plant flies a range; else the cruise.
-        airspeed_cmd = law.airspeed_command(law_errors, law_kinematics) if plant.variable_airspeed else None
-        progress.update(errors.along_track_m)
-        metrics.update(time_s, errors.cross_track_m, state.bank_rad, bank_cmd, last=k == steps)
+        bank_cmd, memory, weave_memory = command_with_weave(law, weave_law, weaving, law_errors, law_kinematics,
+                                                            memory, weave_memory, dt_s)
+        # A law with an airspeed part commands it where the plant flies a range (unless a provider
+        # does); else the cruise.
+        if airspeed_cmd is None and plant.variable_airspeed:
+            airspeed_cmd = law.airspeed_command(law_errors, law_kinematics)
+        if session is None:
+            progress.update(errors.along_track_m)
+            metrics.update(time_s, errors.cross_track_m, state.bank_rad, bank_cmd, last=k == steps)
         if record and sample < samples and record_steps[sample] == k:
             times[sample] = time_s
             for name, values in (
@@ -208,6 +273,11 @@ def simulate(
                 ("altitude_m", state.altitude_m),
             ):
                 buffers[name][sample] = values
+            if session is not None:
+                for name, values in session.trace_values().items():
+                    if name not in buffers:
+                        buffers[name] = np.full((samples, count), np.nan)
+                    buffers[name][sample] = values
             sample += 1
         if record and errors.reference_north_m is not None and sample > 0 and record_steps[sample - 1] == k:
             buffers["reference_north_m"][sample - 1] = errors.reference_north_m
@@ -218,14 +288,43 @@ def simulate(
             if moving_frame:
                 assert frame_arc is not None
                 frame_arc = frame_arc + point_speed * dt_s
+        airspeed_cmd = None
         k += 1
     trace = Trace(times, buffers) if record else None
-    result = metrics.result()
-    assert isinstance(progress.total, np.ndarray)  # updated at step 0 at the latest
-    result["path_progress_m"] = progress.total
+    if session is not None:
+        result = session.metrics()
+    else:
+        result = metrics.result()
+        assert isinstance(progress.total, np.ndarray)  # updated at step 0 at the latest
+        result["path_progress_m"] = progress.total
     if hasattr(plant, "plant_metrics"):  # figures only a 6-DOF plant has (altitude hold, sideslip)
         result.update(plant.plant_metrics(state))
-    return SimulationResult(trace, result, state, steps)
+    return SimulationResult(trace, result, state, steps,
+                            provider_state=session.final_state if session is not None else None)
+
+
+def command_with_weave(law: GuidanceLaw, weave_law: GuidanceLaw, weaving: np.ndarray | None, errors: PathErrors,
+                       kinematics: Kinematics, memory: np.ndarray | None, weave_memory: np.ndarray | None,
+                       dt_s: float) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """(bank_cmd, memory, weave memory): `law`, with `weave_law` for the UAVs in `weaving` (None:
+    none). A weave law of the law's own kind (the Dubins law's full-domain surface) shares its
+    memory; another keeps its own, and each memory moves only for the UAVs its law flies."""
+    if weaving is None or weave_law is law:
+        bank, memory = law.command(errors, kinematics, memory, dt_s)
+        return bank, memory, weave_memory
+    shared = isinstance(weave_law, type(law))
+    weave_cmd, weave_next = weave_law.command(errors, kinematics, memory if shared else weave_memory, dt_s)
+    if np.all(weaving):
+        return (weave_cmd, weave_next, weave_memory) if shared else (weave_cmd, memory, weave_next)
+    other_cmd, other_next = law.command(errors, kinematics, memory, dt_s)
+    bank = np.where(weaving, weave_cmd, other_cmd)
+    if shared:
+        # np.asarray, as np.where does: a memoryless law's None memory becomes an object array
+        # (which such a law ignores); numpy's stubs do not take None itself.
+        return bank, np.where(weaving, np.asarray(weave_next), np.asarray(other_next)), weave_memory
+    kept = other_next if memory is None else np.where(weaving, memory, np.asarray(other_next))
+    weave_kept = weave_next if weave_memory is None else np.where(weaving, np.asarray(weave_next), weave_memory)
+    return bank, kept, weave_kept
 
 
 class ProgressAccumulator:

@@ -57,7 +57,7 @@ def required_turn_rate_ratio(rho: ArrayLike, radius_over_r: ArrayLike, bearing_r
     return (rho * np.sin(bearing_rad) + s) ** 2 / s / np.asarray(radius_over_r, dtype=float)
 
 
-def _desired_course(n_hat_n: np.ndarray, n_hat_e: np.ndarray, u_n: np.ndarray, u_e: np.ndarray,
+def desired_course(n_hat_n: np.ndarray, n_hat_e: np.ndarray, u_n: np.ndarray, u_e: np.ndarray,
                     wind_n: np.ndarray | float, wind_e: np.ndarray | float, airspeed: np.ndarray | float,
                     lam: np.ndarray | int) -> tuple[np.ndarray, np.ndarray]:
     """χ_p and whether the point is holdable, for unit radial n̂ and relative-air target velocity u."""
@@ -100,22 +100,22 @@ class LoiterGeometry:
         n_n, n_e = d_n / distance, d_e / distance
         u_n = target.north_mps - wind_north_mps
         u_e = target.east_mps - wind_east_mps
-        chi_p, _ = _desired_course(n_n, n_e, u_n, u_e, wind_north_mps, wind_east_mps, airspeed_mps, lam)
+        chi_p, _ = desired_course(n_n, n_e, u_n, u_e, wind_north_mps, wind_east_mps, airspeed_mps, lam)
         rel_n = ground_north_mps - target.north_mps
         rel_e = ground_east_mps - target.east_mps
         bearing_rate = (d_n * rel_e - d_e * rel_n) / (distance * distance)
         h = DIFFERENCE_STEP_RAD
         c, s = np.cos(h), np.sin(h)
-        plus, _ = _desired_course(n_n * c - n_e * s, n_n * s + n_e * c, u_n, u_e, wind_north_mps, wind_east_mps,
+        plus, _ = desired_course(n_n * c - n_e * s, n_n * s + n_e * c, u_n, u_e, wind_north_mps, wind_east_mps,
                                   airspeed_mps, lam)
-        minus, _ = _desired_course(n_n * c + n_e * s, -n_n * s + n_e * c, u_n, u_e, wind_north_mps, wind_east_mps,
+        minus, _ = desired_course(n_n * c + n_e * s, -n_n * s + n_e * c, u_n, u_e, wind_north_mps, wind_east_mps,
                                    airspeed_mps, lam)
         d_chi_d_bearing = wrap_angle(plus - minus) / (2.0 * h)
         course_rate = d_chi_d_bearing * bearing_rate
         if np.any(target.turn_rate_rps != 0.0):
-            up, _ = _desired_course(n_n, n_e, u_n * c - u_e * s, u_n * s + u_e * c, wind_north_mps, wind_east_mps,
+            up, _ = desired_course(n_n, n_e, u_n * c - u_e * s, u_n * s + u_e * c, wind_north_mps, wind_east_mps,
                                     airspeed_mps, lam)
-            down, _ = _desired_course(n_n, n_e, u_n * c + u_e * s, -u_n * s + u_e * c, wind_north_mps,
+            down, _ = desired_course(n_n, n_e, u_n * c + u_e * s, -u_n * s + u_e * c, wind_north_mps,
                                       wind_east_mps, airspeed_mps, lam)
             course_rate = course_rate + wrap_angle(up - down) / (2.0 * h) * target.turn_rate_rps
         course = np.arctan2(ground_east_mps, ground_north_mps)

@@ -1,0 +1,200 @@
+"""A tracking mode as the engine's path provider, THESIS §10.
+
+The engine (`sim/engine.simulate`) flies a provider as it flies a path: each step it asks the
+provider for the errors its law flies. A provider moves with what the UAV knows of the target
+(the truth, or the camera pipeline's filtered estimate), keeps its own state (the mode, the
+convoy's capture and weave, the camera's filter), may ask the plant for an airspeed, and adds its
+own metrics. `TrackingProvider.begin` starts one run and returns its `TrackingSession`, which the
+engine steps:
+
+    session.step(...)  -> ProvidedErrors   errors and kinematics for the law; the UAVs on the
+                                           pattern's turns (`session.weave_law` flies them); the
+                                           airspeed command (None: the plant's cruise)
+    session.trace_values() -> {name: (N,)} the provider's own trace (TRACKING_TRACE)
+    session.metrics() -> {name: (N,)}      at the end of the run
+
+Metrics per UAV: mode_code (final), mode_switches, mean_distance_m, mean_distance_error_fraction
+((mean − R_d)/R_d), max_distance_deviation_fraction (max |R − mean R|/R_d, Table 1's measure),
+distance_rms_error_m (RMS of R − R_d), all over the settled part (the last half of the run); the
+capture metrics (`tracking.capture_metrics`); the camera's (`tracking.sight_metrics`, NaN without
+a camera). Distances always use the truth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from fwguide.guidance.base import GuidanceLaw
+from fwguide.guidance.smc import WeaveDubinsSMC
+from fwguide.paths.base import PathErrors
+from fwguide.plants.kinematic import Kinematics, UAVState
+from fwguide.targets import ConstantVelocityTargets, TargetState, TargetTrack, velocity_through_air
+from fwguide.tracking.capture_metrics import CaptureMeter
+from fwguide.tracking.convoy import CIRCLING, JOIN
+from fwguide.tracking.modes import ControllerState, TrackingController, air_frame_kinematics
+from fwguide.tracking.sight_metrics import SightMeter
+
+if TYPE_CHECKING:
+    from fwguide.tracking.camera_loop import CameraInTheLoop
+
+TRACKING_TRACE = ("target_north_m", "target_east_m", "estimate_north_m", "estimate_east_m", "distance_m", "mode",
+                  "convoy_phase", "target_visible", "searching")
+"""The provider's trace fields, recorded beside the engine's (`sim.engine.TRACE_FIELDS`)."""
+SIGHT_METRICS = ("target_in_view_fraction", "target_in_view_fraction_after_capture", "reacquisition_time_s",
+                 "reacquisitions_missed")
+"""The camera's metrics (`sight_metrics`), NaN without a camera."""
+
+
+@dataclass(frozen=True)
+class ProvidedErrors:
+    """What a provider hands the engine at one step, for N UAVs."""
+
+    errors: PathErrors
+    """The errors the law flies."""
+    law_kinematics: Kinematics
+    """The kinematics the law sees (convoy's errors are in the air mass: there, air-frame kinematics)."""
+    weaving: np.ndarray | None
+    """(N,) bool: UAVs on convoy's weave, flown by their law's `weave_law()`; None: none are."""
+    airspeed_command_mps: np.ndarray | None
+    """(N,) the airspeed the pattern asks of the plant; None: the plant's cruise (or the law's)."""
+
+
+@dataclass(frozen=True)
+class TrackingProvider:
+    """Tracking as a path provider: `controller` (TrackingController) after `target` (a
+    TargetTrack or a batch), seen through `sensor` (a CameraInTheLoop) or as the truth."""
+
+    controller: TrackingController
+    target: TargetTrack | ConstantVelocityTargets
+    sensor: CameraInTheLoop | None = None
+    roll_time_constant_s: float = 0.0
+    """τ_φ of the plant's bank loop, for the weave's own surface (`weave_law`)."""
+
+    def begin(self, law: GuidanceLaw, initial_state: UAVState, kinematics: Kinematics, steps: int, dt_s: float,
+              rng: np.random.Generator) -> TrackingSession:
+        """A run of `law` for `steps` steps from `initial_state`; `rng` is the camera's stream."""
+        return TrackingSession(self, law, initial_state, kinematics, steps, dt_s, rng)
+
+
+class TrackingSession:
+    """One run of a TrackingProvider (mutable: it accumulates the run's metrics)."""
+
+    def __init__(self, provider: TrackingProvider, law: GuidanceLaw, initial_state: UAVState, kinematics: Kinematics,
+                 steps: int, dt_s: float, rng: np.random.Generator) -> None:
+        controller, sensor = provider.controller, provider.sensor
+        self.provider, self.rng, self.dt_s = provider, rng, dt_s
+        own = law.weave_law()
+        self.own_weave = own is not None
+        self.weave_law: GuidanceLaw = own if own is not None else WeaveDubinsSMC(
+            dubins_radius_m=controller.turn_radius_m, roll_time_constant_s=provider.roll_time_constant_s)
+        """What flies the pattern's turns (`ProvidedErrors.weaving`): the law's own `weave_law()`,
+        else the pattern's arcs, the full-domain Dubins surface at the pattern's turn radius r."""
+        count = initial_state.count
+        truth = provider.target.state(0.0)
+        self.sensor_state = sensor.initial(count, truth, rng) if sensor is not None else None
+        # The controller starts from what the UAV knows: with a camera, the hand-off cue.
+        known = sensor.estimate(self.sensor_state) if sensor is not None and self.sensor_state is not None else truth
+        relative_n, relative_e = velocity_through_air(known, kinematics)
+        speed0 = np.broadcast_to(np.hypot(relative_n, relative_e), (count,))
+        course0 = np.broadcast_to(np.arctan2(relative_e, relative_n), (count,))
+        self.control: ControllerState = controller.initial(count, speed0, course0)
+        plan = controller.capture_plan(initial_state.north_m, initial_state.east_m, kinematics, truth)
+        self.plan = plan
+        self.meter = CaptureMeter(controller.standoff_m, plan["band_fraction"], plan["period_s"], plan["convoy"],
+                                  np.hypot(initial_state.north_m - truth.north_m, initial_state.east_m - truth.east_m))
+        self.sight = SightMeter(steps, count, dt_s, sensor.hidden_intervals_s) if sensor is not None else None
+        self.settle_step = steps // 2
+        self.settled = 0
+        self.sum_r = np.zeros(count)
+        self.sum_r2 = np.zeros(count)
+        self.r_min = np.full(count, np.inf)
+        self.r_max = np.full(count, -np.inf)
+        self.sum_err2 = np.zeros(count)
+        self._trace: dict[str, np.ndarray] = {}
+
+    def step(self, k: int, time_s: float, state: UAVState, kinematics: Kinematics, seen_north_m: np.ndarray,
+             seen_east_m: np.ndarray, seen_kinematics: Kinematics) -> ProvidedErrors:
+        """The errors at step `k`: `state`/`kinematics` the truth (distances, the camera's pose),
+        `seen_*` the navigation solution the controller flies on (the truth without navigation noise)."""
+        provider, dt_s = self.provider, self.dt_s
+        controller, sensor = provider.controller, provider.sensor
+        truth = provider.target.state(time_s)
+        count = state.count
+        seen: TargetState
+        if sensor is not None:
+            assert self.sensor_state is not None and self.sight is not None
+            seen, self.sensor_state, report = sensor.step(self.sensor_state, state, kinematics, truth, time_s, dt_s,
+                                                          self.rng)
+            self.sight.update(k, report.visible, report.fixed, report.hidden,
+                              np.hypot(seen.north_m - truth.north_m, seen.east_m - truth.east_m))
+            visible, searching = report.visible.astype(float), report.searching.astype(float)
+        else:
+            seen = truth
+            visible = searching = np.full(count, np.nan)
+        errors, control = controller.step(self.control, seen_north_m, seen_east_m, seen_kinematics, seen, dt_s)
+        self.control = control
+        convoying = controller.convoying(control, seen, seen_kinematics)
+        law_kinematics = seen_kinematics
+        if np.any(convoying) and not seen_kinematics.still_air:
+            law_kinematics = air_frame_kinematics(seen_kinematics, convoying)  # convoy errors are in the air mass
+        weaving = controller.weaving(control, seen, seen_kinematics)
+        if not self.own_weave:
+            # The capture line's geometry (where a turn onto it lands, the entry gap it meets)
+            # assumes the pattern's full-rate turn too: a law without a weave law of its own
+            # hands joining it to the pattern's arcs as well (measured at ρ = 0.3, R_d = 1.6·r:
+            # flown by smc-linear, vector-field, nlgl or plos themselves, 5 of 8 starts never
+            # captured, cycling between fall-back and join; handed over, all 8 captured).
+            weaving = weaving | (convoying & (control.convoy.phase == JOIN))
+        offset_n, offset_e = state.north_m - truth.north_m, state.east_m - truth.east_m
+        distance = np.hypot(offset_n, offset_e)
+        u_n, u_e = velocity_through_air(truth, kinematics)
+        # Ahead of the target does not count against a convoy capture that is circling it.
+        ahead = (offset_n * u_n + offset_e * u_e > 0.0) & (control.convoy.phase != CIRCLING)
+        self.meter.update(time_s, distance, ahead)
+        if k >= self.settle_step:
+            self.settled += 1
+            self.sum_r += distance
+            self.sum_r2 += distance * distance
+            self.sum_err2 += (distance - controller.standoff_m) ** 2
+            self.r_min = np.minimum(self.r_min, distance)
+            self.r_max = np.maximum(self.r_max, distance)
+        self._trace = {"target_north_m": truth.north_m, "target_east_m": truth.east_m,
+                       "estimate_north_m": seen.north_m, "estimate_east_m": seen.east_m, "distance_m": distance,
+                       "mode": control.mode, "convoy_phase": np.where(convoying, control.convoy.phase, np.nan),
+                       "target_visible": visible, "searching": searching}
+        return ProvidedErrors(errors, law_kinematics, weaving if np.any(weaving) else None,
+                              control.airspeed_command_mps)
+
+    def trace_values(self) -> dict[str, np.ndarray]:
+        """The provider's trace fields at the last step."""
+        return self._trace
+
+    @property
+    def final_state(self) -> ControllerState:
+        return self.control
+
+    def metrics(self) -> dict[str, np.ndarray]:
+        """The run's metrics (the module docstring lists them)."""
+        count = self.sum_r.shape[0]
+        standoff = self.provider.controller.standoff_m
+        mean = self.sum_r / self.settled
+        capture = self.meter.metrics()
+        plan, control = self.plan, self.control
+        return {
+            "mean_distance_m": mean,
+            "mean_distance_error_fraction": (mean - standoff) / standoff,
+            "max_distance_deviation_fraction": np.maximum(self.r_max - mean, mean - self.r_min) / standoff,
+            "distance_rms_error_m": np.sqrt(self.sum_err2 / self.settled),
+            "mode_switches": control.switches.astype(float),
+            "mode_code": control.mode.astype(float),
+            **capture,
+            **(self.sight.metrics(capture["capture_time_s"]) if self.sight is not None else
+               {name: np.full(count, np.nan) for name in SIGHT_METRICS}),
+            "capture_time_bound_s": plan["bound_s"],
+            "pattern_period_s": plan["period_s"],
+            "capture_band_fraction": plan["band_fraction"],
+            "recaptures": control.recaptures.astype(float),
+        }
