@@ -29,7 +29,8 @@ def example_metrics(path: Path) -> dict[str, Any]:
     """The metrics.json content `fwguide run` writes for one example, and its guidance step."""
     from fwguide.experiments.single import fly
     from fwguide.experiments.track import fly_tracking
-    from fwguide.scenario import guidance_step_s, load_scenario
+    from fwguide.build import guidance_step_s
+    from fwguide.scenario import load_scenario
 
     scenario = load_scenario(path)
     metrics = fly_tracking(scenario).metrics if scenario.is_tracking else fly(scenario).metrics

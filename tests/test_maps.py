@@ -100,7 +100,8 @@ def test_origin_errors(tmp_path, changes, words):
 def test_jsbsim_uses_the_origin_and_keeps_47_8_without_one():
     """Without an origin JSBSim keeps its (47°, 8°) (its measured results stay as they are); with
     one it starts the aircraft there."""
-    from fwguide.scenario import build_plant, parse_scenario_text
+    from fwguide.build import build_plant
+    from fwguide.scenario import parse_scenario_text
 
     base = (ROOT / "examples" / "jsbsim_c172x_line.toml").read_text()
     assert build_plant(parse_scenario_text(base)).origin_deg == (47.0, 8.0)

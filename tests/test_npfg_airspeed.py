@@ -154,7 +154,7 @@ def test_bad_law_airspeeds_are_one_line_errors(uav_extra, guidance_extra, messag
 
 
 def test_the_scenario_law_takes_the_uav_range():
-    from fwguide.scenario import build_setup
+    from fwguide.build import build_setup
 
     setup = build_setup(scenario_from_mapping(_scenario(RANGE, {})))
     assert isinstance(setup.law, NPFGLaw)

@@ -7,7 +7,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fwguide.experiments.single import fly
-from fwguide.scenario import ScenarioError, build_setup, load_scenario, parse_scenario_text
+from fwguide.build import build_setup
+from fwguide.scenario import ScenarioError, load_scenario, parse_scenario_text
 
 from conftest import to_toml
 

@@ -104,7 +104,7 @@ LAYERS = (
     ("sensing", ("fwguide.sensing", "fwguide.targets", "fwguide.maps")),
     ("tracking", ("fwguide.tracking",)),
     ("engine", ("fwguide.sim",)),
-    ("scenario", ("fwguide.scenario", "fwguide.scenario_paths", "fwguide.scenario_plant", "fwguide.scenario_ranges",
+    ("scenario", ("fwguide.scenario", "fwguide.scenario_paths", "fwguide.scenario_plant", "fwguide.scenario_ranges", "fwguide.build",
                   "fwguide.scenario_tracking")),
     ("experiments", ("fwguide.experiments",)),
     ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_io", "fwguide.__main__")),

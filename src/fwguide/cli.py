@@ -35,7 +35,8 @@ app = typer.Typer(
 
 def _load_for_run(scenario: Path) -> Scenario:
     """The validated scenario (or exit 2 before anything is written), its warnings on stderr."""
-    from fwguide.scenario import ScenarioError, feasibility_warnings, load_scenario
+    from fwguide.build import feasibility_warnings
+    from fwguide.scenario import ScenarioError, load_scenario
 
     try:
         config = load_scenario(scenario)
@@ -141,7 +142,7 @@ def comparison_table(runs: Sequence[SingleRun], scenario_name: str, all_columns:
 
 
 def config_warnings(config: Scenario) -> list[str]:
-    from fwguide.scenario import feasibility_warnings
+    from fwguide.build import feasibility_warnings
 
     return feasibility_warnings(config)
 

@@ -1,4 +1,4 @@
-"""Scenario files (TOML), validated with pydantic v2, and their translation into engine objects.
+"""Scenario files (TOML), validated with pydantic v2 (`fwguide.build` turns them into engine objects).
 
 Every table rejects unknown keys; values are strict (a string is never read as a number) and
 finite. `load_scenario` raises `ScenarioError` with a one-line message naming the field, the
@@ -9,38 +9,25 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias, Union
 
-import numpy as np
 from pydantic import BaseModel, Field, ValidationError, create_model, model_validator
 from pydantic_core import ErrorDetails
 
-from fwguide.frames import GRAVITY_MPS2, min_turn_radius
-from fwguide.guidance import AIRSPEED_KEYS, LAWS, GuidanceLaw, make_law
-from fwguide.paths import LinePath, OrbitPath, shapes
-from fwguide.paths.curve import SampledCurve
-from fwguide.paths.error_frames import SerretFrenetFrame
-from fwguide.plants import KinematicPlant, UAVState
+from fwguide.frames import min_turn_radius
+from fwguide.guidance import AIRSPEED_KEYS, LAWS, GuidanceLaw
 from fwguide.plants.kinematic import check_airspeed_range
-from fwguide.scenario_paths import PATH_MODELS, PathConfig
+from fwguide.scenario_paths import PATH_MODELS, PathConfig, build_path
 from fwguide.scenario_plant import PlantConfig, check_jsbsim_envelope
 from fwguide.scenario_ranges import (MAX_AIRSPEED_MPS, MAX_BANK_LIMIT_DEG, MIN_BANK_LIMIT_DEG, MIN_RADIUS_M,
-                                     Position, Table, WindComponent, check_wind)
-from fwguide.scenario_tracking import TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig, tracking_warnings
-from fwguide.sensing import NavigationNoise
-from fwguide.turbulence import DrydenTurbulence
+                                     Position, ScenarioError, Table, WindComponent, check_wind, one_line)
+from fwguide.scenario_tracking import TARGET_MODELS, CameraConfig, TargetConfig, TrackingConfig
 
 if TYPE_CHECKING:
     from fwguide.maps import GeoOrigin
-    from fwguide.plants.jsbsim_plant import JSBSimPlant
 
 MAX_STEPS = 10_000_000
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot be flown; the message is one line, fit for a CLI."""
 
 
 class SimulationConfig(Table):
@@ -313,7 +300,7 @@ def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Sce
         errors = exc.errors(include_url=False)
         first = _describe(errors[0])
         more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
-        raise ScenarioError(_one_line(f"{source}: {first}{more}")) from None
+        raise ScenarioError(one_line(f"{source}: {first}{more}")) from None
     if scenario.path is not None:
         try:
             build_path(scenario.path)
@@ -330,7 +317,7 @@ def parse_scenario_text(text: str, source: str = "scenario") -> Scenario:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(_one_line(f"{source}: not valid TOML: {exc}")) from None
+        raise ScenarioError(one_line(f"{source}: not valid TOML: {exc}")) from None
     except RecursionError:
         raise ScenarioError(f"{source}: TOML nested too deeply") from None
     return scenario_from_mapping(data, source)
@@ -342,197 +329,7 @@ def load_scenario(path: str | Path) -> Scenario:
     try:
         text = read_text_capped(path, "scenario")
     except InputFileError as exc:
-        raise ScenarioError(_one_line(str(exc))) from None
+        raise ScenarioError(one_line(str(exc))) from None
     return parse_scenario_text(text, str(path))
 
 
-def _one_line(message: str) -> str:
-    return " ".join(message.split())
-
-
-# --- from a validated scenario to engine objects ------------------------------------------
-
-
-@dataclass(frozen=True)
-class FlightSetup:
-    """Everything the engine needs for one scenario (N = 1 unless replicated)."""
-
-    plant: KinematicPlant | JSBSimPlant
-    path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame  # a path, or a frame around one
-    law: GuidanceLaw
-    initial_state: UAVState
-    duration_s: float
-    dt_s: float
-    record_every: int
-    reach_band_m: float
-    warnings: tuple[str, ...]
-    seed: int = 0
-    navigation: NavigationNoise | None = None
-
-
-def build_path(config: PathConfig) -> LinePath | OrbitPath | SampledCurve:
-    """The path object of a [path] table; ScenarioError (one line) when its geometry is impossible."""
-    try:
-        if config.type == "line":
-            return LinePath(config.north_m, config.east_m, math.radians(config.course_deg))
-        if config.type == "orbit":
-            return OrbitPath(config.north_m, config.east_m, config.radius_m, 1 if config.direction == "cw" else -1)
-        if config.type == "waypoints":
-            return shapes.waypoints(0.0, 0.0, config.points_m, config.turn_radius_m, config.loop)
-        cw = getattr(config, "direction", "cw") == "cw"
-        if config.shape == "ellipse":
-            return shapes.ellipse(config.north_m, config.east_m, config.semi_major_m, config.semi_minor_m, cw)
-        if config.shape == "lemniscate":
-            return shapes.lemniscate(config.north_m, config.east_m, config.size_m, cw)
-        if config.shape == "spiral":
-            return shapes.spiral(config.north_m, config.east_m, config.radius_m, config.growth_m_per_turn, config.turns, cw)
-        if config.shape == "varying-radius-loop":
-            return shapes.varying_radius_loop(config.north_m, config.east_m, config.radius_m, config.amplitude,
-                                              config.lobes, cw)
-        return shapes.spline(config.north_m, config.east_m, config.points_m, config.closed)
-    except ValueError as exc:
-        raise ScenarioError(_one_line(f"[path] {exc}")) from None
-
-
-def build_frame(path: LinePath | OrbitPath | SampledCurve,
-                guidance: GuidanceConfig) -> LinePath | OrbitPath | SampledCurve | SerretFrenetFrame:
-    if guidance.frame == "serret-frenet":
-        return SerretFrenetFrame(path, guidance.virtual_point_gain_per_s)
-    return path
-
-
-def build_law(config: GuidanceConfig, roll_time_constant_s: float = 0.0, uav: UAVConfig | None = None) -> GuidanceLaw:
-    """The [guidance] law; with `uav` (its [uav]) a law with an airspeed part takes the UAV's
-    cruise and maximum airspeed where an airspeed range is set."""
-    values = config.model_dump(exclude={"frame", "virtual_point_gain_per_s"})
-    return make_law(values.pop("law"), values, roll_time_constant_s=roll_time_constant_s,
-                    airspeed_range_mps=None if uav is None else law_airspeeds(uav))
-
-
-def law_airspeeds(uav: UAVConfig) -> tuple[float, float] | None:
-    """(cruise, max airspeed) a law with an airspeed part takes from [uav]; None at constant airspeed."""
-    return None if uav.max_airspeed_mps is None else (uav.airspeed_mps, uav.max_airspeed_mps)
-
-
-def feasibility_warnings(scenario: Scenario) -> list[str]:
-    """Warnings a user should see before trusting a run's numbers."""
-    uav, wind = scenario.uav, scenario.wind
-    warnings = []
-    wind_speed = math.hypot(wind.north_mps, wind.east_mps)
-    tan_limit = math.tan(math.radians(uav.bank_limit_deg))
-    r_min = uav.airspeed_mps**2 / (GRAVITY_MPS2 * tan_limit)
-    if wind_speed >= uav.airspeed_mps:
-        warnings.append(
-            f"wind {wind_speed:.3g} m/s is not below the airspeed {uav.airspeed_mps:.3g} m/s: "
-            "some courses cannot be flown and the UAV drifts downwind"
-        )
-    path = scenario.path
-    if path is None:
-        return warnings + tracking_warnings(scenario, r_min)
-    if path.type != "line":
-        if path.type == "orbit":
-            radius, where = path.radius_m, ""
-        else:
-            built = build_path(path)
-            assert isinstance(built, SampledCurve)  # every path but a line or an orbit is sampled
-            radius, north, east, arc = built.tightest()
-            where = f" at north {north:.0f} m, east {east:.0f} m ({arc:.0f} m along it)"
-        worst = (uav.airspeed_mps + wind_speed) ** 2 / (GRAVITY_MPS2 * tan_limit)
-        kind = "orbit radius" if path.type == "orbit" else "tightest radius"
-        if radius < r_min:
-            warnings.append(
-                f"path: {kind} {radius:.4g} m{where} is tighter than the minimum turn radius "
-                f"{r_min:.4g} m at bank limit {uav.bank_limit_deg:g} deg ({radius / r_min:.2f}·r_min); not flyable there"
-            )
-        elif radius < worst:
-            warnings.append(
-                f"path: {kind} {radius:.4g} m{where} is tighter than the downwind turn radius "
-                f"{worst:.4g} m (ground speed {uav.airspeed_mps + wind_speed:.3g} m/s); expect "
-                "cross-track error on the downwind side"
-            )
-    return warnings
-
-
-def build_plant(scenario: Scenario) -> KinematicPlant | JSBSimPlant:
-    """The plant of a scenario: KinematicPlant, or JSBSimPlant (physics at [simulation] dt_s)."""
-    uav, wind = scenario.uav, scenario.wind
-    if scenario.plant.type == "jsbsim":
-        from fwguide.plants.jsbsim_plant import ORIGIN, JSBSimPlant
-
-        assert scenario.plant.aircraft is not None  # PlantConfig requires it with type = 'jsbsim'
-        origin = scenario.simulation.origin
-        origin_deg = ORIGIN if origin is None else (origin.lat_deg, origin.lon_deg)  # ORIGIN: JSBSimPlant's default
-        return JSBSimPlant(scenario.plant.aircraft, uav.airspeed_mps, math.radians(uav.bank_limit_deg),
-                           wind.north_mps, wind.east_mps, physics_dt_s=scenario.simulation.dt_s, origin_deg=origin_deg,
-                           min_airspeed_mps=uav.min_airspeed_mps, max_airspeed_mps=uav.max_airspeed_mps)
-    rate = None if uav.bank_rate_limit_dps is None else math.radians(uav.bank_rate_limit_dps)
-    turbulence = None
-    if wind.turbulence != "none":
-        turbulence = DrydenTurbulence(wind.turbulence, uav.altitude_m, uav.airspeed_mps)
-    return KinematicPlant(
-        airspeed_mps=uav.airspeed_mps,
-        bank_limit_rad=math.radians(uav.bank_limit_deg),
-        roll_time_constant_s=uav.roll_time_constant_s,
-        bank_rate_limit_rps=rate,
-        wind_north_mps=wind.north_mps,
-        wind_east_mps=wind.east_mps,
-        turbulence=turbulence,
-        min_airspeed_mps=uav.min_airspeed_mps,
-        max_airspeed_mps=uav.max_airspeed_mps,
-        airspeed_time_constant_s=uav.airspeed_time_constant_s,
-    )
-
-
-def inner_loop_time_constant(scenario: Scenario) -> float:
-    """τ_φ the laws may model: [uav] roll_time_constant_s, or the JSBSim bank loop's, identified."""
-    if scenario.plant.type == "jsbsim":
-        from fwguide.plants.identification import identify_bank_response
-
-        assert scenario.plant.aircraft is not None  # PlantConfig requires it with type = 'jsbsim'
-        return float(identify_bank_response(scenario.plant.aircraft, scenario.uav.airspeed_mps).roll_time_constant_s)
-    return scenario.uav.roll_time_constant_s
-
-
-def guidance_step_s(scenario: Scenario) -> float:
-    """The engine's step: [simulation] dt_s on the kinematic plant, 1/guidance_rate_hz on JSBSim."""
-    if scenario.plant.type == "jsbsim":
-        return 1.0 / scenario.plant.guidance_rate_hz
-    return scenario.simulation.dt_s
-
-
-def navigation_noise(scenario: Scenario) -> NavigationNoise:
-    """The [navigation] errors the laws see (`.active` False when there are none)."""
-    nav = scenario.navigation
-    return NavigationNoise(nav.position_sigma_m, math.radians(nav.course_sigma_deg), nav.correlation_time_s)
-
-
-def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
-    """Engine objects for `count` identical UAVs of the scenario."""
-    uav = scenario.uav
-    plant = build_plant(scenario)
-    sim = scenario.simulation
-    ones = np.ones(count)
-    # The gusts' starting draw has its own stream, so it does not depend on the engine's streams.
-    start_rng = np.random.default_rng(np.random.SeedSequence([sim.seed, 1]))
-    try:
-        state = plant.initial_state(
-            uav.north_m * ones, uav.east_m * ones, math.radians(uav.heading_deg) * ones, uav.altitude_m * ones,
-            rng=start_rng,
-        )
-    except ValueError as exc:  # JSBSimError: trim failure
-        raise ScenarioError(_one_line(f"[plant] {exc}")) from None
-    navigation = navigation_noise(scenario)
-    assert scenario.path is not None and scenario.guidance is not None  # a path scenario has both (Scenario)
-    return FlightSetup(
-        plant=plant,
-        path=build_frame(build_path(scenario.path), scenario.guidance),
-        law=build_law(scenario.guidance, inner_loop_time_constant(scenario), uav),
-        initial_state=state,
-        duration_s=sim.duration_s,
-        dt_s=guidance_step_s(scenario),
-        record_every=sim.record_every,
-        reach_band_m=scenario.metrics.reach_band_m,
-        warnings=tuple(feasibility_warnings(scenario)),
-        seed=sim.seed,
-        navigation=navigation if navigation.active else None,
-    )

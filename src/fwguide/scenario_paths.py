@@ -1,16 +1,20 @@
 """[path] tables of a scenario (pydantic v2, strict): line, orbit, waypoints and the curve shapes.
 
 The union `PathConfig` is told apart by `type` and, for curves, `shape` (tag "curve/<shape>"), so
-an error names the one table it is about. `scenario.build_path` turns a table into a path.
+an error names the one table it is about. `build_path` turns a table into a path.
 """
 
 from __future__ import annotations
+
+import math
 
 from typing import Annotated, Any, Literal, TypeAlias, Union, get_args
 
 from pydantic import Discriminator, Field, Tag, model_validator
 
-from fwguide.scenario_ranges import Point, Position, Radius, Table, check_legs
+from fwguide.paths import LinePath, OrbitPath, shapes
+from fwguide.paths.curve import SampledCurve
+from fwguide.scenario_ranges import Point, Position, Radius, ScenarioError, Table, check_legs, one_line
 
 
 class LinePathConfig(Table):
@@ -114,3 +118,27 @@ PathConfig: TypeAlias = Annotated[
 PATH_MODELS: dict[str, type[Table]] = {meta.tag: model for model, meta in
                                        (get_args(member) for member in get_args(get_args(PathConfig)[0]))}
 """[path] tables by their tag ("line", "curve/ellipse", ...), read off the union itself."""
+
+
+def build_path(config: PathConfig) -> LinePath | OrbitPath | SampledCurve:
+    """The path object of a [path] table; ScenarioError (one line) when its geometry is impossible."""
+    try:
+        if config.type == "line":
+            return LinePath(config.north_m, config.east_m, math.radians(config.course_deg))
+        if config.type == "orbit":
+            return OrbitPath(config.north_m, config.east_m, config.radius_m, 1 if config.direction == "cw" else -1)
+        if config.type == "waypoints":
+            return shapes.waypoints(0.0, 0.0, config.points_m, config.turn_radius_m, config.loop)
+        cw = getattr(config, "direction", "cw") == "cw"
+        if config.shape == "ellipse":
+            return shapes.ellipse(config.north_m, config.east_m, config.semi_major_m, config.semi_minor_m, cw)
+        if config.shape == "lemniscate":
+            return shapes.lemniscate(config.north_m, config.east_m, config.size_m, cw)
+        if config.shape == "spiral":
+            return shapes.spiral(config.north_m, config.east_m, config.radius_m, config.growth_m_per_turn, config.turns, cw)
+        if config.shape == "varying-radius-loop":
+            return shapes.varying_radius_loop(config.north_m, config.east_m, config.radius_m, config.amplitude,
+                                              config.lobes, cw)
+        return shapes.spline(config.north_m, config.east_m, config.points_m, config.closed)
+    except ValueError as exc:
+        raise ScenarioError(one_line(f"[path] {exc}")) from None

@@ -11,6 +11,15 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field
 
 
+class ScenarioError(ValueError):
+    """A scenario that cannot be flown; the message is one line, fit for a CLI."""
+
+
+def one_line(message: str) -> str:
+    """`message` on one line (whitespace runs, newlines included, become one space)."""
+    return " ".join(message.split())
+
+
 class Table(BaseModel):
     """A scenario table: unknown keys refused, values strict (a string is never a number) and finite."""
 

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from fwguide.frames import min_turn_radius
 from fwguide.guidance import LAWS, DubinsSMC, make_law
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.plants import KinematicPlant, UAVState
@@ -110,7 +111,7 @@ def verdict_c4(dt_s: float = 0.001) -> dict:
     """C4: the reaching time of §4 holds from any point of the Dubins surface. Confirmed if from
     points on s = 0 (|y| = 5–70 m, both sides) the measured time to the ε band is within 2 % (+2 ms)
     of r·(arccos(1 − |y|/r) − arccos(1 − ε/r))/v for ε = 1 and 2 m; refuted otherwise."""
-    r = DubinsSMC().direction_radius(SPEED_MPS**2 / (9.80665 * math.tan(BANK_LIMIT_RAD)))
+    r = DubinsSMC().direction_radius(float(min_turn_radius(SPEED_MPS, BANK_LIMIT_RAD)))
     plant = _plant()
     y = np.array([5.0, 20.0, 45.0, 70.0, -5.0, -20.0, -45.0, -70.0])
     chi0 = -np.sign(y) * np.arccos(1.0 - np.abs(y) / r)
@@ -134,7 +135,7 @@ def c5_runs(dt_s: float = 0.01) -> list[dict]:
     from fwguide.paths import shapes
     from fwguide.paths.error_frames import SerretFrenetFrame
 
-    r_min = SPEED_MPS**2 / (9.80665 * math.tan(BANK_LIMIT_RAD))
+    r_min = float(min_turn_radius(SPEED_MPS, BANK_LIMIT_RAD))
     curves = [shapes.lemniscate(0.0, 0.0, 600.0), shapes.varying_radius_loop(0.0, 0.0, 4 * r_min, 0.15, 3),
               shapes.ellipse(0.0, 0.0, 500.0, 300.0)]
     plant = _plant()

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from fwguide.frames import min_turn_radius
 from fwguide.scenario import scenario_from_mapping
 from fwguide.scenario_tracking import build_target
 from fwguide.targets import TargetTrack
@@ -180,7 +181,7 @@ def _switch_verdict(result: Any, track: TargetTrack, scenario: Any) -> dict[str,
     truth = track.state(t)
     wind = scenario.wind
     speed = np.hypot(truth.north_mps - wind.north_mps, truth.east_mps - wind.east_mps)
-    radius = 20.0**2 / (9.80665 * math.tan(math.radians(30.0)))
+    radius = float(min_turn_radius(AIRSPEED_MPS, math.radians(30.0)))
     wanted = choose_modes(speed / AIRSPEED_MPS, STANDOFF_M / radius, 0.2)
     mode = result.column("mode")
     window = scenario.tracking.estimate_window_s

@@ -15,8 +15,9 @@ from fwguide.guidance import GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.error_frames import SerretFrenetFrame
-from fwguide.scenario import FlightSetup, Scenario, build_law, build_setup, inner_loop_time_constant, law_airspeeds
-from fwguide.sim.engine import Plant, SimulationResult, simulate
+from fwguide.build import FlightSetup, build_law, build_setup, fly_setup, inner_loop_time_constant, law_airspeeds
+from fwguide.scenario import Scenario
+from fwguide.sim.engine import Plant, SimulationResult
 from fwguide.sim.limit import limit_metrics
 from fwguide.sim.results import metrics_of, write_run
 
@@ -61,7 +62,8 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
     start = setup.initial_state
     plant: Plant[Any] = setup.plant  # kinematic or JSBSim; `start` is of the state type it made
     kinematics = plant.kinematics(start)
-    path = setup.path.path if isinstance(setup.path, SerretFrenetFrame) else setup.path  # the path inside a frame
+    followed = setup.followed_path
+    path = followed.path if isinstance(followed, SerretFrenetFrame) else followed  # the path inside a frame
     errors = path.errors(start.north_m, start.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps)
     limits = limit_metrics(
         errors.cross_track_m[uav : uav + 1], errors.course_error_rad[uav : uav + 1],
@@ -93,7 +95,8 @@ def with_plant(scenario: Scenario, plant: str) -> Scenario:
         return scenario
     if plant == "jsbsim":
         raise ValueError("plant 'jsbsim' needs a scenario with [plant] type = \"jsbsim\" and its aircraft")
-    from fwguide.scenario import PlantConfig, guidance_step_s, inner_loop_time_constant
+    from fwguide.build import guidance_step_s, inner_loop_time_constant
+    from fwguide.scenario import PlantConfig
 
     uav = scenario.uav.model_copy(update={"roll_time_constant_s": inner_loop_time_constant(scenario)})
     simulation = scenario.simulation.model_copy(update={"dt_s": guidance_step_s(scenario)})
@@ -114,13 +117,8 @@ def fly(scenario: Scenario, law: GuidanceLaw | None = None) -> SingleRun:
     setup = build_setup(scenario, count=1)
     if law is not None:
         setup = replace(setup, law=law)
-    plant: Plant[Any] = setup.plant  # kinematic or JSBSim; setup.initial_state is of the state type it made
-    result = simulate(
-        plant, setup.path, setup.law, setup.initial_state,
-        duration_s=setup.duration_s, dt_s=setup.dt_s, record_every=setup.record_every,
-        reach_band_m=setup.reach_band_m, seed=setup.seed, navigation=setup.navigation,
-    )
-    return SingleRun(run_metrics(scenario, setup, result), result, setup.path, setup.warnings)
+    result = fly_setup(setup)
+    return SingleRun(run_metrics(scenario, setup, result), result, setup.followed_path, setup.warnings)
 
 
 def run_to(scenario: Scenario, out_dir: Path) -> tuple[SingleRun, list[Path]]:

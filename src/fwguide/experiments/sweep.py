@@ -26,10 +26,10 @@ import contextlib
 import json
 import math
 import os
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyarrow as pa
@@ -43,7 +43,6 @@ if TYPE_CHECKING:
 
     from fwguide.scenario import Scenario
 
-T = TypeVar("T")
 
 CHUNK_SIZE = 100
 CONNECT_DEADLINE_S = 20.0
@@ -128,7 +127,7 @@ def _flat(metrics: dict) -> dict:
 
 
 def _batchable(scenario: Scenario) -> bool:
-    from fwguide.scenario import navigation_noise
+    from fwguide.build import navigation_noise
 
     return (not scenario.is_tracking and scenario.plant.type == "kinematic" and scenario.wind.turbulence == "none"
             and not navigation_noise(scenario).active)
@@ -175,48 +174,13 @@ def _fly_single(scenario: Scenario) -> dict:
         return {"status": "error", "error": " ".join(f"{type(exc).__name__}: {exc}".split())}
 
 
-def _stack(values: Sequence[T]) -> T | np.ndarray:
-    """One value if all are equal, else an (N,) array (numbers only)."""
-    first = values[0]
-    if all(_same(v, first) for v in values[1:]):
-        return first
-    if not all(_is_number(v) or isinstance(v, np.floating) for v in values):
-        raise TypeError("not a number: cannot fly these runs in one batch")
-    return np.array(values, dtype=float)
-
-
-def _same(a: object, b: object) -> bool:
-    try:
-        return bool(np.all(a == b))
-    except Exception:  # noqa: BLE001
-        return a is b
-
-
 def _fly_batched(scenarios: Sequence[Scenario]) -> list[dict]:
-    """N path-following runs on the kinematic plant in one engine call."""
+    """N path-following runs on the kinematic plant in one engine call (`build.build_batch`)."""
+    from fwguide.build import build_batch, feasibility_warnings, fly_setup
     from fwguide.experiments.single import run_metrics
-    from fwguide.plants import KinematicPlant
-    from fwguide.scenario import build_law, build_setup, feasibility_warnings, inner_loop_time_constant
-    from fwguide.sim.engine import simulate
 
-    first = build_setup(scenarios[0], count=1)
-    assert isinstance(first.plant, KinematicPlant)  # batchable: the kinematic plant
-    uavs = [s.uav for s in scenarios]
-    plant = replace(first.plant, airspeed_mps=_stack([u.airspeed_mps for u in uavs]),
-                    bank_limit_rad=_stack([math.radians(u.bank_limit_deg) for u in uavs]),
-                    wind_north_mps=_stack([s.wind.north_mps for s in scenarios]),
-                    wind_east_mps=_stack([s.wind.east_mps for s in scenarios]))
-    state = plant.initial_state(np.array([u.north_m for u in uavs]), np.array([u.east_m for u in uavs]),
-                                np.radians([u.heading_deg for u in uavs]), np.array([u.altitude_m for u in uavs]))
-    laws = []
-    for s in scenarios:
-        assert s.guidance is not None  # batchable: path following, whose [guidance] is required
-        laws.append(build_law(s.guidance, inner_loop_time_constant(s), s.uav))
-    law = replace(laws[0], **{f.name: _stack([getattr(x, f.name) for x in laws]) for f in fields(laws[0])
-                              if f.init and not all(_same(getattr(x, f.name), getattr(laws[0], f.name)) for x in laws)})
-    setup = replace(first, plant=plant, law=law, initial_state=state)
-    result = simulate(plant, setup.path, setup.law, state, duration_s=setup.duration_s,  # setup's, typed kinematic
-                      dt_s=setup.dt_s, record=False, reach_band_m=setup.reach_band_m, seed=setup.seed)
+    setup = build_batch(scenarios)
+    result = fly_setup(setup, record=False)
     out = []
     for i, scenario in enumerate(scenarios):
         metrics = run_metrics(scenario, setup, result, uav=i)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -12,21 +11,16 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fwguide.atomic import write_atomic, write_json_atomic
-from fwguide.frames import min_turn_radius
-from fwguide.guidance import make_law
-from fwguide.scenario import (Scenario, ScenarioError, build_law, build_plant, feasibility_warnings, guidance_step_s,
-                              inner_loop_time_constant, navigation_noise)
-from fwguide.scenario_tracking import build_target, dubins_radius
+from fwguide.build import build_setup, fly_setup
+from fwguide.scenario import Scenario
 from fwguide.sim.results import plot_airspeed_if_varying
-from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult, simulate_tracking
-from fwguide.tracking.modes import CONVOY, MODE_NAMES, NONE, ControllerState, TrackingController, choose_mode
+from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult
+from fwguide.tracking.modes import CONVOY, MODE_NAMES, NONE, ControllerState, choose_mode
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from fwguide.maps import GeoOrigin
-    from fwguide.sim.engine import Plant
-    from fwguide.tracking.camera_loop import CameraInTheLoop
 
 
 @dataclass(frozen=True)
@@ -37,66 +31,23 @@ class TrackingRun:
     allowed_error_fraction: float
 
 
-CAMERA_VELOCITY_SMOOTHING_S = 1.0
-"""With a camera, the patterns fly on the estimate's velocity smoothed over this time constant."""
-
-
-def _sensor(scenario: Scenario) -> CameraInTheLoop | None:
-    camera, target = scenario.camera, scenario.target
-    if camera is None:
-        return None
-    assert target is not None  # a camera only in tracking scenarios (validated)
-    from fwguide.sensing.camera_noise import CameraNoise
-    from fwguide.tracking.camera_loop import CameraInTheLoop
-
-    noise = CameraNoise(camera.position_sigma_m, camera.vertical_sigma_m, math.radians(camera.attitude_sigma_deg),
-                        (0.0, 0.0, 0.0), math.radians(camera.gimbal_sigma_deg), (0.0, 0.0), camera.pixel_sigma_px)
-    hidden = tuple((float(start), float(end)) for start, end in target.hidden_intervals_s)
-    return CameraInTheLoop(camera.pinhole(), noise, camera.gimbal(), acceleration_psd=camera.acceleration_psd,
-                           cue_sigma_m=target.cue_sigma_m, cue_speed_sigma_mps=target.cue_speed_sigma_mps,
-                           hidden_intervals_s=hidden)
-
-
 def fly_tracking(scenario: Scenario) -> TrackingRun:
     if not scenario.is_tracking:
         raise ValueError("fly_tracking needs a scenario with [target] and [tracking]")
     uav, tracking = scenario.uav, scenario.tracking
     assert tracking is not None and scenario.target is not None  # a tracking scenario has both (validated)
-    plant = build_plant(scenario)
-    # With an airspeed range the law's radius comes from the fastest airspeed: a turn it asks for
-    # is then flyable at every airspeed the patterns command.
-    fastest = uav.airspeed_mps if uav.max_airspeed_mps is None else uav.max_airspeed_mps
-    r_min = float(min_turn_radius(fastest, math.radians(uav.bank_limit_deg)))
-    radius = dubins_radius(scenario, r_min)
-    tau = inner_loop_time_constant(scenario)
-    if scenario.guidance is not None:
-        law = build_law(scenario.guidance, tau, uav)
-    else:
-        law = make_law("smc-dubins", {"dubins_radius_m": radius}, roll_time_constant_s=tau)
-    controller = TrackingController(tracking.mode, tracking.standoff_m, radius, uav.airspeed_mps,
-                                    tracking.allowed_error_fraction, 1 if tracking.direction == "cw" else -1,
-                                    tracking.estimate_window_s, convoy_pattern=tracking.convoy_pattern,
-                                    velocity_smoothing_s=(
-                                        CAMERA_VELOCITY_SMOOTHING_S if scenario.camera is not None else 0.0),
-                                    min_airspeed_mps=uav.min_airspeed_mps, max_airspeed_mps=uav.max_airspeed_mps,
-                                    bank_limit_rad=math.radians(uav.bank_limit_deg))
-    try:
-        state = plant.initial_state(np.array([uav.north_m]), np.array([uav.east_m]),
-                                    np.array([math.radians(uav.heading_deg)]), np.array([uav.altitude_m]))
-    except ValueError as exc:
-        raise ScenarioError(f"[plant] {exc}") from None
+    setup = build_setup(scenario)
+    provider = setup.tracking
+    assert provider is not None  # a tracking scenario's setup flies its provider
+    radius = provider.controller.turn_radius_m
+    law = setup.law
     sim = scenario.simulation
-    dt = guidance_step_s(scenario)
-    flown: Plant[Any] = plant  # kinematic or JSBSim; `state` is of the state type it made
-    navigation = navigation_noise(scenario)
-    result = simulate_tracking(flown, law, controller, build_target(scenario.target), state,
-                               duration_s=sim.duration_s, dt_s=dt, record_every=sim.record_every, seed=sim.seed,
-                               sensor=_sensor(scenario), navigation=navigation if navigation.active else None,
-                               roll_time_constant_s=tau)
+    dt = setup.dt_s
+    result = TrackingResult.of(fly_setup(setup))
     control = result.controller_state
     assert isinstance(control, ControllerState)
     mode = MODE_NAMES[int(control.mode[0])]
-    warnings = list(feasibility_warnings(scenario))
+    warnings = list(setup.warnings)
     estimate = float(control.speed_estimate_mps[0])
     if tracking.mode == "auto":
         chosen, reason = choose_mode(estimate / uav.airspeed_mps, tracking.standoff_m / radius,

@@ -20,6 +20,7 @@ from typing import Any, ClassVar, Self, overload
 
 import numpy as np
 
+from fwguide.frames import min_turn_radius
 from fwguide.paths.base import PathErrors
 from fwguide.plants.kinematic import Kinematics
 
@@ -87,7 +88,7 @@ def max_turn_rate(kinematics: Kinematics) -> np.ndarray | float:
 
 def min_turn_radius_of(kinematics: Kinematics) -> np.ndarray | float:
     """r_min = v_a² / (g·tan φ_max), THESIS (1.19)."""
-    return kinematics.airspeed_mps / max_turn_rate(kinematics)
+    return min_turn_radius(kinematics.airspeed_mps, kinematics.bank_limit_rad, kinematics.gravity_mps2)
 
 
 @dataclass(frozen=True)

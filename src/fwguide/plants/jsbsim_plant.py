@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.frames import GRAVITY_MPS2, wrap_angle
+from fwguide.frames import GRAVITY_MPS2, min_turn_radius, wrap_angle
 from fwguide.plants.aircraft import AIRCRAFT, AircraftModel
 from fwguide.plants.inner_loops import InnerLoops, InnerLoopState, TrimSchedule
 from fwguide.plants.kinematic import Kinematics, UAVState, check_airspeed_range
@@ -191,7 +191,7 @@ class JSBSimPlant:
 
     @property
     def min_turn_radius_m(self) -> float:
-        return self.airspeed_mps**2 / (self.gravity_mps2 * math.tan(self.bank_limit_rad))
+        return float(min_turn_radius(self.airspeed_mps, self.bank_limit_rad, self.gravity_mps2))
 
     # -- building -------------------------------------------------------------------------------
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.frames import GRAVITY_MPS2, sin_cos, sinc_half, wrap_angle
+from fwguide.frames import GRAVITY_MPS2, min_turn_radius, sin_cos, sinc_half, wrap_angle
 from fwguide.turbulence import DrydenTurbulence
 
 
@@ -150,7 +150,7 @@ class KinematicPlant:
     @property
     def min_turn_radius_m(self) -> np.ndarray:
         """r_min = v_a²/(g·tan φ_max), THESIS (1.19)."""
-        return np.asarray(self.airspeed_mps) ** 2 / (self.gravity_mps2 * np.tan(self.bank_limit_rad))
+        return min_turn_radius(self.airspeed_mps, self.bank_limit_rad, self.gravity_mps2)
 
     def initial_state(self, north_m: ArrayLike, east_m: ArrayLike, heading_rad: ArrayLike, altitude_m: ArrayLike = 100.0,
                       bank_rad: ArrayLike = 0.0, rng: np.random.Generator | None = None) -> UAVState:

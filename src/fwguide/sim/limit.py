@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.frames import min_turn_radius
 from fwguide.paths.dubins import reach_in_band, time_optimal_capture
 
 LIMIT_METRICS = ("dubins_optimal_time_s", "optimal_overshoot_m", "optimal_bank_total_variation_deg", "reach_ratio")
@@ -36,7 +37,7 @@ def limit_metrics(cross_track_m: ArrayLike, course_error_rad: ArrayLike, reach_t
     out = {name: np.full(y0.shape, np.nan) for name in LIMIT_METRICS}
     if not applicable:
         return out
-    radius = speed_mps**2 / (gravity_mps2 * math.tan(bank_limit_rad))
+    radius = float(min_turn_radius(speed_mps, bank_limit_rad, gravity_mps2))
     for i, (y, chi) in enumerate(zip(y0, chi0)):
         optimal, overshoot, variation = _optimal(round(float(y), 9), round(float(chi), 12), float(speed_mps), radius,
                                                  float(reach_band_m), float(bank_limit_rad))

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from fwguide.guidance.base import GuidanceLaw
-from fwguide.sim.engine import Plant, StateT, simulate
+from fwguide.sim.engine import Plant, SimulationResult, StateT, simulate
 from fwguide.targets import ConstantVelocityTargets, TargetTrack
 from fwguide.tracking.modes import TrackingController
 from fwguide.tracking.provider import SIGHT_METRICS, TrackingProvider
@@ -38,6 +38,13 @@ class TrackingResult:
     def column(self, name: str, uav: int = 0) -> np.ndarray:
         return self.trace[name][:, uav]
 
+    @classmethod
+    def of(cls, result: SimulationResult) -> TrackingResult:
+        """The engine's result of a recorded tracking run, in this shape."""
+        if result.trace is None:
+            raise ValueError("a tracking result needs the recorded trace (simulate(..., record=True))")
+        return cls(result.trace.time_s, result.trace.fields, result.metrics, result.final_state, result.provider_state)
+
 
 def simulate_tracking(plant: Plant[StateT], law: GuidanceLaw, controller: TrackingController,
                       target: TargetTrack | ConstantVelocityTargets, initial_state: StateT, *, duration_s: float,
@@ -51,6 +58,4 @@ def simulate_tracking(plant: Plant[StateT], law: GuidanceLaw, controller: Tracki
     provider = TrackingProvider(controller, target, sensor, roll_time_constant_s)
     result = simulate(plant, provider, law, initial_state, duration_s=duration_s,
                       dt_s=dt_s, record_every=record_every, seed=seed, navigation=navigation)
-    assert result.trace is not None  # recorded (simulate's default)
-    return TrackingResult(result.trace.time_s, result.trace.fields, result.metrics, result.final_state,
-                          result.provider_state)
+    return TrackingResult.of(result)

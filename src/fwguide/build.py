@@ -1,0 +1,322 @@
+"""One builder: a validated scenario becomes one FlightSetup — plant, path (a path, a frame
+around one, or a tracking mode as a path provider with its target and camera), law, starts,
+navigation — that `fly_setup` runs through the one engine (`sim.engine.simulate`). `fwguide run`
+(path following and tracking), `compare` and `sweep` (`build_batch`: N scenarios as one engine
+call) build their runs here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields, replace
+from typing import TYPE_CHECKING, Any, TypeVar
+
+import numpy as np
+
+from fwguide.frames import min_turn_radius
+from fwguide.guidance import GuidanceLaw, make_law
+from fwguide.paths import LinePath, OrbitPath
+from fwguide.paths.curve import SampledCurve
+from fwguide.paths.error_frames import SerretFrenetFrame
+from fwguide.plants import KinematicPlant, UAVState
+from fwguide.scenario import GuidanceConfig, Scenario, UAVConfig
+from fwguide.scenario_paths import build_path
+from fwguide.scenario_ranges import ScenarioError, one_line
+from fwguide.scenario_tracking import build_target, dubins_radius, tracking_warnings
+from fwguide.sensing import NavigationNoise
+from fwguide.sim.engine import Plant, SimulationResult, simulate
+from fwguide.tracking.modes import TrackingController
+from fwguide.tracking.provider import TrackingProvider
+from fwguide.turbulence import DrydenTurbulence
+
+if TYPE_CHECKING:
+    from fwguide.plants.jsbsim_plant import JSBSimPlant
+    from fwguide.tracking.camera_loop import CameraInTheLoop
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class FlightSetup:
+    """Everything the engine needs for one scenario (N = 1 unless replicated): `path` is a path,
+    a frame around one, or (a tracking scenario) the tracking mode as a path provider."""
+
+    plant: KinematicPlant | JSBSimPlant
+    path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | TrackingProvider
+    law: GuidanceLaw
+    initial_state: UAVState
+    duration_s: float
+    dt_s: float
+    record_every: int
+    reach_band_m: float
+    warnings: tuple[str, ...]
+    seed: int = 0
+    navigation: NavigationNoise | None = None
+
+    @property
+    def tracking(self) -> TrackingProvider | None:
+        """The tracking provider of a tracking scenario, else None."""
+        return self.path if isinstance(self.path, TrackingProvider) else None
+
+    @property
+    def followed_path(self) -> LinePath | OrbitPath | SampledCurve | SerretFrenetFrame:
+        """The path (or frame around one) of a path-following setup; ValueError for tracking."""
+        if isinstance(self.path, TrackingProvider):
+            raise ValueError("a tracking setup follows its target, not a path")
+        return self.path
+
+
+def build_frame(path: LinePath | OrbitPath | SampledCurve,
+                guidance: GuidanceConfig) -> LinePath | OrbitPath | SampledCurve | SerretFrenetFrame:
+    if guidance.frame == "serret-frenet":
+        return SerretFrenetFrame(path, guidance.virtual_point_gain_per_s)
+    return path
+
+
+def build_law(config: GuidanceConfig, roll_time_constant_s: float = 0.0, uav: UAVConfig | None = None) -> GuidanceLaw:
+    """The [guidance] law; with `uav` (its [uav]) a law with an airspeed part takes the UAV's
+    cruise and maximum airspeed where an airspeed range is set."""
+    values = config.model_dump(exclude={"frame", "virtual_point_gain_per_s"})
+    return make_law(values.pop("law"), values, roll_time_constant_s=roll_time_constant_s,
+                    airspeed_range_mps=None if uav is None else law_airspeeds(uav))
+
+
+def law_airspeeds(uav: UAVConfig) -> tuple[float, float] | None:
+    """(cruise, max airspeed) a law with an airspeed part takes from [uav]; None at constant airspeed."""
+    return None if uav.max_airspeed_mps is None else (uav.airspeed_mps, uav.max_airspeed_mps)
+
+
+def feasibility_warnings(scenario: Scenario) -> list[str]:
+    """Warnings a user should see before trusting a run's numbers."""
+    uav, wind = scenario.uav, scenario.wind
+    warnings = []
+    wind_speed = math.hypot(wind.north_mps, wind.east_mps)
+    bank_limit = math.radians(uav.bank_limit_deg)
+    r_min = float(min_turn_radius(uav.airspeed_mps, bank_limit))
+    if wind_speed >= uav.airspeed_mps:
+        warnings.append(
+            f"wind {wind_speed:.3g} m/s is not below the airspeed {uav.airspeed_mps:.3g} m/s: "
+            "some courses cannot be flown and the UAV drifts downwind"
+        )
+    path = scenario.path
+    if path is None:
+        return warnings + tracking_warnings(scenario, r_min)
+    if path.type != "line":
+        if path.type == "orbit":
+            radius, where = path.radius_m, ""
+        else:
+            built = build_path(path)
+            assert isinstance(built, SampledCurve)  # every path but a line or an orbit is sampled
+            radius, north, east, arc = built.tightest()
+            where = f" at north {north:.0f} m, east {east:.0f} m ({arc:.0f} m along it)"
+        worst = float(min_turn_radius(uav.airspeed_mps + wind_speed, bank_limit))
+        kind = "orbit radius" if path.type == "orbit" else "tightest radius"
+        if radius < r_min:
+            warnings.append(
+                f"path: {kind} {radius:.4g} m{where} is tighter than the minimum turn radius "
+                f"{r_min:.4g} m at bank limit {uav.bank_limit_deg:g} deg ({radius / r_min:.2f}·r_min); not flyable there"
+            )
+        elif radius < worst:
+            warnings.append(
+                f"path: {kind} {radius:.4g} m{where} is tighter than the downwind turn radius "
+                f"{worst:.4g} m (ground speed {uav.airspeed_mps + wind_speed:.3g} m/s); expect "
+                "cross-track error on the downwind side"
+            )
+    return warnings
+
+
+def build_plant(scenario: Scenario) -> KinematicPlant | JSBSimPlant:
+    """The plant of a scenario: KinematicPlant, or JSBSimPlant (physics at [simulation] dt_s)."""
+    uav, wind = scenario.uav, scenario.wind
+    if scenario.plant.type == "jsbsim":
+        from fwguide.plants.jsbsim_plant import ORIGIN, JSBSimPlant
+
+        assert scenario.plant.aircraft is not None  # PlantConfig requires it with type = 'jsbsim'
+        origin = scenario.simulation.origin
+        origin_deg = ORIGIN if origin is None else (origin.lat_deg, origin.lon_deg)  # ORIGIN: JSBSimPlant's default
+        return JSBSimPlant(scenario.plant.aircraft, uav.airspeed_mps, math.radians(uav.bank_limit_deg),
+                           wind.north_mps, wind.east_mps, physics_dt_s=scenario.simulation.dt_s, origin_deg=origin_deg,
+                           min_airspeed_mps=uav.min_airspeed_mps, max_airspeed_mps=uav.max_airspeed_mps)
+    rate = None if uav.bank_rate_limit_dps is None else math.radians(uav.bank_rate_limit_dps)
+    turbulence = None
+    if wind.turbulence != "none":
+        turbulence = DrydenTurbulence(wind.turbulence, uav.altitude_m, uav.airspeed_mps)
+    return KinematicPlant(
+        airspeed_mps=uav.airspeed_mps,
+        bank_limit_rad=math.radians(uav.bank_limit_deg),
+        roll_time_constant_s=uav.roll_time_constant_s,
+        bank_rate_limit_rps=rate,
+        wind_north_mps=wind.north_mps,
+        wind_east_mps=wind.east_mps,
+        turbulence=turbulence,
+        min_airspeed_mps=uav.min_airspeed_mps,
+        max_airspeed_mps=uav.max_airspeed_mps,
+        airspeed_time_constant_s=uav.airspeed_time_constant_s,
+    )
+
+
+def inner_loop_time_constant(scenario: Scenario) -> float:
+    """τ_φ the laws may model: [uav] roll_time_constant_s, or the JSBSim bank loop's, identified."""
+    if scenario.plant.type == "jsbsim":
+        from fwguide.plants.identification import identify_bank_response
+
+        assert scenario.plant.aircraft is not None  # PlantConfig requires it with type = 'jsbsim'
+        return float(identify_bank_response(scenario.plant.aircraft, scenario.uav.airspeed_mps).roll_time_constant_s)
+    return scenario.uav.roll_time_constant_s
+
+
+def guidance_step_s(scenario: Scenario) -> float:
+    """The engine's step: [simulation] dt_s on the kinematic plant, 1/guidance_rate_hz on JSBSim."""
+    if scenario.plant.type == "jsbsim":
+        return 1.0 / scenario.plant.guidance_rate_hz
+    return scenario.simulation.dt_s
+
+
+def navigation_noise(scenario: Scenario) -> NavigationNoise:
+    """The [navigation] errors the laws see (`.active` False when there are none)."""
+    nav = scenario.navigation
+    return NavigationNoise(nav.position_sigma_m, math.radians(nav.course_sigma_deg), nav.correlation_time_s)
+
+
+def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
+    """Engine objects for `count` identical UAVs of the scenario, path following or tracking."""
+    uav = scenario.uav
+    plant = build_plant(scenario)
+    sim = scenario.simulation
+    ones = np.ones(count)
+    # The gusts' starting draw has its own stream, so it does not depend on the engine's streams.
+    start_rng = np.random.default_rng(np.random.SeedSequence([sim.seed, 1]))
+    try:
+        state = plant.initial_state(
+            uav.north_m * ones, uav.east_m * ones, math.radians(uav.heading_deg) * ones, uav.altitude_m * ones,
+            rng=start_rng,
+        )
+    except ValueError as exc:  # JSBSimError: trim failure
+        raise ScenarioError(one_line(f"[plant] {exc}")) from None
+    navigation = navigation_noise(scenario)
+    tau = inner_loop_time_constant(scenario)
+    path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | TrackingProvider
+    if scenario.is_tracking:
+        path = build_tracking(scenario, tau)
+        law = tracking_law(scenario, path.controller.turn_radius_m, tau)
+    else:
+        assert scenario.path is not None and scenario.guidance is not None  # a path scenario has both (Scenario)
+        path = build_frame(build_path(scenario.path), scenario.guidance)
+        law = build_law(scenario.guidance, tau, uav)
+    return FlightSetup(
+        plant=plant,
+        path=path,
+        law=law,
+        initial_state=state,
+        duration_s=sim.duration_s,
+        dt_s=guidance_step_s(scenario),
+        record_every=sim.record_every,
+        reach_band_m=scenario.metrics.reach_band_m,
+        warnings=tuple(feasibility_warnings(scenario)),
+        seed=sim.seed,
+        navigation=navigation if navigation.active else None,
+    )
+
+
+def build_batch(scenarios: Sequence[Scenario]) -> FlightSetup:
+    """One setup for N path-following scenarios on the kinematic plant that differ only in
+    per-UAV numbers (the [uav] start, airspeed and bank limit, the steady wind, the law's
+    numeric keys): UAV i flies scenario i. TypeError where they differ otherwise."""
+    first = build_setup(scenarios[0], count=1)
+    if not isinstance(first.plant, KinematicPlant) or first.tracking is not None:
+        raise TypeError("a batch flies path-following scenarios on the kinematic plant")
+    uavs = [s.uav for s in scenarios]
+    plant = replace(first.plant, airspeed_mps=_stack([u.airspeed_mps for u in uavs]),
+                    bank_limit_rad=_stack([math.radians(u.bank_limit_deg) for u in uavs]),
+                    wind_north_mps=_stack([s.wind.north_mps for s in scenarios]),
+                    wind_east_mps=_stack([s.wind.east_mps for s in scenarios]))
+    state = plant.initial_state(np.array([u.north_m for u in uavs]), np.array([u.east_m for u in uavs]),
+                                np.radians([u.heading_deg for u in uavs]), np.array([u.altitude_m for u in uavs]))
+    laws = []
+    for s in scenarios:
+        assert s.guidance is not None  # path following, whose [guidance] is required
+        laws.append(build_law(s.guidance, inner_loop_time_constant(s), s.uav))
+    law = replace(laws[0], **{f.name: _stack([getattr(x, f.name) for x in laws]) for f in fields(laws[0])
+                              if f.init and not all(_same(getattr(x, f.name), getattr(laws[0], f.name)) for x in laws)})
+    return replace(first, plant=plant, law=law, initial_state=state)
+
+
+def _stack(values: Sequence[T]) -> T | np.ndarray:
+    """One value if all are equal, else an (N,) array (numbers only)."""
+    first = values[0]
+    if all(_same(v, first) for v in values[1:]):
+        return first
+    if not all((isinstance(v, (int, float)) and not isinstance(v, bool)) or isinstance(v, np.floating)
+               for v in values):
+        raise TypeError("not a number: cannot fly these runs in one batch")
+    return np.array(values, dtype=float)
+
+
+def _same(a: object, b: object) -> bool:
+    try:
+        return bool(np.all(a == b))
+    except Exception:  # noqa: BLE001 - values numpy cannot compare are the same only if identical
+        return a is b
+
+
+def fly_setup(setup: FlightSetup, *, record: bool = True) -> SimulationResult:
+    """One engine call for a setup (every kind of run)."""
+    flown: Plant[Any] = setup.plant  # kinematic or JSBSim; setup.initial_state is of the state type it made
+    return simulate(flown, setup.path, setup.law, setup.initial_state, duration_s=setup.duration_s, dt_s=setup.dt_s,
+                    record_every=setup.record_every, reach_band_m=setup.reach_band_m, record=record, seed=setup.seed,
+                    navigation=setup.navigation)
+
+
+# --- tracking scenarios ----------------------------------------------------------------------
+
+CAMERA_VELOCITY_SMOOTHING_S = 1.0
+"""With a camera, the patterns fly on the estimate's velocity smoothed over this time constant."""
+
+
+def tracking_turn_radius(scenario: Scenario) -> float:
+    """r of the tracking patterns: smc-dubins's `dubins_radius_m`, else r_min at the fastest
+    airspeed flown (with an airspeed range its maximum: a turn the patterns ask for is then
+    flyable at every airspeed they command)."""
+    uav = scenario.uav
+    fastest = uav.airspeed_mps if uav.max_airspeed_mps is None else uav.max_airspeed_mps
+    return dubins_radius(scenario, float(min_turn_radius(fastest, math.radians(uav.bank_limit_deg))))
+
+
+def tracking_law(scenario: Scenario, turn_radius_m: float, roll_time_constant_s: float) -> GuidanceLaw:
+    """The [guidance] law of a tracking scenario; without one, the Dubins law at the patterns' r."""
+    if scenario.guidance is not None:
+        return build_law(scenario.guidance, roll_time_constant_s, scenario.uav)
+    return make_law("smc-dubins", {"dubins_radius_m": turn_radius_m}, roll_time_constant_s=roll_time_constant_s)
+
+
+def build_tracking(scenario: Scenario, roll_time_constant_s: float) -> TrackingProvider:
+    """The [tracking] mode after the [target], seen through the [camera] if any, as a path provider."""
+    uav, tracking, target = scenario.uav, scenario.tracking, scenario.target
+    if tracking is None or target is None:
+        raise ValueError("build_tracking needs a scenario with [target] and [tracking]")
+    controller = TrackingController(tracking.mode, tracking.standoff_m, tracking_turn_radius(scenario), uav.airspeed_mps,
+                                    tracking.allowed_error_fraction, 1 if tracking.direction == "cw" else -1,
+                                    tracking.estimate_window_s, convoy_pattern=tracking.convoy_pattern,
+                                    velocity_smoothing_s=(
+                                        CAMERA_VELOCITY_SMOOTHING_S if scenario.camera is not None else 0.0),
+                                    min_airspeed_mps=uav.min_airspeed_mps, max_airspeed_mps=uav.max_airspeed_mps,
+                                    bank_limit_rad=math.radians(uav.bank_limit_deg))
+    return TrackingProvider(controller, build_target(target), camera_in_the_loop(scenario), roll_time_constant_s)
+
+
+def camera_in_the_loop(scenario: Scenario) -> CameraInTheLoop | None:
+    """The [camera] pipeline a tracking scenario flies on, or None (the controller sees the truth)."""
+    camera, target = scenario.camera, scenario.target
+    if camera is None:
+        return None
+    assert target is not None  # a camera only in tracking scenarios (validated)
+    from fwguide.sensing.camera_noise import CameraNoise
+    from fwguide.tracking.camera_loop import CameraInTheLoop
+
+    noise = CameraNoise(camera.position_sigma_m, camera.vertical_sigma_m, math.radians(camera.attitude_sigma_deg),
+                        (0.0, 0.0, 0.0), math.radians(camera.gimbal_sigma_deg), (0.0, 0.0), camera.pixel_sigma_px)
+    hidden = tuple((float(start), float(end)) for start, end in target.hidden_intervals_s)
+    return CameraInTheLoop(camera.pinhole(), noise, camera.gimbal(), acceleration_psd=camera.acceleration_psd,
+                           cue_sigma_m=target.cue_sigma_m, cue_speed_sigma_mps=target.cue_speed_sigma_mps,
+                           hidden_intervals_s=hidden)
