@@ -93,6 +93,38 @@ def test_a_batched_engine_call_gives_exactly_the_single_runs_metrics(monkeypatch
             assert row[key] == value, (key, row["run_id"])
 
 
+TRACKING_BASE = {
+    "simulation": {"duration_s": 120.0, "dt_s": 0.05},
+    "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -400.0, "east_m": 0.0, "heading_deg": 0.0},
+    "target": {"motion": "constant-velocity", "speed_mps": 6.0, "course_deg": 0.0},
+    "tracking": {"mode": "auto", "standoff_m": 160.0},
+    "guidance": {"law": "l1"},
+}
+
+
+def test_a_batched_tracking_call_gives_exactly_the_single_runs_metrics(monkeypatch):
+    # Loiter and convoy cells (8 and 14 m/s at 160 and 110 m), starts, winds and the law's period.
+    spec = parse_sweep({"base": TRACKING_BASE, "grid": {"target.speed_mps": [8.0, 14.0],
+                                                        "tracking.standoff_m": [110.0, 160.0]},
+                        "random": {"count": 2, "seed": 3, "uav.east_m": {"uniform": [-300, 300]},
+                                   "wind.north_mps": {"normal": [0, 2]}, "target.course_deg": {"uniform": [0, 90]},
+                                   "guidance.period_s": {"uniform": [14.0, 20.0]}}})
+    fly_single = sweep._fly_single
+
+    def no_fallback(scenario):
+        raise AssertionError("the batch fell back to single runs")
+
+    monkeypatch.setattr(sweep, "_fly_single", no_fallback)  # the eight runs must go as one engine call
+    table = sweep.run_chunk(spec.to_dict(), 0, spec.runs).to_pylist()
+    monkeypatch.setattr(sweep, "_fly_single", fly_single)
+    assert all(r["status"] == "ok" for r in table)
+    assert {r["mode"] for r in table} == {"loiter", "convoy"}
+    for params, row in zip(spec.parameters(0, spec.runs), table):
+        single = sweep._fly_single(scenario_from_mapping(spec.scenario_mapping(params)))
+        for key, value in single.items():
+            assert row[key] == value, (key, row["run_id"], row[key], value)
+
+
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path, base_file):
     sweep_file = tmp_path / "s.toml"
     sweep_file.write_text(_sweep_text(base_file, '"uav.airspeed_mps" = [20, -5, 25]'), encoding="utf-8")

@@ -23,9 +23,10 @@ from fwguide.plants import KinematicPlant, UAVState
 from fwguide.scenario import GuidanceConfig, Scenario, UAVConfig
 from fwguide.scenario_paths import build_path
 from fwguide.scenario_ranges import ScenarioError, one_line
-from fwguide.scenario_tracking import build_target, dubins_radius, tracking_warnings
+from fwguide.scenario_tracking import ConstantVelocityConfig, build_target, dubins_radius, tracking_warnings
 from fwguide.sensing import NavigationNoise
 from fwguide.sim.engine import Plant, SimulationResult, simulate
+from fwguide.targets import ConstantVelocityTargets
 from fwguide.tracking.modes import TrackingController
 from fwguide.tracking.provider import TrackingProvider
 from fwguide.turbulence import DrydenTurbulence
@@ -220,12 +221,19 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
 
 
 def build_batch(scenarios: Sequence[Scenario]) -> FlightSetup:
-    """One setup for N path-following scenarios on the kinematic plant that differ only in
-    per-UAV numbers (the [uav] start, airspeed and bank limit, the steady wind, the law's
-    numeric keys): UAV i flies scenario i. TypeError where they differ otherwise."""
+    """One setup for N scenarios on the kinematic plant that differ only in per-UAV numbers:
+    UAV i flies scenario i. Path following: the [uav] start, airspeed and bank limit, the steady
+    wind, the law's numeric keys. Tracking (a constant-velocity target, no camera): the [uav]
+    start, the wind, the target's start, speed and course, the standoff and the law's numeric
+    keys. The caller groups the scenarios (`sweep`); TypeError where they differ otherwise."""
+    if any(s.wind.turbulence != "none" or navigation_noise(s).active for s in scenarios):
+        raise TypeError("a batch flies scenarios without random elements (turbulence, navigation noise): each "
+                        "would draw from its own streams")
     first = build_setup(scenarios[0], count=1)
-    if not isinstance(first.plant, KinematicPlant) or first.tracking is not None:
-        raise TypeError("a batch flies path-following scenarios on the kinematic plant")
+    if not isinstance(first.plant, KinematicPlant):
+        raise TypeError("a batch flies scenarios on the kinematic plant")
+    if first.tracking is not None:
+        return _tracking_batch(first, scenarios)
     uavs = [s.uav for s in scenarios]
     plant = replace(first.plant, airspeed_mps=_stack([u.airspeed_mps for u in uavs]),
                     bank_limit_rad=_stack([math.radians(u.bank_limit_deg) for u in uavs]),
@@ -237,9 +245,39 @@ def build_batch(scenarios: Sequence[Scenario]) -> FlightSetup:
     for s in scenarios:
         assert s.guidance is not None  # path following, whose [guidance] is required
         laws.append(build_law(s.guidance, inner_loop_time_constant(s), s.uav))
-    law = replace(laws[0], **{f.name: _stack([getattr(x, f.name) for x in laws]) for f in fields(laws[0])
-                              if f.init and not all(_same(getattr(x, f.name), getattr(laws[0], f.name)) for x in laws)})
-    return replace(first, plant=plant, law=law, initial_state=state)
+    return replace(first, plant=plant, law=_stacked_law(laws), initial_state=state)
+
+
+def _stacked_law(laws: Sequence[GuidanceLaw]) -> GuidanceLaw:
+    """The first law with every numeric parameter that differs across `laws` as an (N,) array."""
+    return replace(laws[0], **{f.name: _stack([getattr(x, f.name) for x in laws]) for f in fields(laws[0])
+                               if f.init and not all(_same(getattr(x, f.name), getattr(laws[0], f.name))
+                                                     for x in laws)})
+
+
+def _tracking_batch(first: FlightSetup, scenarios: Sequence[Scenario]) -> FlightSetup:
+    provider = first.tracking
+    assert provider is not None and isinstance(first.plant, KinematicPlant)  # build_batch's caller checked both
+    targets = [s.target for s in scenarios]
+    if provider.sensor is not None or any(t is None or t.motion != "constant-velocity" for t in targets):
+        raise TypeError("a tracking batch flies constant-velocity targets without a camera")
+    uavs = [s.uav for s in scenarios]
+    if any(u.airspeed_mps != uavs[0].airspeed_mps or u.bank_limit_deg != uavs[0].bank_limit_deg for u in uavs):
+        raise TypeError("a tracking batch flies one airspeed and bank limit (they set the patterns' turn radius)")
+    plant = replace(first.plant, wind_north_mps=_stack([s.wind.north_mps for s in scenarios]),
+                    wind_east_mps=_stack([s.wind.east_mps for s in scenarios]))
+    state = plant.initial_state(np.array([u.north_m for u in uavs]), np.array([u.east_m for u in uavs]),
+                                np.radians([u.heading_deg for u in uavs]), np.array([u.altitude_m for u in uavs]))
+    cv = [t for t in targets if isinstance(t, ConstantVelocityConfig)]
+    target = ConstantVelocityTargets.from_speed_course([t.north_m for t in cv], [t.east_m for t in cv],
+                                                       [t.speed_mps for t in cv],
+                                                       np.radians([t.course_deg for t in cv]))
+    standoff = _stack([s.tracking.standoff_m for s in scenarios if s.tracking is not None])
+    controller = replace(provider.controller, standoff_m=standoff)
+    radius = provider.controller.turn_radius_m
+    laws = [tracking_law(s, radius, provider.roll_time_constant_s) for s in scenarios]
+    return replace(first, plant=plant, path=replace(provider, controller=controller, target=target),
+                   law=_stacked_law(laws), initial_state=state)
 
 
 def _stack(values: Sequence[T]) -> T | np.ndarray:

@@ -355,10 +355,28 @@ class ConstantVelocityTargets:
     east_m: np.ndarray
     north_mps: np.ndarray
     east_mps: np.ndarray
+    speed_mps: np.ndarray | None = None
+    """With `course_rad`: the positions are n₀ + (v·t)·cos χ, e₀ + (v·t)·sin χ, as each target's own
+    `constant_velocity` track computes them (a batch of scenarios flies the numbers each would)."""
+    course_rad: np.ndarray | None = None
+
+    @classmethod
+    def from_speed_course(cls, north_m: ArrayLike, east_m: ArrayLike, speed_mps: ArrayLike,
+                          course_rad: ArrayLike) -> ConstantVelocityTargets:
+        """N targets from their starts, speeds and courses (those of `constant_velocity` tracks)."""
+        speed = np.asarray(speed_mps, dtype=float)
+        course = np.asarray(course_rad, dtype=float)
+        return cls(np.asarray(north_m, dtype=float), np.asarray(east_m, dtype=float), speed * np.cos(course),
+                   speed * np.sin(course), speed, course)
 
     def state(self, time_s: float) -> TargetState:
         t = float(time_s)
         zero = np.zeros_like(np.asarray(self.north_m, dtype=float))
+        if self.speed_mps is not None and self.course_rad is not None:
+            length = self.speed_mps * t + 0.0  # TargetTrack's straight segment: v·τ + a·τ²/2, a = 0
+            return TargetState(self.north_m + length * np.cos(self.course_rad),
+                               self.east_m + length * np.sin(self.course_rad), self.north_mps + zero,
+                               self.east_mps + zero, zero)
         return TargetState(self.north_m + self.north_mps * t, self.east_m + self.east_mps * t,
                            self.north_mps + zero, self.east_mps + zero, zero)
 

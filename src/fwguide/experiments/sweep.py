@@ -7,10 +7,12 @@ the committed chunks; when all are in, they are merged into DIR/results.parquet 
 sorted by run_id). A killed sweep therefore loses at most the chunks in flight and never
 duplicates a run.
 
-Inside a chunk, path-following runs on the kinematic plant that differ only in per-UAV values
-(start pose, airspeed, bank limit, wind, numeric law parameters) are flown in one engine call
-(the vectorised engine, N = the group's size); everything else (tracking, JSBSim, turbulence,
-navigation noise, different paths) is flown one run per call. A run that fails — an invalid
+Inside a chunk, runs on the kinematic plant that differ only in per-UAV values are flown in one
+engine call (`build.build_batch`, N = the group's size): path following that differs in start
+pose, airspeed, bank limit, wind and numeric law parameters; tracking of a constant-velocity
+target without a camera that differs in start pose, wind, the target's start, speed and course,
+the standoff and numeric law parameters. Everything else (JSBSim, turbulence, navigation noise,
+a camera, other target motions, different paths) is flown one run per call. A run that fails — an invalid
 scenario, a trim failure, an exception — is recorded with status "error" and its message; if a
 batched call fails, its runs are retried one by one so only the culprit is marked.
 
@@ -55,6 +57,14 @@ PER_UAV_KEYS = {
     "uav": ("north_m", "east_m", "heading_deg", "altitude_m", "airspeed_mps", "bank_limit_deg"),
     "wind": ("north_mps", "east_mps"),
 }
+"""Keys a batch of path-following runs may differ in (`build.build_batch`), besides the law's numbers."""
+TRACKING_PER_UAV_KEYS = {
+    "uav": ("north_m", "east_m", "heading_deg", "altitude_m"),
+    "wind": ("north_mps", "east_mps"),
+    "target": ("north_m", "east_m", "speed_mps", "course_deg"),
+    "tracking": ("standoff_m",),
+}
+"""Keys a batch of tracking runs may differ in (the airspeed and bank limit set the patterns' r)."""
 
 
 @dataclass(frozen=True)
@@ -129,16 +139,20 @@ def _flat(metrics: dict) -> dict:
 def _batchable(scenario: Scenario) -> bool:
     from fwguide.build import navigation_noise
 
-    return (not scenario.is_tracking and scenario.plant.type == "kinematic" and scenario.wind.turbulence == "none"
-            and not navigation_noise(scenario).active)
+    plain = scenario.plant.type == "kinematic" and scenario.wind.turbulence == "none" and \
+        not navigation_noise(scenario).active
+    if scenario.is_tracking:
+        return plain and scenario.camera is None and scenario.target is not None and \
+            scenario.target.motion == "constant-velocity"
+    return plain
 
 
 def _batch_key(scenario: Scenario, index: int) -> str:
     if not _batchable(scenario):
         return f"single-{index}"
-    data = scenario.model_dump(mode="json")
+    data = scenario.model_dump(mode="json", warnings=False)  # a tracking scenario's path is None
     data["simulation"].pop("seed", None)  # nothing random in a batchable run: the seed changes nothing
-    for table, keys in PER_UAV_KEYS.items():
+    for table, keys in (TRACKING_PER_UAV_KEYS if scenario.is_tracking else PER_UAV_KEYS).items():
         for key in keys:
             data.get(table, {}).pop(key, None)
     guidance = data.get("guidance", {})
@@ -175,12 +189,17 @@ def _fly_single(scenario: Scenario) -> dict:
 
 
 def _fly_batched(scenarios: Sequence[Scenario]) -> list[dict]:
-    """N path-following runs on the kinematic plant in one engine call (`build.build_batch`)."""
+    """N runs on the kinematic plant in one engine call (`build.build_batch`)."""
     from fwguide.build import build_batch, feasibility_warnings, fly_setup
     from fwguide.experiments.single import run_metrics
 
     setup = build_batch(scenarios)
     result = fly_setup(setup, record=False)
+    if setup.tracking is not None:
+        from fwguide.experiments.track import tracking_metrics
+
+        return [_flat(tracking_metrics(s, setup, result.metrics, result.provider_state, uav=i))
+                for i, s in enumerate(scenarios)]
     out = []
     for i, scenario in enumerate(scenarios):
         metrics = run_metrics(scenario, setup, result, uav=i)

@@ -11,7 +11,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fwguide.atomic import write_atomic, write_json_atomic
-from fwguide.build import build_setup, fly_setup
+from fwguide.build import FlightSetup, build_setup, feasibility_warnings, fly_setup
 from fwguide.scenario import Scenario
 from fwguide.sim.results import plot_airspeed_if_varying
 from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult
@@ -34,48 +34,52 @@ class TrackingRun:
 def fly_tracking(scenario: Scenario) -> TrackingRun:
     if not scenario.is_tracking:
         raise ValueError("fly_tracking needs a scenario with [target] and [tracking]")
-    uav, tracking = scenario.uav, scenario.tracking
-    assert tracking is not None and scenario.target is not None  # a tracking scenario has both (validated)
+    tracking = scenario.tracking
+    assert tracking is not None  # a tracking scenario has it (validated)
     setup = build_setup(scenario)
-    provider = setup.tracking
-    assert provider is not None  # a tracking scenario's setup flies its provider
-    radius = provider.controller.turn_radius_m
-    law = setup.law
-    sim = scenario.simulation
-    dt = setup.dt_s
     result = TrackingResult.of(fly_setup(setup))
-    control = result.controller_state
+    metrics = tracking_metrics(scenario, setup, result.metrics, result.controller_state)
+    return TrackingRun(metrics, result, tracking.standoff_m, tracking.allowed_error_fraction)
+
+
+def tracking_metrics(scenario: Scenario, setup: FlightSetup, flown: dict[str, np.ndarray], control: object,
+                     uav: int = 0) -> dict[str, Any]:
+    """The metrics.json object of UAV `uav` of a tracking run (`flown`: the engine's metrics,
+    `control`: the controller's final state); `setup` may be a batch (`sweep`), `scenario` is
+    that UAV's own."""
+    uav_config, tracking, target = scenario.uav, scenario.tracking, scenario.target
+    assert tracking is not None and target is not None and setup.tracking is not None  # a tracking run
     assert isinstance(control, ControllerState)
-    mode = MODE_NAMES[int(control.mode[0])]
-    warnings = list(setup.warnings)
-    estimate = float(control.speed_estimate_mps[0])
+    radius = setup.tracking.controller.turn_radius_m
+    mode = MODE_NAMES[int(control.mode[uav])]
+    warnings = list(feasibility_warnings(scenario))
+    estimate = float(control.speed_estimate_mps[uav])
     if tracking.mode == "auto":
-        chosen, reason = choose_mode(estimate / uav.airspeed_mps, tracking.standoff_m / radius,
+        chosen, reason = choose_mode(estimate / uav_config.airspeed_mps, tracking.standoff_m / radius,
                                      tracking.allowed_error_fraction)
-        if uav.max_airspeed_mps is not None:  # with a range the choice is the controller's own
+        if uav_config.max_airspeed_mps is not None:  # with a range the choice is the controller's own
             chosen = NONE if mode == "none" else CONVOY
         if chosen == NONE:  # auto then convoys at the larger error, or chases a faster target
             warnings.append(reason)
-    m = result.metrics
-    metrics = {
-        "law": law.name,
+    m = flown
+    return {
+        "law": setup.law.name,
         "plant": scenario.plant.type if scenario.plant.type == "kinematic" else f"jsbsim/{scenario.plant.aircraft}",
-        "target_motion": scenario.target.motion,
+        "target_motion": target.motion,
         "mode": mode,
-        "mode_switches": int(m["mode_switches"][0]),
+        "mode_switches": int(m["mode_switches"][uav]),
         "standoff_m": tracking.standoff_m,
         "turn_radius_m": radius,
         "estimated_target_speed_mps": estimate if tracking.mode == "auto" else None,
-        "duration_s": sim.duration_s,
-        "dt_s": dt,
-        **{k: float(m[k][0]) for k in ("mean_distance_m", "mean_distance_error_fraction",
-                                       "max_distance_deviation_fraction", "distance_rms_error_m")},
-        **{k: float(m[k][0]) for k in SIGHT_METRICS},
-        **{k: float(m[k][0]) for k in CAPTURE_KEYS},
-        "recaptures": int(m["recaptures"][0]),
+        "duration_s": scenario.simulation.duration_s,
+        "dt_s": setup.dt_s,
+        **{k: float(m[k][uav]) for k in ("mean_distance_m", "mean_distance_error_fraction",
+                                         "max_distance_deviation_fraction", "distance_rms_error_m")},
+        **{k: float(m[k][uav]) for k in SIGHT_METRICS},
+        **{k: float(m[k][uav]) for k in CAPTURE_KEYS},
+        "recaptures": int(m["recaptures"][uav]),
         "warnings": warnings,
     }
-    return TrackingRun(metrics, result, tracking.standoff_m, tracking.allowed_error_fraction)
 
 
 CAPTURE_KEYS = ("capture_time_s", "capture_time_bound_s", "pattern_period_s", "capture_band_fraction",
