@@ -258,7 +258,7 @@ def test_the_mode_map_with_the_range_only_widens_what_can_be_flown():
     derived condition at v_min, R_d ≥ (v_min + v_t)²/(g·tan φ_max) (every target here is slower
     than v_min)."""
     from fwguide.experiments.reproduce import mode_map_with_range
-    from fwguide.tracking.modes import MODE_NAMES, choose_mode
+    from fwguide.tracking.choice import MODE_NAMES, choose_mode
 
     ratios, standoffs = (0.2, 0.4, 0.5, 0.6, 0.7, 0.8), (1.4, 2.0, 3.0, 4.0)
     r = 20.0**2 / (G * math.tan(BANK))

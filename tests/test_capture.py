@@ -16,7 +16,7 @@ from fwguide.tracking.capture_metrics import CaptureMeter
 from fwguide.sim.tracking import simulate_tracking
 from fwguide.targets import ConstantVelocityTargets
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bound_s
-from fwguide.tracking.convoy import FALL_BACK, JOIN, REGULATED, WEAVE
+from fwguide.tracking.convoy_state import FALL_BACK, JOIN, REGULATED, WEAVE
 from fwguide.tracking.modes import TrackingController
 
 from conftest import finite
@@ -288,7 +288,7 @@ def test_c10_and_c11_weigh_the_runs_from_other_starts():
 
 
 def test_vectorised_mode_choice_is_choose_mode():
-    from fwguide.tracking.modes import choose_mode, choose_modes
+    from fwguide.tracking.choice import choose_mode, choose_modes
 
     ratios = np.array([0.0, 0.2, 0.45, 0.55, 0.7, 0.8, 0.95, 1.0, 1.3])
     for over in (1.2, 1.4, 2.0, 3.0):

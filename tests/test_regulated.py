@@ -15,7 +15,7 @@ from fwguide.plants import KinematicPlant
 from fwguide.sim.tracking import simulate_tracking
 from fwguide.targets import route
 from fwguide.tracking import regulated
-from fwguide.tracking.convoy import CIRCLING, FALL_BACK, REGULATED, WEAVE
+from fwguide.tracking.convoy_state import CIRCLING, FALL_BACK, REGULATED, WEAVE
 from fwguide.tracking.modes import TrackingController
 
 from conftest import finite

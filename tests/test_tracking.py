@@ -17,7 +17,7 @@ from fwguide.scenario import ScenarioError, scenario_from_mapping
 from fwguide.targets import TargetState, constant_velocity, random_manoeuvres, route, stop_and_go
 from fwguide.tracking.weave import chord_angle_exact, chord_angle_start, gap_change, predicted_convoy_deviation
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, required_turn_rate_ratio
-from fwguide.tracking.modes import APPROACH, CONVOY, LOITER, NONE, choose_mode
+from fwguide.tracking.choice import APPROACH, CONVOY, LOITER, NONE, choose_mode
 
 from conftest import to_toml
 

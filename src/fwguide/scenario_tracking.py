@@ -174,7 +174,7 @@ def target_speed_bounds(config: TargetConfig) -> tuple[float, float]:
 def tracking_warnings(scenario: Scenario, r_min: float) -> list[str]:
     """An operator's mode choice that the target's speed makes infeasible, with the expected
     error; and, with a [camera], every gimbal limit that keeps the pattern's target out of view."""
-    from fwguide.tracking.modes import CONVOY, NONE, choose_mode, expected_error
+    from fwguide.tracking.choice import CONVOY, NONE, choose_mode, expected_error
     from fwguide.tracking.view import view_warnings
 
     tracking = scenario.tracking

@@ -26,10 +26,12 @@ from numpy.typing import ArrayLike
 from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.plants import KinematicPlant
-from fwguide.sim.tracking import simulate_tracking
+from fwguide.build import FlightSetup, fly_setup
+from fwguide.tracking.provider import TrackingProvider
 from fwguide.targets import ConstantVelocityTargets
 from fwguide.tracking.loiter import feasible_exact
-from fwguide.tracking.modes import CONVOY, LOITER, NONE, TrackingController
+from fwguide.tracking.choice import CONVOY, LOITER, NONE
+from fwguide.tracking.modes import TrackingController
 from fwguide.tracking.speed_range import loiter_feasible_with_range
 
 WINDS = {"still": (0.0, 0.0), "across": (0.0, 0.2), "against": (-0.2, 0.0)}
@@ -155,9 +157,9 @@ def fly_mode(cells: list[Cell], starts: Sequence[tuple[float, float, str]], dt_s
     state = plant.initial_state(north, east, heading)
     plan = controller.capture_plan(north, east, plant.kinematics(state), target.state(0.0))
     own_duration = plan["bound_s"] + extra_s
-    result = simulate_tracking(plant, DubinsSMC(dubins_radius_m=r), controller, target, state,
-                               duration_s=float(np.max(own_duration)), dt_s=dt_s, record_every=max(1, int(2.0 / dt_s)))
-    m = result.metrics
+    setup = FlightSetup(plant, TrackingProvider(controller, target), DubinsSMC(dubins_radius_m=r), state,
+                        float(np.max(own_duration)), dt_s, record_every=1, reach_band_m=1.0, warnings=())
+    m = fly_setup(setup, record=False).metrics
     chosen = controller.mode_choice(np.hypot(rho * AIRSPEED_MPS - wind_n, wind_e))
     choice = {LOITER: "loiter", CONVOY: "convoy", NONE: "none"}
     geometric = np.zeros(count)

@@ -175,7 +175,7 @@ def judge(case: Case, condition: str) -> dict[str, Any]:
 def _switch_verdict(result: Any, track: TargetTrack, scenario: Any) -> dict[str, Any]:
     """Crossings of the loiter/convoy boundary by the true speed through the air, and the mode
     switches after each (within two estimate windows, at most one)."""
-    from fwguide.tracking.modes import CONVOY, LOITER, choose_modes
+    from fwguide.tracking.choice import CONVOY, LOITER, choose_modes
 
     t = result.time_s
     truth = track.state(t)

@@ -5,7 +5,6 @@ cell after a constant-velocity target moving north at ρ·v_u."""
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -14,8 +13,9 @@ from fwguide.frames import min_turn_radius
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.plants import KinematicPlant
 from fwguide.plants.jsbsim_plant import JSBSimPlant
-from fwguide.sim.engine import Plant
-from fwguide.sim.tracking import TrackingResult, simulate_tracking
+from fwguide.build import FlightSetup, fly_setup
+from fwguide.sim.tracking import TrackingResult
+from fwguide.tracking.provider import TrackingProvider
 from fwguide.targets import ConstantVelocityTargets
 from fwguide.tracking.modes import TrackingController
 
@@ -57,6 +57,6 @@ def fly_reference_cells(mode: str, ratios: ArrayLike, standoffs_over_r: ArrayLik
                                     convoy_pattern=convoy_pattern, min_airspeed_mps=low, max_airspeed_mps=high,
                                     bank_limit_rad=BANK_LIMIT_RAD if low is not None else None)
     start = plant.initial_state(start_north_m, start_east_m, start_heading_rad)
-    flown: Plant[Any] = plant  # kinematic or JSBSim; `start` is of the state type it made
-    return simulate_tracking(flown, DubinsSMC(dubins_radius_m=r), controller, target, start, duration_s=duration_s,
-                             dt_s=dt_s, record_every=record_every)
+    setup = FlightSetup(plant, TrackingProvider(controller, target), DubinsSMC(dubins_radius_m=r), start, duration_s,
+                        dt_s, record_every, reach_band_m=1.0, warnings=())
+    return TrackingResult.of(fly_setup(setup))

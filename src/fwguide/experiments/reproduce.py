@@ -249,7 +249,8 @@ def mode_map_with_range(ratios: Sequence[float], standoffs_over_r: Sequence[floa
     flown with Table 1's airspeed range."""
     from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
     from fwguide.experiments.table1 import AIRSPEED_RANGE_FRACTION
-    from fwguide.tracking.modes import MODE_NAMES, TrackingController
+    from fwguide.tracking.choice import MODE_NAMES
+    from fwguide.tracking.modes import TrackingController
 
     r = reference_radius_m()
     low, high = (f * AIRSPEED_MPS for f in AIRSPEED_RANGE_FRACTION)
@@ -263,7 +264,7 @@ def mode_map_with_range(ratios: Sequence[float], standoffs_over_r: Sequence[floa
 def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
     from fwguide.experiments.track import fly_tracking
     from fwguide.scenario import scenario_from_mapping
-    from fwguide.tracking.modes import MODE_NAMES, choose_mode
+    from fwguide.tracking.choice import MODE_NAMES, choose_mode
 
     section = Section("Chapter 3 — choosing loiter or convoy (THESIS §10)")
     ratios, standoffs = (0.2, 0.4, 0.5, 0.6, 0.7, 0.8), (1.4, 2.0, 3.0, 4.0)

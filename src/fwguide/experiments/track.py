@@ -15,7 +15,8 @@ from fwguide.build import FlightSetup, build_setup, feasibility_warnings, fly_se
 from fwguide.scenario import Scenario
 from fwguide.sim.results import plot_airspeed_if_varying
 from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult
-from fwguide.tracking.modes import CONVOY, MODE_NAMES, NONE, ControllerState, choose_mode
+from fwguide.tracking.choice import CONVOY, MODE_NAMES, NONE, choose_mode
+from fwguide.tracking.modes import ControllerState
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

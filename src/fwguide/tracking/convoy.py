@@ -32,6 +32,8 @@ from fwguide.targets import TargetState, velocity_through_air
 from fwguide.tracking import regulated
 from fwguide.tracking.intercept import collision_course
 from fwguide.tracking.loiter import LoiterGeometry
+from fwguide.tracking.convoy_state import (CIRCLING, FALL_BACK, JOIN, REGULATED, RENDEZVOUS, SETTLE_IN, SETTLE_OUT,
+                                          WEAVE, ConvoyState, where_state)
 from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plans
 from fwguide.tracking.weave import (chord_angle_exact, chord_angle_for_gap_change, line_offset,
                                    predicted_convoy_deviation, weave_entry_gap)
@@ -39,14 +41,6 @@ from fwguide.tracking.weave import (chord_angle_exact, chord_angle_for_gap_chang
 SWITCH_COURSE_RAD = math.radians(5.0)
 CENTRE_LINE_BELOW_M = 2.0
 
-WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN, RENDEZVOUS = 0, 1, 2, 3, 4, 5
-"""Convoy phases: flying the weave; capture by joining the capture line; by falling back past the
-target first; by an S-turn out to a parallel line and back that loses a chosen gap; by the
-quickest turn–straight–turn path onto the moving entry point (`tracking.rendezvous`); then the
-gap-regulated pattern's (`tracking.regulated`): its weave, and its circle about a target slow
-enough to be circled at R_d (a car at a junction: the weave's frame, the target's course, is lost
-when it stops)."""
-REGULATED, CIRCLING = regulated.WEAVING, regulated.CIRCLING
 PATTERNS = ("regulated", "thesis")
 """Convoy's patterns: the weave with its chord angle set every step from the gap error
 (`tracking.regulated`), or the thesis's per-period adaptive weave and its capture (this module)."""
@@ -73,48 +67,6 @@ JOIN_DISTANCE_FRACTION = 0.9
 LANDING_MARGIN_FRACTION = 0.3
 """Fall back until the half turn lands this share of r ahead of the entry gap (an S-turn loses a
 small excess cheaply; being behind costs (v_a − |u|) of catch-up)."""
-
-
-@dataclass(frozen=True)
-class ConvoyState:
-    """Per UAV (N,): active line (+1 right, −1 left; the regulated weave: the side its heading points
-    to), chord angle α, offset q, the running distance integral and time of the current period,
-    completed periods, switches, last course of the target through the air, the adaptive law's
-    error sum; the phase (WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN, RENDEZVOUS, REGULATED,
-    CIRCLING), the side of the target's track it captures on (±1), the weave's entry gap g_e (m),
-    the S-turn's line spacing beyond the capture line (m), the ideal weave's deviation (a share of
-    R_d), and the sense the fall-back circles the target in (+1 clockwise);
-    a rendezvous' straight heading relative to û (rad), its first turn (±1; 0 once on the
-    heading), its final turn (±1) and when it is abandoned (s; its clock is period_time_s, which
-    capture restarts)."""
-
-    active: np.ndarray
-    alpha_rad: np.ndarray
-    offset_m: np.ndarray
-    distance_integral: np.ndarray
-    period_time_s: np.ndarray
-    periods: np.ndarray
-    switches: np.ndarray
-    course_rad: np.ndarray
-    error_sum_m: np.ndarray
-    phase: np.ndarray
-    side: np.ndarray
-    entry_gap_m: np.ndarray
-    settle_offset_m: np.ndarray
-    predicted_deviation: np.ndarray
-    circulation: np.ndarray
-    plan_heading_rad: np.ndarray
-    plan_turn: np.ndarray
-    plan_final_turn: np.ndarray
-    plan_deadline_s: np.ndarray
-    reference_course_rad: np.ndarray
-    """The target's course through the air when the pattern was captured: the guard recaptures once
-    the target has turned well away from it."""
-    speed_ratio: np.ndarray
-    """ρ the weave's geometry (α, q, g_e, deviation) was built for; in the regulated phases the
-    running speed estimate, updated every step (`TrackingController.step`)."""
-    gap_integral_ms: np.ndarray
-    """The regulated weave's distance-error integral (`regulated.next_integral`, m·s)."""
 
 
 @dataclass(frozen=True)
@@ -575,9 +527,3 @@ def _begin_weave(state: ConvoyState, begin: np.ndarray, regulate: np.ndarray) ->
                    distance_integral=np.where(begin, zeros, state.distance_integral),
                    period_time_s=np.where(begin, zeros, state.period_time_s),
                    error_sum_m=np.where(begin, zeros, state.error_sum_m))
-
-
-def where_state(mask: np.ndarray, a: ConvoyState, b: ConvoyState) -> ConvoyState:
-    """Per UAV: a where mask, else b."""
-    return ConvoyState(*(np.where(mask, np.broadcast_to(getattr(a, f), mask.shape), getattr(b, f))
-                         for f in ConvoyState.__dataclass_fields__))

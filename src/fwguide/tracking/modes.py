@@ -1,9 +1,6 @@
-"""Choosing and running the tracking mode, THESIS §10.
+"""Running the tracking mode, THESIS §10 (the choice itself: `tracking.choice`).
 
-`choose_mode(ρ, R_d/r, allowed)`: loiter when the circle is flyable (`loiter.feasible_exact`,
-the condition the simulations support — docs/tracking.md), else convoy when its predicted
-deviation (the ideal weave, `weave.predicted_convoy_deviation`) is within the allowed error
-fraction, else neither — with the reason. `TrackingController` runs a mode per UAV: "loiter" and
+`TrackingController` runs a mode per UAV: "loiter" and
 "convoy" are the operator's choice (with a warning and the expected error when infeasible);
 "auto" approaches the target while it averages the target's speed over `estimate_window_s` —
 with convoy's capture when the running estimate points to convoy, else on a loiter circle that
@@ -28,13 +25,13 @@ from fwguide.plants.kinematic import Kinematics
 from fwguide.targets import TargetState, velocity_through_air
 from fwguide.tracking import regulated, speed_range
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
-from fwguide.tracking.convoy import (CIRCLING, FALL_BACK, INTERCEPT_BEYOND_TURN_RADII, JOIN, REGULATED, RENDEZVOUS,
-                                    SETTLE_IN, SETTLE_OUT, WEAVE,
-                                    ConvoyGeometry, ConvoyState, where_state)
-from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, relative_period_s
+from fwguide.tracking.convoy import INTERCEPT_BEYOND_TURN_RADII, ConvoyGeometry
+from fwguide.tracking.convoy_state import (CIRCLING, ConvoyState, FALL_BACK, JOIN, REGULATED, RENDEZVOUS, SETTLE_IN,
+                                           SETTLE_OUT, WEAVE, where_state)
+from fwguide.tracking.choice import APPROACH, CONVOY, LOITER, NONE, choose_modes
+from fwguide.tracking.loiter import LoiterGeometry, relative_period_s
 from fwguide.tracking.weave import predicted_convoy_deviation, weave_period_s
 
-NONE, LOITER, CONVOY, APPROACH = 0, 1, 2, 3
 GUARD_BAND_FACTOR, GUARD_BAND_MIN = 2.0, 0.5
 """The guard's band: |R − R_d| beyond max(2·b, 0.5)·R_d for a weave period means the pattern is lost."""
 AHEAD_MARGIN_TURN_RADII = 0.5
@@ -62,61 +59,6 @@ JOIN_SLOWING_FRACTION = 1.0
 airspeed over the last R_d to the entry point. Joining at v_max onto a geometry built for the
 pattern's slower airspeed overran it: on the capture grid with the 70–100 % range, 87 of 1536
 convoy runs dipped below 0.85·R_d during capture (to 0.35·R_d)."""
-MODE_NAMES = {NONE: "none", LOITER: "loiter", CONVOY: "convoy", APPROACH: "approach"}
-
-
-def choose_mode(speed_ratio: float, standoff_over_r: float, allowed_error_fraction: float) -> tuple[int, str]:
-    """(mode, reason) for a target at ρ = v_t/v_a and a standoff R_d/r."""
-    rho = float(speed_ratio)
-    if feasible_exact(rho, 1.0, standoff_over_r, 1.0):
-        return LOITER, f"loiter feasible: R_d/r = {standoff_over_r:.3g} ≥ (1 + ρ)² = {(1 + rho) ** 2:.3g}"
-    if not 0.0 < rho < 1.0:
-        return NONE, (f"neither feasible: the target ({rho:.3g}·v_a) is not slower than the UAV, so it can "
-                      "neither circle nor follow it")
-    deviation = predicted_convoy_deviation(rho, standoff_over_r)
-    if deviation <= allowed_error_fraction:
-        return CONVOY, (f"loiter infeasible (R_d/r = {standoff_over_r:.3g} < (1 + ρ)² = {(1 + rho) ** 2:.3g}); "
-                        f"convoy deviation {deviation:.3g}·R_d within the allowed {allowed_error_fraction:.3g}")
-    return NONE, (f"neither feasible: loiter needs R_d/r ≥ (1 + ρ)² = {(1 + rho) ** 2:.3g} (have "
-                  f"{standoff_over_r:.3g}); convoy's expected deviation {deviation:.3g}·R_d exceeds the allowed "
-                  f"{allowed_error_fraction:.3g}")
-
-
-def choose_modes(speed_ratio: ArrayLike, standoff_over_r: ArrayLike,
-                 allowed_error_fraction: np.ndarray | float, loiter_feasible: np.ndarray | None = None) -> np.ndarray:
-    """`choose_mode`'s mode for arrays (N,), vectorised: the convoy's predicted deviation is
-    evaluated once per distinct (ρ, R_d/r) rounded as `predicted_convoy_deviation` rounds them
-    (auto mode decides every step). `loiter_feasible` (N,) replaces the constant-airspeed loiter
-    test (with an airspeed range: `speed_range.loiter_feasible_with_range`; ρ is then convoy's)."""
-    ratio = np.asarray(speed_ratio, dtype=float)
-    over = np.broadcast_to(np.asarray(standoff_over_r, dtype=float), ratio.shape)
-    loiter = feasible_exact(ratio, 1.0, over, 1.0) if loiter_feasible is None else np.asarray(loiter_feasible)
-    slower = (ratio > 0.0) & (ratio < 1.0)
-    candidates = slower & ~loiter
-    deviation = np.full(ratio.shape, np.inf)
-    if np.any(candidates):
-        keys = np.round(np.stack([ratio[candidates], over[candidates]], axis=1), 4)
-        unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-        values = np.array([predicted_convoy_deviation(rho, c) for rho, c in unique])
-        deviation[candidates] = values[inverse.ravel()]
-    return np.where(loiter, float(LOITER), np.where(candidates & (deviation <= allowed_error_fraction),
-                                                     float(CONVOY), float(NONE)))
-
-
-def expected_error(mode: str, speed_ratio: float, standoff_over_r: float) -> tuple[bool, str]:
-    """(feasible, message) for an operator's choice."""
-    rho = float(speed_ratio)
-    if mode == "loiter":
-        ok = bool(feasible_exact(rho, 1.0, standoff_over_r, 1.0))
-        if ok:
-            return True, "loiter feasible"
-        return False, (f"loiter infeasible for ρ = {rho:.3g}: R_d/r = {standoff_over_r:.3g} < (1 + ρ)² = "
-                       f"{(1 + rho) ** 2:.3g}; the distance will not hold (it widens where the UAV flies against "
-                       "the target)")
-    if not 0.0 < rho < 1.0:
-        return False, f"convoy infeasible: the target ({rho:.3g}·v_a) is not slower than the UAV"
-    deviation = predicted_convoy_deviation(rho, standoff_over_r)
-    return True, f"convoy: expect a distance deviation of about {deviation:.3g}·R_d"
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from fwguide.paths.base import PathErrors
 from fwguide.plants.kinematic import Kinematics, UAVState
 from fwguide.targets import ConstantVelocityTargets, TargetState, TargetTrack, velocity_through_air
 from fwguide.tracking.capture_metrics import CaptureMeter
-from fwguide.tracking.convoy import CIRCLING, JOIN
+from fwguide.tracking.convoy_state import CIRCLING, JOIN
 from fwguide.tracking.modes import ControllerState, TrackingController, air_frame_kinematics
 from fwguide.tracking.sight_metrics import SightMeter
 
