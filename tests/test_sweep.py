@@ -125,6 +125,17 @@ def test_a_batched_tracking_call_gives_exactly_the_single_runs_metrics(monkeypat
             assert row[key] == value, (key, row["run_id"], row[key], value)
 
 
+def test_a_tracking_sweep_without_guidance_batches():
+    base = {k: v for k, v in TRACKING_BASE.items() if k != "guidance"}
+    base["simulation"] = {"duration_s": 60.0, "dt_s": 0.05}
+    spec = parse_sweep({"base": base, "grid": {"tracking.standoff_m": [150.0, 200.0]}})
+    table = sweep.run_chunk(spec.to_dict(), 0, spec.runs).to_pylist()
+    assert [r["status"] for r in table] == ["ok", "ok"] and {r["law"] for r in table} == {"smc-dubins"}
+    for params, row in zip(spec.parameters(0, spec.runs), table):
+        single = sweep._fly_single(scenario_from_mapping(spec.scenario_mapping(params)))
+        assert all(row[key] == value for key, value in single.items())
+
+
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path, base_file):
     sweep_file = tmp_path / "s.toml"
     sweep_file.write_text(_sweep_text(base_file, '"uav.airspeed_mps" = [20, -5, 25]'), encoding="utf-8")

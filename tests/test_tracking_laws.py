@@ -132,3 +132,29 @@ def test_a_tracking_scenario_takes_any_law_and_its_navigation():
     with_noise = fly_tracking(noisy).metrics
     assert with_noise["mean_distance_m"] != flown["l1"]  # the law flies on the navigation solution
     assert abs(with_noise["mean_distance_error_fraction"]) < 0.05
+
+
+def test_only_a_moving_circle_has_a_moving_path_rate():
+    from fwguide.paths import OrbitPath
+    from fwguide.targets import TargetState
+    from fwguide.tracking.loiter import LoiterGeometry
+
+    rng = np.random.default_rng(4)
+    north, east = rng.uniform(-400, 400, 64), rng.uniform(-400, 400, 64)
+    v_n, v_e = rng.uniform(-20, 20, 64), rng.uniform(-20, 20, 64)
+    assert OrbitPath(0.0, 0.0, 150.0).errors(north, east, v_n, v_e).moving_path_rate_rps == 0.0
+    still = TargetState(np.zeros(64), np.zeros(64), np.zeros(64), np.zeros(64), np.zeros(64))
+    fixed = LoiterGeometry(150.0).errors(north, east, v_n, v_e, still, 20.0)
+    assert np.max(np.abs(fixed.moving_path_rate_rps)) < 1e-6  # central differences of the field's course
+    moving = TargetState(np.zeros(64), np.zeros(64), np.full(64, 6.0), np.zeros(64), np.zeros(64))
+    assert np.max(np.abs(LoiterGeometry(150.0).errors(north, east, v_n, v_e, moving, 20.0).moving_path_rate_rps)) > 1e-3
+
+
+def test_a_tracking_batch_of_different_pattern_radii_is_refused():
+    from fwguide.build import build_batch
+
+    base = _tracking_scenario(law="smc-dubins", dubins_radius_m=80.0)
+    other = _tracking_scenario(law="smc-dubins", dubins_radius_m=120.0)
+    with pytest.raises(TypeError, match="pattern turn radius"):
+        build_batch([base, other])
+    assert build_batch([base, _tracking_scenario(law="smc-dubins", dubins_radius_m=80.0)]).initial_state.count == 2

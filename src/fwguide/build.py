@@ -272,9 +272,11 @@ def _tracking_batch(first: FlightSetup, scenarios: Sequence[Scenario]) -> Flight
     target = ConstantVelocityTargets.from_speed_course([t.north_m for t in cv], [t.east_m for t in cv],
                                                        [t.speed_mps for t in cv],
                                                        np.radians([t.course_deg for t in cv]))
+    radius = provider.controller.turn_radius_m
+    if any(tracking_turn_radius(s) != radius for s in scenarios):
+        raise TypeError("a tracking batch flies one pattern turn radius (smc-dubins's dubins_radius_m sets it)")
     standoff = _stack([s.tracking.standoff_m for s in scenarios if s.tracking is not None])
     controller = replace(provider.controller, standoff_m=standoff)
-    radius = provider.controller.turn_radius_m
     laws = [tracking_law(s, radius, provider.roll_time_constant_s) for s in scenarios]
     return replace(first, plant=plant, path=replace(provider, controller=controller, target=target),
                    law=_stacked_law(laws), initial_state=state)

@@ -155,7 +155,7 @@ def _batch_key(scenario: Scenario, index: int) -> str:
     for table, keys in (TRACKING_PER_UAV_KEYS if scenario.is_tracking else PER_UAV_KEYS).items():
         for key in keys:
             data.get(table, {}).pop(key, None)
-    guidance = data.get("guidance", {})
+    guidance = data.get("guidance") or {}  # a tracking scenario may have none
     for key in list(guidance):
         if _is_number(guidance[key]):
             guidance.pop(key)

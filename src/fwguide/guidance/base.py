@@ -119,7 +119,7 @@ class GuidanceLaw(abc.ABC):
         the two arcs of chord angle α at the pattern's turn radius r (THESIS (3.66)–(3.68)). The
         Dubins law has it: its surface over the full domain |e₁| ≤ 2r (`smc.WeaveDubinsSMC`) is
         exactly those arcs. None (the default): the pattern flies its arcs with that surface at
-        its own r (`tracking.provider.TrackingProvider.weave_law`); the law flies the rest."""
+        its own r (`tracking.provider.TrackingSession.weave_law`); the law flies the rest."""
         return None
 
     @classmethod

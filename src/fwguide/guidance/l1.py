@@ -14,8 +14,8 @@ Orbits (κ ≠ 0: radius 1/|κ|, direction sgn κ). Capture: ν is the angle of 
 the inbound radial, a_cap = K_L1·v_g²·sin ν / L₁. Circle: PD on the radial error,
 a_PD = ω²·(d − R) + 2ζω·ḋ with ω = 2π/T (not allowed to turn the wrong way when flying
 outbound and backwards), plus the centripetal term v_t²/max(R/2, d), signed by direction; on a moving circle (loiter about
-a moving target) also v_g·(χ̇_p − χ̇_fixed), the path's turn rate beyond that of a fixed circle
-(χ̇_fixed = κ·v_g cos χ_e/(1 − κ·y_e)), zero on a fixed one.
+a moving target) also v_g·χ̇_moving (`PathErrors.moving_path_rate_rps`), the path's turn rate
+beyond that of a fixed circle of its radius; it is zero on every fixed path.
 Capture is used outside the circle while it demands the tighter turn; the circle law otherwise.
 
 Bank: φ = atan(a/g), clipped to ±φ_max (ArduPilot's nav_roll_cd at zero pitch).
@@ -134,10 +134,9 @@ class L1Law(GuidanceLaw):
         pd = np.where((inbound < 0.0) & (tangent < 0.0), np.maximum(pd, 0.0), pd)
         centripetal = tangent * tangent / np.maximum(0.5 * radius, distance)
         # A circle that moves (loiter about a moving target, `tracking.loiter`) turns the path's
-        # course faster or slower than a fixed one of its radius: its χ̇_p carries the difference,
+        # course faster or slower than a fixed one of its radius (`PathErrors.moving_path_rate_rps`),
         # which ArduPilot's fixed-circle centripetal term does not see (measured on a loiter at
-        # ρ = 0.3, R = 2.2·r: the distance swung ±8.7 % of R without it, ±0.02 % with it).
-        fixed_rate = kappa * along / np.maximum(1.0 - kappa * errors.cross_track_m, 0.05)
-        circle = direction * (pd + centripetal) + speed * (errors.path_course_rate_rps - fixed_rate)
+        # ρ = 0.3, R = 2.2·r: the distance swung ±8.7 % of R without it, ±0.03 % with it).
+        circle = direction * (pd + centripetal) + speed * errors.moving_path_rate_rps
         use_capture = (radial_error > 0.0) & (direction * capture < direction * circle)
         return np.where(use_capture, capture, circle), last, np.zeros_like(nu) + integrator

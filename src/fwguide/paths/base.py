@@ -31,6 +31,9 @@ class PathErrors:
     along_track_m      arc length of the projection from the path's reference point
     along_track_error_m   x_s, the UAV's distance ahead of its reference point along the tangent
                        (0 for a projection; the Serret–Frenet frame drives it to 0)
+    moving_path_rate_rps  the part of χ̇_p due to the path's own motion (a loiter circle about a
+                       moving target turns faster or slower than a fixed circle of its radius);
+                       0 for a fixed path
     reference_north_m, reference_east_m   the reference point (projection or virtual point) where
                        a frame computes it, else None (lines and orbits skip it in the hot loop)
     """
@@ -44,12 +47,13 @@ class PathErrors:
     path_course_rate_rps: np.ndarray | float
     along_track_m: np.ndarray
     along_track_error_m: np.ndarray | float = 0.0
+    moving_path_rate_rps: np.ndarray | float = 0.0
     reference_north_m: np.ndarray | None = None
     reference_east_m: np.ndarray | None = None
 
 
 ERROR_FIELDS = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "course_error_rad", "path_course_rad",
-                "curvature_1pm", "path_course_rate_rps", "along_track_m", "along_track_error_m")
+                "curvature_1pm", "path_course_rate_rps", "along_track_m", "along_track_error_m", "moving_path_rate_rps")
 
 
 def select_errors(mask: np.ndarray, a: PathErrors, b: PathErrors) -> PathErrors:

@@ -177,12 +177,14 @@ def simulate(
     navigation_rng = streams[2] if providing else streams[1]
     session = cast(PathProvider, path).begin(law, initial_state, plant.kinematics(initial_state), steps, dt_s,
                                              streams[1]) if providing else None
-    provider_fields: tuple[str, ...] = ()
     buffers = {name: np.full((samples, count), np.nan) for name in TRACE_FIELDS}
     times = np.empty(samples)
     memory = law.initial_memory(count)
     weave_law = session.weave_law if session is not None else law
-    weave_memory = weave_law.initial_memory(count) if weave_law is not law else None
+    # A weave law of the law's own kind shares its memory (`command_with_weave`); another keeps its own.
+    weave_memory = None if isinstance(weave_law, type(law)) else weave_law.initial_memory(count)
+    fresh_weave_memory = weave_memory
+    was_weaving = np.zeros(count, dtype=bool)
     noisy = navigation is not None and navigation.active
     nav_errors = navigation.initial_state(count, navigation_rng) if noisy and navigation is not None else None
     moving_frame = not providing and hasattr(path, "frame_errors")
@@ -248,6 +250,13 @@ def simulate(
                 nav_errors = navigation.step(nav_errors, navigation_rng, dt_s)
             else:
                 law_errors, law_kinematics = errors, kinematics
+        if weave_memory is not None and fresh_weave_memory is not None:
+            # A weave law of its own memory (a turn-direction latch) starts afresh each time a UAV
+            # comes back to the pattern's turns: a latch left from its last weave is stale.
+            now = np.zeros(count, dtype=bool) if weaving is None else weaving
+            if np.any(now & ~was_weaving):
+                weave_memory = np.where(now & ~was_weaving, fresh_weave_memory, weave_memory)
+            was_weaving = now
         bank_cmd, memory, weave_memory = command_with_weave(law, weave_law, weaving, law_errors, law_kinematics,
                                                             memory, weave_memory, dt_s)
         # A law with an airspeed part commands it where the plant flies a range (unless a provider

@@ -123,6 +123,9 @@ class LoiterGeometry:
         speed = np.hypot(ground_north_mps, ground_east_mps)
         cross_track_rate = -lam * (d_n * rel_n + d_e * rel_e) / distance
         curvature = lam / radius
+        # What a fixed circle of this radius would turn at, κ·v_g cos χ_e/(1 − κ·y_e) = λ·v_g cos χ_e/d:
+        # the rest of χ̇_p is the circle's own motion (a law without χ̇_p feed-forward, L1, adds it).
+        moving_rate = course_rate - lam * speed * np.cos(course_error) / distance
         if self.intercept_beyond_m is not None:
             far = distance > self.intercept_beyond_m
             if np.any(far):
@@ -133,6 +136,7 @@ class LoiterGeometry:
                 cross_track = np.where(far, 0.0, cross_track)
                 cross_track_rate = np.where(far, 0.0, cross_track_rate)
                 course_rate = np.where(far, 0.0, course_rate)
+                moving_rate = np.where(far, 0.0, moving_rate)
                 curvature = np.where(far, 0.0, curvature)
         return PathErrors(
             cross_track_m=cross_track,
@@ -142,6 +146,7 @@ class LoiterGeometry:
             path_course_rad=chi_p,
             curvature_1pm=curvature,
             path_course_rate_rps=course_rate,
+            moving_path_rate_rps=moving_rate,
             along_track_m=np.arctan2(d_e, d_n) * (lam * radius),
         )
 
