@@ -4,7 +4,7 @@
 
 For each (v_t/v_u, R_d/r): the thesis's value, the ideal weave, the bound for non-winding
 patterns, and the optimum over non-winding and over winding (one loop) periodic patterns
-(`fwguide.experiments.patterns`, ideal kinematics, r = v_u = 1). Last line printed: JSON.
+(`fwguide.experiments.thesis.patterns`, ideal kinematics, r = v_u = 1). Last line printed: JSON.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 from fwguide.atomic import json_ready, write_report
-from fwguide.experiments.patterns import best_patterns
-from fwguide.experiments.table1 import COLUMNS, THESIS_TABLE1, deviation_bound
+from fwguide.experiments.thesis.patterns import best_patterns
+from fwguide.experiments.thesis.table1 import COLUMNS, THESIS_TABLE1, deviation_bound
 from fwguide.tracking.weave import predicted_convoy_deviation
 
 

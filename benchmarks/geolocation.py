@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from fwguide.atomic import json_ready, write_report
-from fwguide.experiments.geolocation_error import error_budget, exactness, moving_analysis, stationary_analysis
+from fwguide.experiments.thesis.geolocation_error import error_budget, exactness, moving_analysis, stationary_analysis
 
 
 def main() -> None:

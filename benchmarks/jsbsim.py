@@ -26,7 +26,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fwguide.atomic import json_ready, write_report  # noqa: E402
-from fwguide.experiments.compare import compare  # noqa: E402
+from fwguide.experiments.runs.compare import compare  # noqa: E402
 from fwguide.frames import min_turn_radius  # noqa: E402
 from fwguide.guidance import LAWS, make_law  # noqa: E402
 from fwguide.paths import LinePath  # noqa: E402

@@ -21,8 +21,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from fwguide.atomic import write_report
-from fwguide.experiments.sweep import run_sweep
-from fwguide.experiments.sweep_spec import parse_sweep
+from fwguide.experiments.batch.sweep import run_sweep
+from fwguide.experiments.batch.sweep_spec import parse_sweep
 
 BASE = {
     "simulation": {"duration_s": 120.0, "dt_s": 0.01},

@@ -13,8 +13,8 @@ import argparse
 import json
 import time
 
-from fwguide.experiments import sweep
-from fwguide.experiments.sweep_spec import parse_sweep
+from fwguide.experiments.batch import sweep
+from fwguide.experiments.batch.sweep_spec import parse_sweep
 from fwguide.scenario import scenario_from_mapping
 
 BASE = {

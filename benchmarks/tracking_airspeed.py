@@ -41,7 +41,7 @@ def _scenario(mode: str, speed: float, wind: float, ranged: bool):
 
 
 def _fly(job: tuple[str, float, str]) -> dict:
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     mode, speed, wind = job
     row: dict = {"mode": mode, "target_speed_mps": speed, "wind": wind}

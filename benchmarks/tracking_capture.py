@@ -6,7 +6,7 @@ Grid: start distance {1.5, 4, 12, 25}·R_d × 8 bearings from the target's cours
 or away from the target (64 starts) for every cell ρ = v_t/v_u ∈ {0.3, 0.55, 0.7, 0.8} × R_d/r ∈
 {1.4, 2.0, 3.0} × wind {still air, 0.2·v_u across the target's course, 0.2·v_u against it} ×
 mode (loiter where feasible, convoy for ρ ≥ 0.5, auto always), allowed_error_fraction = 0.2, each
-run lasting its capture_time_bound_s + 600 s (`fwguide.experiments.capture_grid`), at constant
+run lasting its capture_time_bound_s + 600 s (`fwguide.experiments.thesis.capture_grid`), at constant
 airspeed and again with Table 1's airspeed range (70–100 % of cruise, τ_v = 2 s). Every mode's
 cells are flown as one batch. Prints, per mode, the share held, capture time against its bound,
 undershoot and the deviation after capture, with the floors; writes the Markdown and a CSV of
@@ -23,8 +23,8 @@ import time
 from pathlib import Path
 
 from fwguide.atomic import json_ready, write_csv_atomic, write_report
-from fwguide.experiments.capture_grid import cells_for, floors, fly_mode, grid_starts
-from fwguide.experiments.table1 import AIRSPEED_RANGE_FRACTION, AIRSPEED_TIME_CONSTANT_S
+from fwguide.experiments.thesis.capture_grid import cells_for, floors, fly_mode, grid_starts
+from fwguide.experiments.thesis.table1 import AIRSPEED_RANGE_FRACTION, AIRSPEED_TIME_CONSTANT_S
 
 DISTANCES = (1.5, 4.0, 12.0, 25.0)
 BEARINGS_DEG = tuple(range(0, 360, 45))

@@ -2,7 +2,7 @@
 
     python benchmarks/tracking_manoeuvres.py --out docs/results/tracking_manoeuvres.md
 
-The manoeuvre set of `fwguide.experiments.manoeuvres` (90° turns, U-turns, random driving in each
+The manoeuvre set of `fwguide.experiments.thesis.manoeuvres` (90° turns, U-turns, random driving in each
 mode that can fly it, stop-and-go, a speed change across the loiter/convoy boundary) in still air,
 a 0.2·v_u steady wind and moderate Dryden turbulence, plus the occlusions (20 s on a straight road,
 and 20 s while the car turns 60° at 3°/s) in still air. Every run carries the camera. Prints held /
@@ -22,7 +22,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from fwguide.atomic import json_ready, write_csv_atomic, write_report
-from fwguide.experiments.manoeuvres import CONDITIONS, cases, judge, occlusion_cases, quick_set
+from fwguide.experiments.thesis.manoeuvres import CONDITIONS, cases, judge, occlusion_cases, quick_set
 
 
 def _f(value: object, digits: int = 3) -> str:
@@ -64,7 +64,7 @@ def main() -> None:
 
     lines = ["# Tracking a target that manoeuvres and hides (issue 14)", "",
              f"Measured with `python benchmarks/tracking_manoeuvres.py {' '.join(sys.argv[1:])}` ({elapsed:.0f} s on "
-             "this 2-core machine). Setup (`fwguide.experiments.manoeuvres`): kinematic plant, 20 m/s, 30° bank "
+             "this 2-core machine). Setup (`fwguide.experiments.thesis.manoeuvres`): kinematic plant, 20 m/s, 30° bank "
              "limit, roll lag τ = 0.3 s at most 60°/s, 100 m up, the Dubins law with r = r_min = 70.6 m, R_d = 150 m; "
              "the camera in the loop (800 px focal length, 1280 × 720, the default gimbal and noise, a 50 m hand-off "
              "cue); the car within 25°/s and 2.5 m/s². Conditions: still air, a 4 m/s (0.2·v_u) steady wind from the "

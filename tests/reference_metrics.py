@@ -27,8 +27,8 @@ EVENT_KEYS = ("reach_time_s", "capture_time_s", "reacquisition_time_s")
 
 def example_metrics(path: Path) -> dict[str, Any]:
     """The metrics.json content `fwguide run` writes for one example, and its guidance step."""
-    from fwguide.experiments.single import fly
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.single import fly
+    from fwguide.experiments.runs.track import fly_tracking
     from fwguide.build import guidance_step_s
     from fwguide.scenario import load_scenario
 
@@ -41,8 +41,8 @@ def sweep_metrics(path: Path) -> dict[str, Any]:
     """Every run's metrics of a sweep example, in run order."""
     import pyarrow.parquet as pq
 
-    from fwguide.experiments.sweep import run_sweep
-    from fwguide.experiments.sweep_spec import load_sweep
+    from fwguide.experiments.batch.sweep import run_sweep
+    from fwguide.experiments.batch.sweep_spec import load_sweep
 
     with tempfile.TemporaryDirectory() as tmp:
         outcome = run_sweep(load_sweep(path), Path(tmp) / "out", workers=1)
@@ -53,7 +53,7 @@ def sweep_metrics(path: Path) -> dict[str, Any]:
 
 def reproduce_metrics() -> dict[str, Any]:
     """`reproduce --quick`'s claims (verdicts and evidence) by claim id."""
-    from fwguide.experiments.reproduce import reproduce
+    from fwguide.experiments.report.reproduce import reproduce
 
     with tempfile.TemporaryDirectory() as tmp:
         _, claims = reproduce(Path(tmp), quick=True, fresh=True)

@@ -214,7 +214,7 @@ def test_tracking_with_a_range_holds_from_every_start(mode, speed, start, wind):
     """20 m/s cruise, 14–20 m/s range, τ_v = 2 s, R_d = 150 m: captured, never beyond 2·R_d after
     capture, the last 100 s within 2 % of R_d on average and 10 % at most, the airspeed inside
     the range. Loiter at 10–13 m/s is infeasible at the constant cruise (R_d < r(1 + ρ)²)."""
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     run = fly_tracking(_tracking(mode, speed, start, wind))
     result, m = run.result, run.metrics
@@ -231,7 +231,7 @@ def test_tracking_with_a_range_holds_from_every_start(mode, speed, start, wind):
 def test_a_range_takes_the_loiter_deviation_from_a_quarter_of_r_d_to_none():
     """A 13 m/s target in loiter: at constant 20 m/s the circle is infeasible and the distance
     swings; flown at 14.4 m/s (13/0.9) it is held."""
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     constant = fly_tracking(_tracking("loiter", 13.0, (-300.0, -150.0, 0.0), 0.0, ranged_speed=False)).metrics
     ranged_run = fly_tracking(_tracking("loiter", 13.0, (-300.0, -150.0, 0.0), 0.0)).metrics
@@ -240,7 +240,7 @@ def test_a_range_takes_the_loiter_deviation_from_a_quarter_of_r_d_to_none():
 
 
 def test_the_thesis_convoy_flies_its_constant_airspeed_pattern_at_cruise_with_a_range():
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     runs = []
     for ranged_speed in (True, False):
@@ -257,7 +257,7 @@ def test_the_mode_map_with_the_range_only_widens_what_can_be_flown():
     airspeed still loiters, none is left to 'none', and the loiter cells are exactly those of the
     derived condition at v_min, R_d ≥ (v_min + v_t)²/(g·tan φ_max) (every target here is slower
     than v_min)."""
-    from fwguide.experiments.reproduce import mode_map_with_range
+    from fwguide.experiments.report.reproduce import mode_map_with_range
     from fwguide.tracking.choice import MODE_NAMES, choose_mode
 
     ratios, standoffs = (0.2, 0.4, 0.5, 0.6, 0.7, 0.8), (1.4, 2.0, 3.0, 4.0)

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fwguide.experiments.capture_grid import cells_for, fly_mode, geometric_minimum_undershoot, grid_starts
-from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
+from fwguide.experiments.thesis.capture_grid import cells_for, fly_mode, geometric_minimum_undershoot, grid_starts
+from fwguide.experiments.thesis.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.plants import KinematicPlant
 from fwguide.tracking.capture_metrics import CaptureMeter
@@ -147,7 +147,7 @@ def reduced_grid_with_range():
     """The reduced grid with Table 1's airspeed range (70–100 % of cruise, τ_v = 2 s): loiter at
     ρ = 0.55, R_d = 2·r, feasible only with the range (R_d ≥ (v_min + |u|)²/(g·tan φ_max) = 1.56·r,
     against r(1 + ρ)² = 2.40·r at constant airspeed), convoy in crosswind, auto."""
-    from fwguide.experiments.table1 import AIRSPEED_RANGE_FRACTION
+    from fwguide.experiments.thesis.table1 import AIRSPEED_RANGE_FRACTION
 
     starts = grid_starts((1.5, 4.0), range(0, 360, 45))
     flight = {"airspeed_range_fraction": AIRSPEED_RANGE_FRACTION, "airspeed_time_constant_s": 2.0}
@@ -272,8 +272,8 @@ def test_singular_starts_give_finite_commands():
 
 
 def test_c10_and_c11_weigh_the_runs_from_other_starts():
-    from fwguide.experiments.claims_tracking import verdict_c10, verdict_c11
-    from fwguide.experiments.table1 import Table1Cell
+    from fwguide.experiments.thesis.claims_tracking import verdict_c10, verdict_c11
+    from fwguide.experiments.thesis.table1 import Table1Cell
 
     cells = [Table1Cell(0.8, 1.4, 0.08, 0.09, 0.08, 0.0, 0.06, 0.01, 0.0, 0.08, "weave", 0.0),
              Table1Cell(0.6, 1.4, 0.20, 0.21, 0.2, 0.0, 0.17, 0.02, 0.0, 0.2, "weave", 0.0)]

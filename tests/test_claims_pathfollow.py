@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fwguide.experiments.claims_pathfollow import line_starts, orbit_starts, verdict_c2, verdict_c4
+from fwguide.experiments.thesis.claims_pathfollow import line_starts, orbit_starts, verdict_c2, verdict_c4
 from fwguide.guidance import LAWS, DubinsSMC
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.plants import KinematicPlant

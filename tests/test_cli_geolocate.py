@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from fwguide.cli import app
-from fwguide.experiments.geolocation_error import REFERENCE_CAMERA, OrbitScenario, orbit_frames, to_geodetic
+from fwguide.experiments.thesis.geolocation_error import REFERENCE_CAMERA, OrbitScenario, orbit_frames, to_geodetic
 from fwguide.sensing.terrain import write_geotiff
 
 runner = CliRunner()

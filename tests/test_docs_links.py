@@ -151,7 +151,7 @@ def test_docs_site_builds_strict_and_fails_on_a_broken_link(tmp_path):
 def test_report_evidence_is_a_table_of_named_values():
     """Issue 19: a claim's evidence reads as named values (dotted names for nested tables, long
     lists summarised), not a JSON dump."""
-    from fwguide.experiments.report_html import Section, evidence_rows
+    from fwguide.experiments.report.report_html import Section, evidence_rows
 
     rows = dict(evidence_rows({"max_error": 0.0123456, "cells": {"rho_0.5": [0.1, 0.2], "all": list(range(50))},
                                "note": "held"}))

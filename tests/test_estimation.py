@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from fwguide.experiments.geolocation_error import (REFERENCE_CAMERA, REFERENCE_NOISE, STATIONARY_FILTER,
+from fwguide.experiments.thesis.geolocation_error import (REFERENCE_CAMERA, REFERENCE_NOISE, STATIONARY_FILTER,
                                                    OrbitScenario, exactness, horizontal_error, moving_analysis,
                                                    orbit_frames, stationary_analysis)
 from fwguide.sensing.calibration import estimate_pointing_bias

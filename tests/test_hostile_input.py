@@ -367,7 +367,7 @@ def test_non_dask_scheduler_fails_within_the_deadline(tmp_path):
 
 
 def test_reproduce_steps_that_are_corrupt_or_stale_are_recomputed(tmp_path):
-    from fwguide.experiments.reproduce import _finished_step
+    from fwguide.experiments.report.reproduce import _finished_step
 
     good = {"title": "t", "parts": [], "claims": [{"id": "C1", "verdict": "confirmed"}], "seconds": 1.0}
     cases = {"corrupt": "{not json", "truncated": '{"title": "t", "parts": [', "foreign": "[1, 2]",

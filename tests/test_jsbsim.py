@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from fwguide.cli import app
-from fwguide.experiments.single import fly, with_plant
+from fwguide.experiments.runs.single import fly, with_plant
 from fwguide.guidance import make_law
 from fwguide.paths import LinePath
 from fwguide.plants.identification import identify_bank_response

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from conftest import to_toml
 from fwguide.cli import app
-from fwguide.experiments import manoeuvres
+from fwguide.experiments.thesis import manoeuvres
 from fwguide.plants import KinematicPlant
 from fwguide.sensing.camera import PinholeCamera
 from fwguide.sensing.camera_noise import CameraNoise

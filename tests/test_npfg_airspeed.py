@@ -9,7 +9,7 @@ import pytest
 
 from fwguide.guidance import make_law
 from fwguide.guidance.npfg import NPFGLaw
-from fwguide.paths.base import PathErrors
+from fwguide.messages import PathErrors
 from fwguide.paths.line import LinePath
 from fwguide.plants import KinematicPlant
 from fwguide.scenario import ScenarioError, scenario_from_mapping

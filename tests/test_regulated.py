@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fwguide.experiments.reference_tracking import AIRSPEED_MPS as V
-from fwguide.experiments.reference_tracking import BANK_LIMIT_RAD, reference_radius_m
+from fwguide.experiments.thesis.reference_tracking import AIRSPEED_MPS as V
+from fwguide.experiments.thesis.reference_tracking import BANK_LIMIT_RAD, reference_radius_m
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.plants import KinematicPlant
 from fwguide.sim.tracking import simulate_tracking

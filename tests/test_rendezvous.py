@@ -91,7 +91,7 @@ def test_fast_target_beside_heading_away_is_captured_by_rendezvous():
     """Issue 13's slowest start (ρ = 0.7 against 0.2·v_u of wind, i.e. 0.9·v_a through the air,
     1.5·R_d beside the target heading away): 172 s with the line-following phases (194 s from
     behind at 135°); the rendezvous captures within 3·bound + 2 periods (measured 14.7 s and 63 s)."""
-    from fwguide.experiments.capture_grid import Cell, fly_mode
+    from fwguide.experiments.thesis.capture_grid import Cell, fly_mode
     records = fly_mode([Cell(0.7, 1.4, "against", "convoy")], [(1.5, math.radians(90.0), "away"),
                                                                 (1.5, math.radians(135.0), "away")], extra_s=150.0)
     for record in records:

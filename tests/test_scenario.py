@@ -6,7 +6,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fwguide.experiments.single import fly
+from fwguide.experiments.runs.single import fly
 from fwguide.build import build_setup
 from fwguide.scenario import ScenarioError, load_scenario, parse_scenario_text
 

@@ -97,8 +97,8 @@ def test_no_private_name_is_imported_from_another_module():
 
 
 LAYERS = (
-    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.files", "fwguide.frames", "fwguide.wind", "fwguide.rotations",
-                  "fwguide.turbulence", "fwguide.paths")),
+    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.files", "fwguide.frames", "fwguide.messages", "fwguide.wind",
+                  "fwguide.rotations", "fwguide.turbulence", "fwguide.paths")),
     ("plants", ("fwguide.plants",)),
     ("guidance", ("fwguide.guidance",)),
     ("sensing", ("fwguide.sensing", "fwguide.targets", "fwguide.maps")),

@@ -15,8 +15,8 @@ import pytest
 from typer.testing import CliRunner
 
 from fwguide.cli import app
-from fwguide.experiments import sweep
-from fwguide.experiments.sweep_spec import SweepError, parse_sweep
+from fwguide.experiments.batch import sweep
+from fwguide.experiments.batch.sweep_spec import SweepError, parse_sweep
 from fwguide.scenario import scenario_from_mapping
 
 BASE = {

@@ -8,13 +8,14 @@ import pytest
 from typer.testing import CliRunner
 
 from fwguide.cli import app
-from fwguide.experiments.better_convoy import fly_pattern
-from fwguide.experiments.claims_tracking import verdict_c8, verdict_c9, verdict_c10, verdict_c11, verdict_c12
-from fwguide.experiments.feasibility import feasibility_map
-from fwguide.experiments.patterns import best_patterns, integrate_curvature
-from fwguide.experiments.table1 import table1
+from fwguide.experiments.thesis.better_convoy import fly_pattern
+from fwguide.experiments.thesis.claims_tracking import verdict_c8, verdict_c9, verdict_c10, verdict_c11, verdict_c12
+from fwguide.experiments.thesis.feasibility import feasibility_map
+from fwguide.experiments.thesis.patterns import best_patterns, integrate_curvature
+from fwguide.experiments.thesis.table1 import table1
 from fwguide.scenario import ScenarioError, scenario_from_mapping
-from fwguide.targets import TargetState, constant_velocity, random_manoeuvres, route, stop_and_go
+from fwguide.messages import TargetState
+from fwguide.targets import constant_velocity, random_manoeuvres, route, stop_and_go
 from fwguide.tracking.weave import chord_angle_exact, chord_angle_start, gap_change, predicted_convoy_deviation
 from fwguide.tracking.loiter import LoiterGeometry, feasible_exact, required_turn_rate_ratio
 from fwguide.tracking.choice import APPROACH, CONVOY, LOITER, NONE, choose_mode
@@ -241,7 +242,7 @@ def test_operator_choice_infeasible_warns_with_the_expected_error(tmp_path):
 
 
 def test_auto_mode_rechooses_when_the_target_stops_and_reports_neither():
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     data = changed("target", motion="route", waypoints_m=[[3000.0, 0.0], [3000.0, 100.0]], leg_speeds_mps=[15.0, 3.0])
     data["target"].pop("speed_mps")
@@ -256,7 +257,7 @@ def test_auto_mode_rechooses_when_the_target_stops_and_reports_neither():
 
 
 def test_camera_in_the_loop_tracks_on_the_estimate():
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     data = changed("target", speed_mps=4.0)
     data["tracking"] = {"mode": "loiter", "standoff_m": 250.0}
@@ -273,7 +274,7 @@ def test_camera_in_the_loop_tracks_on_the_estimate():
 
 
 def test_pattern_optimisation_from_the_weave_finds_no_better_non_winding_pattern():
-    from fwguide.experiments.patterns import optimise_pattern, weave_start
+    from fwguide.experiments.thesis.patterns import optimise_pattern, weave_start
 
     flat = optimise_pattern(0.8, 1.2, False, weave_start(0.8, 1.2))
     assert flat.converged
@@ -297,7 +298,7 @@ def _auto_route(waypoints, speeds, duration_s, wind_north=0.0, wind_east=0.0):
 def test_auto_does_not_switch_for_a_car_braking_through_a_corner(wind):
     """A 14 m/s car slows for a 90° corner (in a 4 m/s wind its speed through the air dips to
     about 2 m/s for ~8 s): a dip, not a speed change, so auto stays in convoy."""
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     run = fly_tracking(_auto_route([[2000.0, 0.0], [2000.0, 3000.0]], [14.0], 2000.0 / 14.0 + 150.0, *wind))
     mode = run.result.column("mode")
@@ -306,7 +307,7 @@ def test_auto_does_not_switch_for_a_car_braking_through_a_corner(wind):
 
 @pytest.mark.parametrize("wind", [(0.0, 0.0), (0.0, 4.0)], ids=["still", "west"])
 def test_auto_switches_once_within_two_windows_of_a_sustained_speed_change(wind):
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
     from fwguide.scenario_tracking import build_target
 
     scenario = _auto_route([[2000.0, 0.0], [4000.0, 0.0]], [14.0, 4.0], 2000.0 / 14.0 + 120.0, *wind)
@@ -321,7 +322,7 @@ def test_auto_switches_once_within_two_windows_of_a_sustained_speed_change(wind)
 
 
 def test_auto_convoys_where_neither_mode_meets_the_allowance_and_warns():
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     assert choose_mode(9.5 / 20.0, 150.0 / (20.0**2 / (9.80665 * math.tan(math.radians(30.0)))), 0.2)[0] == NONE
     run = fly_tracking(_auto_route([[5000.0, 0.0]], [9.5], 200.0))
@@ -335,7 +336,7 @@ def test_auto_convoys_where_neither_mode_meets_the_allowance_and_warns():
 def test_auto_keeps_the_circles_sense_when_a_stopping_car_turns_convoy_into_loiter(east):
     """A 14 m/s car stops at the end of its route: convoy circles it, auto then switches to
     loiter, which goes on round the same way (whichever way that is) rather than reversing."""
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     scenario = _auto_route([[1500.0, 0.0]], [14.0], 1500.0 / 14.0 + 150.0)
     scenario = scenario.model_copy(update={"uav": scenario.uav.model_copy(update={"east_m": east})})

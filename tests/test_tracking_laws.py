@@ -119,7 +119,7 @@ def _tracking_scenario(**guidance):
 
 
 def test_a_tracking_scenario_takes_any_law_and_its_navigation():
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     flown = {}
     for law in ("smc-dubins", "l1", "carrot"):
@@ -136,7 +136,7 @@ def test_a_tracking_scenario_takes_any_law_and_its_navigation():
 
 def test_only_a_moving_circle_has_a_moving_path_rate():
     from fwguide.paths import OrbitPath
-    from fwguide.targets import TargetState
+    from fwguide.messages import TargetState
     from fwguide.tracking.loiter import LoiterGeometry
 
     rng = np.random.default_rng(4)

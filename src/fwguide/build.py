@@ -19,7 +19,8 @@ from fwguide.guidance import GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.error_frames import SerretFrenetFrame
-from fwguide.plants import KinematicPlant, UAVState
+from fwguide.messages import UAVState
+from fwguide.plants import KinematicPlant
 from fwguide.scenario import GuidanceConfig, Scenario, UAVConfig
 from fwguide.scenario_paths import build_path
 from fwguide.scenario_ranges import ScenarioError, one_line

@@ -15,7 +15,7 @@ from fwguide import __version__
 from fwguide.cli_io import OneLineErrors, console, error_console, fail, output_file, output_folder, warn
 
 if TYPE_CHECKING:
-    from fwguide.experiments.single import SingleRun
+    from fwguide.experiments.runs.single import SingleRun
     from fwguide.scenario import Scenario
 
 _T = TypeVar("_T")
@@ -65,7 +65,7 @@ def run(
     left as it was).
     Warnings (e.g. a path tighter than the UAV can turn) go to stderr and to metrics.json.
     """
-    from fwguide.experiments.single import run_to
+    from fwguide.experiments.runs.single import run_to
 
     from fwguide.scenario import ScenarioError
 
@@ -90,7 +90,7 @@ def run(
 
 
 def _run_tracking(config: Scenario, scenario: Path, out: str) -> None:
-    from fwguide.experiments.track import fly_tracking, write_tracking_run
+    from fwguide.experiments.runs.track import fly_tracking, write_tracking_run
     from fwguide.scenario import ScenarioError
 
     with output_folder(out, [scenario], RUN_OUTPUTS) as stage:
@@ -167,7 +167,7 @@ def compare(
     """
     from rich.progress import Progress
 
-    from fwguide.experiments.compare import compare as run_compare, unknown_laws, write_comparison
+    from fwguide.experiments.runs.compare import compare as run_compare, unknown_laws, write_comparison
     from fwguide.guidance import LAWS
 
     for flag, given in (("--laws", laws), ("--frames", frames), ("--plants", plants)):
@@ -185,7 +185,7 @@ def compare(
     for frame in frame_names or []:
         if frame not in FRAMES:
             fail(f"--frames: unknown frame {frame!r}; allowed: {', '.join(FRAMES)}")
-    from fwguide.experiments.single import PLANTS
+    from fwguide.experiments.runs.single import PLANTS
 
     plant_names = [p.strip() for p in plants.split(",") if p.strip()] if plants else None
     for plant in plant_names or []:
@@ -225,7 +225,7 @@ def table1(
     airspeed_modulated_jsbsim, ...) and DIR/table1.png."""
     import math
 
-    from fwguide.experiments.table1 import table1 as run_table1, write_table1
+    from fwguide.experiments.thesis.table1 import table1 as run_table1, write_table1
 
     if not (math.isfinite(duration_s) and 120.0 <= duration_s <= 86400.0):
         fail(f"--duration-s: {duration_s!r}; allowed: [120, 86400]")
@@ -259,7 +259,7 @@ def identify(
     DIR/identification.png (the response beside the fitted first-order lag)."""
     import math
 
-    from fwguide.experiments.identify import identify_to
+    from fwguide.experiments.runs.identify import identify_to
     from fwguide.plants.aircraft import AIRCRAFT
 
     if aircraft not in AIRCRAFT:
@@ -315,7 +315,7 @@ def geolocate(
     """
     import math
 
-    from fwguide.experiments.geolocate import (FILTERS, TelemetryError, geolocate_frames, read_telemetry,
+    from fwguide.experiments.runs.geolocate import (FILTERS, TelemetryError, geolocate_frames, read_telemetry,
                                                write_geolocation_csv, write_geolocation_geojson)
     from fwguide.sensing.camera import PinholeCamera
     from fwguide.sensing.camera_noise import CameraNoise
@@ -409,7 +409,7 @@ def laws() -> None:
 
 
 def _format_short(value: object) -> str:
-    from fwguide.experiments.report_html import format_short
+    from fwguide.experiments.report.report_html import format_short
 
     return format_short(value)
 

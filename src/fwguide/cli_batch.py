@@ -30,8 +30,8 @@ def sweep(
     """Fly every run of SWEEP and write OUT/results.parquet (one row per run: run_id, the swept
     parameters, seed, status, error, every metric). Interrupted? Run the same command again: the
     committed chunks are kept, the rest is flown, no run twice."""
-    from fwguide.experiments.sweep import MANIFEST, RESULTS, run_sweep
-    from fwguide.experiments.sweep_spec import SweepError, load_sweep
+    from fwguide.experiments.batch.sweep import MANIFEST, RESULTS, run_sweep
+    from fwguide.experiments.batch.sweep_spec import SweepError, load_sweep
 
     if workers is not None and scheduler is not None:
         fail("--workers and --scheduler: give one (a LocalCluster of N workers, or an existing cluster)")
@@ -76,7 +76,7 @@ def reproduce(
     """Run every experiment and judge the thesis's claims C1–C12: OUT/report.html (self-contained,
     one section per chapter) and OUT/claims.json. Interrupted? The same command resumes from the
     last finished step."""
-    from fwguide.experiments.reproduce import STEPS, reproduce as run_reproduce
+    from fwguide.experiments.report.reproduce import STEPS, reproduce as run_reproduce
 
     out_dir = in_place_folder(out, (), ("report.html", "claims.json"))
     with _progress() as progress:

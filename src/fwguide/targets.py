@@ -32,24 +32,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fwguide.frames import wrap_angle
+from fwguide.messages import TargetState
 
 if TYPE_CHECKING:
-    from fwguide.plants.kinematic import Kinematics
-
-
-@dataclass(frozen=True)
-class TargetState:
-    """Arrays (N,) of north, east, ground velocity north/east, course and turn rate."""
-
-    north_m: np.ndarray
-    east_m: np.ndarray
-    north_mps: np.ndarray
-    east_mps: np.ndarray
-    turn_rate_rps: np.ndarray
-
-    @property
-    def speed_mps(self) -> np.ndarray:
-        return np.hypot(self.north_mps, self.east_mps)
+    from fwguide.messages import Kinematics
 
 
 @dataclass(frozen=True)

@@ -1,1 +1,3 @@
-"""Experiments: one module per job a command runs (a single run, comparisons, sweeps, ...)."""
+"""Experiments, by kind: `runs` (the run services of `fwguide run`, `compare`, `identify`,
+`geolocate`), `thesis` (the thesis's experiments and their extensions), `batch` (sweeps) and
+`report` (`reproduce`)."""

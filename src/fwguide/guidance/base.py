@@ -21,8 +21,8 @@ from typing import Any, ClassVar, Self, overload
 import numpy as np
 
 from fwguide.frames import min_turn_radius
-from fwguide.paths.base import PathErrors
-from fwguide.plants.kinematic import Kinematics
+from fwguide.messages import PathErrors
+from fwguide.messages import Kinematics
 
 MIN_CRAB_COSINE = 0.1
 """The ground velocity along the nose, v_g·cos N, is floored at this fraction of v_a when a course

@@ -31,8 +31,8 @@ import numpy as np
 
 from fwguide.frames import wrap_angle
 from fwguide.guidance.base import GuidanceLaw, law_param
-from fwguide.paths.base import PathErrors
-from fwguide.plants.kinematic import Kinematics
+from fwguide.messages import PathErrors
+from fwguide.messages import Kinematics
 
 CAPTURE_SINE = 0.7071
 INTEGRATOR_WINDOW_RAD = math.radians(5.0)

@@ -19,8 +19,8 @@ from scipy.linalg import solve_continuous_are
 
 from fwguide.frames import wrap_angle
 from fwguide.guidance.base import DEG, StatelessLaw, bank_for_course_rate, law_param
-from fwguide.paths.base import PathErrors
-from fwguide.plants.kinematic import Kinematics
+from fwguide.messages import PathErrors
+from fwguide.messages import Kinematics
 
 
 @functools.lru_cache(maxsize=256)

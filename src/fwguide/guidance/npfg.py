@@ -42,8 +42,8 @@ import numpy as np
 
 from fwguide.frames import sin_cos
 from fwguide.guidance.base import StatelessLaw, law_param
-from fwguide.paths.base import PathErrors
-from fwguide.plants.kinematic import Kinematics
+from fwguide.messages import PathErrors
+from fwguide.messages import Kinematics
 
 EPSILON = 1e-6
 MIN_RADIUS_M = 0.5

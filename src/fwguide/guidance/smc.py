@@ -66,8 +66,8 @@ from fwguide.guidance.base import (
     max_turn_rate,
     min_turn_radius_of,
 )
-from fwguide.paths.base import PathErrors
-from fwguide.plants.kinematic import Kinematics
+from fwguide.messages import PathErrors
+from fwguide.messages import Kinematics
 
 SURFACE_TURN_FRACTION = 0.9
 """f: the share of the maximum turn rate that riding each surface's default may need."""

@@ -26,8 +26,8 @@ import numpy as np
 
 from fwguide.frames import wrap_angle
 from fwguide.guidance.base import DEG, StatelessLaw, bank_for_course_rate, law_param
-from fwguide.paths.base import PathErrors
-from fwguide.plants.kinematic import Kinematics
+from fwguide.messages import PathErrors
+from fwguide.messages import Kinematics
 
 
 @dataclass(frozen=True)

@@ -12,44 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.messages import PathErrors
 from fwguide.frames import wrap_angle
-
-
-@dataclass(frozen=True)
-class PathErrors:
-    """Errors of N UAVs to a path, arrays of shape (N,), THESIS §3 signs. A quantity that is the
-    same for every UAV (a line's course, an orbit's curvature) may be a float instead.
-
-    cross_track_m      y_e, positive when the UAV is right of the path direction
-    cross_track_rate_mps  ẏ_e = v_g·sin χ_e, THESIS (1.21)
-    along_path_speed_mps  v_g·cos χ_e, the ground speed along the path direction
-    course_error_rad   χ_e = wrap(χ − χ_p), in (−π, π]
-    path_course_rad    χ_p, the path's course at the UAV's projection, in (−π, π]
-    curvature_1pm      κ of the path at the projection, positive for a right (clockwise) turn
-    path_course_rate_rps  χ̇_p = κ·v_g·cos χ_e / (1 − κ·y_e), the rate at which the projected
-                       path course turns as the UAV moves (THESIS (1.21) feed-forward u₂)
-    along_track_m      arc length of the projection from the path's reference point
-    along_track_error_m   x_s, the UAV's distance ahead of its reference point along the tangent
-                       (0 for a projection; the Serret–Frenet frame drives it to 0)
-    moving_path_rate_rps  the part of χ̇_p due to the path's own motion (a loiter circle about a
-                       moving target turns faster or slower than a fixed circle of its radius);
-                       0 for a fixed path
-    reference_north_m, reference_east_m   the reference point (projection or virtual point) where
-                       a frame computes it, else None (lines and orbits skip it in the hot loop)
-    """
-
-    cross_track_m: np.ndarray
-    cross_track_rate_mps: np.ndarray
-    along_path_speed_mps: np.ndarray
-    course_error_rad: np.ndarray
-    path_course_rad: np.ndarray | float
-    curvature_1pm: np.ndarray | float
-    path_course_rate_rps: np.ndarray | float
-    along_track_m: np.ndarray
-    along_track_error_m: np.ndarray | float = 0.0
-    moving_path_rate_rps: np.ndarray | float = 0.0
-    reference_north_m: np.ndarray | None = None
-    reference_east_m: np.ndarray | None = None
 
 
 ERROR_FIELDS = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "course_error_rad", "path_course_rad",

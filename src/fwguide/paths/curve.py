@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.paths.base import PathErrors, errors_in_frame
+from fwguide.messages import PathErrors
+from fwguide.paths.base import errors_in_frame
 
 SAMPLE_SPACING_M = 0.5
 EXTENSION_M = 5000.0

@@ -27,13 +27,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.paths.base import PathErrors, errors_in_frame
+from fwguide.messages import PathErrors
+from fwguide.paths.base import errors_in_frame
 from fwguide.paths.line import LinePath
 
 if TYPE_CHECKING:
     from fwguide.paths.curve import SampledCurve
     from fwguide.paths.orbit import OrbitPath
-    from fwguide.plants.kinematic import UAVState
+    from fwguide.messages import UAVState
 
 FRAMES = ("projection", "serret-frenet")
 

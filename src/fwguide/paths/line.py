@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.paths.base import PathErrors
+from fwguide.messages import PathErrors
 
 
 @dataclass(frozen=True)

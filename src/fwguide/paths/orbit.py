@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.paths.base import PathErrors
+from fwguide.messages import PathErrors
 
 CENTRE_FLOOR_FRACTION = 1e-3
 """Within this fraction of R from the centre the projection is undefined (THESIS §3); the UAV is

@@ -1,6 +1,7 @@
 """Plant models. Every plant answers `initial_state(...)`, `kinematics(state)` and
-`step(state, bank_cmd, dt)` on arrays of shape (N,)."""
+`step(state, bank_cmd, dt)` on arrays of shape (N,); their messages (UAVState, Kinematics) are
+`fwguide.messages`."""
 
-from fwguide.plants.kinematic import KinematicPlant, Kinematics, UAVState
+from fwguide.plants.kinematic import KinematicPlant
 
-__all__ = ["KinematicPlant", "Kinematics", "UAVState"]
+__all__ = ["KinematicPlant"]

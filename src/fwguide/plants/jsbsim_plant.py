@@ -35,7 +35,8 @@ from numpy.typing import ArrayLike
 from fwguide.frames import GRAVITY_MPS2, min_turn_radius, wrap_angle
 from fwguide.plants.aircraft import AIRCRAFT, AircraftModel
 from fwguide.plants.inner_loops import InnerLoops, InnerLoopState, TrimSchedule
-from fwguide.plants.kinematic import Kinematics, UAVState, check_airspeed_range
+from fwguide.messages import Kinematics, UAVState
+from fwguide.plants.kinematic import check_airspeed_range
 
 if TYPE_CHECKING:
     from jsbsim import FGFDMExec

@@ -25,75 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.messages import Kinematics, UAVState
 from fwguide.frames import GRAVITY_MPS2, min_turn_radius, sin_cos, sinc_half, wrap_angle
 from fwguide.turbulence import DrydenTurbulence
 
-
-
-@dataclass(frozen=True)
-class UAVState:
-    """Plain state message, arrays of shape (N,). Angles in radians, wrapped to (−π, π]."""
-
-    north_m: np.ndarray
-    east_m: np.ndarray
-    heading_rad: np.ndarray
-    bank_rad: np.ndarray
-    altitude_m: np.ndarray
-    gust: np.ndarray | None = None
-    """Turbulence filter states (3, N) when the plant has turbulence, else None."""
-    airspeed_mps: np.ndarray | None = None
-    """Airspeed v_a (N,) on a plant with an airspeed range; None: the plant's constant airspeed."""
-
-    @property
-    def count(self) -> int:
-        return int(self.north_m.shape[0])
-
-
-@dataclass(frozen=True)
-class Kinematics:
-    """What a guidance law may know about the UAVs' motion, arrays of shape (N,) (or scalars
-    broadcasting to it): ground velocity, heading ψ (with its sine and cosine), bank φ, and the
-    plant's airspeed v_a, bank limit φ_max and gravity. Course χ and ground speed v_g are
-    derived on first use (many laws and paths never need them in the hot loop)."""
-
-    ground_north_mps: np.ndarray
-    ground_east_mps: np.ndarray
-    heading_rad: np.ndarray
-    cos_heading: np.ndarray
-    sin_heading: np.ndarray
-    bank_rad: np.ndarray
-    airspeed_mps: np.ndarray | float
-    bank_limit_rad: np.ndarray | float
-    gravity_mps2: float
-    wind_north_mps: np.ndarray | float = 0.0
-    wind_east_mps: np.ndarray | float = 0.0
-
-    @functools.cached_property
-    def still_air(self) -> bool:
-        return np.ndim(self.wind_north_mps) == 0 and np.ndim(self.wind_east_mps) == 0 \
-            and self.wind_north_mps == 0.0 and self.wind_east_mps == 0.0
-
-    @functools.cached_property
-    def along_nose_mps(self) -> np.ndarray | float:
-        """v_g·cos N = v_a + w·(cos ψ, sin ψ): the ground velocity along the nose."""
-        if self.still_air:
-            return self.airspeed_mps
-        return self.airspeed_mps + self.wind_north_mps * self.cos_heading + self.wind_east_mps * self.sin_heading
-
-    @functools.cached_property
-    def ground_speed_squared(self) -> np.ndarray | float:
-        if self.still_air:
-            return self.airspeed_mps * self.airspeed_mps
-        return self.ground_north_mps * self.ground_north_mps + self.ground_east_mps * self.ground_east_mps
-
-    @functools.cached_property
-    def ground_speed_mps(self) -> np.ndarray:
-        return np.sqrt(self.ground_speed_squared)
-
-    @functools.cached_property
-    def course_rad(self) -> np.ndarray:
-        """χ = atan2(v_e, v_n); 0 where the ground speed is 0."""
-        return np.arctan2(self.ground_east_mps, self.ground_north_mps)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 from fwguide.frames import sin_cos
 
 if TYPE_CHECKING:
-    from fwguide.plants.kinematic import Kinematics
+    from fwguide.messages import Kinematics
 
 
 @dataclass(frozen=True)

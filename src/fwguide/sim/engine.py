@@ -21,9 +21,10 @@ from numpy.typing import ArrayLike
 
 from fwguide.guidance.base import GuidanceLaw
 from fwguide.guidance.smc import DubinsSMC
-from fwguide.paths.base import PathErrors
+from fwguide.messages import PathErrors
 from fwguide.paths.line import LinePath
-from fwguide.plants.kinematic import KinematicPlant, Kinematics, UAVState
+from fwguide.messages import Kinematics, UAVState
+from fwguide.plants.kinematic import KinematicPlant
 from fwguide.sim import fused
 from fwguide.sim.heap import reserve_heap
 from fwguide.sim.metrics import MetricsAccumulator

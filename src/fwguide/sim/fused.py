@@ -32,7 +32,8 @@ except ImportError:  # pragma: no cover
 
 from fwguide.guidance.smc import CHORD_BAND_FRACTION, SURFACE_TURN_FRACTION, TURN_GRID, DubinsSMC
 from fwguide.paths.line import LinePath
-from fwguide.plants.kinematic import KinematicPlant, UAVState
+from fwguide.messages import UAVState
+from fwguide.plants.kinematic import KinematicPlant
 
 if TYPE_CHECKING:
     from fwguide.guidance.base import GuidanceLaw

@@ -25,14 +25,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fwguide.plants.kinematic import Kinematics, UAVState
+from fwguide.messages import Kinematics, UAVState
 from fwguide.sensing.camera import CameraAttitude, PinholeCamera, project
 from fwguide.sensing.camera_noise import CameraNoise, fix_covariance
 from fwguide.sensing.estimation import MEASUREMENT_FLOOR_M2, cv_matrices
 from fwguide.sensing.geolocation import CameraFrames, Geolocator
 from fwguide.sensing.gimbal import Gimbal
 from fwguide.sensing.terrain import FlatTerrain
-from fwguide.targets import TargetState
+from fwguide.messages import TargetState
 
 SEARCH_PITCH_FOOTPRINTS = 1.5
 """Spiral pitch per turn, in footprint radii (a footprint is two radii wide, so turns overlap)."""

@@ -26,9 +26,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fwguide.frames import wrap_angle
-from fwguide.paths.base import PathErrors, select_errors
-from fwguide.plants.kinematic import Kinematics
-from fwguide.targets import TargetState, velocity_through_air
+from fwguide.messages import PathErrors
+from fwguide.paths.base import select_errors
+from fwguide.messages import Kinematics
+from fwguide.messages import TargetState
+from fwguide.targets import velocity_through_air
 from fwguide.tracking import regulated
 from fwguide.tracking.intercept import collision_course
 from fwguide.tracking.loiter import LoiterGeometry

@@ -28,8 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fwguide.frames import wrap_angle
-from fwguide.paths.base import PathErrors
-from fwguide.targets import TargetState
+from fwguide.messages import PathErrors
+from fwguide.messages import TargetState
 from fwguide.tracking.intercept import collision_course
 
 CENTRE_FLOOR_FRACTION = 1e-3

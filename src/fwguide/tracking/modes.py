@@ -20,9 +20,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fwguide.frames import min_turn_radius, wrap_angle
-from fwguide.paths.base import PathErrors, select_errors
-from fwguide.plants.kinematic import Kinematics
-from fwguide.targets import TargetState, velocity_through_air
+from fwguide.messages import PathErrors
+from fwguide.paths.base import select_errors
+from fwguide.messages import Kinematics
+from fwguide.messages import TargetState
+from fwguide.targets import velocity_through_air
 from fwguide.tracking import regulated, speed_range
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.convoy import INTERCEPT_BEYOND_TURN_RADII, ConvoyGeometry

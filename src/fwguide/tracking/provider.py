@@ -29,9 +29,10 @@ import numpy as np
 
 from fwguide.guidance.base import GuidanceLaw
 from fwguide.guidance.smc import WeaveDubinsSMC
-from fwguide.paths.base import PathErrors
-from fwguide.plants.kinematic import Kinematics, UAVState
-from fwguide.targets import ConstantVelocityTargets, TargetState, TargetTrack, velocity_through_air
+from fwguide.messages import PathErrors
+from fwguide.messages import Kinematics, UAVState
+from fwguide.messages import TargetState
+from fwguide.targets import ConstantVelocityTargets, TargetTrack, velocity_through_air
 from fwguide.tracking.capture_metrics import CaptureMeter
 from fwguide.tracking.convoy_state import CIRCLING, JOIN
 from fwguide.tracking.modes import ControllerState, TrackingController, air_frame_kinematics

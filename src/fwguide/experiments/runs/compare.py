@@ -10,7 +10,7 @@ import numpy as np
 from fwguide.atomic import write_atomic, write_csv_atomic
 from fwguide.guidance import LAWS
 from fwguide.scenario import Scenario
-from fwguide.experiments.single import SingleRun, fly, law_for, with_frame, with_plant
+from fwguide.experiments.runs.single import SingleRun, fly, law_for, with_frame, with_plant
 
 
 def unknown_laws(names: Sequence[str]) -> list[str]:

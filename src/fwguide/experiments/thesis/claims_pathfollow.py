@@ -16,7 +16,8 @@ import numpy as np
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import LAWS, DubinsSMC, make_law
 from fwguide.paths import LinePath, OrbitPath
-from fwguide.plants import KinematicPlant, UAVState
+from fwguide.messages import UAVState
+from fwguide.plants import KinematicPlant
 from fwguide.sim import simulate
 
 SMC = ("smc-linear", "smc-mixed", "smc-arctan", "smc-dubins")
@@ -178,7 +179,7 @@ def verdict_c6() -> dict:
     """C6: the geolocation of §7 recovers the target's position. Confirmed if on exact data the
     thesis construction, the general ray and the geodetic path all recover it within 1e-6 m
     (1e-3 m through lat/lon); refuted otherwise."""
-    from fwguide.experiments.geolocation_error import exactness
+    from fwguide.experiments.thesis.geolocation_error import exactness
 
     exact = exactness()
     ok = (exact["thesis_max_error_m"] < 1e-6 and exact["ray_max_error_m"] < 1e-6
@@ -191,7 +192,7 @@ def verdict_c7(runs_count: int = 10) -> dict:
     """C7: finite differences give the target's speed. Confirmed if exact on exact fixes (< 1e-6
     m/s) and usable on the reference noise (velocity RMS after 20 s < 1 m/s); partly if exact only;
     refuted if not even exact."""
-    from fwguide.experiments.geolocation_error import moving_analysis
+    from fwguide.experiments.thesis.geolocation_error import moving_analysis
 
     moving = moving_analysis(runs_count=runs_count)
     exact = moving["fd_exact_max_error_mps"] < 1e-6

@@ -25,13 +25,13 @@ import numpy as np
 from fwguide import __version__
 from fwguide.atomic import json_ready, write_json_atomic, write_text_atomic
 from fwguide.files import InputFileError, read_text_capped
-from fwguide.experiments.report_html import Section, render
+from fwguide.experiments.report.report_html import Section, render
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from fwguide.experiments.table1 import Table1Cell
+    from fwguide.experiments.thesis.table1 import Table1Cell
 
 STEPS_DIR = "steps"
 
@@ -121,7 +121,7 @@ def step_curves(settings: Settings) -> tuple[Section, list[dict]]:
 
 def step_geolocation(settings: Settings) -> tuple[Section, list[dict]]:
     from fwguide.experiments import claims_pathfollow as cp
-    from fwguide.experiments.geolocation_error import stationary_analysis
+    from fwguide.experiments.thesis.geolocation_error import stationary_analysis
 
     claims = [cp.verdict_c6(), cp.verdict_c7(runs_count=5 if settings.quick else 30)]
     runs = 3 if settings.quick else 30
@@ -155,8 +155,8 @@ def step_geolocation(settings: Settings) -> tuple[Section, list[dict]]:
 
 
 def step_loiter(settings: Settings) -> tuple[Section, list[dict]]:
-    from fwguide.experiments.claims_tracking import verdict_c8, verdict_c9
-    from fwguide.experiments.feasibility import feasibility_map
+    from fwguide.experiments.thesis.claims_tracking import verdict_c8, verdict_c9
+    from fwguide.experiments.thesis.feasibility import feasibility_map
 
     cells = feasibility_map()
     claims = [verdict_c8(cells), verdict_c9(cells)]
@@ -186,9 +186,9 @@ def step_loiter(settings: Settings) -> tuple[Section, list[dict]]:
 
 
 def step_convoy(settings: Settings) -> tuple[Section, list[dict]]:
-    from fwguide.experiments.claims_tracking import verdict_c10, verdict_c11, verdict_c12
-    from fwguide.experiments.feasibility import feasibility_map
-    from fwguide.experiments.table1 import table1, table1_figure
+    from fwguide.experiments.thesis.claims_tracking import verdict_c10, verdict_c11, verdict_c12
+    from fwguide.experiments.thesis.feasibility import feasibility_map
+    from fwguide.experiments.thesis.table1 import table1, table1_figure
 
     cells = table1(duration_s=600.0 if settings.quick else 900.0, pattern_restarts=0 if settings.quick else 2)
     loiter = {(c.vt_over_vu, c.r_over_rmin): c.simulated_deviation
@@ -237,7 +237,7 @@ def _ours(cells: list[Table1Cell], run: dict[str, Any]) -> float:
 
 def _convoy_capture_runs(settings: Settings) -> list[dict]:
     """Convoy from the capture grid in rows 0.5–0.8 at R_d/r = 1.4 and 2.0, still air (C10, C11)."""
-    from fwguide.experiments.capture_grid import cells_for, fly_mode, grid_starts
+    from fwguide.experiments.thesis.capture_grid import cells_for, fly_mode, grid_starts
 
     distances, bearings = _capture_grid(settings)
     cells, _ = cells_for((0.5, 0.6, 0.7, 0.8), (1.4, 2.0), ("still",), ("convoy",))
@@ -247,8 +247,8 @@ def _convoy_capture_runs(settings: Settings) -> list[dict]:
 def mode_map_with_range(ratios: Sequence[float], standoffs_over_r: Sequence[float]) -> list[list]:
     """Rows [ρ, mode name per R_d/r] of auto's choice (allowed error 20 %) on the reference setup
     flown with Table 1's airspeed range."""
-    from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
-    from fwguide.experiments.table1 import AIRSPEED_RANGE_FRACTION
+    from fwguide.experiments.thesis.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
+    from fwguide.experiments.thesis.table1 import AIRSPEED_RANGE_FRACTION
     from fwguide.tracking.choice import MODE_NAMES
     from fwguide.tracking.modes import TrackingController
 
@@ -262,7 +262,7 @@ def mode_map_with_range(ratios: Sequence[float], standoffs_over_r: Sequence[floa
 
 
 def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
     from fwguide.scenario import scenario_from_mapping
     from fwguide.tracking.choice import MODE_NAMES, choose_mode
 
@@ -301,7 +301,7 @@ def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
 
 
 def step_jsbsim(settings: Settings) -> tuple[Section, list[dict]]:
-    from fwguide.experiments.single import fly, with_plant
+    from fwguide.experiments.runs.single import fly, with_plant
     from fwguide.scenario import scenario_from_mapping
 
     section = Section("Beyond the thesis — the same law on a 6-DOF JSBSim aircraft")

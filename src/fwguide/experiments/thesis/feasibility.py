@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.experiments.reference_tracking import AIRSPEED_MPS, fly_reference_cells, reference_radius_m
+from fwguide.experiments.thesis.reference_tracking import AIRSPEED_MPS, fly_reference_cells, reference_radius_m
 from fwguide.tracking.loiter import feasible_exact, feasible_thesis, relative_period_s
 
 RATIOS = tuple(np.round(np.arange(0.1, 0.91, 0.1), 2))

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from fwguide.experiments.feasibility import FeasibilityCell
-from fwguide.experiments.table1 import Table1Cell
+from fwguide.experiments.thesis.feasibility import FeasibilityCell
+from fwguide.experiments.thesis.table1 import Table1Cell
 
 
 def verdict_c8(cells: list[FeasibilityCell]) -> dict:

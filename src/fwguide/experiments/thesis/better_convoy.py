@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.experiments.patterns import PatternOptimum, best_patterns, integrate_curvature
-from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, fly_reference_cells, reference_radius_m
+from fwguide.experiments.thesis.patterns import PatternOptimum, best_patterns, integrate_curvature
+from fwguide.experiments.thesis.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, fly_reference_cells, reference_radius_m
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.error_frames import SerretFrenetFrame

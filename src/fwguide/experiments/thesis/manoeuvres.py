@@ -136,7 +136,7 @@ def steady_stretches(track: TargetTrack, period_s: float, end_s: float) -> list[
 
 def judge(case: Case, condition: str) -> dict[str, Any]:
     """Fly one case in one condition; its measured figures and each floor's verdict."""
-    from fwguide.experiments.track import fly_tracking
+    from fwguide.experiments.runs.track import fly_tracking
 
     scenario = scenario_from_mapping(_mapping(case, condition), case.name)
     run = fly_tracking(scenario)

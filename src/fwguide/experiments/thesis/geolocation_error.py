@@ -110,7 +110,7 @@ def exactness(camera: PinholeCamera = REFERENCE_CAMERA) -> dict:
     """Largest errors with exact data: thesis construction, general ray, geodetic through pymap3d."""
     import pymap3d
 
-    from fwguide.experiments.geolocate import geolocate_frames
+    from fwguide.experiments.runs.geolocate import geolocate_frames
 
     frames, target = orbit_frames(OrbitScenario(), camera)
     thesis = thesis_geolocate_flat(camera, frames.attitude, frames.position, frames.pixel_u, frames.pixel_v, 0.0)

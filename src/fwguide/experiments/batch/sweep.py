@@ -38,7 +38,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fwguide.atomic import write_atomic, write_json_atomic
-from fwguide.experiments.sweep_spec import SweepError, SweepSpec, parameter_columns
+from fwguide.experiments.batch.sweep_spec import SweepError, SweepSpec, parameter_columns
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -178,10 +178,10 @@ def _fly_group(scenarios: Sequence[Scenario]) -> list[dict]:
 def _fly_single(scenario: Scenario) -> dict:
     try:
         if scenario.is_tracking:
-            from fwguide.experiments.track import fly_tracking
+            from fwguide.experiments.runs.track import fly_tracking
 
             return _flat(fly_tracking(scenario).metrics)
-        from fwguide.experiments.single import fly
+        from fwguide.experiments.runs.single import fly
 
         return _flat(fly(scenario).metrics)
     except Exception as exc:  # noqa: BLE001 - a failed run is a result, and the sweep goes on
@@ -191,12 +191,12 @@ def _fly_single(scenario: Scenario) -> dict:
 def _fly_batched(scenarios: Sequence[Scenario]) -> list[dict]:
     """N runs on the kinematic plant in one engine call (`build.build_batch`)."""
     from fwguide.build import build_batch, feasibility_warnings, fly_setup
-    from fwguide.experiments.single import run_metrics
+    from fwguide.experiments.runs.single import run_metrics
 
     setup = build_batch(scenarios)
     result = fly_setup(setup, record=False)
     if setup.tracking is not None:
-        from fwguide.experiments.track import tracking_metrics
+        from fwguide.experiments.runs.track import tracking_metrics
 
         return [_flat(tracking_metrics(s, setup, result.metrics, result.provider_state, uav=i))
                 for i, s in enumerate(scenarios)]

@@ -35,8 +35,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fwguide.atomic import write_atomic
-from fwguide.experiments.better_convoy import better_cells
-from fwguide.experiments.reference_tracking import AIRSPEED_MPS, fly_reference_cells, reference_radius_m
+from fwguide.experiments.thesis.better_convoy import better_cells
+from fwguide.experiments.thesis.reference_tracking import AIRSPEED_MPS, fly_reference_cells, reference_radius_m
 from fwguide.sim.tracking import TrackingResult
 from fwguide.tracking.weave import chord_angle_exact, line_offset, predicted_convoy_deviation
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.experiments.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
+from fwguide.experiments.thesis.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.plants import KinematicPlant
 from fwguide.build import FlightSetup, fly_setup

@@ -1,0 +1,1 @@
+"""Batches: the sweep's specification and its chunked, resumable, local or Dask execution."""

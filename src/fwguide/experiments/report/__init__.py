@@ -1,0 +1,1 @@
+"""Reports: `fwguide reproduce` (every claim, verdict and evidence) and its HTML page."""
