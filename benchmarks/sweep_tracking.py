@@ -3,7 +3,7 @@
     python benchmarks/sweep_tracking.py [--runs 32]
 
 The runs: auto mode after a constant-velocity target at 8 or 14 m/s, standoff 110 or 160 m, the
-UAV's start drawn across ±300 m, l1, 120 s at dt 0.05 s, kinematic plant (tests/test_sweep.py's
+UAV's start drawn across ±300 m, l1, 120 s at dt 0.05 s, kinematic plant (tests/experiments/test_sweep.py's
 family). Both ways must give identical metrics. Last line printed: JSON.
 """
 

@@ -1,7 +1,7 @@
 """Aircraft the JSBSim plant knows: flight envelope and inner-loop gains, per aircraft.
 
 Gains were tuned on this machine with `fwguide identify` and the step tests of
-tests/test_jsbsim.py (bank: t63 and overshoot; altitude: deviation in a 30° turn; airspeed:
+tests/plants/test_jsbsim.py (bank: t63 and overshoot; altitude: deviation in a 30° turn; airspeed:
 deviation in a 30° turn). Signs are JSBSim's: positive aileron rolls right, positive elevator
 pitches nose down, positive rudder yaws nose left (see docs/jsbsim.md).
 """

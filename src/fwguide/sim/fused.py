@@ -7,7 +7,7 @@ decision, the reaching law, course rate → bank (1.21), the plant step (1.19)�
 limit and steady wind, the metrics and the path progress — per UAV in one numba kernel, UAVs in
 parallel over the cores (`prange`), many steps per call. It is a transcription of the NumPy code
 (guidance/smc.py, guidance/base.py, plants/kinematic.py, paths/line.py, sim/metrics.py), kept
-formula for formula so both agree to rounding (tested: tests/test_fused.py); the NumPy code is the
+formula for formula so both agree to rounding (tested: tests/sim/test_fused.py); the NumPy code is the
 reference and runs every step the engine records, the first step and the last.
 
 Used by `sim.engine.simulate` when `supports(...)` holds and numba is importable; set

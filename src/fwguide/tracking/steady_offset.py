@@ -21,7 +21,7 @@ circle"), quasi-static and in still air:
 On a fixed circle this is the exact steady state. On a moving one it holds while the law follows
 the changing Ω quickly against the revolution (carrot's and plos's course loops: within 3 % of the
 flown mean at ρ = 0.3); nlgl's slower response (a forced swing of ±19 m at R = 155 m, ρ = 0.3)
-shifts its flown mean 25 % beyond the prediction (tests/test_tracking_laws.py).
+shifts its flown mean 25 % beyond the prediction (tests/tracking/test_tracking_laws.py).
 """
 
 from __future__ import annotations

@@ -207,7 +207,7 @@ def _switch_verdict(result: Any, track: TargetTrack, scenario: Any) -> dict[str,
 
 
 def quick_set() -> list[tuple[Case, str]]:
-    """The reduced set CI flies (tests/test_manoeuvres.py): loitering a car through a 90° turn in
+    """The reduced set CI flies (tests/experiments/test_manoeuvres.py): loitering a car through a 90° turn in
     still air, through stop-and-go in wind, and through a 20 s occlusion; convoying a fast car
     through a 90° turn."""
     everything = {c.name: c for c in cases() + occlusion_cases()}

@@ -14,7 +14,7 @@ from fwguide.cli import app
 from conftest import to_toml
 from test_scenario import BROKEN, LINE, with_changes
 
-ROOT = Path(__file__).parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()
 
 REQUIRED_COLUMNS = {"time_s", "north_m", "east_m", "heading_deg", "course_deg", "bank_deg", "bank_cmd_deg",

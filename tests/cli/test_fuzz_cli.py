@@ -1,5 +1,5 @@
 """Fuzz every command's options and input files in-process (hypothesis + typer's CliRunner), under
-the contract of tests/test_hostile_input.py: exit 0 or 2 and nothing else; on 2 one line on
+the contract of tests/cli/test_hostile_input.py: exit 0 or 2 and nothing else; on 2 one line on
 stderr, no traceback, no file created or changed; on 0 only OUT changed; each case quick.
 
 2010 cases in all (derandomized, so CI sees the same ones every time): run 300, geolocate 450,

@@ -226,7 +226,7 @@ def test_convoy_captures_from_far_ahead_behind_and_beside_as_documented(pattern,
 def test_the_guard_recaptures_when_the_target_turns_back():
     """A car that drives 2 km north and comes back: the UAV weaving behind it (the thesis's weave)
     is suddenly ahead. The guard sends it back to capture; it falls back round the car and weaves
-    behind it again. (The regulated weave passes instead: tests/test_regulated.py.)"""
+    behind it again. (The regulated weave passes instead: tests/tracking/test_regulated.py.)"""
     from fwguide.targets import route
 
     standoff = 1.5 * R
