@@ -105,7 +105,7 @@ LAYERS = (
     ("tracking", ("fwguide.tracking",)),
     ("engine", ("fwguide.sim",)),
     ("scenario", ("fwguide.scenario", "fwguide.scenario_paths", "fwguide.scenario_plant", "fwguide.scenario_ranges", "fwguide.build",
-                  "fwguide.scenario_tracking")),
+                  "fwguide.scenario_tracking", "fwguide.scenarios")),
     ("experiments", ("fwguide.experiments",)),
     ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_io", "fwguide.__main__")),
 )

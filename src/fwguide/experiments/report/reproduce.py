@@ -262,8 +262,8 @@ def mode_map_with_range(ratios: Sequence[float], standoffs_over_r: Sequence[floa
 
 
 def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide import scenarios
     from fwguide.experiments.runs.track import fly_tracking
-    from fwguide.scenario import scenario_from_mapping
     from fwguide.tracking.choice import MODE_NAMES, choose_mode
 
     section = Section("Chapter 3 — choosing loiter or convoy (THESIS §10)")
@@ -278,12 +278,7 @@ def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
                  "where R_d ≥ (v* + v_t)²/(g·tan φ_max) at the airspeed it flies, convoy judged at the airspeed its "
                  "pattern flies (docs/tracking.md, 'Airspeed as a control').")
     section.table(["v_t/v_u"] + [f"R_d/r = {c:g}" for c in standoffs], mode_map_with_range(ratios, standoffs))
-    scenario = scenario_from_mapping({
-        "simulation": {"duration_s": 400.0, "dt_s": 0.05},
-        "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -300.0, "east_m": 50.0, "heading_deg": 0.0},
-        "target": {"motion": "constant-velocity", "speed_mps": 15.0, "course_deg": 0.0},
-        "tracking": {"mode": "auto", "standoff_m": 150.0, "allowed_error_fraction": 0.2}})
-    run = fly_tracking(scenario)
+    run = fly_tracking(scenarios.load("track_auto_convoy.toml"))
     metrics = run.metrics
     plt, fig, ax = _figure(8.0, 3.5)
     ax.plot(run.result.time_s, run.result.column("distance_m") / 150.0, lw=1)
@@ -301,18 +296,13 @@ def step_modes(settings: Settings) -> tuple[Section, list[dict]]:
 
 
 def step_jsbsim(settings: Settings) -> tuple[Section, list[dict]]:
+    from fwguide import scenarios
     from fwguide.experiments.runs.single import fly, with_plant
-    from fwguide.scenario import scenario_from_mapping
 
     section = Section("Beyond the thesis — the same law on a 6-DOF JSBSim aircraft")
-    scenario = scenario_from_mapping({
-        "simulation": {"duration_s": 30.0 if settings.quick else 60.0, "dt_s": 1.0 / 120.0},
-        "plant": {"type": "jsbsim", "aircraft": "J3Cub", "guidance_rate_hz": 20.0},
-        "uav": {"airspeed_mps": 30.0, "bank_limit_deg": 30.0, "north_m": 0.0, "east_m": 120.0, "heading_deg": 0.0,
-                "altitude_m": 300.0},
-        "wind": {"east_mps": 5.0}, "metrics": {"reach_band_m": 2.0},
-        "path": {"type": "line", "north_m": 0.0, "east_m": 0.0, "course_deg": 0.0},
-        "guidance": {"law": "smc-dubins"}})
+    scenario = scenarios.load("jsbsim_j3cub_crosswind_line.toml")
+    if settings.quick:
+        scenario = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"duration_s": 30.0})})
     six_dof_run = fly(scenario)
     kinematic_run = fly(with_plant(scenario, "kinematic"))
     six_dof, kinematic = six_dof_run.metrics, kinematic_run.metrics
