@@ -2,13 +2,14 @@
 plant's state is (`UAVState`), what a guidance law may know of the UAVs' motion (`Kinematics`),
 the errors to a path (`PathErrors`) and a ground target's state (`TargetState`). They sit at the
 bottom of the package (geometry layer), so plants, paths, laws, sensing and tracking share them
-without importing one another. SI units, radians.
+without importing one another. SI units, radians. `take_rows` selects some UAVs of a message.
 """
 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -129,3 +130,17 @@ class TargetState:
     @property
     def speed_mps(self) -> np.ndarray:
         return np.hypot(self.north_mps, self.east_mps)
+
+
+MessageT = TypeVar("MessageT", UAVState, Kinematics, PathErrors, TargetState)
+
+
+def take_rows(message: MessageT, index: np.ndarray, count: int) -> MessageT:
+    """`message` for the UAVs `index` of `count`: its arrays along the UAVs (last axis of length
+    `count`) taken at `index`; scalars and other arrays kept."""
+    taken: dict[str, Any] = {}
+    for f in fields(message):
+        value = getattr(message, f.name)
+        if np.ndim(value) >= 1 and np.shape(value)[-1] == count:
+            taken[f.name] = np.asarray(value)[..., index]
+    return replace(message, **taken)

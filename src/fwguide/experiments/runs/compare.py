@@ -1,16 +1,24 @@
-"""`fwguide compare`: the same scenario flown with several laws, side by side."""
+"""`fwguide compare`: the same scenario flown with several laws, side by side.
+
+On the kinematic plant at constant airspeed without random elements (turbulence, navigation
+noise) the laws of one plant × frame fly as the UAVs of one engine call (`guidance.law_set`), with
+the numbers each gives flown alone; elsewhere (JSBSim, an airspeed range, gusts, noise) one call
+per law."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 
 from fwguide.atomic import write_atomic, write_csv_atomic
-from fwguide.guidance import LAWS
+from fwguide.build import build_setup, fly_setup
+from fwguide.experiments.runs.single import SingleRun, fly, law_for, run_metrics, with_frame, with_plant
+from fwguide.guidance import LAWS, GuidanceLaw
+from fwguide.guidance.law_set import LawSet
 from fwguide.scenario import Scenario
-from fwguide.experiments.runs.single import SingleRun, fly, law_for, with_frame, with_plant
 
 
 def unknown_laws(names: Sequence[str]) -> list[str]:
@@ -26,11 +34,34 @@ def compare(scenario: Scenario, laws: Sequence[str], progress: Callable[[str], N
         on_plant = with_plant(scenario, plant)
         for frame in frames or [scenario.guidance.frame]:
             framed = with_frame(on_plant, frame)
-            for name in laws:
-                runs.append(fly(framed, law_for(framed, name)))
+            chosen = [law_for(framed, name) for name in laws]
+            if len(chosen) > 1 and _one_call(framed):
+                runs += _fly_side_by_side(framed, chosen)
+                if progress is not None:
+                    for name in laws:
+                        progress(name)
+                continue
+            for name, law in zip(laws, chosen):
+                runs.append(fly(framed, law))
                 if progress is not None:
                     progress(name)
     return runs
+
+
+def _one_call(scenario: Scenario) -> bool:
+    """Whether the laws can fly as the UAVs of one call with the numbers each gives alone."""
+    from fwguide.build import navigation_noise
+
+    return (scenario.plant.type == "kinematic" and scenario.uav.max_airspeed_mps is None
+            and scenario.wind.turbulence == "none" and not navigation_noise(scenario).active)
+
+
+def _fly_side_by_side(scenario: Scenario, laws: Sequence[GuidanceLaw]) -> list[SingleRun]:
+    setup = build_setup(scenario, count=len(laws))
+    setup = replace(setup, law=LawSet(tuple(laws), np.arange(len(laws))))
+    result = fly_setup(setup)
+    return [SingleRun(run_metrics(scenario, setup, result, uav=i), result, setup.followed_path, setup.warnings, uav=i)
+            for i in range(len(laws))]
 
 
 def comparison_rows(runs: Sequence[SingleRun]) -> list[dict]:
@@ -65,17 +96,17 @@ def plot_comparison(runs: Sequence[SingleRun], title: str, target: Path) -> None
     bank = fig.add_subplot(grid[1, 1], sharex=cross)
     first = runs[0].result.trace
     assert first is not None  # fly() records the trace
-    path_north, path_east = runs[0].path.sample(first.column("north_m", 0), first.column("east_m", 0))
+    path_north, path_east = runs[0].path.sample(first.column("north_m", runs[0].uav), first.column("east_m", runs[0].uav))
     track.plot(path_east, path_north, "k--", lw=1, label="path")
     colours = plt.get_cmap("tab20")(np.linspace(0, 1, max(len(runs), 2)))
     for colour, run in zip(colours, runs):
         trace = run.result.trace
         assert trace is not None
         label = f"{run.metrics['law']} ({run.metrics['frame']}, {run.metrics['plant']})"
-        track.plot(trace.column("east_m", 0), trace.column("north_m", 0), color=colour, lw=1.2, label=label)
-        cross.plot(trace.time_s, trace.column("cross_track_m", 0), color=colour, lw=1)
-        bank.plot(trace.time_s, np.degrees(trace.column("bank_rad", 0)), color=colour, lw=1)
-    track.plot(first.column("east_m", 0)[0], first.column("north_m", 0)[0], "ko", label="start")
+        track.plot(trace.column("east_m", run.uav), trace.column("north_m", run.uav), color=colour, lw=1.2, label=label)
+        cross.plot(trace.time_s, trace.column("cross_track_m", run.uav), color=colour, lw=1)
+        bank.plot(trace.time_s, np.degrees(trace.column("bank_rad", run.uav)), color=colour, lw=1)
+    track.plot(first.column("east_m", runs[0].uav)[0], first.column("north_m", runs[0].uav)[0], "ko", label="start")
     track.set_aspect("equal", adjustable="datalim")
     track.set_xlabel("east [m]")
     track.set_ylabel("north [m]")

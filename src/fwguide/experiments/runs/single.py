@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import GuidanceLaw, make_law
+from fwguide.guidance.law_set import LawSet
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.error_frames import SerretFrenetFrame
@@ -28,6 +29,8 @@ class SingleRun:
     result: SimulationResult
     path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame  # a path, or a frame around one
     warnings: tuple[str, ...]
+    uav: int = 0
+    """Which UAV of `result` this run is (`compare` flies its laws as the UAVs of one call)."""
 
 
 def limit_applies(scenario: Scenario) -> bool:
@@ -48,7 +51,7 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
     assert scenario.guidance is not None and scenario.path is not None  # a path-following scenario
     speed, bank_limit = _at(setup.plant.airspeed_mps, uav), _at(setup.plant.bank_limit_rad, uav)
     metrics: dict[str, Any] = {
-        "law": setup.law.name,
+        "law": (setup.law.law_of(uav) if isinstance(setup.law, LawSet) else setup.law).name,
         "plant": scenario.plant.type if scenario.plant.type == "kinematic" else f"jsbsim/{scenario.plant.aircraft}",
         "frame": scenario.guidance.frame,
         "path_type": scenario.path.type if scenario.path.type != "curve" else f"curve/{scenario.path.shape}",
