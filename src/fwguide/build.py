@@ -325,9 +325,15 @@ def tracking_turn_radius(scenario: Scenario) -> float:
 
 
 def tracking_law(scenario: Scenario, turn_radius_m: float, roll_time_constant_s: float) -> GuidanceLaw:
-    """The [guidance] law of a tracking scenario; without one, the Dubins law at the patterns' r."""
-    if scenario.guidance is not None:
-        return build_law(scenario.guidance, roll_time_constant_s, scenario.uav)
+    """The [guidance] law of a tracking scenario; without one, the Dubins law at the patterns' r.
+    The Dubins law without `dubins_radius_m` takes the patterns' r too: its surface and the
+    patterns' turns are one radius (the law's path-following default, r_min/0.9, would fly turns
+    wider than the weave's geometry assumes)."""
+    guidance = scenario.guidance
+    if guidance is not None:
+        if guidance.law == "smc-dubins" and getattr(guidance, "dubins_radius_m", None) is None:
+            guidance = guidance.model_copy(update={"dubins_radius_m": turn_radius_m})
+        return build_law(guidance, roll_time_constant_s, scenario.uav)
     return make_law("smc-dubins", {"dubins_radius_m": turn_radius_m}, roll_time_constant_s=roll_time_constant_s)
 
 

@@ -158,3 +158,13 @@ def test_a_tracking_batch_of_different_pattern_radii_is_refused():
     with pytest.raises(TypeError, match="pattern turn radius"):
         build_batch([base, other])
     assert build_batch([base, _tracking_scenario(law="smc-dubins", dubins_radius_m=80.0)]).initial_state.count == 2
+
+
+def test_the_dubins_law_flies_the_patterns_radius_with_or_without_guidance():
+    from fwguide.build import build_setup
+
+    bare, named = build_setup(_tracking_scenario()), build_setup(_tracking_scenario(law="smc-dubins"))
+    assert bare.tracking is not None and named.tracking is not None
+    assert bare.law == named.law and named.law.dubins_radius_m == named.tracking.controller.turn_radius_m
+    wide = build_setup(_tracking_scenario(law="smc-dubins", dubins_radius_m=100.0))
+    assert wide.law.dubins_radius_m == wide.tracking.controller.turn_radius_m == 100.0
