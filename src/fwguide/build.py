@@ -89,8 +89,9 @@ def law_airspeeds(uav: UAVConfig) -> tuple[float, float] | None:
     return None if uav.max_airspeed_mps is None else (uav.airspeed_mps, uav.max_airspeed_mps)
 
 
-def feasibility_warnings(scenario: Scenario) -> list[str]:
-    """Warnings a user should see before trusting a run's numbers."""
+def feasibility_warnings(scenario: Scenario, built: LinePath | OrbitPath | SampledCurve | None = None) -> list[str]:
+    """Warnings a user should see before trusting a run's numbers (`built`: the scenario's path,
+    if the caller has built it already)."""
     uav, wind = scenario.uav, scenario.wind
     warnings = []
     wind_speed = math.hypot(wind.north_mps, wind.east_mps)
@@ -108,7 +109,7 @@ def feasibility_warnings(scenario: Scenario) -> list[str]:
         if path.type == "orbit":
             radius, where = path.radius_m, ""
         else:
-            built = build_path(path)
+            built = build_path(path) if built is None else built
             assert isinstance(built, SampledCurve)  # every path but a line or an orbit is sampled
             radius, north, east, arc = built.tightest()
             where = f" at north {north:.0f} m, east {east:.0f} m ({arc:.0f} m along it)"
@@ -199,12 +200,14 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
     navigation = navigation_noise(scenario)
     tau = inner_loop_time_constant(scenario)
     path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | TrackingProvider
+    followed: LinePath | OrbitPath | SampledCurve | None = None  # built once: the warnings read it too
     if scenario.is_tracking:
         path = build_tracking(scenario, tau)
         law = tracking_law(scenario, path.controller.turn_radius_m, tau)
     else:
         assert scenario.path is not None and scenario.guidance is not None  # a path scenario has both (Scenario)
-        path = build_frame(build_path(scenario.path), scenario.guidance)
+        followed = build_path(scenario.path)
+        path = build_frame(followed, scenario.guidance)
         law = build_law(scenario.guidance, tau, uav)
     return FlightSetup(
         plant=plant,
@@ -215,7 +218,7 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
         dt_s=guidance_step_s(scenario),
         record_every=sim.record_every,
         reach_band_m=scenario.metrics.reach_band_m,
-        warnings=tuple(feasibility_warnings(scenario)),
+        warnings=tuple(feasibility_warnings(scenario, followed)),
         seed=sim.seed,
         navigation=navigation if navigation.active else None,
     )

@@ -13,6 +13,7 @@ Capture and the guard: `TrackingController` (docs/tracking.md, "Capture and the 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, replace
 from typing import cast
 
@@ -200,12 +201,13 @@ class TrackingController:
         joined = pattern_mps + (self.max_airspeed_mps - pattern_mps) * share
         return np.where(joining, joined, np.where(far | rendezvous, self.max_airspeed_mps, pattern_mps))
 
-    @property
+    # Built once per controller (it is frozen): they were rebuilt at every access, several times a step.
+    @functools.cached_property
     def loiter(self) -> LoiterGeometry:
         return LoiterGeometry(self.standoff_m, self.direction,
                               intercept_beyond_m=self.standoff_m + INTERCEPT_BEYOND_TURN_RADII * self.turn_radius_m)
 
-    @property
+    @functools.cached_property
     def convoy(self) -> ConvoyGeometry:
         return ConvoyGeometry(self.standoff_m, self.turn_radius_m, pattern=self.convoy_pattern)
 
