@@ -97,15 +97,15 @@ def test_no_private_name_is_imported_from_another_module():
 
 
 LAYERS = (
-    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.files", "fwguide.frames", "fwguide.wind", "fwguide.rotations",
-                  "fwguide.turbulence", "fwguide.paths")),
+    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.files", "fwguide.frames", "fwguide.messages", "fwguide.wind",
+                  "fwguide.rotations", "fwguide.turbulence", "fwguide.paths")),
     ("plants", ("fwguide.plants",)),
     ("guidance", ("fwguide.guidance",)),
     ("sensing", ("fwguide.sensing", "fwguide.targets", "fwguide.maps")),
     ("tracking", ("fwguide.tracking",)),
     ("engine", ("fwguide.sim",)),
     ("scenario", ("fwguide.scenario", "fwguide.scenario_paths", "fwguide.scenario_plant", "fwguide.scenario_ranges", "fwguide.build",
-                  "fwguide.scenario_tracking")),
+                  "fwguide.scenario_tracking", "fwguide.scenarios")),
     ("experiments", ("fwguide.experiments",)),
     ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_io", "fwguide.__main__")),
 )

@@ -19,7 +19,8 @@ from fwguide.guidance import GuidanceLaw, make_law
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.error_frames import SerretFrenetFrame
-from fwguide.plants import KinematicPlant, UAVState
+from fwguide.messages import UAVState
+from fwguide.plants import KinematicPlant
 from fwguide.scenario import GuidanceConfig, Scenario, UAVConfig
 from fwguide.scenario_paths import build_path
 from fwguide.scenario_ranges import ScenarioError, one_line
@@ -88,8 +89,9 @@ def law_airspeeds(uav: UAVConfig) -> tuple[float, float] | None:
     return None if uav.max_airspeed_mps is None else (uav.airspeed_mps, uav.max_airspeed_mps)
 
 
-def feasibility_warnings(scenario: Scenario) -> list[str]:
-    """Warnings a user should see before trusting a run's numbers."""
+def feasibility_warnings(scenario: Scenario, built: LinePath | OrbitPath | SampledCurve | None = None) -> list[str]:
+    """Warnings a user should see before trusting a run's numbers (`built`: the scenario's path,
+    if the caller has built it already)."""
     uav, wind = scenario.uav, scenario.wind
     warnings = []
     wind_speed = math.hypot(wind.north_mps, wind.east_mps)
@@ -107,7 +109,7 @@ def feasibility_warnings(scenario: Scenario) -> list[str]:
         if path.type == "orbit":
             radius, where = path.radius_m, ""
         else:
-            built = build_path(path)
+            built = build_path(path) if built is None else built
             assert isinstance(built, SampledCurve)  # every path but a line or an orbit is sampled
             radius, north, east, arc = built.tightest()
             where = f" at north {north:.0f} m, east {east:.0f} m ({arc:.0f} m along it)"
@@ -198,12 +200,14 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
     navigation = navigation_noise(scenario)
     tau = inner_loop_time_constant(scenario)
     path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | TrackingProvider
+    followed: LinePath | OrbitPath | SampledCurve | None = None  # built once: the warnings read it too
     if scenario.is_tracking:
         path = build_tracking(scenario, tau)
         law = tracking_law(scenario, path.controller.turn_radius_m, tau)
     else:
         assert scenario.path is not None and scenario.guidance is not None  # a path scenario has both (Scenario)
-        path = build_frame(build_path(scenario.path), scenario.guidance)
+        followed = build_path(scenario.path)
+        path = build_frame(followed, scenario.guidance)
         law = build_law(scenario.guidance, tau, uav)
     return FlightSetup(
         plant=plant,
@@ -214,7 +218,7 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
         dt_s=guidance_step_s(scenario),
         record_every=sim.record_every,
         reach_band_m=scenario.metrics.reach_band_m,
-        warnings=tuple(feasibility_warnings(scenario)),
+        warnings=tuple(feasibility_warnings(scenario, followed)),
         seed=sim.seed,
         navigation=navigation if navigation.active else None,
     )
@@ -324,9 +328,15 @@ def tracking_turn_radius(scenario: Scenario) -> float:
 
 
 def tracking_law(scenario: Scenario, turn_radius_m: float, roll_time_constant_s: float) -> GuidanceLaw:
-    """The [guidance] law of a tracking scenario; without one, the Dubins law at the patterns' r."""
-    if scenario.guidance is not None:
-        return build_law(scenario.guidance, roll_time_constant_s, scenario.uav)
+    """The [guidance] law of a tracking scenario; without one, the Dubins law at the patterns' r.
+    The Dubins law without `dubins_radius_m` takes the patterns' r too: its surface and the
+    patterns' turns are one radius (the law's path-following default, r_min/0.9, would fly turns
+    wider than the weave's geometry assumes)."""
+    guidance = scenario.guidance
+    if guidance is not None:
+        if guidance.law == "smc-dubins" and getattr(guidance, "dubins_radius_m", None) is None:
+            guidance = guidance.model_copy(update={"dubins_radius_m": turn_radius_m})
+        return build_law(guidance, roll_time_constant_s, scenario.uav)
     return make_law("smc-dubins", {"dubins_radius_m": turn_radius_m}, roll_time_constant_s=roll_time_constant_s)
 
 

@@ -13,6 +13,7 @@ Capture and the guard: `TrackingController` (docs/tracking.md, "Capture and the 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, replace
 from typing import cast
 
@@ -20,9 +21,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fwguide.frames import min_turn_radius, wrap_angle
-from fwguide.paths.base import PathErrors, select_errors
-from fwguide.plants.kinematic import Kinematics
-from fwguide.targets import TargetState, velocity_through_air
+from fwguide.messages import PathErrors
+from fwguide.paths.base import select_errors
+from fwguide.messages import Kinematics
+from fwguide.messages import TargetState
+from fwguide.targets import velocity_through_air
 from fwguide.tracking import regulated, speed_range
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.convoy import INTERCEPT_BEYOND_TURN_RADII, ConvoyGeometry
@@ -198,12 +201,13 @@ class TrackingController:
         joined = pattern_mps + (self.max_airspeed_mps - pattern_mps) * share
         return np.where(joining, joined, np.where(far | rendezvous, self.max_airspeed_mps, pattern_mps))
 
-    @property
+    # Built once per controller (it is frozen): they were rebuilt at every access, several times a step.
+    @functools.cached_property
     def loiter(self) -> LoiterGeometry:
         return LoiterGeometry(self.standoff_m, self.direction,
                               intercept_beyond_m=self.standoff_m + INTERCEPT_BEYOND_TURN_RADII * self.turn_radius_m)
 
-    @property
+    @functools.cached_property
     def convoy(self) -> ConvoyGeometry:
         return ConvoyGeometry(self.standoff_m, self.turn_radius_m, pattern=self.convoy_pattern)
 
