@@ -60,7 +60,7 @@ def _figure(width: float = 8.0, height: float = 4.5) -> tuple[ModuleType, Figure
 
 
 def step_pathfollow(settings: Settings) -> tuple[Section, list[dict]]:
-    from fwguide.experiments import claims_pathfollow as cp
+    from fwguide.experiments.thesis import claims_pathfollow as cp
     from fwguide.guidance import LAWS, DubinsSMC
     from fwguide.paths import LinePath
     from fwguide.sim import simulate
@@ -97,7 +97,7 @@ def step_pathfollow(settings: Settings) -> tuple[Section, list[dict]]:
 
 
 def step_curves(settings: Settings) -> tuple[Section, list[dict]]:
-    from fwguide.experiments import claims_pathfollow as cp
+    from fwguide.experiments.thesis import claims_pathfollow as cp
 
     runs = cp.c5_runs(settings.dt_s)
     claim = cp.verdict_c5(runs)
@@ -120,7 +120,7 @@ def step_curves(settings: Settings) -> tuple[Section, list[dict]]:
 
 
 def step_geolocation(settings: Settings) -> tuple[Section, list[dict]]:
-    from fwguide.experiments import claims_pathfollow as cp
+    from fwguide.experiments.thesis import claims_pathfollow as cp
     from fwguide.experiments.thesis.geolocation_error import stationary_analysis
 
     claims = [cp.verdict_c6(), cp.verdict_c7(runs_count=5 if settings.quick else 30)]
@@ -377,7 +377,7 @@ def reproduce(out_dir: Path, quick: bool = False, fresh: bool = False,
     summary.text("Step times [s]: " + ", ".join(f"{k} {v:.0f}" for k, v in timings.items())
                  + (" (quick settings)." if quick else "."))
     intro = ("Every claim of the thesis judged by fwguide's own simulations; each verdict follows from the measured "
-             "evidence by a rule stated in fwguide.experiments.claims_*.")
+             "evidence by a rule stated in fwguide.experiments.thesis.claims_*.")
     report = write_text_atomic(out_dir / "report.html", render("fwguide — thesis claims reproduced", intro,
                                                                [summary] + sections))
     claims_path = write_json_atomic(out_dir / "claims.json", claims)

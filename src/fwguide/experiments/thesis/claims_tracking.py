@@ -61,7 +61,7 @@ def _from_any_start(cells: list[Table1Cell], runs: list[dict] | None, rows: Call
 def verdict_c10(cells: list[Table1Cell], tolerance: float = 0.03, capture_runs: list[dict] | None = None) -> dict:
     """C10: convoy keeps the distance inside Table 1's bounds. Confirmed if ours ≤ thesis in every
     cell the thesis gives; partly if ours ≤ thesis + tolerance everywhere; refuted otherwise. With
-    `capture_runs` (the capture grid, `experiments.capture_grid`), a run from some start that is
+    `capture_runs` (the capture grid, `experiments.thesis.capture_grid`), a run from some start that is
     not held, or settles more than `tolerance` away from the reference start, makes it at most
     partly."""
     compared = [c for c in cells if c.thesis is not None]
