@@ -20,6 +20,10 @@ def test_package_type_checks_with_every_definition_annotated(tmp_path, monkeypat
     assert status == 0, stdout + stderr
 
 
-def test_typing_marker_is_shipped():
+def test_typing_marker_and_packaged_scenarios_are_shipped():
+    import tomllib
+
     assert (REPO / "src" / "fwguide" / "py.typed").is_file()
-    assert 'fwguide = ["py.typed"]' in (REPO / "pyproject.toml").read_text()
+    assert list((REPO / "src" / "fwguide" / "scenarios").glob("*.toml"))
+    package_data = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    assert {"py.typed", "scenarios/*.toml"} <= set(package_data["fwguide"])
