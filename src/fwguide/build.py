@@ -56,6 +56,14 @@ class FlightSetup:
     seed: int = 0
     navigation: NavigationNoise | None = None
 
+    @classmethod
+    def of(cls, plant: KinematicPlant | JSBSimPlant,
+           path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | TrackingProvider, law: GuidanceLaw,
+           initial_state: UAVState, *, duration_s: float, dt_s: float, record_every: int = 1,
+           reach_band_m: float = 1.0) -> FlightSetup:
+        """A setup from engine objects (the thesis's programmatic experiments), no warnings."""
+        return cls(plant, path, law, initial_state, duration_s, dt_s, record_every, reach_band_m, warnings=())
+
     @property
     def tracking(self) -> TrackingProvider | None:
         """The tracking provider of a tracking scenario, else None."""

@@ -63,7 +63,7 @@ def step_pathfollow(settings: Settings) -> tuple[Section, list[dict]]:
     from fwguide.experiments.thesis import claims_pathfollow as cp
     from fwguide.guidance import LAWS, DubinsSMC
     from fwguide.paths import LinePath
-    from fwguide.sim import simulate
+    from fwguide.build import FlightSetup, fly_setup
     from fwguide.sim.limit import limit_metrics
 
     claims = [cp.verdict_c1(settings.dt_s), cp.verdict_c2(settings.dt_s), cp.verdict_c3(settings.dt_s),
@@ -84,8 +84,8 @@ def step_pathfollow(settings: Settings) -> tuple[Section, list[dict]]:
     plant = cp._plant()
     y0 = np.repeat([10.0, 100.0, 500.0], 6)
     chi0 = np.tile(np.radians([-150.0, -60.0, 0.0, 60.0, 150.0, 180.0]), 3)
-    reach = simulate(plant, LinePath(0.0, 0.0, 0.0), DubinsSMC(), plant.initial_state(0.0 * y0, y0, chi0),
-                     duration_s=80.0, dt_s=settings.dt_s, record=False).metrics["reach_time_s"]
+    reach = fly_setup(FlightSetup.of(plant, LinePath(0.0, 0.0, 0.0), DubinsSMC(), plant.initial_state(0.0 * y0, y0, chi0),
+                                     duration_s=80.0, dt_s=settings.dt_s), record=False).metrics["reach_time_s"]
     limit = limit_metrics(y0, chi0, reach, speed_mps=cp.SPEED_MPS, bank_limit_rad=cp.BANK_LIMIT_RAD, reach_band_m=1.0)
     ratio = limit["reach_ratio"]
     section.text(f"Against the time-optimal capture (18 starts): smc-dubins reach time / optimum median "

@@ -35,7 +35,7 @@ from fwguide.guidance.smc import DubinsSMC
 from fwguide.paths.curve import SampledCurve
 from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant
-from fwguide.sim.engine import simulate
+from fwguide.build import FlightSetup, fly_setup
 
 PATH_SPACING_M = 0.5
 MIN_PERIODS = 20
@@ -77,10 +77,9 @@ def fly_pattern(optimum: PatternOptimum, speed_ratio: float, standoff_over_r: fl
     path = SerretFrenetFrame(pattern_path(optimum, r, periods))
     plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD)
     start = plant.initial_state(optimum.start_along_r * r, optimum.start_across_r * r, 0.0)
-    result = simulate(plant, path, DubinsSMC(dubins_radius_m=r), start, duration_s=duration, dt_s=dt_s,
-                      record_every=1)
+    result = fly_setup(FlightSetup.of(plant, path, DubinsSMC(dubins_radius_m=r), start, duration_s=duration, dt_s=dt_s))
     trace = result.trace
-    assert trace is not None  # recorded: simulate's record defaults to True
+    assert trace is not None  # recorded: fly_setup records by default
     time_s = trace.time_s
     target_north = speed_ratio * AIRSPEED_MPS * time_s
     distance = np.hypot(trace["north_m"][:, 0] - target_north, trace["east_m"][:, 0])

@@ -18,7 +18,7 @@ from fwguide.guidance import LAWS, DubinsSMC, make_law
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.messages import UAVState
 from fwguide.plants import KinematicPlant
-from fwguide.sim import simulate
+from fwguide.build import FlightSetup, fly_setup
 
 SMC = ("smc-linear", "smc-mixed", "smc-arctan", "smc-dubins")
 SPEED_MPS, BANK_LIMIT_RAD = 20.0, math.radians(30.0)
@@ -57,7 +57,8 @@ def verdict_c1(dt_s: float = 0.01, duration_s: float = 100.0) -> dict:
     for name in SMC:
         for label, path in paths.items():
             state = line_starts(plant) if label == "line" else orbit_starts(plant)
-            m = simulate(plant, path, LAWS[name](), state, duration_s=duration_s, dt_s=dt_s, record=False).metrics
+            m = fly_setup(FlightSetup.of(plant, path, LAWS[name](), state, duration_s=duration_s, dt_s=dt_s),
+                          record=False).metrics
             worst[f"{name}/{label}"] = float(np.max(m["rms_cross_track_m"]))
             never[f"{name}/{label}"] = int(np.sum(~np.isfinite(m["reach_time_s"])))
     verdict = ("refuted" if any(never.values()) else
@@ -71,8 +72,8 @@ def verdict_c1(dt_s: float = 0.01, duration_s: float = 100.0) -> dict:
 @functools.lru_cache(maxsize=None)
 def line_reach_times(name: str, dt_s: float = 0.01) -> tuple[float, ...]:
     plant = _plant()
-    result = simulate(plant, LinePath(0.0, 0.0, 0.0), LAWS[name](), line_starts(plant), duration_s=90.0, dt_s=dt_s,
-                      record=False)
+    result = fly_setup(FlightSetup.of(plant, LinePath(0.0, 0.0, 0.0), LAWS[name](), line_starts(plant), duration_s=90.0,
+                                      dt_s=dt_s), record=False)
     return tuple(float(t) for t in result.metrics["reach_time_s"])
 
 
@@ -118,8 +119,8 @@ def verdict_c4(dt_s: float = 0.001) -> dict:
     chi0 = -np.sign(y) * np.arccos(1.0 - np.abs(y) / r)
     worst, worst_error = -math.inf, 0.0
     for epsilon in (1.0, 2.0):
-        result = simulate(plant, LinePath(0.0, 0.0, 0.0), DubinsSMC(), plant.initial_state(0.0 * y, y, chi0),
-                          duration_s=8.0, dt_s=dt_s, reach_band_m=epsilon, record=False)
+        result = fly_setup(FlightSetup.of(plant, LinePath(0.0, 0.0, 0.0), DubinsSMC(), plant.initial_state(0.0 * y, y, chi0),
+                                          duration_s=8.0, dt_s=dt_s, reach_band_m=epsilon), record=False)
         predicted = r * (np.arccos(1.0 - np.abs(y) / r) - math.acos(1.0 - epsilon / r)) / SPEED_MPS
         error = np.abs(result.metrics["reach_time_s"] - predicted)
         worst = max(worst, float(np.max(error - (0.02 * predicted + 0.002))))
@@ -144,10 +145,10 @@ def c5_runs(dt_s: float = 0.01) -> list[dict]:
     for curve in curves:
         n0, e0, chi, _ = curve.at(np.array([40.0]))
         state = plant.initial_state(n0 - 80 * np.sin(chi), e0 + 80 * np.cos(chi), chi)
-        result = simulate(plant, SerretFrenetFrame(curve, start_offset_m=-150.0), make_law("smc-dubins"), state,
-                          duration_s=120.0, dt_s=dt_s, record_every=max(1, int(round(0.1 / dt_s))))
+        result = fly_setup(FlightSetup.of(plant, SerretFrenetFrame(curve, start_offset_m=-150.0), make_law("smc-dubins"),
+                                          state, duration_s=120.0, dt_s=dt_s, record_every=max(1, int(round(0.1 / dt_s)))))
         trace = result.trace
-        assert trace is not None  # recorded: simulate's record defaults to True
+        assert trace is not None  # recorded: fly_setup records by default
         runs.append({"name": curve.name, "time_s": trace.time_s,
                      "x": np.abs(trace["along_track_error_m"][:, 0]),
                      "y": np.abs(trace["cross_track_m"][:, 0])})
