@@ -168,3 +168,21 @@ def test_the_dubins_law_flies_the_patterns_radius_with_or_without_guidance():
     assert bare.law == named.law and named.law.dubins_radius_m == named.tracking.controller.turn_radius_m
     wide = build_setup(_tracking_scenario(law="smc-dubins", dubins_radius_m=100.0))
     assert wide.law.dubins_radius_m == wide.tracking.controller.turn_radius_m == 100.0
+
+
+@pytest.mark.parametrize("law", ["l1", "npfg"])
+def test_a_law_of_ours_tracks_on_jsbsim(law):
+    from fwguide.experiments.runs.track import fly_tracking
+
+    scenario = scenario_from_mapping({
+        "simulation": {"duration_s": 90.0, "dt_s": 1.0 / 120.0},
+        "plant": {"type": "jsbsim", "aircraft": "J3Cub", "guidance_rate_hz": 20.0},
+        "uav": {"airspeed_mps": 30.0, "bank_limit_deg": 30.0, "north_m": -500.0, "east_m": 0.0, "heading_deg": 0.0,
+                "altitude_m": 300.0},
+        "target": {"motion": "constant-velocity", "speed_mps": 6.0},
+        "tracking": {"mode": "loiter", "standoff_m": 350.0},  # ρ 0.2, R_d 2.2·r_min: feasible
+        "guidance": {"law": law}})
+    metrics = fly_tracking(scenario).metrics
+    assert metrics["plant"] == "jsbsim/J3Cub" and metrics["law"] == law
+    assert metrics["capture_time_s"] < 45.0
+    assert abs(metrics["mean_distance_error_fraction"]) < 0.02 and metrics["max_distance_deviation_fraction"] < 0.05
