@@ -35,8 +35,9 @@ from fwguide.tracking import regulated
 from fwguide.tracking.intercept import collision_course
 from fwguide.tracking.loiter import LoiterGeometry
 from fwguide.tracking.convoy_state import (CIRCLING, FALL_BACK, JOIN, REGULATED, RENDEZVOUS, SETTLE_IN, SETTLE_OUT,
-                                          WEAVE, ConvoyState, where_state)
+                                          WEAVE, ConvoyState, begin_weave, plan_course_error, where_state)
 from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plans
+from fwguide.tracking.turns import heading_errors, landing_lateral, predicted_along
 from fwguide.tracking.weave import (chord_angle_exact, chord_angle_for_gap_change, line_offset,
                                    predicted_convoy_deviation, weave_entry_gap)
 
@@ -168,12 +169,12 @@ class ConvoyGeometry:
             speed_u = np.hypot(*velocity_through_air(target, kinematics))
             wanted = collision_course(to_along * t_n - to_lateral * t_e, to_along * t_e + to_lateral * t_n,
                                       speed_u * t_n, speed_u * t_e, airspeed)
-            direct = _heading_errors(wanted, wrap_angle(kinematics.heading_rad - wanted), airspeed, along)
+            direct = heading_errors(wanted, wrap_angle(kinematics.heading_rad - wanted), airspeed, along)
             errors = select_errors(far, direct, errors)
         rendezvous = state.phase == RENDEZVOUS
         if np.any(rendezvous):
-            errors = select_errors(rendezvous, _heading_errors(
-                course_t + state.plan_heading_rad, _plan_course_error(kinematics.heading_rad - course_t, state),
+            errors = select_errors(rendezvous, heading_errors(
+                course_t + state.plan_heading_rad, plan_course_error(kinematics.heading_rad - course_t, state),
                 airspeed, along), errors)
         fall_back = state.phase == FALL_BACK
         if np.any(fall_back):
@@ -192,7 +193,7 @@ class ConvoyGeometry:
             relative = regulated.relative_heading(error, state.gap_integral_ms, state.speed_ratio,
                                                   airspeed, state.active, lateral, width)
             heading_error = regulated.course_error(off_track, relative)
-            direct = _heading_errors(course_t + relative, heading_error, airspeed, along)
+            direct = heading_errors(course_t + relative, heading_error, airspeed, along)
             errors = select_errors(regulating, direct, errors)
         return errors, state
 
@@ -242,10 +243,10 @@ class ConvoyGeometry:
         standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
         side = np.where(lateral >= 0.0, 1.0, -1.0)
         off_track = wrap_angle(kinematics.heading_rad - course_t)
-        predicted = _predicted_along(along, np.abs(off_track), ratio, radius)
+        predicted = predicted_along(along, np.abs(off_track), ratio, radius)
         predicted = predicted - ratio * np.maximum(np.abs(lateral - side * state.offset_m) - 2.0 * radius, 0.0)
-        landing_lateral = _landing_lateral(lateral, off_track, radius)
-        safe = np.hypot(predicted, np.maximum(np.minimum(np.abs(landing_lateral), state.offset_m), 0.0)) >= \
+        lands_at = landing_lateral(lateral, off_track, radius)
+        safe = np.hypot(predicted, np.maximum(np.minimum(np.abs(lands_at), state.offset_m), 0.0)) >= \
             JOIN_DISTANCE_FRACTION * standoff
         phase = np.where((predicted <= -state.entry_gap_m) | ((predicted < 0.0) & safe), float(JOIN), float(FALL_BACK))
         circle = self._fall_back_radius(state)
@@ -411,20 +412,20 @@ class ConvoyGeometry:
             remaining = np.mod(plan_turn * (state.plan_heading_rad - off_track), TWO_PI)
             aligned = (plan_turn == 0.0) | (remaining <= PLAN_ALIGNED_RAD) | (remaining >= TWO_PI - PLAN_ALIGNED_RAD)
             plan_turn = np.where(rendezvous & aligned, 0.0, plan_turn)
-            landing = _landing_lateral(lateral, off_track, radius, state.plan_final_turn)
+            landing = landing_lateral(lateral, off_track, radius, state.plan_final_turn)
             to_go = state.side * state.offset_m - landing
             reached = aligned & ((to_go * np.sign(np.sin(off_track)) <= 0.0) | (np.abs(to_go) <= 1.0))
             overrun = state.period_time_s > state.plan_deadline_s
             phase = np.where(rendezvous & (reached | overrun), float(JOIN), phase)
-        predicted = _predicted_along(along, np.abs(off_track), turning, turn_radius)
+        predicted = predicted_along(along, np.abs(off_track), turning, turn_radius)
         # Where the turn onto û lands sideways; hand over when that is near a capture line (on
         # whichever side), at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer
         # the target than SAFE_DISTANCE_FRACTION·R_d — or once the UAV is r behind the entry gap anyway.
-        landing_lateral = _landing_lateral(lateral, off_track, turn_radius)
-        landing_side = np.where(landing_lateral >= 0.0, 1.0, -1.0)
+        lands_at = landing_lateral(lateral, off_track, turn_radius)
+        landing_side = np.where(lands_at >= 0.0, 1.0, -1.0)
         standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
-        near_line = (np.abs(landing_lateral - landing_side * state.offset_m) <= 0.5 * radius) & \
-            (np.hypot(predicted, landing_lateral) >= SAFE_DISTANCE_FRACTION * standoff)
+        near_line = (np.abs(lands_at - landing_side * state.offset_m) <= 0.5 * radius) & \
+            (np.hypot(predicted, lands_at) >= SAFE_DISTANCE_FRACTION * standoff)
         landing = -state.entry_gap_m + LANDING_MARGIN_FRACTION * radius
         handover = (phase == FALL_BACK) & (((predicted <= landing) & near_line) | (along <= -state.entry_gap_m - radius))
         phase = np.where(handover, float(JOIN), phase)
@@ -457,7 +458,7 @@ class ConvoyGeometry:
                 settle_offset[i] = 2.0 * radius[i] * (1.0 - math.cos(theta))
         # The capture line is on the side the UAV has come round to.
         side = np.where(handover, np.where(near_line, landing_side, np.where(lateral >= 0.0, 1.0, -1.0)), state.side)
-        state = _begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side, plan_turn=plan_turn),
+        state = begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side, plan_turn=plan_turn),
                              begin, regulate)
         if self.pattern == "regulated":
             # A target slow enough to circle at R_d (a car slowing for a junction while the UAV is
@@ -472,60 +473,3 @@ class ConvoyGeometry:
                                                      state.circulation),
                                 gap_integral_ms=np.where(circle, 0.0, state.gap_integral_ms))
         return state
-
-
-def _heading_errors(wanted_course_rad: np.ndarray | float, course_error_rad: np.ndarray,
-                    airspeed_mps: np.ndarray | float, along_m: np.ndarray) -> PathErrors:
-    """Errors that make the path-following law fly a course (no line: cross-track 0)."""
-    zeros = np.zeros_like(course_error_rad)
-    return PathErrors(cross_track_m=zeros, cross_track_rate_mps=zeros,
-                      along_path_speed_mps=airspeed_mps * np.cos(course_error_rad), course_error_rad=course_error_rad,
-                      path_course_rad=wanted_course_rad, curvature_1pm=0.0, path_course_rate_rps=zeros,
-                      along_track_m=along_m)
-
-
-def _plan_course_error(off_track_rad: np.ndarray, state: ConvoyState) -> np.ndarray:
-    """A rendezvous' course error: on its first turn, the turn still to go in the planned
-    direction (held just inside π so a turn longer than half a circle keeps its direction); then
-    the error to the straight's heading."""
-    remaining = np.mod(state.plan_turn * (state.plan_heading_rad - off_track_rad), TWO_PI)
-    forced = -state.plan_turn * np.minimum(remaining, math.pi - 0.05)
-    # Past the heading (remaining just below 2π): the short way back, as on the straight.
-    turning = (state.plan_turn != 0.0) & (remaining < TWO_PI - 0.5)
-    return np.where(turning, forced, wrap_angle(off_track_rad - state.plan_heading_rad))
-
-
-def _predicted_along(along: np.ndarray, off_track_rad: np.ndarray, speed_ratio: np.ndarray | float,
-                     radius_m: np.ndarray | float) -> np.ndarray:
-    """a_pred = a + r(sin φ − ρφ): the along-track position after turning by φ onto û at the full
-    rate (the turn advances r·sin φ through the air while the target gains ρ·r·φ)."""
-    return along + radius_m * (np.sin(off_track_rad) - speed_ratio * off_track_rad)
-
-
-def _landing_lateral(lateral: np.ndarray, off_track_rad: np.ndarray, radius_m: np.ndarray | float,
-                     final_turn: np.ndarray | None = None) -> np.ndarray:
-    """Where a full-rate turn onto û lands across the track: y − d·r(1 − cos φ) for a turn of
-    direction d (+1 right), by default the short way, d = −sgn φ: y + sgn φ·r(1 − cos φ)."""
-    direction = -np.sign(off_track_rad) if final_turn is None else final_turn
-    return lateral - direction * radius_m * (1.0 - np.cos(off_track_rad))
-
-
-def _begin_weave(state: ConvoyState, begin: np.ndarray, regulate: np.ndarray) -> ConvoyState:
-    """Hand the UAVs in `begin` (arriving on their line `side`, at the entry gap) to the weave and
-    its adaptive law, from scratch: this arrival is then the weave's first (update() switches the
-    line, and on the right-hand line the arrival ends the approach, as a first arrival does). Those
-    in `regulate` begin the regulated weave instead, heading for the track, its integral at 0."""
-    if not np.any(begin):
-        return state
-    zeros = np.zeros_like(state.alpha_rad)
-    if np.any(begin & regulate):
-        state = replace(state, phase=np.where(begin & regulate, float(REGULATED), state.phase),
-                        active=np.where(begin & regulate, -state.side, state.active),
-                        gap_integral_ms=np.where(begin & regulate, zeros, state.gap_integral_ms))
-        begin = begin & ~regulate
-    return replace(state, phase=np.where(begin, float(WEAVE), state.phase),
-                   active=np.where(begin, state.side, state.active),
-                   periods=np.where(begin, zeros, state.periods),
-                   distance_integral=np.where(begin, zeros, state.distance_integral),
-                   period_time_s=np.where(begin, zeros, state.period_time_s),
-                   error_sum_m=np.where(begin, zeros, state.error_sum_m))

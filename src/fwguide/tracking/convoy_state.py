@@ -1,13 +1,17 @@
 """Convoy's per-UAV state and phases (`tracking.convoy` flies them): plain data the controller
-(`tracking.modes`) and the provider (`tracking.provider`) read."""
+(`tracking.modes`) and the provider (`tracking.provider`) read, and the transitions of that state
+that need nothing else (beginning the weave; a rendezvous' course error)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from fwguide.frames import wrap_angle
 from fwguide.tracking import regulated
+from fwguide.tracking.rendezvous import TWO_PI
 
 WEAVE, JOIN, FALL_BACK, SETTLE_OUT, SETTLE_IN, RENDEZVOUS = 0, 1, 2, 3, 4, 5
 """Convoy phases: flying the weave; capture by joining the capture line; by falling back past the
@@ -65,3 +69,35 @@ def where_state(mask: np.ndarray, a: ConvoyState, b: ConvoyState) -> ConvoyState
     """Per UAV: a where mask, else b."""
     return ConvoyState(*(np.where(mask, np.broadcast_to(getattr(a, f), mask.shape), getattr(b, f))
                          for f in ConvoyState.__dataclass_fields__))
+
+
+def plan_course_error(off_track_rad: np.ndarray, state: ConvoyState) -> np.ndarray:
+    """A rendezvous' course error: on its first turn, the turn still to go in the planned
+    direction (held just inside π so a turn longer than half a circle keeps its direction); then
+    the error to the straight's heading."""
+    remaining = np.mod(state.plan_turn * (state.plan_heading_rad - off_track_rad), TWO_PI)
+    forced = -state.plan_turn * np.minimum(remaining, math.pi - 0.05)
+    # Past the heading (remaining just below 2π): the short way back, as on the straight.
+    turning = (state.plan_turn != 0.0) & (remaining < TWO_PI - 0.5)
+    return np.where(turning, forced, wrap_angle(off_track_rad - state.plan_heading_rad))
+
+
+def begin_weave(state: ConvoyState, begin: np.ndarray, regulate: np.ndarray) -> ConvoyState:
+    """Hand the UAVs in `begin` (arriving on their line `side`, at the entry gap) to the weave and
+    its adaptive law, from scratch: this arrival is then the weave's first (update() switches the
+    line, and on the right-hand line the arrival ends the approach, as a first arrival does). Those
+    in `regulate` begin the regulated weave instead, heading for the track, its integral at 0."""
+    if not np.any(begin):
+        return state
+    zeros = np.zeros_like(state.alpha_rad)
+    if np.any(begin & regulate):
+        state = replace(state, phase=np.where(begin & regulate, float(REGULATED), state.phase),
+                        active=np.where(begin & regulate, -state.side, state.active),
+                        gap_integral_ms=np.where(begin & regulate, zeros, state.gap_integral_ms))
+        begin = begin & ~regulate
+    return replace(state, phase=np.where(begin, float(WEAVE), state.phase),
+                   active=np.where(begin, state.side, state.active),
+                   periods=np.where(begin, zeros, state.periods),
+                   distance_integral=np.where(begin, zeros, state.distance_integral),
+                   period_time_s=np.where(begin, zeros, state.period_time_s),
+                   error_sum_m=np.where(begin, zeros, state.error_sum_m))
