@@ -238,12 +238,12 @@ def build_batch(scenarios: Sequence[Scenario]) -> FlightSetup:
     wind, the law's numeric keys. Tracking (a constant-velocity target, no camera): the [uav]
     start, the wind, the target's start, speed and course, the standoff and the law's numeric
     keys. The caller groups the scenarios (`sweep`); TypeError where they differ otherwise."""
-    if any(s.wind.turbulence != "none" or navigation_noise(s).active for s in scenarios):
-        raise TypeError("a batch flies scenarios without random elements (turbulence, navigation noise): each "
-                        "would draw from its own streams")
+    if not all(batchable(s) for s in scenarios):
+        raise TypeError("a batch flies scenarios on the kinematic plant without random elements (turbulence, "
+                        "navigation noise; each would draw from its own streams) and, tracking, a constant-velocity "
+                        "target without a camera")
     first = build_setup(scenarios[0], count=1)
-    if not isinstance(first.plant, KinematicPlant):
-        raise TypeError("a batch flies scenarios on the kinematic plant")
+    assert isinstance(first.plant, KinematicPlant)  # batchable: the kinematic plant
     if first.tracking is not None:
         return _tracking_batch(first, scenarios)
     uavs = [s.uav for s in scenarios]
@@ -260,6 +260,23 @@ def build_batch(scenarios: Sequence[Scenario]) -> FlightSetup:
     return replace(first, plant=plant, law=_stacked_law(laws), initial_state=state)
 
 
+def batchable(scenario: Scenario) -> bool:
+    """Whether `scenario` can fly as one UAV of a batch (`build_batch`): the kinematic plant,
+    nothing random (turbulence, navigation noise) and, tracking, a constant-velocity target
+    without a camera."""
+    plain = scenario.plant.type == "kinematic" and scenario.wind.turbulence == "none" and \
+        not navigation_noise(scenario).active
+    if scenario.is_tracking:
+        return plain and scenario.camera is None and scenario.target is not None and \
+            scenario.target.motion == "constant-velocity"
+    return plain
+
+
+def is_number(value: object) -> bool:
+    """An int or a float, not a bool."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 def _stacked_law(laws: Sequence[GuidanceLaw]) -> GuidanceLaw:
     """The first law with every numeric parameter that differs across `laws` as an (N,) array."""
     return replace(laws[0], **{f.name: _stack([getattr(x, f.name) for x in laws]) for f in fields(laws[0])
@@ -270,9 +287,7 @@ def _stacked_law(laws: Sequence[GuidanceLaw]) -> GuidanceLaw:
 def _tracking_batch(first: FlightSetup, scenarios: Sequence[Scenario]) -> FlightSetup:
     provider = first.tracking
     assert provider is not None and isinstance(first.plant, KinematicPlant)  # build_batch's caller checked both
-    targets = [s.target for s in scenarios]
-    if provider.sensor is not None or any(t is None or t.motion != "constant-velocity" for t in targets):
-        raise TypeError("a tracking batch flies constant-velocity targets without a camera")
+    targets = [s.target for s in scenarios]  # batchable: constant-velocity targets, no camera
     uavs = [s.uav for s in scenarios]
     if any(u.airspeed_mps != uavs[0].airspeed_mps or u.bank_limit_deg != uavs[0].bank_limit_deg for u in uavs):
         raise TypeError("a tracking batch flies one airspeed and bank limit (they set the patterns' turn radius)")
@@ -299,8 +314,7 @@ def _stack(values: Sequence[T]) -> T | np.ndarray:
     first = values[0]
     if all(_same(v, first) for v in values[1:]):
         return first
-    if not all((isinstance(v, (int, float)) and not isinstance(v, bool)) or isinstance(v, np.floating)
-               for v in values):
+    if not all(is_number(v) or isinstance(v, np.floating) for v in values):
         raise TypeError("not a number: cannot fly these runs in one batch")
     return np.array(values, dtype=float)
 

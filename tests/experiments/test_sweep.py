@@ -78,19 +78,26 @@ def test_a_batched_engine_call_gives_exactly_the_single_runs_metrics(monkeypatch
                         "random": {"count": 3, "seed": 2, "uav.east_m": {"uniform": [-300, 300]},
                                    "wind.north_mps": {"normal": [0, 3]}, "uav.airspeed_mps": {"uniform": [15, 25]},
                                    "guidance.course_gain_per_s": {"uniform": [0.5, 2.0]}}})
+    _one_call_equals_single_runs(monkeypatch, spec)
+
+
+def _one_call_equals_single_runs(monkeypatch, spec) -> list[dict]:
+    """The spec's runs flown as one chunk, which must go as one engine call (no fall-back to single
+    runs) and give every metric of each run flown alone, value for value; the chunk's rows."""
     fly_single = sweep._fly_single
 
     def no_fallback(scenario):
         raise AssertionError("the batch fell back to single runs")
 
-    monkeypatch.setattr(sweep, "_fly_single", no_fallback)  # the six runs must go as one engine call
+    monkeypatch.setattr(sweep, "_fly_single", no_fallback)
     table = sweep.run_chunk(spec.to_dict(), 0, spec.runs).to_pylist()
     monkeypatch.setattr(sweep, "_fly_single", fly_single)
     assert all(r["status"] == "ok" for r in table)
     for params, row in zip(spec.parameters(0, spec.runs), table):
         single = sweep._fly_single(scenario_from_mapping(spec.scenario_mapping(params)))
         for key, value in single.items():
-            assert row[key] == value, (key, row["run_id"])
+            assert row[key] == value, (key, row["run_id"], row[key], value)
+    return table
 
 
 TRACKING_BASE = {
@@ -109,31 +116,16 @@ def test_a_batched_tracking_call_gives_exactly_the_single_runs_metrics(monkeypat
                         "random": {"count": 2, "seed": 3, "uav.east_m": {"uniform": [-300, 300]},
                                    "wind.north_mps": {"normal": [0, 2]}, "target.course_deg": {"uniform": [0, 90]},
                                    "guidance.period_s": {"uniform": [14.0, 20.0]}}})
-    fly_single = sweep._fly_single
-
-    def no_fallback(scenario):
-        raise AssertionError("the batch fell back to single runs")
-
-    monkeypatch.setattr(sweep, "_fly_single", no_fallback)  # the eight runs must go as one engine call
-    table = sweep.run_chunk(spec.to_dict(), 0, spec.runs).to_pylist()
-    monkeypatch.setattr(sweep, "_fly_single", fly_single)
-    assert all(r["status"] == "ok" for r in table)
+    table = _one_call_equals_single_runs(monkeypatch, spec)
     assert {r["mode"] for r in table} == {"loiter", "convoy"}
-    for params, row in zip(spec.parameters(0, spec.runs), table):
-        single = sweep._fly_single(scenario_from_mapping(spec.scenario_mapping(params)))
-        for key, value in single.items():
-            assert row[key] == value, (key, row["run_id"], row[key], value)
 
 
-def test_a_tracking_sweep_without_guidance_batches():
+def test_a_tracking_sweep_without_guidance_batches(monkeypatch):
     base = {k: v for k, v in TRACKING_BASE.items() if k != "guidance"}
     base["simulation"] = {"duration_s": 60.0, "dt_s": 0.05}
     spec = parse_sweep({"base": base, "grid": {"tracking.standoff_m": [150.0, 200.0]}})
-    table = sweep.run_chunk(spec.to_dict(), 0, spec.runs).to_pylist()
+    table = _one_call_equals_single_runs(monkeypatch, spec)
     assert [r["status"] for r in table] == ["ok", "ok"] and {r["law"] for r in table} == {"smc-dubins"}
-    for params, row in zip(spec.parameters(0, spec.runs), table):
-        single = sweep._fly_single(scenario_from_mapping(spec.scenario_mapping(params)))
-        assert all(row[key] == value for key, value in single.items())
 
 
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path, base_file):

@@ -4,6 +4,7 @@ numbers each law gives flown alone."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,8 +32,14 @@ class LawSet(GuidanceLaw):
         """The law UAV `uav` flies."""
         return self.laws[int(self.group[uav])]
 
+    @functools.cached_property
+    def _row_index(self) -> tuple[np.ndarray, ...]:
+        """The UAVs of each law, found once (the set is frozen): `command` runs every step."""
+        group = np.asarray(self.group)
+        return tuple(np.flatnonzero(group == j) for j in range(len(self.laws)))
+
     def _rows(self, j: int) -> np.ndarray:
-        return np.flatnonzero(np.asarray(self.group) == j)
+        return self._row_index[j]
 
     def initial_memory(self, count: int) -> np.ndarray:
         memories = np.empty(len(self.laws), dtype=object)

@@ -110,7 +110,6 @@ class TrackingSession:
         self.settle_step = steps // 2
         self.settled = 0
         self.sum_r = np.zeros(count)
-        self.sum_r2 = np.zeros(count)
         self.r_min = np.full(count, np.inf)
         self.r_max = np.full(count, -np.inf)
         self.sum_err2 = np.zeros(count)
@@ -158,7 +157,6 @@ class TrackingSession:
         if k >= self.settle_step:
             self.settled += 1
             self.sum_r += distance
-            self.sum_r2 += distance * distance
             self.sum_err2 += (distance - controller.standoff_m) ** 2
             self.r_min = np.minimum(self.r_min, distance)
             self.r_max = np.maximum(self.r_max, distance)

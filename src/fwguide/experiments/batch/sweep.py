@@ -136,19 +136,10 @@ def _flat(metrics: dict) -> dict:
     return out
 
 
-def _batchable(scenario: Scenario) -> bool:
-    from fwguide.build import navigation_noise
-
-    plain = scenario.plant.type == "kinematic" and scenario.wind.turbulence == "none" and \
-        not navigation_noise(scenario).active
-    if scenario.is_tracking:
-        return plain and scenario.camera is None and scenario.target is not None and \
-            scenario.target.motion == "constant-velocity"
-    return plain
-
-
 def _batch_key(scenario: Scenario, index: int) -> str:
-    if not _batchable(scenario):
+    from fwguide.build import batchable, is_number
+
+    if not batchable(scenario):
         return f"single-{index}"
     data = scenario.model_dump(mode="json", warnings=False)  # a tracking scenario's path is None
     data["simulation"].pop("seed", None)  # nothing random in a batchable run: the seed changes nothing
@@ -157,13 +148,9 @@ def _batch_key(scenario: Scenario, index: int) -> str:
             data.get(table, {}).pop(key, None)
     guidance = data.get("guidance") or {}  # a tracking scenario may have none
     for key in list(guidance):
-        if _is_number(guidance[key]):
+        if is_number(guidance[key]):
             guidance.pop(key)
     return json.dumps(data, sort_keys=True)
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def _fly_group(scenarios: Sequence[Scenario]) -> list[dict]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -39,21 +40,22 @@ def fly_tracking(scenario: Scenario) -> TrackingRun:
     assert tracking is not None  # a tracking scenario has it (validated)
     setup = build_setup(scenario)
     result = TrackingResult.of(fly_setup(setup))
-    metrics = tracking_metrics(scenario, setup, result.metrics, result.controller_state)
+    metrics = tracking_metrics(scenario, setup, result.metrics, result.controller_state, warnings=setup.warnings)
     return TrackingRun(metrics, result, tracking.standoff_m, tracking.allowed_error_fraction)
 
 
 def tracking_metrics(scenario: Scenario, setup: FlightSetup, flown: dict[str, np.ndarray], control: object,
-                     uav: int = 0) -> dict[str, Any]:
+                     uav: int = 0, warnings: Sequence[str] | None = None) -> dict[str, Any]:
     """The metrics.json object of UAV `uav` of a tracking run (`flown`: the engine's metrics,
     `control`: the controller's final state); `setup` may be a batch (`sweep`), `scenario` is
-    that UAV's own."""
+    that UAV's own. `warnings`: the scenario's feasibility warnings where the caller has them
+    (a single run's setup does), else they are worked out here."""
     uav_config, tracking, target = scenario.uav, scenario.tracking, scenario.target
     assert tracking is not None and target is not None and setup.tracking is not None  # a tracking run
     assert isinstance(control, ControllerState)
     radius = setup.tracking.controller.turn_radius_m
     mode = MODE_NAMES[int(control.mode[uav])]
-    warnings = list(feasibility_warnings(scenario))
+    warnings = list(feasibility_warnings(scenario) if warnings is None else warnings)
     estimate = float(control.speed_estimate_mps[uav])
     if tracking.mode == "auto":
         chosen, reason = choose_mode(estimate / uav_config.airspeed_mps, tracking.standoff_m / radius,

@@ -157,8 +157,8 @@ def fly_mode(cells: list[Cell], starts: Sequence[tuple[float, float, str]], dt_s
     state = plant.initial_state(north, east, heading)
     plan = controller.capture_plan(north, east, plant.kinematics(state), target.state(0.0))
     own_duration = plan["bound_s"] + extra_s
-    setup = FlightSetup(plant, TrackingProvider(controller, target), DubinsSMC(dubins_radius_m=r), state,
-                        float(np.max(own_duration)), dt_s, record_every=1, reach_band_m=1.0, warnings=())
+    setup = FlightSetup.of(plant, TrackingProvider(controller, target), DubinsSMC(dubins_radius_m=r), state,
+                           duration_s=float(np.max(own_duration)), dt_s=dt_s)
     m = fly_setup(setup, record=False).metrics
     chosen = controller.mode_choice(np.hypot(rho * AIRSPEED_MPS - wind_n, wind_e))
     choice = {LOITER: "loiter", CONVOY: "convoy", NONE: "none"}

@@ -57,6 +57,6 @@ def fly_reference_cells(mode: str, ratios: ArrayLike, standoffs_over_r: ArrayLik
                                     convoy_pattern=convoy_pattern, min_airspeed_mps=low, max_airspeed_mps=high,
                                     bank_limit_rad=BANK_LIMIT_RAD if low is not None else None)
     start = plant.initial_state(start_north_m, start_east_m, start_heading_rad)
-    setup = FlightSetup(plant, TrackingProvider(controller, target), DubinsSMC(dubins_radius_m=r), start, duration_s,
-                        dt_s, record_every, reach_band_m=1.0, warnings=())
+    setup = FlightSetup.of(plant, TrackingProvider(controller, target), DubinsSMC(dubins_radius_m=r), start,
+                           duration_s=duration_s, dt_s=dt_s, record_every=record_every)
     return TrackingResult.of(fly_setup(setup))
