@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test docs bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture bench-manoeuvres bench-airspeed bench-laws reproduce clean
+.PHONY: demo test docs bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture bench-manoeuvres bench-airspeed bench-laws bench-missions reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -52,6 +52,9 @@ bench-laws: $(STAMP)
 
 bench-airspeed: $(STAMP)
 	$(BIN)/python benchmarks/tracking_airspeed.py --out docs/results/tracking_airspeed.md
+
+bench-missions: $(STAMP)
+	$(BIN)/python benchmarks/missions.py --out docs/results/missions.md
 
 bench-jsbsim: $(STAMP)
 	$(BIN)/python benchmarks/jsbsim.py --out docs/results/jsbsim.md

@@ -109,7 +109,14 @@ def compare(reference: Any, value: Any, where: str = "", dt_s: float | None = No
 
 
 if __name__ == "__main__":
-    data = build()
+    # `python tests/reference_metrics.py NAME.toml ...` adds (or refreshes) those examples only: for
+    # a new example, or new keys of one whose every recorded number test_reference still matches.
+    if sys.argv[1:]:
+        data = json.loads(REFERENCE.read_text(encoding="utf-8"))
+        for name in sys.argv[1:]:
+            data["examples"][name] = example_metrics(EXAMPLES / name)
+    else:
+        data = build()
     REFERENCE.parent.mkdir(parents=True, exist_ok=True)
     temporary = REFERENCE.with_suffix(".json.tmp")
     temporary.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n", encoding="utf-8")

@@ -67,7 +67,7 @@ BROKEN = [
     (with_changes(LINE, "simulation", record_every=0), ["[simulation] record_every", "0"]),
     (with_changes(LINE, "simulation", duration_s=float("inf")), ["[simulation] duration_s", "inf", "finite"]),
     (with_changes(LINE, "path", radius_m=150.0), ["[path] radius_m", "not a key of type 'line'", "course_deg"]),
-    (with_changes(LINE, "path", type="spiral"), ["[path]", "'spiral'", "allowed: line, orbit, waypoints, curve"]),
+    (with_changes(LINE, "path", type="spiral"), ["[path]", "'spiral'", "allowed: line, orbit, waypoints, mission, curve"]),
     (with_changes(LINE, "guidance", law="nope"), ["[guidance]", "'nope'", "'vector-field'"]),
     (with_changes(LINE, "guidance", line_gain_per_m=-0.1), ["[guidance] line_gain_per_m", "-0.1", "greater than 0"]),
     (with_changes(LINE, "guidance", gain=1.0), ["[guidance] gain", "not a key of law 'vector-field'"]),
@@ -220,7 +220,7 @@ def test_curve_and_waypoint_tables_build(path):
 @pytest.mark.parametrize("path,fragment", [
     ({"type": "curve", "shape": "ellipse", "semi_major_m": 300.0, "semi_minor_m": 200.0, "lobes": 3},
      "[path] lobes = 3 is not a key of type 'curve/ellipse'"),
-    ({"type": "curve", "shape": "circle"}, "shape = 'circle': allowed: line, orbit, waypoints, curve"),
+    ({"type": "curve", "shape": "circle"}, "shape = 'circle': allowed: line, orbit, waypoints, mission, curve"),
     ({"type": "curve", "shape": "varying-radius-loop", "radius_m": 100.0, "amplitude": 1.5, "lobes": 3},
      "[path] amplitude = 1.5: must be less than 1"),
     ({"type": "waypoints", "points_m": [[0.0, 0.0]], "turn_radius_m": 50.0}, "[path] points_m"),

@@ -21,8 +21,8 @@ from fwguide.paths.curve import SampledCurve
 from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.messages import UAVState
 from fwguide.plants import KinematicPlant
-from fwguide.scenario import GuidanceConfig, Scenario, UAVConfig
-from fwguide.scenario_paths import build_path
+from fwguide.paths.route import RoutePath
+from fwguide.scenario import GuidanceConfig, Scenario, UAVConfig, path_of
 from fwguide.scenario_ranges import ScenarioError, one_line
 from fwguide.scenario_tracking import ConstantVelocityConfig, build_target, dubins_radius, tracking_warnings
 from fwguide.sensing import NavigationNoise
@@ -45,7 +45,7 @@ class FlightSetup:
     a frame around one, or (a tracking scenario) the tracking mode as a path provider."""
 
     plant: KinematicPlant | JSBSimPlant
-    path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | TrackingProvider
+    path: LinePath | OrbitPath | SampledCurve | RoutePath | SerretFrenetFrame | TrackingProvider
     law: GuidanceLaw
     initial_state: UAVState
     duration_s: float
@@ -58,7 +58,7 @@ class FlightSetup:
 
     @classmethod
     def of(cls, plant: KinematicPlant | JSBSimPlant,
-           path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | TrackingProvider, law: GuidanceLaw,
+           path: LinePath | OrbitPath | SampledCurve | RoutePath | SerretFrenetFrame | TrackingProvider, law: GuidanceLaw,
            initial_state: UAVState, *, duration_s: float, dt_s: float, record_every: int = 1,
            reach_band_m: float = 1.0) -> FlightSetup:
         """A setup from engine objects (the thesis's programmatic experiments), no warnings."""
@@ -70,15 +70,15 @@ class FlightSetup:
         return self.path if isinstance(self.path, TrackingProvider) else None
 
     @property
-    def followed_path(self) -> LinePath | OrbitPath | SampledCurve | SerretFrenetFrame:
+    def followed_path(self) -> LinePath | OrbitPath | SampledCurve | RoutePath | SerretFrenetFrame:
         """The path (or frame around one) of a path-following setup; ValueError for tracking."""
         if isinstance(self.path, TrackingProvider):
             raise ValueError("a tracking setup follows its target, not a path")
         return self.path
 
 
-def build_frame(path: LinePath | OrbitPath | SampledCurve,
-                guidance: GuidanceConfig) -> LinePath | OrbitPath | SampledCurve | SerretFrenetFrame:
+def build_frame(path: LinePath | OrbitPath | SampledCurve | RoutePath,
+                guidance: GuidanceConfig) -> LinePath | OrbitPath | SampledCurve | RoutePath | SerretFrenetFrame:
     if guidance.frame == "serret-frenet":
         return SerretFrenetFrame(path, guidance.virtual_point_gain_per_s)
     return path
@@ -97,7 +97,8 @@ def law_airspeeds(uav: UAVConfig) -> tuple[float, float] | None:
     return None if uav.max_airspeed_mps is None else (uav.airspeed_mps, uav.max_airspeed_mps)
 
 
-def feasibility_warnings(scenario: Scenario, built: LinePath | OrbitPath | SampledCurve | None = None) -> list[str]:
+def feasibility_warnings(scenario: Scenario,
+                         built: LinePath | OrbitPath | SampledCurve | RoutePath | None = None) -> list[str]:
     """Warnings a user should see before trusting a run's numbers (`built`: the scenario's path,
     if the caller has built it already)."""
     uav, wind = scenario.uav, scenario.wind
@@ -117,9 +118,11 @@ def feasibility_warnings(scenario: Scenario, built: LinePath | OrbitPath | Sampl
         if path.type == "orbit":
             radius, where = path.radius_m, ""
         else:
-            built = build_path(path) if built is None else built
-            assert isinstance(built, SampledCurve)  # every path but a line or an orbit is sampled
+            built = path_of(scenario) if built is None else built
+            assert isinstance(built, (SampledCurve, RoutePath))  # every path but a line or an orbit is sampled
             radius, north, east, arc = built.tightest()
+            if isinstance(built, RoutePath):
+                warnings.extend(built.warnings)
             where = f" at north {north:.0f} m, east {east:.0f} m ({arc:.0f} m along it)"
         worst = float(min_turn_radius(uav.airspeed_mps + wind_speed, bank_limit))
         kind = "orbit radius" if path.type == "orbit" else "tightest radius"
@@ -207,14 +210,14 @@ def build_setup(scenario: Scenario, count: int = 1) -> FlightSetup:
         raise ScenarioError(one_line(f"[plant] {exc}")) from None
     navigation = navigation_noise(scenario)
     tau = inner_loop_time_constant(scenario)
-    path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | TrackingProvider
-    followed: LinePath | OrbitPath | SampledCurve | None = None  # built once: the warnings read it too
+    path: LinePath | OrbitPath | SampledCurve | RoutePath | SerretFrenetFrame | TrackingProvider
+    followed: LinePath | OrbitPath | SampledCurve | RoutePath | None = None  # built once: the warnings read it too
     if scenario.is_tracking:
         path = build_tracking(scenario, tau)
         law = tracking_law(scenario, path.controller.turn_radius_m, tau)
     else:
         assert scenario.path is not None and scenario.guidance is not None  # a path scenario has both (Scenario)
-        followed = build_path(scenario.path)
+        followed = path_of(scenario)
         path = build_frame(followed, scenario.guidance)
         law = build_law(scenario.guidance, tau, uav)
     return FlightSetup(

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
 _T = TypeVar("_T")
 
-RUN_OUTPUTS = ("metrics.json", "trajectory.parquet", "trajectory.png", "trajectory.geojson", "trajectory.kml")
+RUN_OUTPUTS = ("metrics.json", "trajectory.parquet", "trajectory.png", "trajectory.geojson", "trajectory.kml", "legs.csv")
 OUT_HELP = "Output folder (created if missing; its files of the same names are replaced once all are written)."
 
 app = typer.Typer(
@@ -425,6 +425,10 @@ def _format_value(value: object) -> str:
 from fwguide import cli_batch  # noqa: E402  (after the commands above: `fwguide --help` lists them first)
 
 cli_batch.register(app)
+
+from fwguide import cli_mission  # noqa: E402
+
+cli_mission.register(app)
 
 
 def main() -> None:

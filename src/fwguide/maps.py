@@ -39,6 +39,30 @@ class GeoOrigin:
                                                 self.height_m)
         return np.asarray(lat, dtype=float), np.asarray(lon, dtype=float), np.asarray(height, dtype=float)
 
+    def local(self, lat_deg: ArrayLike, lon_deg: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """(north_m, east_m) of geodetic points taken at the origin's height: the horizontal
+        position of a mission's waypoints, whatever their altitude."""
+        import pymap3d
+
+        north, east, _ = pymap3d.geodetic2ned(np.asarray(lat_deg, dtype=float), np.asarray(lon_deg, dtype=float),
+                                              self.height_m, self.lat_deg, self.lon_deg, self.height_m)
+        return np.asarray(north, dtype=float), np.asarray(east, dtype=float)
+
+    def from_local(self, north_m: ArrayLike, east_m: ArrayLike, iterations: int = 8) -> tuple[np.ndarray, np.ndarray]:
+        """(lat_deg, lon_deg) whose `local` is (north_m, east_m), to rounding: the tangent plane's
+        point dropped to the origin's height (ned2geodetic's point lies above it, by up to metres
+        at tens of km), refined by fixed-point iteration on the residual in metres."""
+        import pymap3d
+
+        target_n, target_e = np.asarray(north_m, dtype=float), np.asarray(east_m, dtype=float)
+        guess_n, guess_e = target_n.copy(), target_e.copy()
+        lat = lon = np.zeros_like(target_n)
+        for _ in range(iterations):
+            lat, lon, _ = pymap3d.ned2geodetic(guess_n, guess_e, 0.0, self.lat_deg, self.lon_deg, self.height_m)
+            got_n, got_e = self.local(lat, lon)
+            guess_n, guess_e = guess_n + (target_n - got_n), guess_e + (target_e - got_e)
+        return np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
+
 
 @dataclass(frozen=True)
 class Track:

@@ -18,7 +18,7 @@ from pydantic_core import ErrorDetails
 from fwguide.frames import min_turn_radius
 from fwguide.guidance import AIRSPEED_KEYS, LAWS, GuidanceLaw
 from fwguide.plants.kinematic import check_airspeed_range
-from fwguide.scenario_paths import PATH_MODELS, PathConfig, build_path
+from fwguide.scenario_paths import PATH_MODELS, BuiltPath, PathConfig, PathContext, build_path, default_turn_radius
 from fwguide.scenario_plant import PlantConfig, check_jsbsim_envelope
 from fwguide.scenario_ranges import (MAX_AIRSPEED_MPS, MAX_BANK_LIMIT_DEG, MIN_BANK_LIMIT_DEG, MIN_RADIUS_M,
                                      Position, ScenarioError, Table, WindComponent, check_wind, one_line)
@@ -292,10 +292,44 @@ def _describe(error: ErrorDetails) -> str:
     return f"{where} = {value!r}: {message}"
 
 
-def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Scenario:
-    """Validate a parsed scenario, its path's geometry included; ScenarioError (one line) on any problem."""
+def path_context(scenario: Scenario) -> PathContext:
+    """What the scenario's path needs of the rest of it (a mission's turn radius, origin, airspeeds)."""
+    uav, wind = scenario.uav, scenario.wind
+    tau = uav.roll_time_constant_s
+    mission = scenario.path is not None and scenario.path.type == "mission"
+    if scenario.plant.type == "jsbsim" and mission and getattr(scenario.path, "turn_radius_m", None) is None:
+        from fwguide.plants.identification import identify_bank_response
+
+        assert scenario.plant.aircraft is not None  # PlantConfig requires it with type = 'jsbsim'
+        tau = float(identify_bank_response(scenario.plant.aircraft, uav.airspeed_mps).roll_time_constant_s)
+    radius = default_turn_radius(uav.airspeed_mps, math.radians(uav.bank_limit_deg),
+                                 math.hypot(wind.north_mps, wind.east_mps), tau)
+    airspeed_range = None if uav.min_airspeed_mps is None or uav.max_airspeed_mps is None else \
+        (uav.min_airspeed_mps, uav.max_airspeed_mps)
+    return PathContext(radius, uav.airspeed_mps, scenario.simulation.origin, airspeed_range)
+
+
+def path_of(scenario: Scenario) -> BuiltPath:
+    """The path of a path-following scenario, built (ScenarioError, one line, if it cannot be)."""
+    assert scenario.path is not None  # a path-following scenario
+    return build_path(scenario.path, path_context(scenario))
+
+
+def scenario_origin(scenario: Scenario) -> GeoOrigin | None:
+    """Where the run is on the earth: [simulation]'s origin, or a mission's planned home."""
+    if scenario.simulation.origin is not None or scenario.path is None or scenario.path.type != "mission":
+        return scenario.simulation.origin
+    from fwguide.missions.files import read_mission
+    from fwguide.missions.route import mission_origin
+
+    return mission_origin(read_mission(scenario.path.file), None)
+
+
+def scenario_from_mapping(data: dict[str, Any], source: str = "scenario", base_dir: str | Path | None = None) -> Scenario:
+    """Validate a parsed scenario, its path's geometry included; ScenarioError (one line) on any
+    problem. Files a scenario names (a mission) are relative to `base_dir` (the scenario's folder)."""
     try:
-        scenario = Scenario.model_validate(data)
+        scenario = Scenario.model_validate(data, context={"base_dir": None if base_dir is None else str(base_dir)})
     except ValidationError as exc:
         errors = exc.errors(include_url=False)
         first = _describe(errors[0])
@@ -303,7 +337,7 @@ def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Sce
         raise ScenarioError(one_line(f"{source}: {first}{more}")) from None
     if scenario.path is not None:
         try:
-            build_path(scenario.path)
+            path_of(scenario)
         except ScenarioError as exc:
             raise ScenarioError(f"{source}: {exc}") from None
     if scenario.target is not None and scenario.target.motion == "random":
@@ -313,14 +347,14 @@ def scenario_from_mapping(data: dict[str, Any], source: str = "scenario") -> Sce
     return scenario
 
 
-def parse_scenario_text(text: str, source: str = "scenario") -> Scenario:
+def parse_scenario_text(text: str, source: str = "scenario", base_dir: str | Path | None = None) -> Scenario:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(one_line(f"{source}: not valid TOML: {exc}")) from None
     except RecursionError:
         raise ScenarioError(f"{source}: TOML nested too deeply") from None
-    return scenario_from_mapping(data, source)
+    return scenario_from_mapping(data, source, base_dir)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -330,6 +364,6 @@ def load_scenario(path: str | Path) -> Scenario:
         text = read_text_capped(path, "scenario")
     except InputFileError as exc:
         raise ScenarioError(one_line(str(exc))) from None
-    return parse_scenario_text(text, str(path))
+    return parse_scenario_text(text, str(path), Path(path).parent)
 
 

@@ -211,14 +211,17 @@ def test_run_curve_in_serret_frenet_and_warn_where_too_tight(tmp_path):
     assert "0.73·r_min" in json.loads((tmp_path / "t" / "metrics.json").read_text())["warnings"][0]
 
 
-def test_waypoint_mission_runs_and_short_leg_exits_2(tmp_path):
+def test_waypoint_mission_runs_and_a_short_leg_gets_a_dubins_turn(tmp_path):
     data = short(LINE, 20.0)
     data["path"] = {"type": "waypoints", "points_m": [[0.0, 0.0], [600.0, 0.0], [600.0, 600.0]], "turn_radius_m": 100.0}
     result = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(tmp_path / "w")])
     assert result.exit_code == 0, result.output
     data["path"]["points_m"] = [[0.0, 0.0], [50.0, 0.0], [50.0, 600.0]]
     result = runner.invoke(app, ["run", str(write(tmp_path, data)), "--out", str(tmp_path / "w2")])
-    assert result.exit_code == 2 and "leg 1" in result.stderr and not (tmp_path / "w2").exists()
+    assert result.exit_code == 0, result.output
+    legs = (tmp_path / "w2" / "legs.csv").read_text(encoding="utf-8").splitlines()
+    assert legs[0].startswith("index,kind,length_m,turn_angle_deg,fillet_fits,planned_turn,extra_length_m,time_s")
+    assert any(",turn," in row and ",false,dubins " in row for row in legs[1:])
 
 
 def test_compare_table_reads_at_80_columns(tmp_path):

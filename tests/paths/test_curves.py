@@ -42,8 +42,10 @@ def test_spline_passes_through_its_points_and_waypoint_fillets_are_tangent():
     assert set(np.round(np.abs(mission.curvature[mission.curvature != 0]), 9)) == {0.01}
     assert np.max(np.abs(np.diff(np.unwrap(mission.course)))) < 0.01  # no kink: tangent everywhere
     assert math.isclose(mission.length_m, 400 + 400 + math.pi / 2 * 100, rel_tol=1e-3)
-    with pytest.raises(ValueError, match="leg 1"):
-        shapes.waypoints(0.0, 0.0, [[0.0, 0.0], [50.0, 0.0], [50.0, 500.0]], 100.0)
+    # a leg too short for its fillet: a Dubins turn instead, still tangent everywhere
+    short = shapes.waypoints(0.0, 0.0, [[0.0, 0.0], [50.0, 0.0], [50.0, 500.0]], 100.0)
+    assert np.max(np.abs(np.diff(np.unwrap(short.course)))) < 0.01
+    assert short.length_m > 50 + 500 + 2 * math.pi * 100
 
 
 def test_curve_projection_errors_match_an_orbit():

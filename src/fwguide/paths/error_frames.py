@@ -34,6 +34,7 @@ from fwguide.paths.line import LinePath
 if TYPE_CHECKING:
     from fwguide.paths.curve import SampledCurve
     from fwguide.paths.orbit import OrbitPath
+    from fwguide.paths.route import RoutePath
     from fwguide.messages import UAVState
 
 FRAMES = ("projection", "serret-frenet")
@@ -41,7 +42,7 @@ FRAMES = ("projection", "serret-frenet")
 
 @dataclass(frozen=True)
 class SerretFrenetFrame:
-    path: LinePath | OrbitPath | SampledCurve
+    path: LinePath | OrbitPath | SampledCurve | RoutePath
     gain_per_s: float = 1.0
     start_offset_m: float = 0.0
     """The virtual point starts this far along the path from the UAV's projection (0: at it)."""

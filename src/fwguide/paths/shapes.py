@@ -11,7 +11,8 @@ varying-radius-loop  r(θ) = R₀·(1 + a·sin kθ), the thesis's "circuit with 
 spline               a C² cubic spline through the points, parametrised by chord length, periodic
                      when closed
 waypoints            straight legs joined by circular fillets of the turn radius, tangent to both
-                     legs (the path turns before the waypoint and does not pass through it)
+                     legs (the path turns before the waypoint and does not pass through it), or
+                     Dubins turns where a fillet does not fit (paths.route_plan)
 """
 
 from __future__ import annotations
@@ -23,11 +24,9 @@ from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 
 from fwguide.paths.curve import SAMPLE_SPACING_M, SampledCurve, sampled
+from fwguide.paths.route_plan import MAX_CURVE_SAMPLES, RoutePoint, plan_route
 
 DENSE = 20001
-MAX_CURVE_SAMPLES = 2_000_000
-"""A sampled curve has at most this many samples (16 MB an array): the 0.5 m spacing widens for a
-path longer than 1000 km, so a 10 000-leg route of 1000 km legs stays bounded in memory and time."""
 
 
 def _spacing(length_m: float) -> float:
@@ -113,73 +112,8 @@ def spline(north_m: float, east_m: float, points_m: ArrayLike, closed: bool = Tr
 
 
 def waypoints(north_m: float, east_m: float, points_m: ArrayLike, turn_radius_m: float, loop: bool = False) -> SampledCurve:
-    """Legs joined by fillets: at each corner an arc of the turn radius tangent to both legs,
-    starting d = R·tan(|Δ|/2) before the corner (Δ the change of course). A leg too short for its
-    two fillets is an error naming the leg."""
+    """Legs joined by flyable turns (paths.route_plan): a fillet, an arc of the turn radius
+    tangent to both legs starting d = R·tan(|Δ|/2) before the corner (Δ the change of course),
+    where it fits; else a Dubins turn back onto the next leg at its start."""
     pts = np.asarray(points_m, dtype=float) + np.array([north_m, east_m])
-    if loop:
-        pts = np.vstack([pts, pts[:1]])
-    legs = np.diff(pts, axis=0)
-    lengths = np.hypot(legs[:, 0], legs[:, 1])
-    if np.any(lengths <= 0.0):
-        raise ValueError("waypoints: two consecutive waypoints coincide")
-    courses = np.arctan2(legs[:, 1], legs[:, 0])
-    corners = range(len(legs)) if loop else range(1, len(legs))
-    turn = {}
-    for i in corners:
-        delta = math.remainder(courses[i] - courses[i - 1], 2 * math.pi)
-        turn[i] = (delta, turn_radius_m * math.tan(abs(delta) / 2.0))
-    trim_start = [turn.get(i, (0.0, 0.0))[1] for i in range(len(legs))]
-    trim_end = [turn.get(i + 1, (0.0, 0.0))[1] if (i + 1 < len(legs) or loop) else 0.0 for i in range(len(legs))]
-    if loop:
-        trim_end[-1] = turn[0][1]
-    for i, length in enumerate(lengths):
-        if trim_start[i] + trim_end[i] > length + 1e-9:
-            raise ValueError(f"waypoints: leg {i + 1} ({length:.1f} m) is too short for its turns at radius {turn_radius_m:g} m")
-    north: list[float] = []
-    east: list[float] = []
-    course: list[float] = []
-    curvature: list[float] = []
-    spacing = _spacing(float(np.sum(lengths)) + turn_radius_m * 2.0 * math.pi * len(turn))
-
-    def add_line(start: np.ndarray, heading: float, length: float) -> None:
-        steps = np.arange(0.0, length, spacing)
-        north.extend(start[0] + steps * math.cos(heading))
-        east.extend(start[1] + steps * math.sin(heading))
-        course.extend(np.full(steps.size, heading))
-        curvature.extend(np.zeros(steps.size))
-
-    def add_arc(start: np.ndarray, heading: float, delta: float) -> None:
-        sign = 1.0 if delta > 0 else -1.0
-        length = turn_radius_m * abs(delta)
-        steps = np.arange(0.0, length, min(spacing, 0.05 * turn_radius_m) if spacing > SAMPLE_SPACING_M else spacing)
-        angle = heading + sign * steps / turn_radius_m
-        centre = (start[0] - sign * turn_radius_m * math.sin(heading), start[1] + sign * turn_radius_m * math.cos(heading))
-        north.extend(centre[0] + sign * turn_radius_m * np.sin(angle))
-        east.extend(centre[1] - sign * turn_radius_m * np.cos(angle))
-        course.extend(angle)
-        curvature.extend(np.full(steps.size, sign / turn_radius_m))
-
-    for i, leg in enumerate(legs):
-        unit = leg / lengths[i]
-        start = pts[i] + unit * trim_start[i]
-        add_line(start, courses[i], lengths[i] - trim_start[i] - trim_end[i])
-        nxt = (i + 1) % len(legs)
-        if nxt in turn and (loop or i + 1 < len(legs)):
-            corner_start = pts[i + 1] - unit * trim_end[i]
-            add_arc(corner_start, courses[i], turn[nxt][0])
-    if not loop:
-        north.append(pts[-1][0])
-        east.append(pts[-1][1])
-        course.append(courses[-1])
-        curvature.append(0.0)
-    else:
-        north.append(north[0])
-        east.append(east[0])
-        course.append(course[0])
-        curvature.append(curvature[0])
-    course_a = np.unwrap(np.array(course))
-    north_a, east_a = np.array(north), np.array(east)
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(north_a), np.diff(east_a)))])
-    keep = np.concatenate([[True], np.diff(arc) > 1e-9])
-    return SampledCurve(arc[keep], north_a[keep], east_a[keep], course_a[keep], np.array(curvature)[keep], loop, "waypoints")
+    return plan_route([RoutePoint(float(n), float(e)) for n, e in pts], turn_radius_m, loop).curve

@@ -23,11 +23,13 @@ from fwguide.guidance.base import GuidanceLaw
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.messages import PathErrors
 from fwguide.paths.line import LinePath
+from fwguide.paths.route import RoutePath
 from fwguide.messages import Kinematics, UAVState
 from fwguide.plants.kinematic import KinematicPlant
 from fwguide.sim import fused
 from fwguide.sim.heap import reserve_heap
 from fwguide.sim.metrics import MetricsAccumulator
+from fwguide.sim.route_record import RouteRecord
 
 if TYPE_CHECKING:
     from fwguide.sensing.navigation import NavigationNoise
@@ -129,6 +131,8 @@ class SimulationResult:
     steps: int
     provider_state: object = None
     """A path provider's final state (the tracking controller's); None for a path."""
+    route_record: RouteRecord | None = None
+    """A route's per-piece record (`sim.route_record`), on a RoutePath (or a frame around one)."""
 
 
 def step_count(duration_s: float, dt_s: float) -> int:
@@ -194,6 +198,8 @@ def simulate(
     projected = cast(ProjectedPath, path)
     frame_arc = frame.initial_frame_memory(initial_state) if moving_frame else None
     progress = ProgressAccumulator(getattr(path, "period_m", None))
+    route = route_of(path)
+    route_record = RouteRecord(route, count, reach_band_m) if route is not None else None
     sample = 0
     # The fused loop (sim/fused.py) runs the steps between recorded ones where it applies; the
     # first step, the last and every recorded step run here, on the NumPy reference code.
@@ -235,6 +241,8 @@ def simulate(
                                                           frame_kin.ground_east_mps, frame_arc)
             errors = seen_errors if not noisy else frame.frame_errors(
                 state.north_m, state.east_m, kinematics.ground_north_mps, kinematics.ground_east_mps, frame_arc)[0]
+            # The memory goes on from where the frame put its point (a route re-projects it).
+            frame_arc = seen_errors.along_track_m
             law_errors, law_kinematics = seen_errors, frame_kin
             if noisy:
                 assert navigation is not None and nav_errors is not None
@@ -261,12 +269,16 @@ def simulate(
         bank_cmd, memory, weave_memory = command_with_weave(law, weave_law, weaving, law_errors, law_kinematics,
                                                             memory, weave_memory, dt_s)
         # A law with an airspeed part commands it where the plant flies a range (unless a provider
-        # does); else the cruise.
+        # or a mission's speed changes do); else the cruise.
+        if airspeed_cmd is None and plant.variable_airspeed and route is not None:
+            airspeed_cmd = route.airspeed_command(law_errors.along_track_m)
         if airspeed_cmd is None and plant.variable_airspeed:
             airspeed_cmd = law.airspeed_command(law_errors, law_kinematics)
         if session is None:
             progress.update(errors.along_track_m)
             metrics.update(time_s, errors.cross_track_m, state.bank_rad, bank_cmd, last=k == steps)
+            if route_record is not None:
+                route_record.update(time_s, errors, state.bank_rad)
         if record and sample < samples and record_steps[sample] == k:
             times[sample] = time_s
             for name, values in (
@@ -307,10 +319,19 @@ def simulate(
         result = metrics.result()
         assert isinstance(progress.total, np.ndarray)  # updated at step 0 at the latest
         result["path_progress_m"] = progress.total
+        if route_record is not None:
+            result.update(route_record.metrics())
     if hasattr(plant, "plant_metrics"):  # figures only a 6-DOF plant has (altitude hold, sideslip)
         result.update(plant.plant_metrics(state))
     return SimulationResult(trace, result, state, steps,
-                            provider_state=session.final_state if session is not None else None)
+                            provider_state=session.final_state if session is not None else None,
+                            route_record=route_record)
+
+
+def route_of(path: object) -> RoutePath | None:
+    """The RoutePath a run flies: the path itself, or the path inside a frame; else None."""
+    inner = getattr(path, "path", None)
+    return path if isinstance(path, RoutePath) else inner if isinstance(inner, RoutePath) else None
 
 
 def command_with_weave(law: GuidanceLaw, weave_law: GuidanceLaw, weaving: np.ndarray | None, errors: PathErrors,

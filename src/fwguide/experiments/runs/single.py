@@ -15,9 +15,10 @@ from fwguide.guidance import GuidanceLaw, make_law
 from fwguide.guidance.law_set import LawSet
 from fwguide.paths import LinePath, OrbitPath
 from fwguide.paths.curve import SampledCurve
+from fwguide.paths.route import RoutePath
 from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.build import FlightSetup, build_law, build_setup, fly_setup, inner_loop_time_constant, law_airspeeds
-from fwguide.scenario import Scenario
+from fwguide.scenario import Scenario, scenario_origin
 from fwguide.sim.engine import Plant, SimulationResult
 from fwguide.sim.limit import limit_metrics
 from fwguide.sim.results import metrics_of, write_run
@@ -27,7 +28,7 @@ from fwguide.sim.results import metrics_of, write_run
 class SingleRun:
     metrics: dict
     result: SimulationResult
-    path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame  # a path, or a frame around one
+    path: LinePath | OrbitPath | SampledCurve | RoutePath | SerretFrenetFrame  # a path, or a frame around one
     warnings: tuple[str, ...]
     uav: int = 0
     """Which UAV of `result` this run is (`compare` flies its laws as the UAVs of one call)."""
@@ -74,6 +75,8 @@ def run_metrics(scenario: Scenario, setup: FlightSetup, result: SimulationResult
         bank_limit_rad=bank_limit, reach_band_m=setup.reach_band_m, applicable=applicable,
     )
     metrics.update({name: float(values[0]) for name, values in limits.items()})
+    if "mission_completed" in metrics:
+        metrics["mission_completed"] = bool(metrics["mission_completed"])
     metrics["warnings"] = list(setup.warnings)
     return metrics
 
@@ -125,6 +128,13 @@ def fly(scenario: Scenario, law: GuidanceLaw | None = None) -> SingleRun:
 
 
 def run_to(scenario: Scenario, out_dir: Path) -> tuple[SingleRun, list[Path]]:
+    """Fly the scenario and write its outputs (on a route also legs.csv, the legs flown)."""
     run = fly(scenario)
     title = f"{run.metrics['law']} on {run.metrics['path_type']}"
-    return run, write_run(out_dir, run.metrics, run.result, run.path, title, scenario.simulation.origin)
+    written = write_run(out_dir, run.metrics, run.result, run.path, title, scenario_origin(scenario))
+    record = run.result.route_record
+    if record is not None:
+        from fwguide.experiments.runs.legs import write_legs
+
+        written.append(write_legs(out_dir / "legs.csv", record.route.pieces, record.flown(run.uav)))
+    return run, written

@@ -1,0 +1,104 @@
+"""Runs on missions: the floors of the missions issue (every planned turn within 2 m after capture
+at 20 m/s, 30°, τ_φ 0.3 s, turn radius unset, smc-dubins, still air, on a lawnmower with lanes
+0.5·r_min apart and on 150° turns between 100 m legs), the same missions in wind and from starts
+off the route, and what a run writes (metrics and the flown legs.csv)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from fwguide.experiments.runs.single import fly, run_to
+from fwguide.frames import min_turn_radius
+from fwguide.maps import GeoOrigin
+from fwguide.missions.export import plan_document
+from fwguide.paths.route_plan import RoutePoint
+from fwguide.scenario import scenario_from_mapping
+
+ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
+R_MIN = float(min_turn_radius(20.0, math.radians(30.0)))
+
+
+def lawnmower(spacing: float, lanes: int = 6, length: float = 400.0) -> list[tuple[float, float]]:
+    points: list[tuple[float, float]] = []
+    for k in range(lanes):
+        ends = [(0.0, spacing * k), (length, spacing * k)]
+        points += ends if k % 2 == 0 else ends[::-1]
+    return points
+
+
+def zigzag(turn_deg: float = 150.0, legs: int = 6, length: float = 100.0) -> list[tuple[float, float]]:
+    points, course = [(0.0, 0.0)], 0.0
+    for k in range(legs):
+        north, east = points[-1]
+        points.append((north + length * math.cos(course), east + length * math.sin(course)))
+        course += math.radians(turn_deg) * (1 if k % 2 == 0 else -1)
+    return points
+
+
+def mission_scenario(folder: Path, points, *, airspeed=20.0, wind=(0.0, 0.0), start=None, heading_deg=None,
+                     duration_s=None):
+    plan = folder / "m.plan"
+    plan.write_text(json.dumps(plan_document([RoutePoint(*p) for p in points], ORIGIN, 60.0, airspeed)),
+                    encoding="utf-8")
+    first = math.degrees(math.atan2(points[1][1] - points[0][1], points[1][0] - points[0][0]))
+    north, east = start if start is not None else points[0]
+    length = sum(math.dist(a, b) for a, b in zip(points, points[1:]))
+    return scenario_from_mapping({
+        "simulation": {"duration_s": duration_s or round(3.0 * length / airspeed + 200.0), "dt_s": 0.02,
+                       "record_every": 25},
+        "uav": {"airspeed_mps": airspeed, "bank_limit_deg": 30.0, "roll_time_constant_s": 0.3, "north_m": north,
+                "east_m": east, "heading_deg": first if heading_deg is None else heading_deg},
+        "wind": {"north_mps": wind[0], "east_mps": wind[1]},
+        "path": {"type": "mission", "file": str(plan)},
+        "guidance": {"law": "smc-dubins"}})
+
+
+def _turns(run):
+    record = run.result.route_record
+    return [(p, f) for p, f in zip(record.route.pieces, record.flown(0)) if p.kind == "turn"]
+
+
+@pytest.mark.parametrize("points", [lawnmower(0.5 * R_MIN), zigzag()], ids=["lanes-half-r_min", "150-deg-100-m"])
+def test_every_planned_turn_is_flown_within_2_m(tmp_path, points):
+    run = fly(mission_scenario(tmp_path, points))
+    turns = _turns(run)
+    assert run.metrics["mission_completed"] is True
+    assert turns and all(not p.fillet_fits for p, _ in turns)  # nothing but flyable turns planned here
+    worst = max(f["max_abs_cross_track_m"] for _, f in turns)
+    assert worst <= 2.0, worst  # measured 1.02 (lanes) and 1.05 m (zigzag)
+    assert run.metrics["max_abs_cross_track_m"] <= 2.0
+
+
+@pytest.mark.parametrize("airspeed, wind, start, heading", [
+    (15.0, (4.0, 0.0), None, None),
+    (25.0, (0.0, 4.0), None, None),
+    (20.0, (-2.83, -2.83), (-300.0, 200.0), 180.0),  # off the route, heading away from it
+    (20.0, (0.0, 0.0), (200.0, -400.0), 90.0),
+])
+def test_missions_are_completed_in_wind_and_from_starts_off_the_route(tmp_path, airspeed, wind, start, heading):
+    points = lawnmower(0.5 * float(min_turn_radius(airspeed, math.radians(30.0))), lanes=4)
+    run = fly(mission_scenario(tmp_path, points, airspeed=airspeed, wind=wind, start=start, heading_deg=heading))
+    assert run.metrics["mission_completed"] is True
+    worst = max(f["max_abs_cross_track_m"] for _, f in _turns(run))
+    assert worst <= 2.0, worst
+    assert math.isfinite(run.metrics["max_abs_cross_track_m"]) and run.metrics["max_abs_cross_track_m"] <= 4.0
+
+
+def test_a_run_on_a_mission_writes_its_flown_legs_and_mission_metrics(tmp_path):
+    scenario = mission_scenario(tmp_path, [(0.0, 0.0), (600.0, 0.0), (600.0, 50.0), (0.0, 50.0)], duration_s=45.0)
+    run, written = run_to(scenario, tmp_path / "out")
+    assert {p.name for p in written} >= {"metrics.json", "legs.csv", "trajectory.geojson"}
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text(encoding="utf-8"))
+    assert metrics["path_type"] == "mission" and metrics["mission_completed"] is False  # 45 s is not enough
+    assert metrics["mission_time_s"] is None and metrics["max_abs_cross_track_m"] <= 2.0
+    with open(tmp_path / "out" / "legs.csv", newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [r["kind"] for r in rows] == ["leg", "turn", "leg"]
+    assert rows[0]["time_s"] == "0.000000" and float(rows[1]["time_s"]) == pytest.approx(30.0, abs=0.1)
+    assert rows[2]["time_s"] == ""  # not reached in 45 s
+    assert float(rows[1]["max_abs_bank_deg"]) > 10.0
