@@ -6,6 +6,7 @@ strict: true
 nav:
   - Home: index.md
   - Paths and frames: paths.md
+  - Missions: missions.md
   - Guidance laws:
       - Sliding mode: laws/sliding-mode.md
       - Geometric: laws/geometric.md

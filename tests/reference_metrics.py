@@ -109,12 +109,17 @@ def compare(reference: Any, value: Any, where: str = "", dt_s: float | None = No
 
 
 if __name__ == "__main__":
-    # `python tests/reference_metrics.py NAME.toml ...` adds (or refreshes) those examples only: for
-    # a new example, or new keys of one whose every recorded number test_reference still matches.
+    # `python tests/reference_metrics.py NAME.toml ...` adds those examples: a new example whole,
+    # and of one already recorded only its new keys (its recorded numbers stay as they were).
     if sys.argv[1:]:
         data = json.loads(REFERENCE.read_text(encoding="utf-8"))
         for name in sys.argv[1:]:
-            data["examples"][name] = example_metrics(EXAMPLES / name)
+            fresh = example_metrics(EXAMPLES / name)
+            old = data["examples"].get(name)
+            if old is not None:
+                fresh["metrics"] = {**fresh["metrics"], **old["metrics"]}
+                fresh = {**fresh, **{k: v for k, v in old.items() if k != "metrics"}}
+            data["examples"][name] = fresh
     else:
         data = build()
     REFERENCE.parent.mkdir(parents=True, exist_ok=True)

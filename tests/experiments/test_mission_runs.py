@@ -10,6 +10,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fwguide.experiments.runs.single import fly, run_to
@@ -102,3 +103,31 @@ def test_a_run_on_a_mission_writes_its_flown_legs_and_mission_metrics(tmp_path):
     assert rows[0]["time_s"] == "0.000000" and float(rows[1]["time_s"]) == pytest.approx(30.0, abs=0.1)
     assert rows[2]["time_s"] == ""  # not reached in 45 s
     assert float(rows[1]["max_abs_bank_deg"]) > 10.0
+
+
+@pytest.mark.parametrize("change", [{"guidance": {"law": "smc-dubins", "frame": "serret-frenet"}},
+                                    {"navigation": {"position_sigma_m": 1.0, "course_sigma_deg": 1.0,
+                                                    "correlation_time_s": 5.0}}],
+                         ids=["serret-frenet", "navigation-noise"])
+def test_a_mission_is_flown_in_the_serret_frenet_frame_and_with_navigation_noise(tmp_path, change):
+    base = mission_scenario(tmp_path, lawnmower(0.5 * R_MIN, lanes=3))
+    data = base.model_dump(exclude_defaults=True)
+    data.update(change)
+    run = fly(scenario_from_mapping(data))
+    assert run.metrics["mission_completed"] is True
+    assert run.metrics["max_abs_cross_track_m"] <= 4.0  # measured 1.03 (frame) and 3.23 m (1 m σ noise)
+
+
+def test_do_change_speed_sets_the_airspeed_command_where_there_is_a_range(tmp_path):
+    plan = tmp_path / "speed.plan"
+    nodes = [RoutePoint(0.0, 0.0), RoutePoint(300.0, 0.0), RoutePoint(900.0, 0.0)]
+    plan.write_text(json.dumps(plan_document(nodes, ORIGIN, 60.0, 20.0, ((1, 15.0),))), encoding="utf-8")
+    data = {"simulation": {"duration_s": 60.0, "dt_s": 0.02, "record_every": 5},
+            "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": 0.0, "east_m": 0.0, "heading_deg": 0.0,
+                    "min_airspeed_mps": 12.0, "max_airspeed_mps": 25.0, "airspeed_time_constant_s": 1.0},
+            "path": {"type": "mission", "file": str(plan)}, "guidance": {"law": "smc-dubins"}}
+    run = fly(scenario_from_mapping(data))
+    trace = run.result.trace
+    north, speed = trace.column("north_m", 0), trace.column("airspeed_mps", 0)
+    assert np.all(np.abs(speed[north < 290.0] - 20.0) < 1e-9)  # the cruise until the waypoint
+    assert abs(speed[-1] - 15.0) < 0.01  # then the mission's 15 m/s

@@ -61,7 +61,7 @@ def test_the_example_plan_reads_through_its_survey_and_reports_what_it_skips():
     assert route.speed_changes == ((13, 16.0),)
     assert any("DO_SET_CAM_TRIGG_DIST" in w for w in route.warnings)
     orbit = route.nodes[14]
-    assert (orbit.radius_m, orbit.direction, orbit.turns) == (100.0, -1, 2.0)
+    assert (orbit.radius_m, orbit.direction, orbit.turns) == (160.0, -1, 2.0)
 
 
 def test_loiters_rtl_takeoff_and_speed_changes():

@@ -27,8 +27,8 @@ def plan_document(nodes: tuple[RouteNode, ...] | list[RouteNode], origin: GeoOri
     """The .plan JSON object of a route about `origin` (also its planned home)."""
     lat, lon = origin.from_local([n.north_m for n in nodes], [n.east_m for n in nodes])
     changes: dict[int, list[float]] = {}
-    for node, speed in speed_changes:
-        changes.setdefault(node, []).append(speed)
+    for after, speed in speed_changes:
+        changes.setdefault(after, []).append(speed)
     items: list[dict[str, Any]] = []
 
     def speed_items(node: int) -> None:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 from fwguide.maps import GeoOrigin
 from fwguide.missions.files import MAX_ITEMS, MissionFile, MissionFileError, MissionItem
@@ -99,7 +100,7 @@ def mission_route(mission: MissionFile, origin: GeoOrigin | None, turn_radius_m:
     source = mission.source
     frame = mission_origin(mission, origin)
     items = mission.items
-    by_sequence = {}
+    by_sequence: dict[int, int] = {}
     for index, item in enumerate(items):
         by_sequence.setdefault(item.sequence, index)
     nodes: list[RouteNode] = []
@@ -190,7 +191,9 @@ def mission_route(mission: MissionFile, origin: GeoOrigin | None, turn_radius_m:
         else:
             skipped.append(f"{item.sequence} ({item.name})")
     if skipped:
-        warnings.append(f"{source}: skipped {len(skipped)} item{'s' if len(skipped) > 1 else ''} fwguide does not fly: "
+        # the file's name, not its path: a run's warnings do not depend on where it was checked out
+        warnings.append(f"{Path(source).name}: skipped {len(skipped)} item{'s' if len(skipped) > 1 else ''} fwguide "
+                        "does not fly: "
                         + ", ".join(skipped[:20]) + (" …" if len(skipped) > 20 else ""))
     if len(nodes) < 2 and not (nodes and isinstance(nodes[0], RouteOrbit)):
         raise MissionFileError(f"{source}: fewer than 2 waypoints to fly")

@@ -382,13 +382,16 @@ def plan_route(nodes: list[RouteNode], turn_radius_m: float, loop: bool = False)
     # Corners: consecutive elements that are both legs meet at a waypoint.
     count = len(elements)
     corner_after: dict[int, tuple[float, float]] = {}  # element index → (Δ, fillet trim)
+    corners = 0  # straight-through waypoints too: the sample spacing counts them
     for i in range(count if loop else count - 1):
-        a, b = elements[i], elements[(i + 1) % count]
-        if isinstance(a, _Line) and isinstance(b, _Line) and (i + 1 < count or loop):
-            delta = math.remainder(courses[line_index[id(b)]] - courses[line_index[id(a)]], TWO_PI)
-            corner_after[i] = (delta, r * math.tan(abs(delta) / 2.0))
+        before, after = elements[i], elements[(i + 1) % count]
+        if isinstance(before, _Line) and isinstance(after, _Line) and (i + 1 < count or loop):
+            corners += 1
+            delta = math.remainder(courses[line_index[id(after)]] - courses[line_index[id(before)]], TWO_PI)
+            if abs(delta) > 1e-12:  # a waypoint the route goes straight through has no turn
+                corner_after[i] = (delta, r * math.tan(abs(delta) / 2.0))
     plan = _plan_corners(elements, corner_after, line_index, lengths, ends, courses, r, loop)
-    total = float(np.sum(lengths)) + r * TWO_PI * len(corner_after)
+    total = float(np.sum(lengths)) + r * TWO_PI * corners
     total += sum(e.orbit.radius_m * e.sweep for e in elements if isinstance(e, _Orbit))
     total += sum(e.path.length_m for e in elements if isinstance(e, _Connector))
     total += sum(t.length_m for t in plan.turns.values() if t is not None)
