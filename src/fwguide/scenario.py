@@ -306,7 +306,8 @@ def path_context(scenario: Scenario) -> PathContext:
                                  math.hypot(wind.north_mps, wind.east_mps), tau)
     airspeed_range = None if uav.min_airspeed_mps is None or uav.max_airspeed_mps is None else \
         (uav.min_airspeed_mps, uav.max_airspeed_mps)
-    return PathContext(radius, uav.airspeed_mps, scenario.simulation.origin, airspeed_range)
+    return PathContext(radius, uav.airspeed_mps, scenario.simulation.origin, airspeed_range,
+                       math.radians(uav.bank_limit_deg), math.hypot(wind.north_mps, wind.east_mps), tau)
 
 
 def path_of(scenario: Scenario) -> BuiltPath:

@@ -122,10 +122,17 @@ class PathContext:
     """What a route needs from the rest of its scenario."""
 
     turn_radius_m: float
-    """The default turn radius (`default_turn_radius`)."""
+    """The default turn radius (`default_turn_radius`) at the cruise airspeed."""
     airspeed_mps: float
     origin: GeoOrigin | None = None
     airspeed_range_mps: tuple[float, float] | None = None
+    bank_limit_rad: float = math.radians(30.0)
+    wind_mps: float = 0.0
+    roll_time_constant_s: float = 0.0
+
+    def turn_radius_at(self, airspeed_mps: float) -> float:
+        """The default turn radius at another airspeed (a mission's fastest speed change)."""
+        return default_turn_radius(airspeed_mps, self.bank_limit_rad, self.wind_mps, self.roll_time_constant_s)
 
 
 MAX_BANK_FRACTION = 0.9
@@ -214,7 +221,7 @@ def build_path(config: PathConfig, context: PathContext | None = None) -> BuiltP
                 raise ValueError("a mission path needs its scenario (the turn radius, origin and airspeed)")
             from fwguide.missions.build import mission_path
 
-            return mission_path(config.file, config.turn_radius_m or context.turn_radius_m, config.loop, context)
+            return mission_path(config.file, config.turn_radius_m, config.loop, context)
         cw = getattr(config, "direction", "cw") == "cw"
         if config.shape == "ellipse":
             return shapes.ellipse(config.north_m, config.east_m, config.semi_major_m, config.semi_minor_m, cw)

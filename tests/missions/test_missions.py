@@ -101,6 +101,33 @@ def test_do_jump_is_followed_its_repeat_count(repeat, passes):
     assert points == expected
 
 
+def test_complex_items_without_simple_items_are_skipped_with_a_warning():
+    landing = {"type": "ComplexItem", "complexItemType": "fwLandingPattern", "version": 2}
+    route = _route(_plan([_waypoint(0, 0, 1), _waypoint(500, 0, 2), landing]))
+    assert len(route.nodes) == 2 and any("3 (ComplexItem 'fwLandingPattern')" in w for w in route.warnings)
+
+
+def test_nested_jumps_keep_their_counts_for_the_whole_mission():
+    # 1, 2, 3, jump→2 once, 5, jump→1 once, 7: an autopilot flies 1 2 3 2 3 5 1 2 3 5 7
+    points = {1: (0, 0), 2: (300, 0), 3: (300, 300), 5: (0, 300), 7: (-300, 300)}
+    items = [_waypoint(*points[1], 1), _waypoint(*points[2], 2), _waypoint(*points[3], 3),
+             _item(177, [2, 1, 0, 0, 0, 0, 0], 4), _waypoint(*points[5], 5), _item(177, [1, 1, 0, 0, 0, 0, 0], 6),
+             _waypoint(*points[7], 7)]
+    route = _route(_plan(items))
+    flown = [(round(n.north_m), round(n.east_m)) for n in route.nodes]
+    assert flown == [points[k] for k in (1, 2, 3, 2, 3, 5, 1, 2, 3, 5, 7)]
+
+
+def test_a_takeoff_without_position_is_at_home_not_at_the_origin():
+    lat, lon = _latlon(1000.0, 500.0)
+    items = [_item(22, [0, 0, 0, None, 0, 0, 30], 1), _waypoint(300, 0, 2), _item(20, [0] * 7, 3)]
+    text = _plan(items, home=[lat, lon, 488.0])
+    route = mission_route(parse_mission(text, "m.plan"), HOME, 80.0, 20.0, None)
+    first, last = route.nodes[0], route.nodes[-1]
+    assert (first.north_m, first.east_m) == pytest.approx((1000.0, 500.0), abs=1e-3)
+    assert (last.north_m, last.east_m) == pytest.approx((1000.0, 500.0), abs=1e-3)
+
+
 def test_wpl_files_read_like_plans():
     lines = ["QGC WPL 110", f"0\t1\t0\t16\t0\t0\t0\t0\t{HOME.lat_deg}\t{HOME.lon_deg}\t{HOME.height_m}\t1"]
     for k, (n, e) in enumerate([(0.0, 0.0), (600.0, 0.0), (600.0, 600.0)], start=1):
@@ -122,7 +149,7 @@ def test_wpl_files_read_like_plans():
     ('{"fileType": "Fence"}', "not a QGroundControl plan"),
     (_plan([_item(16, [0, 0, 0, None, None, None, 50], 1)]), "item 1 (NAV_WAYPOINT): has no coordinates"),
     (_plan([_item(16, [0, 0, 0], 1)]), "item 1: 'params' must be a list of 7"),
-    (_plan([{"type": "ComplexItem", "complexItemType": "survey"}]), "item 1 (ComplexItem 'survey') has no"),
+    (_plan([{"type": "ComplexItem", "complexItemType": "survey"}]), "fewer than 2 waypoints"),
     (_plan([_waypoint(0, 0, 1), _item(177, [9, 1, 0, 0, 0, 0, 0], 2)]), "item 2 (DO_JUMP): jump target 9.0"),
     (_plan([_waypoint(0, 0, 1)]), "fewer than 2 waypoints"),
     (_plan([_waypoint(0, 0, 1), _item(16, [0, 0, 0, None, 95.0, 8.0, 5], 2)]), "outside [-90, 90]"),

@@ -33,10 +33,17 @@ def read_mission_route(file: str, context: PathContext) -> MissionRoute:
                          context.airspeed_range_mps)
 
 
-def mission_path(file: str, turn_radius_m: float, loop: bool, context: PathContext) -> RoutePath:
-    """The RoutePath of a mission file (ValueError, one line, naming the file and item)."""
+def mission_path(file: str, turn_radius_m: float | None, loop: bool, context: PathContext) -> RoutePath:
+    """The RoutePath of a mission file (ValueError, one line, naming the file and item). Without
+    `turn_radius_m`, the default turn radius at the fastest airspeed the mission flies (its
+    speed changes included)."""
     from dataclasses import replace
 
-    mission = read_mission_route(file, replace(context, turn_radius_m=turn_radius_m))
-    route = plan_route(list(mission.nodes), turn_radius_m, loop)
+    radius = context.turn_radius_m if turn_radius_m is None else turn_radius_m
+    mission = read_mission_route(file, replace(context, turn_radius_m=radius))
+    fastest = max([context.airspeed_mps] + [speed for _, speed in mission.speed_changes])
+    if turn_radius_m is None and fastest > context.airspeed_mps:
+        radius = context.turn_radius_at(fastest)
+        mission = read_mission_route(file, replace(context, turn_radius_m=radius))
+    route = plan_route(list(mission.nodes), radius, loop)
     return RoutePath(route, speed_schedule(route, mission.speed_changes, context.airspeed_mps), mission.warnings)

@@ -5,8 +5,9 @@ Both become a `MissionFile`: the planned home (latitude, longitude, altitude) an
 items in order, each its MAVLink command, frame, seven parameters and sequence number.
 - `.plan`: `fileType` "Plan", `version` 1, `mission.version` 2; `mission.plannedHomePosition`
   is home; `mission.items` are SimpleItems (their `doJumpId` is the sequence number DO_JUMP
-  targets) and ComplexItems, whose transect items (survey, corridor scan, structure scan) are read
-  through the simple items QGroundControl stores with them (`TransectStyleComplexItem.Items`).
+  targets) and ComplexItems, whose transect items (survey, corridor scan) are read through the
+  simple items QGroundControl stores with them (`TransectStyleComplexItem.Items`); a complex item
+  without them (a fixed-wing landing pattern, a structure scan) is skipped with the others.
 - WPL: the first line `QGC WPL 110`, then one item per line, 12 fields separated by tabs (or
   spaces): index, current, frame, command, param1–4, latitude, longitude, altitude,
   autocontinue. Item 0 is home, as Mission Planner and ArduPilot write it.
@@ -69,6 +70,8 @@ class MissionFile:
     """(latitude_deg, longitude_deg, altitude_m) of the planned home, None if the file has none."""
     items: tuple[MissionItem, ...]
     kind: str  # "plan" or "wpl"
+    skipped: tuple[str, ...] = ()
+    """Complex items without simple items to read ("3 (ComplexItem 'fwLandingPattern')")."""
 
 
 def read_mission(path: str | Path) -> MissionFile:
@@ -151,14 +154,15 @@ def _parse_plan(text: str, source: str) -> MissionFile:
     if not isinstance(raw_items, list):
         raise MissionFileError(f"{source}: mission.items must be a list")
     items: list[MissionItem] = []
+    skipped: list[str] = []
     for position, raw in enumerate(raw_items, start=1):
         if isinstance(raw, dict) and raw.get("type") == "ComplexItem":
             transect = raw.get("TransectStyleComplexItem")
             inner = transect.get("Items") if isinstance(transect, dict) else None
             if not isinstance(inner, list):
-                kind = raw.get("complexItemType", "?")
-                raise MissionFileError(f"{source}: item {position} (ComplexItem '{kind}') has no "
-                                       "TransectStyleComplexItem.Items to read its waypoints from")
+                # a fixed-wing landing pattern or a structure scan stores no simple items: skipped
+                skipped.append(f"{position} (ComplexItem '{raw.get('complexItemType', '?')}')")
+                continue
             for sub in inner:
                 items.append(_plan_item(sub, len(items) + 1, source))
         elif isinstance(raw, dict) and raw.get("type", "SimpleItem") == "SimpleItem":
@@ -167,7 +171,7 @@ def _parse_plan(text: str, source: str) -> MissionFile:
             raise MissionFileError(f"{source}: item {position}: type must be SimpleItem or ComplexItem")
         if len(items) > MAX_ITEMS:
             raise MissionFileError(f"{source}: more than {MAX_ITEMS} items")
-    return MissionFile(source, home, tuple(items), "plan")
+    return MissionFile(source, home, tuple(items), "plan", tuple(skipped))
 
 
 def _parse_wpl(text: str, source: str) -> MissionFile:

@@ -7,10 +7,12 @@
   for param3 ≥ 0, counter-clockwise below; a radius tighter than the turn radius is flown at it.
 - NAV_RETURN_TO_LAUNCH (20): a waypoint at home; the mission ends there.
 - NAV_TAKEOFF (22): the start. Its position (when it has one) is the route's first waypoint.
-- DO_JUMP (177): back to the item whose sequence number is param1, param2 more times; a repeat of
-  −1 (for ever) counts one pass: the mission ends at the jump.
-- DO_CHANGE_SPEED (178): param2 m/s (airspeed or ground speed, param1 0 or 1) from the waypoint
-  reached before it, where [uav] has an airspeed range; otherwise skipped with a warning.
+- DO_JUMP (177): back to the item whose sequence number is param1, param2 more times (each jump's
+  count holds for the whole mission, as in ArduPilot); a repeat of −1 (for ever) counts one pass:
+  the mission ends at the jump.
+- DO_CHANGE_SPEED (178): param2 m/s (param1 0 airspeed or 1 ground speed, both flown as the
+  airspeed command) from the waypoint reached before it, where [uav] has an airspeed range;
+  otherwise skipped with a warning.
 - Every other item is skipped and listed in one warning.
 
 Horizontal positions only: the route is flown at [uav] altitude_m (the kinematic plant holds its
@@ -106,7 +108,7 @@ def mission_route(mission: MissionFile, origin: GeoOrigin | None, turn_radius_m:
     nodes: list[RouteNode] = []
     speeds: list[tuple[int, float]] = []
     warnings: list[str] = []
-    skipped: list[str] = []
+    skipped: list[str] = list(mission.skipped)
     jumps_left: dict[int, int] = {}
     altitude = None
     index = 0
@@ -136,7 +138,8 @@ def mission_route(mission: MissionFile, origin: GeoOrigin | None, turn_radius_m:
                 if _has_position(item):
                     add(RoutePoint(*_position(item, frame, source)))
                 elif not nodes:
-                    add(RoutePoint(*(float(v) for v in frame.local(frame.lat_deg, frame.lon_deg))))
+                    home = (0.0, 0.0) if mission.home is None else tuple(float(v) for v in frame.local(*mission.home[:2]))
+                    add(RoutePoint(*home))
                 continue
             if command == RTL:
                 home = (0.0, 0.0) if mission.home is None else tuple(float(v) for v in frame.local(*mission.home[:2]))
@@ -167,12 +170,12 @@ def mission_route(mission: MissionFile, origin: GeoOrigin | None, turn_radius_m:
             if repeat == -1:
                 warnings.append(f"{item.label}: repeats for ever; one pass is flown and the mission ends at the jump")
                 break
+            # each jump keeps its count for the whole mission, as the autopilots do (ArduPilot's
+            # AP_Mission): an inner loop met again on an outer pass is not repeated again
             left = jumps_left.setdefault(index - 1, int(repeat))
             if left > 0:
                 jumps_left[index - 1] = left - 1
                 index = by_sequence[int(target)]
-            else:
-                jumps_left.pop(index - 1)  # a jump met again after the loop it closes counts afresh
         elif command == DO_CHANGE_SPEED:
             speed = item.param(2)
             kind = item.param(1) or 0.0

@@ -29,7 +29,6 @@ from fwguide.paths.base import errors_in_frame
 from fwguide.paths.curve import SAMPLE_SPACING_M, SampledCurve
 from fwguide.paths.route_plan import Route, RoutePiece
 
-MIN_WINDOW_M = 20.0
 MAX_WINDOW_SAMPLES = 4000
 MAX_START_SEARCH_STEPS = 100_000
 
@@ -46,10 +45,11 @@ class RoutePath:
 
     def __post_init__(self) -> None:
         arc = self.curve._table[0]
-        spacing = float(np.median(np.diff(arc))) if arc.size > 1 else SAMPLE_SPACING_M
-        window = max(MIN_WINDOW_M, min(self.route.turn_radius_m, self.curve.min_radius_m))
+        spacing = float(np.max(np.diff(arc))) if arc.size > 1 else SAMPLE_SPACING_M
+        # a turn radius, but never less than four samples (a route of 1 m turns sampled at 0.5 m)
+        window = max(min(self.route.turn_radius_m, self.curve.min_radius_m), 4.0 * spacing)
         half = int(min(MAX_WINDOW_SAMPLES, math.ceil(window / max(spacing, 1e-9))))
-        object.__setattr__(self, "_index", (np.arange(-half, half + 1), half * spacing))
+        object.__setattr__(self, "_index", (np.arange(-half, half + 1), half * spacing, spacing))
 
     @property
     def curve(self) -> SampledCurve:
@@ -133,7 +133,9 @@ class RoutePath:
         arc = self._window_nearest(north, east, np.atleast_1d(np.asarray(arc_m, dtype=float)))
         first = errors_in_frame(arc, self.curve.at(arc), north, east, ground_north_mps, ground_east_mps)
         step = first.along_track_error_m / np.maximum(1.0 - first.curvature_1pm * first.cross_track_m, 0.1)
-        refined = arc + np.clip(step, -2.0 * SAMPLE_SPACING_M, 2.0 * SAMPLE_SPACING_M)
+        # within two samples of the table point (samples are wider than 0.5 m on very long routes)
+        spacing = self._index[2]
+        refined = arc + np.clip(step, -2.0 * spacing, 2.0 * spacing)
         errors = errors_in_frame(refined, self.curve.at(refined), north, east, ground_north_mps, ground_east_mps)
         rate = errors.along_path_speed_mps / np.maximum(1.0 - errors.curvature_1pm * errors.cross_track_m, 0.05)
         return errors, rate

@@ -9,13 +9,15 @@ The rule, in order along the route (docs/missions.md):
 2. **Fillets where they fit.** At a waypoint where the course changes by Δ, a fillet (an arc of the
    turn radius r tangent to both legs) starts d = r·tan(|Δ|/2) before the waypoint and ends d
    after it. It is used when d fits in what is left of the leg before the waypoint (after that
-   leg's own fillet at its start) and in the leg after it.
+   leg's own fillet at its start) and in the leg after it, and |Δ| ≤ 120° (beyond, the fillet
+   passes more than r from its waypoint: r·(sec(Δ/2) − 1)).
 3. **A Dubins turn where a fillet does not fit** — a leg shorter than its fillets, survey lanes
-   closer than 2·r, a turn near 180° (d grows without bound): the leg is flown to its waypoint,
+   closer than 2·r, a turn sharper than 120°: the leg is flown to its waypoint,
    then the shortest Dubins path of radius r (dubins_turns) from the waypoint on the old course
    to the next leg's start on its course: a "bulb" back onto the same waypoint. The next leg is
-   then flown whole. Where the next leg is too short to be flown between two turns — its far
-   corner cannot take a fillet either (the short leg between survey lanes) — the turn goes past
+   then flown whole. Where the next leg is too short to be flown between two turns — shorter
+   than 2·r, and its far corner cannot take a fillet either (the short leg between survey
+   lanes) — the turn goes past
    it instead: from the waypoint on the old course to the far waypoint on the course of the leg
    after (the bulb turn from lane to lane). Every waypoint is still passed.
 4. Where no tangent to an orbit exists (a waypoint inside the circle, overlapping orbits) a Dubins
@@ -41,6 +43,9 @@ MAX_CURVE_SAMPLES = 2_000_000
 """A sampled curve has at most this many samples (16 MB an array): the 0.5 m spacing widens for a
 path longer than 1000 km, so a 10 000-leg route of 1000 km legs stays bounded in memory and time."""
 MAX_ORBIT_TURNS = 1000.0
+MAX_FILLET_TURN_RAD = 2.0 * math.pi / 3.0
+"""A fillet passes r·(sec(Δ/2) − 1) from its waypoint: at most r up to 120°, beyond it grows
+without bound (3.7 km at 177° for r = 100 m). Sharper corners get a Dubins turn."""
 
 
 @dataclass(frozen=True)
@@ -186,6 +191,12 @@ def _skeleton(nodes: list[RouteNode], loop: bool, radius_m: float) -> list[_Line
     def outgoing(i: int) -> int | None:
         return i if (i < count - 1 or loop) else None
 
+    def arriving(i: int) -> float | None:
+        """The course the route arrives at point node i on, if a leg arrives there."""
+        into = incoming(i)
+        join = joins[into] if into is not None else None
+        return join[0] if join is not None else None
+
     # Each orbit's entry and exit bearing (from its centre), from the joins on either side.
     bearings: dict[int, tuple[float, float]] = {}
     for i, node in enumerate(nodes):
@@ -197,7 +208,9 @@ def _skeleton(nodes: list[RouteNode], loop: bool, radius_m: float) -> list[_Line
         if into is not None:
             join = joins[into]
             previous = _circle(nodes[into])[0]
-            entry = _bearing(centre, join[2]) if join is not None else _bearing(centre, previous)
+            ahead = arriving(into) if isinstance(nodes[into], RoutePoint) else None
+            entry = _bearing(centre, join[2]) if join is not None else \
+                _bearing(centre, previous, ahead if ahead is not None else 0.0)
         if out is not None:
             join = joins[out]
             following = _circle(nodes[(i + 1) % count])[0]
@@ -221,9 +234,12 @@ def _skeleton(nodes: list[RouteNode], loop: bool, radius_m: float) -> list[_Line
         if isinstance(node, RouteOrbit):
             element = orbit_element(i)
             return element.pose_at(element.entry_bearing + node.direction * element.sweep)
-        out = outgoing(i)
-        nxt = _circle(nodes[(i + 1) % count])[0] if out is not None else (node.north_m, node.east_m)
-        return Pose(node.north_m, node.east_m, _bearing((node.north_m, node.east_m), nxt))
+        course = arriving(i)
+        if course is None:  # the route's start: towards what follows
+            out = outgoing(i)
+            nxt = _circle(nodes[(i + 1) % count])[0] if out is not None else (node.north_m, node.east_m)
+            course = _bearing((node.north_m, node.east_m), nxt)
+        return Pose(node.north_m, node.east_m, course)
 
     def pose_joining(j: int, arriving_course: float) -> Pose:
         node = nodes[j]
@@ -258,20 +274,27 @@ def _skeleton(nodes: list[RouteNode], loop: bool, radius_m: float) -> list[_Line
 
 @dataclass
 class _Sampler:
-    """Dense samples (north, east, course, curvature) of straight lines and arcs."""
+    """Dense samples (north, east, course, curvature) of straight lines and arcs, kept as NumPy
+    chunks (a 2-million-sample route is four 16 MB arrays, not lists of Python floats)."""
 
     spacing: float
-    north: list[float] = field(default_factory=list)
-    east: list[float] = field(default_factory=list)
-    course: list[float] = field(default_factory=list)
-    curvature: list[float] = field(default_factory=list)
+    north: list[np.ndarray] = field(default_factory=list)
+    east: list[np.ndarray] = field(default_factory=list)
+    course: list[np.ndarray] = field(default_factory=list)
+    curvature: list[np.ndarray] = field(default_factory=list)
+    count: int = 0
+
+    def add(self, north: np.ndarray, east: np.ndarray, course: np.ndarray, curvature: np.ndarray) -> None:
+        self.north.append(np.asarray(north, dtype=float))
+        self.east.append(np.asarray(east, dtype=float))
+        self.course.append(np.asarray(course, dtype=float))
+        self.curvature.append(np.asarray(curvature, dtype=float))
+        self.count += int(np.size(north))
 
     def line(self, start: np.ndarray | tuple[float, float], heading: float, length: float) -> None:
         steps = np.arange(0.0, length, self.spacing)
-        self.north.extend(start[0] + steps * math.cos(heading))
-        self.east.extend(start[1] + steps * math.sin(heading))
-        self.course.extend(np.full(steps.size, heading))
-        self.curvature.extend(np.zeros(steps.size))
+        self.add(start[0] + steps * math.cos(heading), start[1] + steps * math.sin(heading),
+                 np.full(steps.size, heading), np.zeros(steps.size))
 
     def arc(self, start: np.ndarray | tuple[float, float], heading: float, delta: float, radius: float) -> None:
         sign = 1.0 if delta > 0 else -1.0
@@ -280,10 +303,16 @@ class _Sampler:
         steps = np.arange(0.0, length, step)
         angle = heading + sign * steps / radius
         centre = (start[0] - sign * radius * math.sin(heading), start[1] + sign * radius * math.cos(heading))
-        self.north.extend(centre[0] + sign * radius * np.sin(angle))
-        self.east.extend(centre[1] - sign * radius * np.cos(angle))
-        self.course.extend(angle)
-        self.curvature.extend(np.full(steps.size, sign / radius))
+        self.add(centre[0] + sign * radius * np.sin(angle), centre[1] - sign * radius * np.cos(angle), angle,
+                 np.full(steps.size, sign / radius))
+
+    def point(self, north: float, east: float, course: float, curvature: float) -> None:
+        self.add(np.array([north]), np.array([east]), np.array([course]), np.array([curvature]))
+
+    def first(self) -> tuple[float, float, float, float]:
+        chunk = next(k for k, c in enumerate(self.north) if c.size)
+        return (float(self.north[chunk][0]), float(self.east[chunk][0]), float(self.course[chunk][0]),
+                float(self.curvature[chunk][0]))
 
     def dubins(self, path: DubinsPath) -> Pose:
         pose = path.start
@@ -328,7 +357,7 @@ def _plan_corners(elements: list[_Line | _Orbit | _Connector], corner_after: dic
     def fits(i: int) -> bool:
         delta, trim = corner_after[i]
         ka, kb = leg(i), leg(i + 1)
-        return (abs(delta) < math.pi - 1e-9 and trim <= lengths[ka] - trim_start[ka] + 1e-9
+        return (abs(delta) <= MAX_FILLET_TURN_RAD + 1e-12 and trim <= lengths[ka] - trim_start[ka] + 1e-9
                 and trim <= lengths[kb] - trim_end[kb] + 1e-9)
 
     def pose(k: int, course_of: int) -> Pose:
@@ -345,12 +374,12 @@ def _plan_corners(elements: list[_Line | _Orbit | _Connector], corner_after: dic
             continue
         following = i + 1
         if (following in corner_after and following != closing and i != closing and trim_end[kb] == 0.0
-                and not fits(following)):
+                and lengths[kb] < 2.0 * r and not fits(following)):
             # leg kb is too short to fly between its two turns: one turn past it, onto the leg after
             kc = leg(following + 1)
             turns[i] = shortest_dubins(pose(ka, ka), pose(kb, kc), r)
             turns[following] = None  # no piece of its own
-            angles[i] = math.remainder(float(courses[kc] - courses[ka]), TWO_PI)
+            angles[i] = delta + corner_after[following][0]  # both turns' sense: a lane change is ±180°
             replaced[i] = float(lengths[kb])
             skipped.add(kb)
             continue
@@ -365,6 +394,9 @@ def plan_route(nodes: list[RouteNode], turn_radius_m: float, loop: bool = False)
         raise ValueError(f"turn radius must be > 0, got {turn_radius_m!r}")
     if len(nodes) < 2 and not (nodes and isinstance(nodes[0], RouteOrbit)):
         raise ValueError("a route needs at least 2 waypoints (or one loiter)")
+    nodes = list(nodes)
+    if loop and len(nodes) > 2 and isinstance(nodes[0], RoutePoint) and nodes[-1] == nodes[0]:
+        nodes = nodes[:-1]  # a closed list of a loop: its last point is its first
     for a, b in zip(nodes, nodes[1:] + (nodes[:1] if loop else [])):
         if isinstance(a, RoutePoint) and isinstance(b, RoutePoint) and (a.north_m, a.east_m) == (b.north_m, b.east_m):
             raise ValueError("two consecutive waypoints coincide")
@@ -405,7 +437,7 @@ def plan_route(nodes: list[RouteNode], turn_radius_m: float, loop: bool = False)
                 continue  # flown by the turn before it (rule 3)
             unit = legs[k] / lengths[k]
             flown = lengths[k] - trim_start[k] - trim_end[k]
-            marks.append((len(sampler.north), RoutePiece("leg", float(flown), node=element.node)))
+            marks.append((sampler.count, RoutePiece("leg", float(flown), node=element.node)))
             sampler.line(starts[k] + unit * trim_start[k], courses[k], flown)
             if i in corner_after:
                 delta, trim = corner_after[i]
@@ -414,25 +446,25 @@ def plan_route(nodes: list[RouteNode], turn_radius_m: float, loop: bool = False)
                     piece = RoutePiece("turn", r * abs(delta), turn_angle_rad=delta, fillet_fits=True,
                                        planned_turn="fillet", extra_length_m=r * abs(delta) - 2.0 * trim,
                                        node=element.node)
-                    marks.append((len(sampler.north), piece))
+                    marks.append((sampler.count, piece))
                     sampler.arc(ends[k] - unit * trim_end[k], courses[k], delta, r)
                 else:
                     angle, replaced = plan.angles[i], plan.replaced_m[i]
                     piece = RoutePiece("turn", turn.length_m, turn_angle_rad=angle, fillet_fits=False,
                                        planned_turn=f"dubins {turn.word}", extra_length_m=turn.length_m - replaced,
                                        node=element.node)
-                    marks.append((len(sampler.north), piece))
+                    marks.append((sampler.count, piece))
                     sampler.dubins(turn)
         elif isinstance(element, _Orbit):
             orbit = element.orbit
             start = element.pose_at(element.entry_bearing)
-            marks.append((len(sampler.north), RoutePiece("loiter", orbit.radius_m * element.sweep, node=element.node)))
+            marks.append((sampler.count, RoutePiece("loiter", orbit.radius_m * element.sweep, node=element.node)))
             sampler.arc((start.north_m, start.east_m), start.course_rad, orbit.direction * element.sweep,
                         orbit.radius_m)
         else:
             path = element.path
             delta = math.remainder(path.end().course_rad - path.start.course_rad, TWO_PI)
-            marks.append((len(sampler.north), RoutePiece("turn", path.length_m, turn_angle_rad=delta, fillet_fits=False,
+            marks.append((sampler.count, RoutePiece("turn", path.length_m, turn_angle_rad=delta, fillet_fits=False,
                                                          planned_turn=f"dubins {path.word}",
                                                          extra_length_m=path.length_m, node=element.node)))
             sampler.dubins(path)
@@ -450,37 +482,28 @@ def _close(sampler: _Sampler, elements: list[_Line | _Orbit | _Connector], loop:
            courses: np.ndarray, line_index: dict[int, int]) -> None:
     """The last sample: the route's end (open) or its first sample again, one period on (a loop)."""
     if loop:
-        sampler.north.append(sampler.north[0])
-        sampler.east.append(sampler.east[0])
-        sampler.course.append(sampler.course[0])
-        sampler.curvature.append(sampler.curvature[0])
+        sampler.point(*sampler.first())
         return
     last = elements[-1]
     if isinstance(last, _Line):
         k = line_index[id(last)]
-        sampler.north.append(ends[k][0])
-        sampler.east.append(ends[k][1])
-        sampler.course.append(courses[k])
-        sampler.curvature.append(0.0)
+        sampler.point(float(ends[k][0]), float(ends[k][1]), float(courses[k]), 0.0)
         return
     if isinstance(last, _Orbit):
         pose = last.pose_at(last.entry_bearing + last.orbit.direction * last.sweep)
         curvature = last.orbit.direction / last.orbit.radius_m
     else:
         pose, curvature = last.path.end(), 0.0
-    sampler.north.append(pose.north_m)
-    sampler.east.append(pose.east_m)
-    sampler.course.append(pose.course_rad)
-    sampler.curvature.append(curvature)
+    sampler.point(pose.north_m, pose.east_m, pose.course_rad, curvature)
 
 
 def _curve(sampler: _Sampler, loop: bool) -> tuple[SampledCurve, np.ndarray]:
     """The SampledCurve of the samples (consecutive duplicates dropped) and the arc length of
     every sample before the drop (where the pieces' marks point)."""
-    course = np.unwrap(np.array(sampler.course))
-    north, east = np.array(sampler.north), np.array(sampler.east)
+    course = np.unwrap(np.concatenate(sampler.course))
+    north, east = np.concatenate(sampler.north), np.concatenate(sampler.east)
     arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(north), np.diff(east)))])
     keep = np.concatenate([[True], np.diff(arc) > 1e-9])
-    curve = SampledCurve(arc[keep], north[keep], east[keep], course[keep], np.array(sampler.curvature)[keep], loop,
+    curve = SampledCurve(arc[keep], north[keep], east[keep], course[keep], np.concatenate(sampler.curvature)[keep], loop,
                          "waypoints")
     return curve, arc

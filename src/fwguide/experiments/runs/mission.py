@@ -91,7 +91,7 @@ def check_mission_file(file: Path, out_dir: Path | None, *, airspeed_mps: float,
     scenario = scenario_from_mapping(provisional, "mission")
     path = path_of(scenario)
     assert isinstance(path, RoutePath)  # a mission path
-    mission = _route(scenario)
+    mission = _route(scenario, path)
     origin = mission.origin
     speed = max(airspeed_mps - math.hypot(wind_north_mps, wind_east_mps), 1.0)
     duration = min(86400.0, round(1.2 * (path.length_m + math.hypot(*_start(path))) / speed + 60.0))
@@ -112,9 +112,12 @@ def _start(path: RoutePath) -> tuple[float, float]:
     return float(path.curve.north[0]), float(path.curve.east[0])
 
 
-def _route(scenario: Scenario) -> MissionRoute:
+def _route(scenario: Scenario, path: RoutePath) -> MissionRoute:
+    """The mission's items as route nodes, with the turn radius `path` was planned with."""
+    from dataclasses import replace
+
     assert scenario.path is not None and scenario.path.type == "mission"
-    return read_mission_route(scenario.path.file, path_context(scenario))
+    return read_mission_route(scenario.path.file, replace(path_context(scenario), turn_radius_m=path.route.turn_radius_m))
 
 
 def check_scenario(scenario: Scenario) -> MissionCheck:
@@ -125,7 +128,7 @@ def check_scenario(scenario: Scenario) -> MissionCheck:
     path = path_of(scenario)
     assert isinstance(path, RoutePath)
     if scenario.path.type == "mission":
-        mission = _route(scenario)
+        mission = _route(scenario, path)
         nodes, changes = mission.nodes, mission.speed_changes
     else:
         nodes, changes = tuple(RoutePoint(float(n), float(e)) for n, e in scenario.path.points_m), ()
