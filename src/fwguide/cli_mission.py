@@ -3,7 +3,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 from pathlib import Path
 
 import typer
@@ -35,12 +37,13 @@ def mission(
 ) -> None:
     """Check a mission before flight: plan its turns (a fillet where it fits, else a Dubins turn
     back onto the next leg) and write DIR/legs.csv (every leg, turn and loiter, its length, turn
-    angle, whether a fillet fits, the turn planned and its extra length), DIR/mission.geojson,
-    DIR/mission.png and DIR/mission.toml (a scenario for `fwguide run`: the UAV at home heading
-    along the first leg, smc-dubins). Bad input exits 2 with one line; nothing is written then.
+    angle, whether a fillet fits, the turn planned and its extra length), DIR/mission.geojson
+    (with a geographic origin), DIR/mission.png and, for a mission file, DIR/mission.toml (a
+    scenario for `fwguide run`: the UAV at home heading along the first leg, smc-dubins). Bad
+    input exits 2 with one line; nothing is written then.
     """
-    from fwguide.experiments.runs.mission import (MISSION_OUTPUTS, check_mission_file, check_scenario, export_plan,
-                                                  write_mission)
+    from fwguide.experiments.runs.mission import (MISSION_OUTPUTS, NO_ORIGIN, check_mission_file, check_scenario,
+                                                  export_plan, write_mission)
     from fwguide.missions.files import MissionFileError
     from fwguide.scenario import ScenarioError, load_scenario
 
@@ -70,32 +73,45 @@ def mission(
                                        wind_east_mps=wind_east_mps, roll_time_constant_s=roll_time_constant_s,
                                        turn_radius_m=turn_radius_m)
     except (ScenarioError, MissionFileError) as exc:
-        message = str(exc)
-        for prefix in ("mission: ", "mission.toml: "):  # the options, not a file, were the scenario
-            message = message.removeprefix(prefix)
-        fail(message.replace("[uav] airspeed_mps", "--airspeed-mps").replace("[uav] bank_limit_deg", "--bank-limit-deg")
-             .replace("[path] turn_radius_m", "--turn-radius-m").replace("[uav] roll_time_constant_s",
-                                                                        "--roll-time-constant-s"))
-    for message in check.path.warnings:
+        fail(str(exc) if is_scenario else _as_options(str(exc)))
+    for message in check.warnings:
         warn(message)
     inputs = [file] + ([Path(check.scenario.path.file)] if check.scenario.path is not None
                        and check.scenario.path.type == "mission" else [])
+    if out is not None and export is not None and os.path.abspath(out) == os.path.abspath(export):
+        fail(f"--out and --export-plan both name {out}; give the folder and the .plan file different names")
+    if export is not None and check.origin is None:
+        fail(NO_ORIGIN)
     written: list[Path] = []
-    try:
-        if export is not None:
-            with output_file(export, inputs, flag="--export-plan") as tmp:
-                export_plan(tmp, check)
-            written.append(Path(export))
-        if out is not None:
-            with output_folder(out, inputs, MISSION_OUTPUTS) as stage:
-                written += [Path(out) / p.name for p in write_mission(stage, check)]
-    except ScenarioError as exc:
-        fail(str(exc))
+    # both destinations checked before anything is written; the .plan lands first, then DIR's files
+    with contextlib.ExitStack() as stack:
+        stage = stack.enter_context(output_folder(out, inputs, MISSION_OUTPUTS)) if out is not None else None
+        plan = stack.enter_context(output_file(export, inputs, flag="--export-plan")) if export is not None else None
+        if plan is not None:
+            export_plan(plan, check)
+            written.append(Path(str(export)))
+        if stage is not None:
+            written += [Path(str(out)) / p.name for p in write_mission(stage, check)]
     table = Table(title=f"mission: {file.name}", show_header=False)
     for key, value in check.summary().items():
         table.add_row(key, f"{value:.1f}" if isinstance(value, float) else str(value))
     console.print(table)
     console.print(f"results: {', '.join(str(p) for p in written)}")
+
+
+OPTION_NAMES = (("[uav]: airspeed_mps", "--airspeed-mps"), ("[uav] airspeed_mps", "--airspeed-mps"),
+                ("[uav] bank_limit_deg", "--bank-limit-deg"), ("[path] turn_radius_m", "--turn-radius-m"),
+                ("[uav] roll_time_constant_s", "--roll-time-constant-s"),
+                ("[wind]: wind speed", "--wind-north-mps, --wind-east-mps: wind speed"))
+
+
+def _as_options(message: str) -> str:
+    """A mission file's check is a scenario built from the options: its errors name the options."""
+    for prefix in ("mission: ", "mission.toml: "):
+        message = message.removeprefix(prefix)
+    for field, option in OPTION_NAMES:
+        message = message.replace(field, option)
+    return message.removeprefix("[path] ")
 
 
 def register(app: typer.Typer) -> None:

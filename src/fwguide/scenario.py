@@ -77,7 +77,8 @@ class UAVConfig(Table):
     north_m: Position = Field(description="start position north, m")
     east_m: Position = Field(description="start position east, m")
     heading_deg: float = Field(description="start heading, degrees clockwise from north")
-    altitude_m: float = Field(100.0, description="altitude, m (held constant)")
+    altitude_m: float = Field(100.0, ge=-500.0, le=30000.0,
+                              description="altitude, m (held constant), in [-500, 30000]")
     min_airspeed_mps: float | None = Field(None, gt=0.0, le=MAX_AIRSPEED_MPS,
                                            description="with max_airspeed_mps: the airspeed range a command is flown "
                                                        "in, m/s; absent = constant airspeed_mps")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from fwguide.maps import GeoOrigin
@@ -166,19 +166,50 @@ def test_malformed_missions_are_one_line_naming_the_item(text, fragment):
     assert fragment in message and "\n" not in message and message.startswith("m.plan: ")
 
 
-def test_a_mission_without_home_needs_the_scenarios_origin():
-    text = json.dumps({"fileType": "Plan", "version": 1, "mission": {"version": 2, "items": [
-        _waypoint(0, 0, 1), _waypoint(300, 0, 2)]}})
-    with pytest.raises(MissionFileError, match="no planned home"):
-        _route(text)
-    route = mission_route(parse_mission(text, "m.plan"), HOME, 80.0, 20.0, None)
-    assert route.nodes[1].north_m == pytest.approx(300.0, abs=1e-6)
+@pytest.mark.parametrize("home", [None, [0.0, 0.0, 0.0]], ids=["no-home", "home-0-0"])
+def test_a_mission_without_home_takes_its_first_position_as_home(home):
+    mission = {"version": 2, "items": [_waypoint(100, 0, 1), _waypoint(400, 0, 2), _item(20, [0] * 7, 3)]}
+    if home is not None:
+        mission["plannedHomePosition"] = home
+    text = json.dumps({"fileType": "Plan", "version": 1, "mission": mission})
+    route = _route(text)
+    assert any("taken as home" in w for w in route.warnings)
+    assert (route.origin.lat_deg, route.origin.lon_deg) == pytest.approx(_latlon(100, 0), abs=1e-12)
+    assert route.nodes[-1] == route.nodes[0]  # RTL: back to that home
+    # with the scenario's origin the positions are about it
+    about = mission_route(parse_mission(text, "m.plan"), HOME, 80.0, 20.0, None)
+    assert about.nodes[1].north_m == pytest.approx(400.0, abs=1e-6)
+
+
+def test_positions_far_from_the_origin_and_huge_loiters_are_errors():
+    far = _plan([_waypoint(0, 0, 1), _item(16, [0, 0, 0, None, 37.0, 8.5, 50], 2)])  # ~1150 km south
+    with pytest.raises(MissionFileError, match="km from the origin"):
+        _route(far)
+    huge = _plan([_waypoint(0, 0, 1), _waypoint(500, 0, 2, command=18, p1=1.0, p3=1e9)])
+    with pytest.raises(MissionFileError, match="loiter radius 1e\\+09 m; at most"):
+        _route(huge)
+    negative = _plan([_waypoint(0, 0, 1), _waypoint(500, 0, 2, command=18, p1=-2.0)])
+    with pytest.raises(MissionFileError, match="loiter turns -2; allowed"):
+        _route(negative)
+
+
+def test_a_waypoint_at_0_0_is_the_current_position_and_repeated_warnings_come_once():
+    items = [_waypoint(0, 0, 1), _item(16, [0, 0, 0, None, 0.0, 0.0, 50], 2), _waypoint(500, 0, 3),
+             _item(18, [1, 0, 90, 0, 0.0, 0.0, 50], 4), _item(178, [0, 15, -1, 0, 0, 0, 0], 5),
+             _item(177, [5, 3, 0, 0, 0, 0, 0], 6)]
+    route = _route(_plan(items))
+    assert len(route.nodes) == 3 and isinstance(route.nodes[2], RouteOrbit)
+    assert (route.nodes[2].north_m, route.nodes[2].east_m) == pytest.approx((500.0, 0.0), abs=1e-6)
+    assert any("no position" in w for w in route.warnings)
+    speed = [w for w in route.warnings if "no airspeed range" in w]
+    assert len(speed) == 1 and speed[0].endswith("(×4)")
 
 
 @given(st.lists(st.tuples(st.floats(-30000.0, 30000.0), st.floats(-30000.0, 30000.0)), min_size=2, max_size=20),
        st.floats(-60.0, 60.0), st.floats(-179.0, 179.0))
 @settings(max_examples=40, deadline=None)
 def test_a_route_exported_as_plan_reads_back_to_its_waypoints_within_a_micrometre(points, lat, lon):
+    assume(not (lat == 0.0 and lon == 0.0))  # a home at 0, 0 is an autopilot's "not set"
     origin = GeoOrigin(lat, lon, 120.0)
     nodes = [RoutePoint(n, e) for n, e in points]
     nodes.insert(1, RouteOrbit(points[0][0] + 500.0, points[0][1], 150.0, -1, 2.5))

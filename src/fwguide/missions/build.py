@@ -45,5 +45,8 @@ def mission_path(file: str, turn_radius_m: float | None, loop: bool, context: Pa
     if turn_radius_m is None and fastest > context.airspeed_mps:
         radius = context.turn_radius_at(fastest)
         mission = read_mission_route(file, replace(context, turn_radius_m=radius))
-    route = plan_route(list(mission.nodes), radius, loop)
+    try:
+        route = plan_route(list(mission.nodes), radius, loop)
+    except ValueError as exc:
+        raise ValueError(f"{file}: {exc}") from None
     return RoutePath(route, speed_schedule(route, mission.speed_changes, context.airspeed_mps), mission.warnings)

@@ -92,19 +92,32 @@ def parse_mission(text: str, source: str = "mission") -> MissionFile:
     raise MissionFileError(f"{source}: neither a QGroundControl .plan (JSON) nor a '{WPL_HEADER}' file")
 
 
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def _number(value: Any, where: str) -> float | None:
     """A JSON parameter: a finite number, or None for null (QGroundControl writes NaN as null)."""
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise MissionFileError(f"{where}: {value!r} is not a finite number")
-    return float(value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise MissionFileError(f"{where}: {_short(value)} is not a number")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise MissionFileError(f"{where}: {_short(value)} is not a finite number")
+    return number
 
 
-def _integer(value: Any, where: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not float(value).is_integer():
-        raise MissionFileError(f"{where}: {value!r} is not a whole number")
-    return int(value)
+def _integer(value: Any, where: str, low: int, high: int) -> int:
+    """A whole number in [low, high] (MAVLink's command is 16 bits, frame 8, a sequence 16)."""
+    number = _number(value, where)
+    if number is None or not number.is_integer() or not low <= number <= high:
+        raise MissionFileError(f"{where}: {_short(value)}; allowed: a whole number in [{low}, {high}]")
+    return int(number)
 
 
 def _plan_item(raw: Any, sequence: int, source: str) -> MissionItem:
@@ -113,13 +126,13 @@ def _plan_item(raw: Any, sequence: int, source: str) -> MissionItem:
         raise MissionFileError(f"{where}: not a JSON object")
     if "command" not in raw:
         raise MissionFileError(f"{where}: has no 'command'")
-    command = _integer(raw["command"], f"{where} command")
+    command = _integer(raw["command"], f"{where} command", 0, 65535)
     params = raw.get("params")
     if not isinstance(params, list) or len(params) != 7:
         raise MissionFileError(f"{where}: 'params' must be a list of 7 numbers (or nulls)")
     jump_id = raw.get("doJumpId", sequence)
-    number = _integer(jump_id, f"{where} doJumpId") if jump_id is not None else sequence
-    frame = _integer(raw.get("frame", 3), f"{where} frame")
+    number = _integer(jump_id, f"{where} doJumpId", 0, 65535) if jump_id is not None else sequence
+    frame = _integer(raw.get("frame", 3), f"{where} frame", 0, 255)
     return MissionItem(number, command, frame, tuple(_number(p, f"{where} param{k + 1}") for k, p in enumerate(params)))
 
 
@@ -130,15 +143,17 @@ def _parse_plan(text: str, source: str) -> MissionFile:
         raise MissionFileError(f"{source}: not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
     except RecursionError:
         raise MissionFileError(f"{source}: JSON nested too deeply") from None
+    except ValueError:  # an integer of more digits than Python converts
+        raise MissionFileError(f"{source}: not valid JSON: a number has too many digits") from None
     if not isinstance(data, dict) or data.get("fileType") != "Plan":
         raise MissionFileError(f"{source}: not a QGroundControl plan (fileType must be \"Plan\")")
-    if data.get("version") != PLAN_VERSION:
+    if type(data.get("version")) is not int or data.get("version") != PLAN_VERSION:
         raise MissionFileError(f"{source}: unknown plan version {data.get('version')!r}; fwguide reads version "
                                f"{PLAN_VERSION}")
     mission = data.get("mission")
     if not isinstance(mission, dict):
         raise MissionFileError(f"{source}: has no 'mission' object")
-    if mission.get("version") != PLAN_MISSION_VERSION:
+    if type(mission.get("version")) is not int or mission.get("version") != PLAN_MISSION_VERSION:
         raise MissionFileError(f"{source}: unknown mission version {mission.get('version')!r}; fwguide reads version "
                                f"{PLAN_MISSION_VERSION}")
     home = None
@@ -158,11 +173,15 @@ def _parse_plan(text: str, source: str) -> MissionFile:
     for position, raw in enumerate(raw_items, start=1):
         if isinstance(raw, dict) and raw.get("type") == "ComplexItem":
             transect = raw.get("TransectStyleComplexItem")
+            kind = _short(raw.get("complexItemType", "?"))
+            if transect is None:
+                # a fixed-wing landing pattern or a structure scan stores no simple items: skipped
+                skipped.append(f"{position} (ComplexItem {kind})")
+                continue
             inner = transect.get("Items") if isinstance(transect, dict) else None
             if not isinstance(inner, list):
-                # a fixed-wing landing pattern or a structure scan stores no simple items: skipped
-                skipped.append(f"{position} (ComplexItem '{raw.get('complexItemType', '?')}')")
-                continue
+                raise MissionFileError(f"{source}: item {position} (ComplexItem {kind}): TransectStyleComplexItem "
+                                       "must be an object whose Items is a list of simple items")
             for sub in inner:
                 items.append(_plan_item(sub, len(items) + 1, source))
         elif isinstance(raw, dict) and raw.get("type", "SimpleItem") == "SimpleItem":

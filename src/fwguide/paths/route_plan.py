@@ -268,7 +268,9 @@ def _skeleton(nodes: list[RouteNode], loop: bool, radius_m: float) -> list[_Line
                 elements.append(_Line(join[1], join[2], j))
         else:
             start = pose_leaving(i)
-            elements.append(_Connector(shortest_dubins(start, pose_joining(j, start.course_rad), radius_m), j))
+            connector = shortest_dubins(start, pose_joining(j, start.course_rad), radius_m)
+            if connector.length_m > 1e-9:  # a loop of one loiter joins itself
+                elements.append(_Connector(connector, j))
     return elements
 
 
@@ -427,6 +429,8 @@ def plan_route(nodes: list[RouteNode], turn_radius_m: float, loop: bool = False)
     total += sum(e.orbit.radius_m * e.sweep for e in elements if isinstance(e, _Orbit))
     total += sum(e.path.length_m for e in elements if isinstance(e, _Connector))
     total += sum(t.length_m for t in plan.turns.values() if t is not None)
+    if total - r * TWO_PI * corners <= 1e-6:
+        raise ValueError("the route has no length (a loiter of no turns alone?)")
     sampler = _Sampler(max(SAMPLE_SPACING_M, total / MAX_CURVE_SAMPLES))
     marks: list[tuple[int, RoutePiece]] = []
     trim_start, trim_end = plan.trim_start, plan.trim_end

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from fwguide.atomic import write_atomic
+from fwguide.build import feasibility_warnings
 from fwguide.maps import GeoOrigin
 from fwguide.missions.build import read_mission_route
 from fwguide.missions.export import plan_document, write_plan
@@ -24,7 +25,10 @@ from fwguide.scenario import Scenario, ScenarioError, path_context, path_of, sce
 
 MISSION_OUTPUTS = ("legs.csv", "mission.geojson", "mission.png", "mission.toml")
 DEFAULT_ALTITUDE_M = 100.0
+MAX_ALTITUDE_M = 30000.0
 MISSION_DT_S = 0.02
+PLOT_POINTS = 200_000
+NO_ORIGIN = "--export-plan: the scenario has no geographic origin; set [simulation] origin_lat_deg and origin_lon_deg"
 
 
 @dataclass(frozen=True)
@@ -36,7 +40,9 @@ class MissionCheck:
     nodes: tuple[RouteNode, ...]
     speed_changes: tuple[tuple[int, float], ...]
     mapping: dict[str, Any]
-    """mission.toml's tables (the scenario's own file, for a scenario)."""
+    """mission.toml's tables (empty for a scenario: it is its own)."""
+    warnings: tuple[str, ...] = ()
+    """What `fwguide run` would warn of (the route's skipped items, wind ≥ airspeed, ...)."""
 
     def summary(self) -> dict[str, float | int]:
         pieces = self.path.pieces
@@ -57,6 +63,10 @@ def _mission_mapping(file: Path, out_dir: Path | None, airspeed_mps: float, bank
                      wind_east_mps: float, roll_time_constant_s: float, turn_radius_m: float | None,
                      origin: GeoOrigin, altitude_m: float, duration_s: float, heading_deg: float) -> dict[str, Any]:
     where = str(file.resolve())
+    try:
+        where.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ScenarioError(f"{file}: its path is not UTF-8 text, which mission.toml cannot name; rename it") from None
     if out_dir is not None:
         try:
             where = os.path.relpath(file.resolve(), out_dir.resolve())
@@ -95,7 +105,9 @@ def check_mission_file(file: Path, out_dir: Path | None, *, airspeed_mps: float,
     origin = mission.origin
     speed = max(airspeed_mps - math.hypot(wind_north_mps, wind_east_mps), 1.0)
     duration = min(86400.0, round(1.2 * (path.length_m + math.hypot(*_start(path))) / speed + 60.0))
-    altitude = mission.altitude_m if mission.altitude_m is not None and mission.altitude_m > 0 else DEFAULT_ALTITUDE_M
+    # the first waypoint's height above home, where it is one a fixed wing flies at
+    altitude = mission.altitude_m if mission.altitude_m is not None and 0.0 < mission.altitude_m <= MAX_ALTITUDE_M \
+        else DEFAULT_ALTITUDE_M
     mapping = _mission_mapping(file, out_dir, airspeed_mps, bank_limit_deg, wind_north_mps, wind_east_mps,
                                roll_time_constant_s, turn_radius_m, origin, float(altitude), float(duration),
                                _first_course_deg(path))
@@ -105,7 +117,8 @@ def check_mission_file(file: Path, out_dir: Path | None, *, airspeed_mps: float,
         final = scenario_from_mapping(mapping, "mission.toml")
     built = path_of(final)
     assert isinstance(built, RoutePath)
-    return MissionCheck(final, built, origin, mission.nodes, mission.speed_changes, mapping)
+    return MissionCheck(final, built, origin, mission.nodes, mission.speed_changes, mapping,
+                        tuple(feasibility_warnings(final, built)))
 
 
 def _start(path: RoutePath) -> tuple[float, float]:
@@ -132,14 +145,14 @@ def check_scenario(scenario: Scenario) -> MissionCheck:
         nodes, changes = mission.nodes, mission.speed_changes
     else:
         nodes, changes = tuple(RoutePoint(float(n), float(e)) for n, e in scenario.path.points_m), ()
-    return MissionCheck(scenario, path, scenario_origin(scenario), nodes, changes, {})
+    return MissionCheck(scenario, path, scenario_origin(scenario), nodes, changes, {},
+                        tuple(feasibility_warnings(scenario, path)))
 
 
 def export_plan(target: Path, check: MissionCheck) -> Path:
     """OUT.plan of the checked route, atomically; ScenarioError without an origin."""
     if check.origin is None:
-        raise ScenarioError("--export-plan: the scenario has no geographic origin; set [simulation] origin_lat_deg and "
-                            "origin_lon_deg")
+        raise ScenarioError(NO_ORIGIN)
     uav = check.scenario.uav
     document = plan_document(check.nodes, check.origin, uav.altitude_m, uav.airspeed_mps, check.speed_changes)
     return write_atomic(target, lambda tmp: write_plan(tmp, document))
@@ -160,13 +173,27 @@ def write_mission(out_dir: Path, check: MissionCheck) -> list[Path]:
     return written
 
 
+def toml_string(value: str) -> str:
+    """A TOML basic string: backslash, quote and control characters escaped (a file name may hold
+    any of them)."""
+    out = []
+    for char in value:
+        if char in ('"', "\\"):
+            out.append("\\" + char)
+        elif ord(char) < 0x20 or ord(char) == 0x7F:
+            out.append(f"\\u{ord(char):04X}")
+        else:
+            out.append(char)
+    return '"' + "".join(out) + '"'
+
+
 def _toml(mapping: dict[str, Any]) -> str:
     lines = ["# Written by `fwguide mission`: the mission flown from home by smc-dubins (`fwguide run` this file)."]
     for table, values in mapping.items():
         lines.append(f"\n[{table}]")
         for key, value in values.items():
             if isinstance(value, str):
-                text = '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+                text = toml_string(value)
             elif isinstance(value, float):
                 text = repr(value)
             else:
@@ -208,18 +235,22 @@ def _plot(target: Path, check: MissionCheck) -> None:
 
     curve = check.path.curve
     fig, axes = plt.subplots(figsize=(8, 7.5), constrained_layout=True)
-    colours = {"leg": "0.3", "loiter": "C2"}
-    labelled: set[str] = set()
+    styles = {"leg": "0.3", "fillet": "C0", "Dubins turn": "C3", "loiter": "C2"}
+    # one line per kind (pieces joined by NaN gaps), at most PLOT_POINTS samples: a 100 000-leg
+    # mission plots in a second
+    stride = max(1, curve.arc_m.size // PLOT_POINTS)
+    lines: dict[str, list[np.ndarray]] = {label: [] for label in styles}
     for piece in check.path.pieces:
-        inside = (curve.arc_m >= piece.start_arc_m) & (curve.arc_m <= piece.end_arc_m)
-        if piece.kind == "turn":
-            label = "fillet" if piece.planned_turn == "fillet" else "Dubins turn"
-            colour = "C0" if piece.planned_turn == "fillet" else "C3"
-        else:
-            label, colour = piece.kind, colours[piece.kind]
-        axes.plot(curve.east[inside], curve.north[inside], color=colour, lw=1.6,
-                  label=None if label in labelled else label)
-        labelled.add(label)
+        label = piece.kind if piece.kind != "turn" else ("fillet" if piece.planned_turn == "fillet" else "Dubins turn")
+        low, high = np.searchsorted(curve.arc_m, [piece.start_arc_m, piece.end_arc_m])
+        index = np.unique(np.append(np.arange(low, min(high + 1, curve.arc_m.size), stride),
+                                    min(high, curve.arc_m.size - 1)))
+        lines[label].append(np.stack([curve.east[index], curve.north[index]]))
+        lines[label].append(np.full((2, 1), np.nan))
+    for label, parts in lines.items():
+        if parts:
+            east, north = np.concatenate(parts, axis=1)
+            axes.plot(east, north, color=styles[label], lw=1.6, label=label)
     axes.plot([n.east_m for n in check.nodes], [n.north_m for n in check.nodes], "k.", ms=6, label="mission items")
     uav = check.scenario.uav
     axes.plot(uav.east_m, uav.north_m, "ks", ms=7, label="start (home)")
