@@ -5,7 +5,7 @@
 Two missions — a lawnmower of 6 lanes 400 m long and 0.5·r_min apart (r_min at the airspeed and
 30°), and six 100 m legs with 150° turns between them — written as .plan files and flown by
 `[path] type = "mission"` with the default turn radius (docs/missions.md), smc-dubins, τ_φ 0.3 s,
-dt 0.02 s; airspeeds 15, 20, 25 m/s, still air and 4 m/s from three directions; then the lawnmower
+dt 0.02 s; airspeeds 15, 20, 25 m/s, still air and 4 m/s towards north, east and south-west; then the lawnmower
 at 20 m/s from three starts off the route. Printed per run: completed, the worst |cross-track| over
 the planned turns, over the whole mission after capture, the extra length of the turns, and the
 turn radius planned; then, at 20 m/s in still air, the worst turn against the bank fraction m of an

@@ -31,6 +31,8 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # Help texts are plain: "[m/s]" is a unit, not rich markup (which would drop it).
+    rich_markup_mode=None,
 )
 
 def _load_for_run(scenario: Path) -> Scenario:
@@ -391,7 +393,7 @@ def _nullable(value: _T) -> _T | None:
 
 @app.command()
 def laws() -> None:
-    """List the guidance laws and their scenario keys (\\[guidance] law = NAME plus these keys)."""
+    """List the guidance laws and their scenario keys ([guidance] law = NAME plus these keys)."""
     from fwguide.guidance import LAWS
 
     symbols = {"gt": ">", "ge": "≥", "lt": "<", "le": "≤"}

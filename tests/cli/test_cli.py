@@ -102,7 +102,7 @@ def test_help_is_complete(args):
     assert result.exit_code == 0
     text = result.output
     if args == ["--help"]:
-        assert "run" in text and "laws" in text
+        assert "run" in text and "laws" in text and "[guidance]" in text  # plain text: brackets kept
     if args[0] == "run":
         assert "SCENARIO" in text and "--out" in text and "metrics.json" in text
 

@@ -96,6 +96,12 @@ def test_a_waypoints_scenario_exports_a_plan_that_reads_back_within_a_micrometre
     assert [float(r["length_m"]) for r in a] == pytest.approx([float(r["length_m"]) for r in b], abs=1e-5)
 
 
+def test_mission_help_keeps_its_units():
+    result = runner.invoke(app, ["mission", "--help"], terminal_width=200)
+    assert result.exit_code == 0
+    assert "Airspeed [m/s]" in result.output and "Turn radius [m]" in result.output and "[path]" in result.output
+
+
 @pytest.mark.parametrize("arguments, fragment", [
     (["--airspeed-mps", "20"], "needs --airspeed-mps and --bank-limit-deg"),
     (["--airspeed-mps", "20", "--bank-limit-deg", "95"], "--bank-limit-deg"),
