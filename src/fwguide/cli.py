@@ -12,7 +12,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from fwguide import __version__
-from fwguide.cli_io import OneLineErrors, console, error_console, fail, output_file, output_folder, warn
+from fwguide.cli_io import (OneLineErrors, Terminated, console, error_console, fail, handle_termination, output_file,
+                            output_folder, warn)
 
 if TYPE_CHECKING:
     from fwguide.experiments.runs.single import SingleRun
@@ -438,11 +439,15 @@ def main() -> None:
     for stream in (sys.stdout, sys.stderr):
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="backslashreplace")
+    handle_termination()
     try:
         app()
     except KeyboardInterrupt:
         error_console.print("interrupted")
         sys.exit(130)
+    except Terminated:
+        error_console.print("terminated")
+        sys.exit(143)
 
 
 if __name__ == "__main__":

@@ -39,6 +39,23 @@ error_console = Console(stderr=True, highlight=False, soft_wrap=True)
 NAME_MAX_BYTES = 255
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the command is: not an Exception, so no `except Exception` stops it."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def handle_termination() -> None:
+    """SIGTERM (a `kill`, a `timeout`, a job scheduler) unwinds like Ctrl-C: the stages and
+    temporary files of the writes in progress are removed (their clean-up runs on any
+    BaseException), and `main` exits 143 (128 + 15)."""
+    import signal
+
+    signal.signal(signal.SIGTERM, _terminate)
+
+
 def fail(message: str, code: int = 2) -> NoReturn:
     """One line on stderr, no traceback, exit code 2 (bad input)."""
     error_console.print(f"error: {' '.join(str(message).split())}", markup=False)

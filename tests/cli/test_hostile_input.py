@@ -502,3 +502,25 @@ def test_output_errors_are_one_line_not_a_traceback():
     ascii_out = subprocess.run([sys.executable, "-m", "fwguide.cli", "laws"], capture_output=True, timeout=60,
                                env={**os.environ, "PYTHONIOENCODING": "ascii"})
     assert ascii_out.returncode == 0 and b"\\u03c7" in ascii_out.stdout and not ascii_out.stderr
+
+
+def test_sigterm_unwinds_like_ctrl_c_and_leaves_nothing_behind(tmp_path):
+    """`kill` (or `timeout`) of a run: the stage beside --out is removed, nothing is created, exit 143."""
+    import signal
+    import subprocess
+    import sys
+
+    data = with_changes(LINE, "simulation", duration_s=3000.0)
+    scenario = scenario_file(tmp_path, data, name="long.toml")
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "fwguide.cli", "run", str(scenario), "--out", str(out)],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60.0
+    while time.time() < deadline and not any(p.name.startswith(".out.") for p in tmp_path.iterdir()):
+        time.sleep(0.1)  # until the stage exists: the run is under way
+    assert any(p.name.startswith(".out.") for p in tmp_path.iterdir()), "the run did not start"
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 143, stderr
+    assert stderr.strip().splitlines()[-1] == "terminated" and "Traceback" not in stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
