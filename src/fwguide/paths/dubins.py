@@ -31,7 +31,8 @@ MAX_ARC_SAMPLES = 20_000
 
 @dataclass(frozen=True)
 class Segment:
-    """One piece of the optimal path: an arc (direction ±1, angle rad) or a straight (0, length m)."""
+    """One piece of a Dubins path — the time-optimal capture here, a route's turns in
+    dubins_turns: an arc (direction ±1, angle rad) or a straight (0, length m)."""
 
     direction: int
     amount: float

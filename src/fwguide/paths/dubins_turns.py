@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-TWO_PI = 2.0 * math.pi
+from fwguide.paths.dubins import TWO_PI, Segment
 
 
 @dataclass(frozen=True)
@@ -27,20 +27,9 @@ class Pose:
 
 
 @dataclass(frozen=True)
-class DubinsSegment:
-    """An arc (direction ±1, `amount` = angle turned, rad) or a straight (direction 0, `amount` m)."""
-
-    direction: int
-    amount: float
-
-    def length(self, radius_m: float) -> float:
-        return self.amount * radius_m if self.direction else self.amount
-
-
-@dataclass(frozen=True)
 class DubinsPath:
     start: Pose
-    segments: tuple[DubinsSegment, DubinsSegment, DubinsSegment]
+    segments: tuple[Segment, Segment, Segment]
     radius_m: float
 
     @property
@@ -60,7 +49,7 @@ class DubinsPath:
         return pose
 
 
-def advance(pose: Pose, segment: DubinsSegment, radius_m: float) -> Pose:
+def advance(pose: Pose, segment: Segment, radius_m: float) -> Pose:
     """The pose after flying `segment` from `pose`."""
     chi = pose.course_rad
     if segment.direction == 0:
@@ -100,8 +89,8 @@ def _csc(start: Pose, end: Pose, d1: int, d2: int, r: float) -> DubinsPath | Non
             return None
         straight = math.sqrt(max(distance * distance - 4.0 * r * r, 0.0))
         course = bearing + math.atan2(2.0 * d1 * r, straight)
-    segments = (DubinsSegment(d1, _turn(start.course_rad, course, d1)), DubinsSegment(0, straight),
-                DubinsSegment(d2, _turn(course, end.course_rad, d2)))
+    segments = (Segment(d1, _turn(start.course_rad, course, d1)), Segment(0, straight),
+                Segment(d2, _turn(course, end.course_rad, d2)))
     return DubinsPath(start, segments, r)
 
 
@@ -125,8 +114,8 @@ def _ccc(start: Pose, end: Pose, d: int, r: float) -> list[DubinsPath]:
         p23n, p23e = 0.5 * (c2n + c3n), 0.5 * (c2e + c3e)
         chi12 = math.atan2(d * (c1e - p12e), d * (c1n - p12n)) - 0.5 * math.pi
         chi23 = math.atan2(d * (c3e - p23e), d * (c3n - p23n)) - 0.5 * math.pi
-        segments = (DubinsSegment(d, _turn(start.course_rad, chi12, d)), DubinsSegment(-d, _turn(chi12, chi23, -d)),
-                    DubinsSegment(d, _turn(chi23, end.course_rad, d)))
+        segments = (Segment(d, _turn(start.course_rad, chi12, d)), Segment(-d, _turn(chi12, chi23, -d)),
+                    Segment(d, _turn(chi23, end.course_rad, d)))
         found.append(DubinsPath(start, segments, r))
     return found
 
