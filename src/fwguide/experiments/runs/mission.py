@@ -61,7 +61,10 @@ def _first_course_deg(path: RoutePath) -> float:
 
 def _mission_mapping(file: Path, out_dir: Path | None, airspeed_mps: float, bank_limit_deg: float, wind_north_mps: float,
                      wind_east_mps: float, roll_time_constant_s: float, turn_radius_m: float | None,
-                     origin: GeoOrigin, altitude_m: float, duration_s: float, heading_deg: float) -> dict[str, Any]:
+                     origin: GeoOrigin | None, altitude_m: float, duration_s: float,
+                     heading_deg: float) -> dict[str, Any]:
+    """mission.toml's tables; the mission file named relative to `out_dir` (absolute without one).
+    Without `origin`, the mission's home is the origin."""
     where = str(file.resolve())
     try:
         where.encode("utf-8")
@@ -75,10 +78,11 @@ def _mission_mapping(file: Path, out_dir: Path | None, airspeed_mps: float, bank
     path: dict[str, Any] = {"type": "mission", "file": where}
     if turn_radius_m is not None:
         path["turn_radius_m"] = turn_radius_m
+    simulation: dict[str, Any] = {"duration_s": duration_s, "dt_s": MISSION_DT_S, "record_every": 5}
+    if origin is not None:
+        simulation.update(origin_lat_deg=origin.lat_deg, origin_lon_deg=origin.lon_deg, origin_height_m=origin.height_m)
     return {
-        "simulation": {"duration_s": duration_s, "dt_s": MISSION_DT_S, "record_every": 5,
-                       "origin_lat_deg": origin.lat_deg, "origin_lon_deg": origin.lon_deg,
-                       "origin_height_m": origin.height_m},
+        "simulation": simulation,
         "uav": {"airspeed_mps": airspeed_mps, "bank_limit_deg": bank_limit_deg,
                 "roll_time_constant_s": roll_time_constant_s, "north_m": 0.0, "east_m": 0.0,
                 "heading_deg": heading_deg, "altitude_m": altitude_m},
@@ -93,11 +97,9 @@ def check_mission_file(file: Path, out_dir: Path | None, *, airspeed_mps: float,
                        turn_radius_m: float | None = None) -> MissionCheck:
     """The plan of a mission file for a UAV, and the scenario that flies it from home (the UAV
     at home, heading along the first leg). ScenarioError (one line) for what cannot be flown."""
+    # first the route (its length and first course set the scenario's duration and heading)
     provisional = _mission_mapping(file, None, airspeed_mps, bank_limit_deg, wind_north_mps, wind_east_mps,
-                                   roll_time_constant_s, turn_radius_m, GeoOrigin(0.0, 0.0), DEFAULT_ALTITUDE_M,
-                                   60.0, 0.0)
-    for key in ("origin_lat_deg", "origin_lon_deg", "origin_height_m"):
-        del provisional["simulation"][key]  # the mission's home is the origin
+                                   roll_time_constant_s, turn_radius_m, None, DEFAULT_ALTITUDE_M, 60.0, 0.0)
     scenario = scenario_from_mapping(provisional, "mission")
     path = path_of(scenario)
     assert isinstance(path, RoutePath)  # a mission path
@@ -111,14 +113,10 @@ def check_mission_file(file: Path, out_dir: Path | None, *, airspeed_mps: float,
     mapping = _mission_mapping(file, out_dir, airspeed_mps, bank_limit_deg, wind_north_mps, wind_east_mps,
                                roll_time_constant_s, turn_radius_m, origin, float(altitude), float(duration),
                                _first_course_deg(path))
-    final = scenario_from_mapping(mapping, "mission.toml", out_dir if out_dir is not None else None)
-    if out_dir is None:  # nowhere to write mission.toml: the file as given
-        mapping["path"]["file"] = str(file.resolve())
-        final = scenario_from_mapping(mapping, "mission.toml")
-    built = path_of(final)
-    assert isinstance(built, RoutePath)
-    return MissionCheck(final, built, origin, mission.nodes, mission.speed_changes, mapping,
-                        tuple(feasibility_warnings(final, built)))
+    final = scenario_from_mapping(mapping, "mission.toml", out_dir)
+    # the same route as `path`: the same file, radius and UAV, the origin made explicit at home
+    return MissionCheck(final, path, origin, mission.nodes, mission.speed_changes, mapping,
+                        tuple(feasibility_warnings(final, path)))
 
 
 def _start(path: RoutePath) -> tuple[float, float]:
