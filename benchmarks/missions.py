@@ -5,7 +5,8 @@
 Two missions — a lawnmower of 6 lanes 400 m long and 0.5·r_min apart (r_min at the airspeed and
 30°), and six 100 m legs with 150° turns between them — written as .plan files and flown by
 `[path] type = "mission"` with the default turn radius (docs/missions.md), smc-dubins, τ_φ 0.3 s,
-dt 0.02 s; airspeeds 15, 20, 25 m/s, still air and 4 m/s towards north, east and south-west; then the lawnmower
+dt 0.02 s (`fwguide.experiments.runs.mission_cases`, which the tests fly too); airspeeds 15, 20,
+25 m/s, still air and 4 m/s towards north, east and south-west; then the lawnmower
 at 20 m/s from three starts off the route. Printed per run: completed, the worst |cross-track| over
 the planned turns, over the whole mission after capture, the extra length of the turns, and the
 turn radius planned; then, at 20 m/s in still air, the worst turn against the bank fraction m of an
@@ -23,53 +24,17 @@ import time
 from pathlib import Path
 
 from fwguide.atomic import write_atomic
+from fwguide.experiments.runs.mission_cases import lawnmower, mission_scenario, zigzag
 from fwguide.experiments.runs.single import fly
 from fwguide.frames import min_turn_radius
-from fwguide.maps import GeoOrigin
-from fwguide.missions.export import plan_document
-from fwguide.paths.route_plan import RoutePoint
-from fwguide.scenario import scenario_from_mapping
 
-ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
 BANK_DEG = 30.0
-
-
-def lawnmower(spacing: float, lanes: int = 6, length: float = 400.0) -> list[tuple[float, float]]:
-    points: list[tuple[float, float]] = []
-    for k in range(lanes):
-        ends = [(0.0, spacing * k), (length, spacing * k)]
-        points += ends if k % 2 == 0 else ends[::-1]
-    return points
-
-
-def zigzag(turn_deg: float = 150.0, legs: int = 6, length: float = 100.0) -> list[tuple[float, float]]:
-    points, course = [(0.0, 0.0)], 0.0
-    for k in range(legs):
-        north, east = points[-1]
-        points.append((north + length * math.cos(course), east + length * math.sin(course)))
-        course += math.radians(turn_deg) * (1 if k % 2 == 0 else -1)
-    return points
 
 
 def fly_mission(folder: Path, points, airspeed: float, wind: tuple[float, float], start=None, heading_deg=None,
                 turn_radius_m=None) -> dict:
-    plan = folder / "m.plan"
-    plan.write_text(json.dumps(plan_document([RoutePoint(*p) for p in points], ORIGIN, 60.0, airspeed)),
-                    encoding="utf-8")
-    first = math.degrees(math.atan2(points[1][1] - points[0][1], points[1][0] - points[0][0]))
-    north, east = start if start is not None else points[0]
-    path = {"type": "mission", "file": str(plan)}
-    if turn_radius_m is not None:
-        path["turn_radius_m"] = turn_radius_m
-    ground = max(airspeed - math.hypot(*wind), 1.0)
-    length = sum(math.dist(a, b) for a, b in zip(points, points[1:]))
-    scenario = scenario_from_mapping({
-        "simulation": {"duration_s": round(4.0 * length / ground + 200.0), "dt_s": 0.02, "record_every": 50},
-        "uav": {"airspeed_mps": airspeed, "bank_limit_deg": BANK_DEG, "roll_time_constant_s": 0.3, "north_m": north,
-                "east_m": east, "heading_deg": first if heading_deg is None else heading_deg},
-        "wind": {"north_mps": wind[0], "east_mps": wind[1]},
-        "path": path, "guidance": {"law": "smc-dubins"}})
-    run = fly(scenario)
+    run = fly(mission_scenario(folder, points, airspeed_mps=airspeed, wind=wind, start=start, heading_deg=heading_deg,
+                               turn_radius_m=turn_radius_m, record_every=50))
     record = run.result.route_record
     turns = [f["max_abs_cross_track_m"] for p, f in zip(record.route.pieces, record.flown(0)) if p.kind == "turn"]
     return {"completed": run.metrics["mission_completed"], "worst_turn_m": max(turns),

@@ -13,50 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fwguide.experiments.runs.mission_cases import HOME, lawnmower, mission_scenario, zigzag
 from fwguide.experiments.runs.single import fly, run_to
 from fwguide.frames import min_turn_radius
-from fwguide.maps import GeoOrigin
 from fwguide.missions.export import plan_document
 from fwguide.paths.route_plan import RoutePoint
 from fwguide.scenario import scenario_from_mapping
 
-ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
 R_MIN = float(min_turn_radius(20.0, math.radians(30.0)))
-
-
-def lawnmower(spacing: float, lanes: int = 6, length: float = 400.0) -> list[tuple[float, float]]:
-    points: list[tuple[float, float]] = []
-    for k in range(lanes):
-        ends = [(0.0, spacing * k), (length, spacing * k)]
-        points += ends if k % 2 == 0 else ends[::-1]
-    return points
-
-
-def zigzag(turn_deg: float = 150.0, legs: int = 6, length: float = 100.0) -> list[tuple[float, float]]:
-    points, course = [(0.0, 0.0)], 0.0
-    for k in range(legs):
-        north, east = points[-1]
-        points.append((north + length * math.cos(course), east + length * math.sin(course)))
-        course += math.radians(turn_deg) * (1 if k % 2 == 0 else -1)
-    return points
-
-
-def mission_scenario(folder: Path, points, *, airspeed=20.0, wind=(0.0, 0.0), start=None, heading_deg=None,
-                     duration_s=None):
-    plan = folder / "m.plan"
-    plan.write_text(json.dumps(plan_document([RoutePoint(*p) for p in points], ORIGIN, 60.0, airspeed)),
-                    encoding="utf-8")
-    first = math.degrees(math.atan2(points[1][1] - points[0][1], points[1][0] - points[0][0]))
-    north, east = start if start is not None else points[0]
-    length = sum(math.dist(a, b) for a, b in zip(points, points[1:]))
-    return scenario_from_mapping({
-        "simulation": {"duration_s": duration_s or round(3.0 * length / airspeed + 200.0), "dt_s": 0.02,
-                       "record_every": 25},
-        "uav": {"airspeed_mps": airspeed, "bank_limit_deg": 30.0, "roll_time_constant_s": 0.3, "north_m": north,
-                "east_m": east, "heading_deg": first if heading_deg is None else heading_deg},
-        "wind": {"north_mps": wind[0], "east_mps": wind[1]},
-        "path": {"type": "mission", "file": str(plan)},
-        "guidance": {"law": "smc-dubins"}})
 
 
 def _turns(run):
@@ -83,7 +47,7 @@ def test_every_planned_turn_is_flown_within_2_m(tmp_path, points):
 ])
 def test_missions_are_completed_in_wind_and_from_starts_off_the_route(tmp_path, airspeed, wind, start, heading):
     points = lawnmower(0.5 * float(min_turn_radius(airspeed, math.radians(30.0))), lanes=4)
-    run = fly(mission_scenario(tmp_path, points, airspeed=airspeed, wind=wind, start=start, heading_deg=heading))
+    run = fly(mission_scenario(tmp_path, points, airspeed_mps=airspeed, wind=wind, start=start, heading_deg=heading))
     assert run.metrics["mission_completed"] is True
     worst = max(f["max_abs_cross_track_m"] for _, f in _turns(run))
     assert worst <= 2.0, worst
@@ -121,7 +85,7 @@ def test_a_mission_is_flown_in_the_serret_frenet_frame_and_with_navigation_noise
 def test_do_change_speed_sets_the_airspeed_command_where_there_is_a_range(tmp_path):
     plan = tmp_path / "speed.plan"
     nodes = [RoutePoint(0.0, 0.0), RoutePoint(300.0, 0.0), RoutePoint(900.0, 0.0)]
-    plan.write_text(json.dumps(plan_document(nodes, ORIGIN, 60.0, 20.0, ((1, 15.0),))), encoding="utf-8")
+    plan.write_text(json.dumps(plan_document(nodes, HOME, 60.0, 20.0, ((1, 15.0),))), encoding="utf-8")
     data = {"simulation": {"duration_s": 60.0, "dt_s": 0.02, "record_every": 5},
             "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": 0.0, "east_m": 0.0, "heading_deg": 0.0,
                     "min_airspeed_mps": 12.0, "max_airspeed_mps": 25.0, "airspeed_time_constant_s": 1.0},
