@@ -153,8 +153,8 @@ def bank_fraction(bank_limit_rad: float, roll_time_constant_s: float) -> float:
     (1 − m)/r_min, over y ≈ Δχ²·r_min/(2·(1 − m)) = 2·g·tan φ_max·τ_φ²·m²/(1 − m), independent of
     the speed (r = r_min/m, r_min = v²/(g·tan φ_max)). m solves K·m² = Y·(1 − m) with
     K = 2·g·tan φ_max·τ_φ² and Y = LAG_OVERSHOOT_M, capped at MAX_BANK_FRACTION. Measured (20 m/s,
-    30°, τ_φ 0.3 s, smc-dubins, benchmarks/missions.py): m 0.9 → 8.7 and 7.8 m at the bulbs, 0.6 →
-    1.07 and 0.95 m."""
+    30°, τ_φ 0.3 s, smc-dubins, benchmarks/missions.py): m 0.9 → 8.7 and 7.7 m at the bulbs, 0.6 →
+    1.08 and 0.97 m."""
     from fwguide.frames import GRAVITY_MPS2
 
     tau = min(roll_time_constant_s, 1e3)  # beyond, m is at its floor anyway (and τ² stays finite)

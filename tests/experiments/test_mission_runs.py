@@ -35,7 +35,7 @@ def test_every_planned_turn_is_flown_within_2_m(tmp_path, points):
     assert run.metrics["mission_completed"] is True
     assert turns and all(not p.fillet_fits for p, _ in turns)  # nothing but flyable turns planned here
     worst = max(f["max_abs_cross_track_m"] for _, f in turns)
-    assert worst <= 2.0, worst  # measured 1.12 (lanes) and 1.05 m (zigzag): benchmarks/missions.py
+    assert worst <= 2.0, worst  # measured 1.11 (lanes) and 1.03 m (zigzag): benchmarks/missions.py
     assert run.metrics["max_abs_cross_track_m"] <= 2.0
 
 
