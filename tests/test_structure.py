@@ -101,13 +101,13 @@ LAYERS = (
                   "fwguide.rotations", "fwguide.turbulence", "fwguide.paths")),
     ("plants", ("fwguide.plants",)),
     ("guidance", ("fwguide.guidance",)),
-    ("sensing", ("fwguide.sensing", "fwguide.targets", "fwguide.maps")),
+    ("sensing", ("fwguide.sensing", "fwguide.targets", "fwguide.maps", "fwguide.flightlogs")),
     ("tracking", ("fwguide.tracking",)),
     ("engine", ("fwguide.sim",)),
     ("scenario", ("fwguide.scenario", "fwguide.missions", "fwguide.scenario_paths", "fwguide.scenario_plant", "fwguide.scenario_ranges", "fwguide.build",
                   "fwguide.scenario_tracking", "fwguide.scenarios")),
     ("experiments", ("fwguide.experiments",)),
-    ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_mission", "fwguide.cli_io", "fwguide.__main__")),
+    ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_mission", "fwguide.cli_geolocate", "fwguide.cli_score", "fwguide.cli_io", "fwguide.__main__")),
 )
 """The layers, lowest first (README's package map): a module imports only from its own layer or below."""
 

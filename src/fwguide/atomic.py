@@ -83,7 +83,10 @@ def staged_folder(target: str | Path) -> Iterator[Path]:
             target.mkdir()
             made_target = True
         for item in sorted(stage.iterdir()):
-            os.replace(item, target / item.name)
+            destination = target / item.name
+            if item.is_dir() and destination.is_dir() and not destination.is_symlink():
+                shutil.rmtree(destination)  # a folder of results (a run inside) replaces the old one whole
+            os.replace(item, destination)
     except BaseException:
         if made_target:
             remove_empty([target])

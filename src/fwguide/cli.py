@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeVar, cast
+from typing import TYPE_CHECKING, TypeVar
 
 import typer
 from rich.markup import escape
@@ -284,108 +284,6 @@ def identify(
     console.print(f"results: {out}/ ({', '.join(p.name for p in written)})")
 
 
-@app.command()
-def geolocate(
-    telemetry: Path = typer.Argument(..., help="Telemetry CSV (columns: see below).", show_default=False),
-    out: str = typer.Option(..., "--out", "-o", help="Output CSV (written atomically; never an input); the GeoJSON "
-                            "of the fixes goes beside it (same stem, .geojson).", show_default=False),
-    focal_px: float = typer.Option(..., "--focal-px", help="Focal length in pixels.", show_default=False),
-    width: int = typer.Option(..., "--width", help="Image width in pixels.", show_default=False),
-    height: int = typer.Option(..., "--height", help="Image height in pixels.", show_default=False),
-    principal_u: float | None = typer.Option(None, "--principal-u", help="Principal point u [px] (default width/2)."),
-    principal_v: float | None = typer.Option(None, "--principal-v", help="Principal point v [px] (default height/2)."),
-    terrain_height_m: float | None = typer.Option(None, "--terrain-height-m", help="Flat ground at this WGS-84 ellipsoidal height [m]."),
-    dem: Path | None = typer.Option(None, "--dem", help="GeoTIFF DEM of ellipsoidal heights (any CRS)."),
-    filter_name: str = typer.Option("kalman", "--filter", help="none | fd (finite differences, thesis 3.20) | kalman."),
-    model: str = typer.Option("imm", "--model", help="Kalman model: cv | ca | imm (quiet + manoeuvring CV)."),
-    acceleration_psd: float = typer.Option(0.01, "--acceleration-psd", help="Target acceleration PSD q [m²/s³] of the CV model (imm: of its quiet model)."),
-    manoeuvre_psd: float = typer.Option(3.0, "--manoeuvre-psd", help="imm: acceleration PSD of the manoeuvring model [m²/s³]."),
-    position_sigma_m: float = typer.Option(2.0, "--position-sigma-m", help="GPS horizontal σ per axis [m]."),
-    vertical_sigma_m: float = typer.Option(3.0, "--vertical-sigma-m", help="GPS vertical σ [m]."),
-    attitude_sigma_deg: float = typer.Option(1.0, "--attitude-sigma-deg", help="Attitude σ per Euler angle [°]."),
-    gimbal_sigma_deg: float = typer.Option(0.5, "--gimbal-sigma-deg", help="Gimbal angle σ [°]."),
-    pixel_sigma_px: float = typer.Option(2.0, "--pixel-sigma-px", help="Detection σ per pixel coordinate [px]."),
-    terrain_sigma_m: float = typer.Option(1.0, "--terrain-sigma-m", help="Terrain height σ [m]."),
-    max_range_m: float = typer.Option(10_000.0, "--max-range-m", help="Longest ray searched for the ground [m]."),
-) -> None:
-    """Turn camera telemetry into target coordinates (and velocities with fd or kalman).
-
-    TELEMETRY columns (any order, extra columns ignored): time_s, lat_deg, lon_deg, alt_m
-    (ellipsoidal), roll_deg, pitch_deg, yaw_deg, pan_deg, tilt_deg, pixel_u, pixel_v (empty
-    where the target was not detected). Exactly one of --terrain-height-m and --dem. The σ
-    options describe the sensors to the filter (measurement covariance by first-order
-    propagation). Bad input exits 2 naming the line and column; nothing is written then.
-    """
-    import math
-
-    from fwguide.experiments.runs.geolocate import (FILTERS, TelemetryError, geolocate_frames, read_telemetry,
-                                               write_geolocation_csv, write_geolocation_geojson)
-    from fwguide.sensing.camera import PinholeCamera
-    from fwguide.sensing.camera_noise import CameraNoise
-    from fwguide.sensing.estimation import TargetFilter
-    from fwguide.sensing.geolocation import Geolocator
-    from fwguide.sensing.terrain import FlatTerrain, GeoTiffTerrain
-
-    if (terrain_height_m is None) == (dem is None):
-        fail("give exactly one of --terrain-height-m and --dem")
-    if filter_name not in FILTERS:
-        fail(f"--filter: {filter_name!r}; allowed: {', '.join(FILTERS)}")
-    options = {"--focal-px": focal_px, "--width": width, "--height": height, "--max-range-m": max_range_m}
-    for flag, value in options.items():
-        if not (math.isfinite(value) and value > 0):
-            fail(f"{flag}: {value!r}; must be a finite number > 0")
-    from fwguide.sensing.geolocation import MAX_RANGE_M
-
-    if not 1.0 <= focal_px <= 1e7:
-        fail(f"--focal-px: {focal_px!r}; allowed: [1, 1e7] pixels")
-    if str(out).endswith(("/", "/.")):
-        fail(f"--out {out}: names a folder; give a file name, e.g. {str(out).rstrip('/.') or '.'}/fixes.csv")
-    if max_range_m > MAX_RANGE_M:
-        fail(f"--max-range-m: {max_range_m!r}; allowed: (0, {MAX_RANGE_M:g}]")
-    for flag, value in {"--width": width, "--height": height}.items():
-        if value > 100_000:
-            fail(f"{flag}: {value!r}; allowed: 1 to 100000 pixels")
-    sigmas = {"--position-sigma-m": position_sigma_m, "--vertical-sigma-m": vertical_sigma_m,
-              "--attitude-sigma-deg": attitude_sigma_deg, "--gimbal-sigma-deg": gimbal_sigma_deg,
-              "--pixel-sigma-px": pixel_sigma_px, "--terrain-sigma-m": terrain_sigma_m,
-              "--acceleration-psd": acceleration_psd, "--manoeuvre-psd": manoeuvre_psd}
-    largest = {"--attitude-sigma-deg": 90.0, "--gimbal-sigma-deg": 90.0}
-    for flag, value in sigmas.items():
-        high = largest.get(flag, 1e4)
-        if not (math.isfinite(value) and 0 <= value <= high):
-            fail(f"{flag}: {value!r}; allowed: [0, {high:g}]")
-    if terrain_height_m is not None and not math.isfinite(terrain_height_m):
-        fail(f"--terrain-height-m: {terrain_height_m!r}; must be finite")
-    try:
-        camera = PinholeCamera(focal_px, width, height, principal_u, principal_v)
-        target_filter = TargetFilter(model=model, acceleration_psd=acceleration_psd,
-                                     manoeuvre_acceleration_psd=manoeuvre_psd)
-    except ValueError as exc:
-        fail(str(exc).replace("model = ", "--model: "))
-    try:
-        # Exactly one of the two is given (checked above).
-        terrain = FlatTerrain(cast(float, terrain_height_m)) if dem is None else GeoTiffTerrain.open(dem)
-    except ValueError as exc:
-        fail(f"--dem: {exc}")
-    try:
-        frames = read_telemetry(telemetry, camera)
-    except TelemetryError as exc:
-        fail(str(exc))
-    noise = CameraNoise(position_sigma_m, vertical_sigma_m, math.radians(attitude_sigma_deg), (0.0, 0.0, 0.0),
-                        math.radians(gimbal_sigma_deg), (0.0, 0.0), pixel_sigma_px, terrain_sigma_m)
-    # OUT.csv and OUT.geojson (the stem of --out): both checked first, both written, or neither.
-    geo_out = str(Path(out).with_suffix(".geojson")) if Path(out).name not in ("", ".", "..") else out
-    if Path(out).suffix == ".geojson":
-        fail(f"--out {out}: ends in .geojson; give the CSV's name (the GeoJSON goes beside it)")
-    with output_file(out, [telemetry, dem]) as tmp, output_file(geo_out, [telemetry, dem]) as geo_tmp:
-        run = geolocate_frames(frames, Geolocator(camera, terrain, max_range_m), noise, filter_name, target_filter)
-        write_geolocation_csv(tmp, run)
-        write_geolocation_geojson(geo_tmp, run)
-    counts = {name: run.status.count(name) for name in ("measured", "predicted", "no-detection", "no-intersection")}
-    console.print(f"{len(run.status)} frames: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
-    console.print(f"results: {out}, {geo_out}")
-
-
 def _nullable(value: _T) -> _T | None:
     if isinstance(value, float) and value != value:
         return None
@@ -432,6 +330,14 @@ cli_batch.register(app)
 from fwguide import cli_mission  # noqa: E402
 
 cli_mission.register(app)
+
+from fwguide import cli_geolocate  # noqa: E402
+
+cli_geolocate.register(app)
+
+from fwguide import cli_score  # noqa: E402
+
+cli_score.register(app)
 
 
 def main() -> None:

@@ -7,6 +7,11 @@ Conventions (THESIS §7 with the project's choices made exact; docs/geolocation.
   axis (positive up). R_bc = Rz(α)·Ry(β) maps camera vectors to body.
 - Camera axes: x optical axis, y image right, z image down. α = 0, β = −90° looks straight down
   with the image top towards the nose.
+- Gimbal frames (the attitudes ArduPilot and PX4 log): `body`, the pan-tilt angles above; `earth`,
+  a gimbal levelled to the horizon with absolute yaw, R_nc = Rz(α)·Ry(β)·Rx(γ) (α the azimuth from
+  north, β the elevation, γ the gimbal's roll); `heading`, levelled with its yaw relative to the
+  vehicle's heading, R_nc = Rz(ψ + α)·Ry(β)·Rx(γ). A body-frame gimbal's roll γ is Rx(γ) after the
+  tilt (0 for a two-axis gimbal).
 
 Every function takes angles of shape (N,) (or scalars) and returns (N, 3, 3) matrices.
 """
@@ -55,10 +60,24 @@ def camera_to_body(pan_rad: ArrayLike, tilt_rad: ArrayLike) -> np.ndarray:
     return rot_z(pan_rad) @ rot_y(tilt_rad)
 
 
+GIMBAL_FRAMES = ("body", "earth", "heading")
+
+
 def camera_to_ned(roll_rad: ArrayLike, pitch_rad: ArrayLike, yaw_rad: ArrayLike, pan_rad: ArrayLike,
-                  tilt_rad: ArrayLike) -> np.ndarray:
-    """R_nc = R_nb·R_bc; its transpose is T_NED^C = T_B^C·T_NED^B, thesis (3.3)."""
-    return body_to_ned(roll_rad, pitch_rad, yaw_rad) @ camera_to_body(pan_rad, tilt_rad)
+                  tilt_rad: ArrayLike, gimbal_roll_rad: ArrayLike | None = None, gimbal_frame: str = "body") -> np.ndarray:
+    """R_nc = R_nb·R_bc (body frame); its transpose is T_NED^C = T_B^C·T_NED^B, thesis (3.3). In the
+    levelled frames (`earth`, `heading`) the vehicle's roll and pitch do not enter."""
+    gimbal = camera_to_body(pan_rad, tilt_rad)
+    if gimbal_roll_rad is not None:
+        gimbal = gimbal @ rot_x(gimbal_roll_rad)
+    if gimbal_frame == "body":
+        return body_to_ned(roll_rad, pitch_rad, yaw_rad) @ gimbal
+    if gimbal_frame == "earth":
+        shape = np.broadcast(*(np.asarray(a) for a in (roll_rad, pitch_rad, yaw_rad, pan_rad, tilt_rad))).shape
+        return np.broadcast_to(gimbal, shape + (3, 3)).copy()
+    if gimbal_frame == "heading":
+        return rot_z(yaw_rad) @ gimbal
+    raise ValueError(f"gimbal_frame = {gimbal_frame!r}: must be one of {', '.join(GIMBAL_FRAMES)}")
 
 
 def apply(matrices: np.ndarray, vectors: np.ndarray) -> np.ndarray:

@@ -9,12 +9,12 @@ Frames and angle conventions: `fwguide.rotations`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.rotations import apply, apply_transpose, camera_to_ned
+from fwguide.rotations import GIMBAL_FRAMES, apply, apply_transpose, camera_to_ned
 
 
 @dataclass(frozen=True)
@@ -74,24 +74,32 @@ class PinholeCamera:
 
 @dataclass(frozen=True)
 class CameraAttitude:
-    """UAV Euler angles and gimbal angles, arrays of shape (N,), radians."""
+    """UAV Euler angles and gimbal angles, arrays of shape (N,), radians. `gimbal_frame` says what
+    the gimbal angles are relative to (`fwguide.rotations`): the body (pan, tilt), or a levelled
+    frame with absolute yaw (`earth`: pan is the azimuth from north, tilt the elevation) or yaw
+    from the vehicle's heading (`heading`); `gimbal_roll_rad` (None: 0) a three-axis gimbal's roll."""
 
     roll_rad: np.ndarray
     pitch_rad: np.ndarray
     yaw_rad: np.ndarray
     pan_rad: np.ndarray
     tilt_rad: np.ndarray
+    gimbal_roll_rad: np.ndarray | None = None
+    gimbal_frame: str = "body"
+
+    def __post_init__(self) -> None:
+        if self.gimbal_frame not in GIMBAL_FRAMES:
+            raise ValueError(f"gimbal_frame = {self.gimbal_frame!r}: must be one of {', '.join(GIMBAL_FRAMES)}")
 
     def camera_to_ned(self) -> np.ndarray:
         """(N, 3, 3) R_nc; T_NED^C of thesis (3.3) is its transpose."""
-        return camera_to_ned(self.roll_rad, self.pitch_rad, self.yaw_rad, self.pan_rad, self.tilt_rad)
+        return camera_to_ned(self.roll_rad, self.pitch_rad, self.yaw_rad, self.pan_rad, self.tilt_rad,
+                             self.gimbal_roll_rad, self.gimbal_frame)
 
     def shifted(self, **offsets: np.ndarray | float) -> "CameraAttitude":
         """A copy with `offsets` (e.g. yaw_rad=δ) added to the named angles."""
-        values = {name: getattr(self, name) for name in ("roll_rad", "pitch_rad", "yaw_rad", "pan_rad", "tilt_rad")}
-        for name, delta in offsets.items():
-            values[name] = values[name] + delta
-        return CameraAttitude(**values)
+        values = {name: getattr(self, name) for name in offsets}
+        return replace(self, **{name: values[name] + delta for name, delta in offsets.items()})
 
 
 def project(camera: PinholeCamera, attitude: CameraAttitude,

@@ -90,7 +90,8 @@ class Gimbal:
             | (np.abs(pan_move) < np.abs(pan_delta))
             | (np.abs(tilt_move) < np.abs(tilt_reachable - tilt_rad))
         )
-        attitude = CameraAttitude(*np.broadcast_arrays(roll_rad, pitch_rad, yaw_rad, new_pan, new_tilt))
+        roll, pitch, yaw, pan, tilt = np.broadcast_arrays(roll_rad, pitch_rad, yaw_rad, new_pan, new_tilt)
+        attitude = CameraAttitude(roll, pitch, yaw, pan, tilt)
         _, _, in_view = project(camera, attitude, line_of_sight_ned)
         axis = attitude.camera_to_ned()[:, :, 0]
         los = np.asarray(line_of_sight_ned, dtype=float)

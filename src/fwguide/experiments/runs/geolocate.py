@@ -7,6 +7,11 @@ status (measured | predicted | no-detection | no-intersection), target_lat_deg, 
 target_alt_m, target_north_mps, target_east_mps, sigma_north_m, sigma_east_m.
 
 Filtering runs in the NED tangent plane at the first fix; velocities and sigmas are in it.
+
+`gimbal_frame` says what pan_deg and tilt_deg are relative to (`fwguide.rotations`): `body` (the
+pan-tilt angles of the thesis), `earth` (a gimbal levelled to the horizon: pan the absolute
+azimuth from north, tilt the elevation; the attitude ArduPilot's MNT and PX4's gimbal status log)
+or `heading` (levelled, pan from the vehicle's heading).
 """
 
 from __future__ import annotations
@@ -40,13 +45,14 @@ class TelemetryError(ValueError):
     """Bad telemetry: the message names the line, the column, the value and what is allowed."""
 
 
-def read_telemetry(path: str | Path, camera: PinholeCamera) -> CameraFrames:
-    """Parse and validate a telemetry CSV into geodetic CameraFrames (angles in radians)."""
+def read_columns(path: str | Path, columns: tuple[str, ...], camera: PinholeCamera, what: str) -> dict[str, np.ndarray]:
+    """The named columns of a CSV (header row, any order, extra columns ignored), validated per
+    cell (`_cell`), pixels both given or both empty, time strictly increasing."""
     from fwguide.files import MAX_CSV_BYTES, InputFileError, check_regular_file
 
     path = Path(path)
     try:
-        check_regular_file(path, MAX_CSV_BYTES, "telemetry CSV")
+        check_regular_file(path, MAX_CSV_BYTES, what)
         handle = path.open(newline="", encoding="utf-8-sig")
     except InputFileError as exc:
         raise TelemetryError(str(exc)) from None
@@ -54,23 +60,24 @@ def read_telemetry(path: str | Path, camera: PinholeCamera) -> CameraFrames:
         raise TelemetryError(f"{path}: cannot read ({exc.strerror})") from None
     try:
         with handle:
-            return _parse_telemetry(path, csv.DictReader(handle), camera)
+            return _parse_columns(path, csv.DictReader(handle), columns, camera)
     except UnicodeDecodeError as exc:
         raise TelemetryError(f"{path}: not UTF-8 text (byte {exc.start} of a block)") from None
     except csv.Error as exc:
         raise TelemetryError(f"{path}: not a readable CSV: {exc}") from None
 
 
-def _parse_telemetry(path: Path, reader: csv.DictReader, camera: PinholeCamera) -> CameraFrames:
+def _parse_columns(path: Path, reader: csv.DictReader, columns: tuple[str, ...],
+                   camera: PinholeCamera) -> dict[str, np.ndarray]:
     header = [name.strip() for name in (reader.fieldnames or [])]
-    missing = [name for name in INPUT_COLUMNS if name not in header]
+    missing = [name for name in columns if name not in header]
     if missing:
-        raise TelemetryError(f"{path}: missing column {missing[0]!r}; required: {', '.join(INPUT_COLUMNS)}")
+        raise TelemetryError(f"{path}: missing column {missing[0]!r}; required: {', '.join(columns)}")
     reader.fieldnames = header
-    values: dict[str, list[float]] = {name: [] for name in INPUT_COLUMNS}
+    values: dict[str, list[float]] = {name: [] for name in columns}
     for row in reader:
         line = reader.line_num
-        for name in INPUT_COLUMNS:
+        for name in columns:
             values[name].append(_cell(row.get(name), line, name, camera))
         if math.isnan(values["pixel_u"][-1]) != math.isnan(values["pixel_v"][-1]):
             raise TelemetryError(f"{path}: line {line}: pixel_u and pixel_v must both be given or both be empty")
@@ -82,9 +89,15 @@ def _parse_telemetry(path: Path, reader: csv.DictReader, camera: PinholeCamera) 
         bad = int(np.flatnonzero(steps <= 0)[0]) + 1
         raise TelemetryError(f"{path}: line {bad + 2}, column 'time_s': {data['time_s'][bad]!r} is not after "
                              f"{data['time_s'][bad - 1]!r}; time must be strictly increasing")
+    return data
+
+
+def read_telemetry(path: str | Path, camera: PinholeCamera, gimbal_frame: str = "body") -> CameraFrames:
+    """Parse and validate a telemetry CSV into geodetic CameraFrames (angles in radians)."""
+    data = read_columns(path, INPUT_COLUMNS, camera, "telemetry CSV")
     rad = np.radians
     attitude = CameraAttitude(rad(data["roll_deg"]), rad(data["pitch_deg"]), rad(data["yaw_deg"]),
-                              rad(data["pan_deg"]), rad(data["tilt_deg"]))
+                              rad(data["pan_deg"]), rad(data["tilt_deg"]), gimbal_frame=gimbal_frame)
     position = np.stack([data["lat_deg"], data["lon_deg"], data["alt_m"]], axis=-1)
     return CameraFrames(data["time_s"], position, attitude, data["pixel_u"], data["pixel_v"], geodetic=True)
 

@@ -1,0 +1,256 @@
+"""A log's UAV and gimbal attitude at given times (docs/flight-logs.md has the table).
+
+- Position: `vehicle_global_position` (lat, lon, `alt_ellipsoid`; a log with AMSL heights only,
+  `alt`, needs the geoid height N: h = H + N), or else `vehicle_local_position` with its global
+  reference (`xy_global` and `z_global` set; ref_lat, ref_lon, AMSL ref_alt, so N is needed too):
+  the local (x, y, z) are NED metres about the reference (PX4's azimuthal-equidistant projection,
+  taken as the reference's tangent plane: within 1 mm to 5 km).
+- Attitude: `vehicle_attitude` q, the rotation from the FRD body to NED (w, x, y, z).
+- Gimbal: `gimbal_device_attitude_status` q, the camera's rotation from a frame levelled to the
+  horizon; its yaw is absolute (earth frame) or from the vehicle's heading, per the flags: MAVLink's
+  YAW_IN_VEHICLE_FRAME (32) or YAW_IN_EARTH_FRAME (64), else (older gimbals) YAW_LOCK (16) means the
+  earth frame and its absence the heading frame. A log whose gimbal switched frames is taken in the
+  earth frame throughout (its heading-frame samples turned by the vehicle's yaw at their time).
+- Time alignment: each topic is interpolated to the wanted times between its two neighbouring
+  samples, linearly for positions (latitude, longitude, height) and by spherical linear
+  interpolation (slerp) for attitudes. A time outside a topic's logged span is an error, never an
+  extrapolation.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from fwguide.flightlogs.ulog import FlightLog, LogError, Topic
+from fwguide.sensing.camera import CameraAttitude
+
+YAW_LOCK, YAW_IN_VEHICLE_FRAME, YAW_IN_EARTH_FRAME = 16, 32, 64
+POSITION_TOPIC = "vehicle_global_position"
+LOCAL_TOPIC = "vehicle_local_position"
+ATTITUDE_TOPIC = "vehicle_attitude"
+GIMBAL_TOPIC = "gimbal_device_attitude_status"
+QUATERNION = ("q[0]", "q[1]", "q[2]", "q[3]")
+
+
+@dataclass(frozen=True)
+class PositionTrack:
+    """Geodetic positions (lat_deg, lon_deg, ellipsoidal h_m) (N, 3) at time_s (N,)."""
+
+    time_s: np.ndarray
+    geodetic: np.ndarray
+    source: str
+    """The topic they came from."""
+
+
+@dataclass(frozen=True)
+class AttitudeTrack:
+    """Unit quaternions (w, x, y, z) (N, 4) at time_s (N,)."""
+
+    time_s: np.ndarray
+    quaternion: np.ndarray
+    source: str
+
+
+@dataclass(frozen=True)
+class GimbalTrack:
+    attitude: AttitudeTrack
+    frame: str
+    """earth | heading (the levelled frame its yaw is in)."""
+
+
+def _finite_rows(topic: Topic, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    values = np.stack([np.asarray(topic.get(n), dtype=float) for n in names], axis=-1)
+    keep = np.all(np.isfinite(values), axis=1)
+    return topic.time_s[keep], values[keep]
+
+
+def _distinct_times(time_s: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One sample per time (the last logged), so interpolation brackets are never empty."""
+    last = np.append(np.diff(time_s) > 0, True)
+    return time_s[last], values[last]
+
+
+def read_positions(log: FlightLog, geoid_offset_m: float | None = None) -> PositionTrack:
+    """The UAV's geodetic track (module docstring)."""
+    if log.has(POSITION_TOPIC):
+        topic = log.topic(POSITION_TOPIC, "the UAV's position", ("lat", "lon"))
+        ellipsoidal = topic.has("alt_ellipsoid") and np.isfinite(np.asarray(topic.get("alt_ellipsoid"), float)).any()
+        if ellipsoidal:
+            time_s, values = _finite_rows(topic, ("lat", "lon", "alt_ellipsoid"))
+        else:
+            if not topic.has("alt"):
+                raise LogError(f"{log.source}: topic {POSITION_TOPIC!r} has neither 'alt_ellipsoid' nor 'alt'")
+            if geoid_offset_m is None:
+                raise LogError(f"{log.source}: {POSITION_TOPIC} has AMSL heights only ('alt', no 'alt_ellipsoid'); "
+                               "give --geoid-offset-m, the geoid's height above the WGS-84 ellipsoid there")
+            time_s, values = _finite_rows(topic, ("lat", "lon", "alt"))
+            values[:, 2] += geoid_offset_m
+        valid = (np.abs(values[:, 0]) <= 90.0) & (np.abs(values[:, 1]) <= 360.0) & ~((values[:, 0] == 0) & (values[:, 1] == 0))
+        time_s, values = time_s[valid], values[valid]
+        if time_s.size == 0:
+            raise LogError(f"{log.source}: no global position: {POSITION_TOPIC} has no valid fix")
+        time_s, values = _distinct_times(time_s, values)
+        return PositionTrack(time_s, values, POSITION_TOPIC)
+    return _local_positions(log, geoid_offset_m)
+
+
+def _local_positions(log: FlightLog, geoid_offset_m: float | None) -> PositionTrack:
+    import pymap3d
+
+    no_global = f"{log.source}: no global position: {POSITION_TOPIC} is not logged"
+    if not log.has(LOCAL_TOPIC):
+        raise LogError(f"{no_global}, nor {LOCAL_TOPIC}")
+    topic = log.topic(LOCAL_TOPIC, "the UAV's position", ("x", "y", "z", "ref_lat", "ref_lon", "ref_alt"))
+    flags = [np.asarray(topic.get(n)).astype(bool) if topic.has(n) else np.zeros(len(topic), bool)
+             for n in ("xy_global", "z_global")]
+    referenced = flags[0] & flags[1]
+    if not referenced.any():
+        raise LogError(f"{no_global} and {LOCAL_TOPIC} has no global reference (xy_global, z_global unset)")
+    if geoid_offset_m is None:
+        raise LogError(f"{log.source}: {LOCAL_TOPIC}'s reference height is AMSL (ref_alt); give --geoid-offset-m, "
+                       "the geoid's height above the WGS-84 ellipsoid there")
+    names = ("x", "y", "z", "ref_lat", "ref_lon", "ref_alt")
+    values = np.stack([np.asarray(topic.get(n), dtype=float) for n in names], axis=-1)
+    keep = referenced & np.all(np.isfinite(values), axis=1)
+    time_s, v = topic.time_s[keep], values[keep]
+    lat, lon, h = pymap3d.ned2geodetic(v[:, 0], v[:, 1], v[:, 2], v[:, 3], v[:, 4], v[:, 5] + geoid_offset_m)
+    time_s, geodetic = _distinct_times(time_s, np.stack([lat, lon, h], axis=-1))
+    return PositionTrack(time_s, geodetic, LOCAL_TOPIC)
+
+
+def _quaternions(log: FlightLog, name: str, needed_for: str) -> tuple[Topic, np.ndarray, np.ndarray]:
+    """(topic, which samples are kept, their unit quaternions): finite and not all zero ("not set")."""
+    topic = log.topic(name, needed_for, QUATERNION)
+    q = np.stack([np.asarray(topic.get(n), dtype=float) for n in QUATERNION], axis=-1)
+    norm = np.linalg.norm(q, axis=1)
+    good = np.all(np.isfinite(q), axis=1) & (norm > 0.5)
+    if not good.any():
+        raise LogError(f"{log.source}: topic {name!r} has no valid quaternion (needed for {needed_for})")
+    return topic, good, q[good] / norm[good, None]
+
+
+def read_attitude(log: FlightLog) -> AttitudeTrack:
+    topic, good, q = _quaternions(log, ATTITUDE_TOPIC, "the UAV's attitude")
+    time_s, q = _distinct_times(topic.time_s[good], q)
+    return AttitudeTrack(time_s, q, ATTITUDE_TOPIC)
+
+
+def gimbal_frame_of(flags: np.ndarray) -> np.ndarray:
+    """earth (True) or heading (False) per sample, from GIMBAL_DEVICE_FLAGS (module docstring)."""
+    flags = np.asarray(flags, dtype=np.int64)
+    explicit_earth = (flags & YAW_IN_EARTH_FRAME) != 0
+    explicit_vehicle = (flags & YAW_IN_VEHICLE_FRAME) != 0
+    legacy_earth = (flags & YAW_LOCK) != 0
+    return np.where(explicit_earth, True, np.where(explicit_vehicle, False, legacy_earth))
+
+
+def read_gimbal(log: FlightLog, vehicle: AttitudeTrack | None = None) -> GimbalTrack | None:
+    """The gimbal's attitude, or None when the log has no gimbal topic."""
+    if not log.has(GIMBAL_TOPIC):
+        return None
+    topic, good, q = _quaternions(log, GIMBAL_TOPIC, "the gimbal's attitude")
+    time_s = topic.time_s[good]
+    flags = np.asarray(topic.get("device_flags"), dtype=np.int64) if topic.has("device_flags") else np.zeros(len(topic), np.int64)
+    earth = gimbal_frame_of(flags[good])
+    if earth.all() or not earth.any():
+        frame = "earth" if earth.all() else "heading"
+    else:
+        if vehicle is None:
+            vehicle = read_attitude(log)
+        heading = ~earth
+        yaw = euler_zyx(interpolate_quaternions(vehicle, time_s[heading], "the gimbal's heading-frame yaw"))[0]
+        q = q.copy()
+        q[heading] = quaternion_multiply(yaw_quaternion(yaw), q[heading])
+        frame = "earth"
+    time_s, q = _distinct_times(time_s, q)
+    return GimbalTrack(AttitudeTrack(time_s, q, GIMBAL_TOPIC), frame)
+
+
+def yaw_quaternion(yaw_rad: np.ndarray) -> np.ndarray:
+    half = 0.5 * np.asarray(yaw_rad, dtype=float)
+    return np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], axis=-1)
+
+
+def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a·b of (N, 4) quaternions (w, x, y, z): the rotation b, then a."""
+    from scipy.spatial.transform import Rotation
+
+    product = Rotation.from_quat(a[:, [1, 2, 3, 0]]) * Rotation.from_quat(b[:, [1, 2, 3, 0]])
+    return product.as_quat()[:, [3, 0, 1, 2]]
+
+
+def euler_zyx(quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(yaw, pitch, roll) of (N, 4) quaternions (w, x, y, z): R = Rz(yaw)·Ry(pitch)·Rx(roll). At
+    pitch ±90° the split between yaw and roll is scipy's (the rotation is kept exactly)."""
+    from scipy.spatial.transform import Rotation
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Gimbal lock detected")
+        angles = Rotation.from_quat(quaternion[:, [1, 2, 3, 0]]).as_euler("ZYX")
+    return angles[:, 0], angles[:, 1], angles[:, 2]
+
+
+def quaternion_from_euler(yaw_rad: np.ndarray, pitch_rad: np.ndarray, roll_rad: np.ndarray) -> np.ndarray:
+    """(N, 4) quaternions (w, x, y, z) of R = Rz(yaw)·Ry(pitch)·Rx(roll)."""
+    from scipy.spatial.transform import Rotation
+
+    angles = np.stack(np.broadcast_arrays(yaw_rad, pitch_rad, roll_rad), axis=-1).astype(float)
+    return Rotation.from_euler("ZYX", angles).as_quat()[:, [3, 0, 1, 2]]
+
+
+def check_span(time_s: np.ndarray, span_time_s: np.ndarray, what: str) -> None:
+    """LogError naming the first wanted time outside [first, last] of `span_time_s`."""
+    low, high = float(span_time_s[0]), float(span_time_s[-1])
+    outside = (time_s < low) | (time_s > high)
+    if outside.any():
+        bad = float(time_s[np.flatnonzero(outside)[0]])
+        raise LogError(f"time {bad:g} s is outside the logged span of {what}, [{low:g}, {high:g}] s")
+
+
+def interpolate_positions(track: PositionTrack, time_s: np.ndarray) -> np.ndarray:
+    """(N, 3) lat_deg, lon_deg, h_m at time_s, linear between neighbouring samples."""
+    check_span(time_s, track.time_s, track.source)
+    if track.time_s.size == 1:
+        return np.repeat(track.geodetic, time_s.size, axis=0)
+    return np.stack([np.interp(time_s, track.time_s, track.geodetic[:, k]) for k in range(3)], axis=-1)
+
+
+def interpolate_quaternions(track: AttitudeTrack, time_s: np.ndarray, what: str | None = None) -> np.ndarray:
+    """(N, 4) quaternions at time_s: slerp between neighbouring samples."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    check_span(time_s, track.time_s, what or track.source)
+    if track.time_s.size == 1:
+        return np.repeat(track.quaternion, time_s.size, axis=0)
+    slerp = Slerp(track.time_s, Rotation.from_quat(track.quaternion[:, [1, 2, 3, 0]]))
+    q = slerp(time_s).as_quat()[:, [3, 0, 1, 2]]
+    # at a sample, the sample itself (slerp's own arithmetic would round it)
+    index = np.searchsorted(track.time_s, time_s)
+    exact = (index < track.time_s.size) & (track.time_s[np.minimum(index, track.time_s.size - 1)] == time_s)
+    q[exact] = track.quaternion[index[exact]]
+    return q
+
+
+def camera_attitude(vehicle: AttitudeTrack, time_s: np.ndarray, gimbal: GimbalTrack | None = None,
+                    mount_pan_rad: float | None = None, mount_tilt_rad: float | None = None) -> CameraAttitude:
+    """The camera's attitude at time_s: the log's gimbal, or a mount fixed to the body at
+    (mount_pan, mount_tilt)."""
+    yaw, pitch, roll = euler_zyx(interpolate_quaternions(vehicle, time_s))
+    if gimbal is None:
+        if mount_pan_rad is None or mount_tilt_rad is None:
+            raise LogError(f"the log has no {GIMBAL_TOPIC}: give the fixed mount (--mount-pan-deg, --mount-tilt-deg)")
+        pan = np.full(time_s.shape, mount_pan_rad)
+        tilt = np.full(time_s.shape, mount_tilt_rad)
+        return CameraAttitude(roll, pitch, yaw, pan, tilt)
+    g_yaw, g_pitch, g_roll = euler_zyx(interpolate_quaternions(gimbal.attitude, time_s))
+    return CameraAttitude(roll, pitch, yaw, g_yaw, g_pitch, g_roll, gimbal.frame)
+
+
+def mean_or_none(values: np.ndarray) -> float | None:
+    finite = np.asarray(values, dtype=float)
+    finite = finite[np.isfinite(finite)]
+    return float(finite.mean()) if finite.size else None
+

@@ -1,0 +1,118 @@
+"""Reading a PX4 ULog flight log (pyulog, the optional `ulog` extra): topics as arrays on one time
+base, seconds since the log's start (the file header's timestamp, what Flight Review and PlotJuggler
+show). Only instance 0 of a topic is read. Every problem is one line naming the file and the topic
+or field (`LogError`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fwguide.files import InputFileError, check_regular_file
+
+ULOG_MAGIC = b"ULog\x01\x12\x35"
+MAX_LOG_BYTES = 2 * 1024**3
+"""The largest log read (2 GiB: hours of a full PX4 log; pyulog holds it all in memory)."""
+
+
+class LogError(ValueError):
+    """A log fwguide cannot use: one line, naming the file and the topic or field."""
+
+
+def is_ulog(path: str | Path) -> bool:
+    """Whether the file starts with ULog's magic bytes (whatever its name)."""
+    try:
+        with open(path, "rb") as handle:
+            return handle.read(len(ULOG_MAGIC)) == ULOG_MAGIC
+    except OSError:
+        return False
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One logged topic: its samples' times (s since the log's start, increasing) and fields."""
+
+    name: str
+    time_s: np.ndarray
+    fields: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return int(self.time_s.size)
+
+    def has(self, name: str) -> bool:
+        return name in self.fields
+
+    def get(self, name: str) -> np.ndarray:
+        return self.fields[name]
+
+    def span(self) -> tuple[float, float]:
+        return float(self.time_s[0]), float(self.time_s[-1])
+
+
+@dataclass(frozen=True)
+class FlightLog:
+    """The topics of one log that fwguide reads, by name."""
+
+    source: str
+    start_us: int
+    topics: dict[str, Topic]
+    parameters: dict[str, float] = field(default_factory=dict)
+
+    def has(self, name: str) -> bool:
+        return name in self.topics
+
+    def topic(self, name: str, needed_for: str, fields: tuple[str, ...] = ()) -> Topic:
+        """The topic, or LogError naming it (and the first missing field) and what needs it."""
+        found = self.topics.get(name)
+        if found is None:
+            raise LogError(f"{self.source}: no topic {name!r} in the log (needed for {needed_for})")
+        for name_of_field in fields:
+            if not found.has(name_of_field):
+                raise LogError(f"{self.source}: topic {name!r} has no field {name_of_field!r} (needed for {needed_for})")
+        return found
+
+
+TOPICS = ("vehicle_global_position", "vehicle_local_position", "vehicle_attitude", "vehicle_attitude_setpoint",
+          "gimbal_device_attitude_status", "position_setpoint_triplet", "home_position", "wind_estimate", "wind",
+          "airspeed_validated")
+"""The topics fwguide reads (the others are not loaded)."""
+
+
+def read_log(path: str | Path) -> FlightLog:
+    """Read the topics fwguide uses from a ULog file (instance 0 of each). Samples with a zero
+    timestamp (never published) are dropped; the rest are sorted in time."""
+    path = Path(path)
+    try:
+        check_regular_file(path, MAX_LOG_BYTES, "flight log")
+    except InputFileError as exc:
+        raise LogError(str(exc)) from None
+    if not is_ulog(path):
+        raise LogError(f"{path}: not a ULog file (it does not start with ULog's magic bytes)")
+    try:
+        from pyulog import ULog
+    except ImportError:
+        raise LogError("reading a PX4 log needs pyulog: pip install 'fwguide[ulog]'") from None
+    try:
+        ulog = ULog(str(path), list(TOPICS))
+    except Exception as exc:  # pyulog raises bare exceptions of many kinds on a damaged file
+        raise LogError(f"{path}: not a readable ULog file ({type(exc).__name__}: {exc})") from None
+    start = int(ulog.start_timestamp)
+    topics: dict[str, Topic] = {}
+    for data in ulog.data_list:
+        if data.multi_id != 0 or data.name in topics:
+            continue
+        stamps = np.asarray(data.data["timestamp"], dtype=np.uint64)
+        keep = stamps != 0
+        # uint64 differences wrap for samples stamped before the header's start: signed here
+        offset_us = stamps[keep].astype(np.int64) - np.int64(start)
+        order = np.argsort(offset_us, kind="stable")
+        time_s = offset_us[order] / 1e6
+        if time_s.size == 0:
+            continue
+        fields = {name: np.asarray(values)[keep][order] for name, values in data.data.items() if name != "timestamp"}
+        topics[data.name] = Topic(data.name, time_s, fields)
+    parameters = {name: float(value) for name, value in ulog.initial_parameters.items()}
+    return FlightLog(str(path), start, topics, parameters)
