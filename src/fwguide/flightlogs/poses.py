@@ -23,6 +23,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from fwguide.flightlogs.ulog import FlightLog, LogError, Topic
 from fwguide.sensing.camera import CameraAttitude
@@ -193,7 +194,7 @@ def euler_zyx(quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return angles[:, 0], angles[:, 1], angles[:, 2]
 
 
-def quaternion_from_euler(yaw_rad: np.ndarray, pitch_rad: np.ndarray, roll_rad: np.ndarray) -> np.ndarray:
+def quaternion_from_euler(yaw_rad: ArrayLike, pitch_rad: ArrayLike, roll_rad: ArrayLike) -> np.ndarray:
     """(N, 4) quaternions (w, x, y, z) of R = Rz(yaw)·Ry(pitch)·Rx(roll)."""
     from scipy.spatial.transform import Rotation
 

@@ -42,9 +42,12 @@ def _format_text(name: str, fields: tuple[tuple[str, str], ...]) -> bytes:
 
 
 def write_ulog(target: str | Path, start_us: int, topics: Mapping[str, tuple[np.ndarray, Mapping[str, np.ndarray]]],
-               info: Mapping[str, str] | None = None) -> Path:
+               info: Mapping[str, str] | None = None,
+               formats: Mapping[str, tuple[tuple[str, str], ...]] | None = None) -> Path:
     """Write `topics` {name: (time_s since the start (N,), {flattened field: (N,) values})} as a
-    ULog file (atomically); missing fields are 0. `info`: string info messages (sys_name, ...)."""
+    ULog file (atomically); missing fields are 0. `info`: string info messages (sys_name, ...);
+    `formats`: other fields for some topics than FORMATS' (an older PX4's, say)."""
+    formats = {**FORMATS, **(formats or {})}
     from pyulog import ULog
 
     ulog = ULog(None)
@@ -56,9 +59,9 @@ def write_ulog(target: str | Path, start_us: int, topics: Mapping[str, tuple[np.
     ulog._message_formats["position_setpoint"] = ULog.MessageFormat(
         _format_text("position_setpoint", POSITION_SETPOINT), None)
     for msg_id, (name, (time_s, fields)) in enumerate(topics.items()):
-        if name not in FORMATS:
-            raise ValueError(f"topic {name!r}: fwguide writes only {', '.join(FORMATS)}")
-        ulog._message_formats[name] = ULog.MessageFormat(_format_text(name, FORMATS[name]), None)
+        if name not in formats:
+            raise ValueError(f"topic {name!r}: fwguide writes only {', '.join(formats)}")
+        ulog._message_formats[name] = ULog.MessageFormat(_format_text(name, formats[name]), None)
         subscription = ULog._MessageAddLogged(struct.pack("<BH", 0, msg_id) + name.encode(), None, ulog._message_formats)
         time_s = np.asarray(time_s, dtype=float)
         if time_s.ndim != 1 or not np.all(np.isfinite(time_s)) or (time_s.size and time_s.min() < 0):

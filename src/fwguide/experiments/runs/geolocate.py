@@ -185,7 +185,7 @@ def write_geolocation_csv(out: str | Path, run: GeolocationRun) -> Path:
             for k in range(len(run.frames)):
                 lat, lon, alt = run.target_geodetic[k]
                 sink.writerow([repr(float(run.frames.time_s[k])), run.status[k], number(lat, 10), number(lon, 10),
-                               number(alt, 4), number(run.velocity_ned[k, 0], 4), number(run.velocity_ned[k, 1], 4),
+                               number(alt, 6), number(run.velocity_ned[k, 0], 4), number(run.velocity_ned[k, 1], 4),
                                number(run.sigma_ne[k, 0], 4), number(run.sigma_ne[k, 1], 4)])
 
     return write_atomic(out, writer)

@@ -28,7 +28,7 @@ from fwguide.frames import min_turn_radius
 from fwguide.maps import GeoOrigin
 from fwguide.missions.export import plan_document, write_plan
 from fwguide.paths.route import RoutePath
-from fwguide.paths.route_plan import RoutePoint
+from fwguide.paths.route_plan import RouteNode, RoutePoint
 from fwguide.sim.engine import ProgressAccumulator
 from fwguide.sim.metrics import MetricsAccumulator
 from fwguide.sim.route_record import RouteRecord
@@ -125,9 +125,9 @@ def setpoint_plan(log: FlightLog, target: Path, altitude_m: float, cruise_mps: f
         raise LogError(f"{log.source}: position_setpoint_triplet has fewer than 2 waypoints "
                        f"({len(points)} distinct); give the mission with --mission FILE")
     home = log_home(log) or points[0]
-    origin = GeoOrigin(home[0], home[1], 0.0)
+    origin = GeoOrigin(home[0], home[1], home[2])  # (AMSL as the height: ≤ 1.5 cm per km from an ellipsoidal one)
     north, east = origin.local([p[0] for p in points], [p[1] for p in points])
-    nodes = [RoutePoint(float(n), float(e)) for n, e in zip(north, east)]
+    nodes: list[RouteNode] = [RoutePoint(float(n), float(e)) for n, e in zip(north, east)]
     document = plan_document(nodes, origin, altitude_m, cruise_mps)
     return write_atomic(target, lambda tmp: write_plan(tmp, document))
 
@@ -259,8 +259,8 @@ def _plot(target: Path, score: Score, run: SingleRun | None) -> None:
 
 
 def _simulated_trace(run: SingleRun | None) -> dict[str, np.ndarray] | None:
-    trace = None if run is None else run.result.trace
-    if trace is None:
+    if run is None or run.result.trace is None:
         return None
+    trace = run.result.trace
     names = ("north_m", "east_m", "cross_track_m", "bank_rad")
     return {"time_s": trace.time_s, **{name: trace.column(name, run.uav) for name in names}}
