@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test docs bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture bench-manoeuvres bench-airspeed bench-laws bench-missions reproduce clean
+.PHONY: demo test docs bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture bench-manoeuvres bench-airspeed bench-laws bench-missions bench-flight-logs reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,9 @@ bench: $(STAMP)
 
 bench-sweep: $(STAMP)
 	$(BIN)/python benchmarks/sweep.py --out docs/results/sweep.md
+
+bench-flight-logs: $(STAMP)
+	$(BIN)/python benchmarks/flight_logs.py --out docs/results/flight-logs.md
 
 reproduce: $(STAMP)
 	$(BIN)/fwguide reproduce --out results/reproduce

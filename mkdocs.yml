@@ -17,6 +17,7 @@ nav:
   - The Dubins limit: limit.md
   - Tracking: tracking.md
   - Geolocation: geolocation.md
+  - PX4 flight logs: flight-logs.md
   - JSBSim: jsbsim.md
   - Sweeps: sweeps.md
   - API reference: api.md

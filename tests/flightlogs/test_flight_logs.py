@@ -2,6 +2,7 @@
 its mission; on fwguide's own fixed-wing flights written as ULog, and on PX4's public sample logs."""
 
 import csv
+from dataclasses import replace
 import json
 import math
 from pathlib import Path
@@ -14,14 +15,14 @@ from typer.testing import CliRunner
 from fwguide.cli import app
 from fwguide.experiments.runs.flight_log import write_flight_log
 from fwguide.experiments.runs.geolocate import geolocate_frames
-from fwguide.experiments.runs.log_geolocate import log_frames
+from fwguide.experiments.runs.log_geolocate import log_frames, synthesise_detections
 from fwguide.experiments.runs.mission_cases import HOME, mission_scenario, zigzag
 from fwguide.experiments.runs.score import score_log
 from fwguide.experiments.runs.single import fly
 from fwguide.flightlogs.poses import gimbal_frame_of
 from fwguide.flightlogs.ulog import LogError, read_log
 from fwguide.flightlogs.write import write_ulog
-from fwguide.sensing.camera import PinholeCamera, project
+from fwguide.sensing.camera import PinholeCamera
 from fwguide.sensing.camera_noise import CameraNoise
 from fwguide.sensing.geolocation import Geolocator
 from fwguide.sensing.terrain import FlatTerrain
@@ -65,13 +66,9 @@ def _distance_m(a, b):
 def _synthesised(log, times):
     """Detections of the target from the log's own poses at `times` (pixels by projection)."""
     target = np.array(HOME.geodetic(*(AIM_NED + TARGET_OFFSET_NED)[:2], 0.0)).reshape(1, 3)
-    placeholder = {"time_s": times, "pixel_u": np.full(times.shape, 1.0), "pixel_v": np.full(times.shape, 1.0)}
-    frames = log_frames(log, placeholder, "DET.csv").frames
-    los = np.stack(pymap3d.geodetic2ned(target[:, 0], target[:, 1], target[:, 2], frames.position[:, 0],
-                                        frames.position[:, 1], frames.position[:, 2]), axis=-1)
-    u, v, in_view = project(CAMERA, frames.attitude, los)
+    detections, in_view = synthesise_detections(log, CAMERA, target, times)
     assert in_view.all()
-    return {"time_s": times, "pixel_u": u, "pixel_v": v}, target
+    return detections, target
 
 
 def test_gimbal_flags_pick_the_frame():
@@ -259,3 +256,66 @@ def test_px4_sample_logs_end_to_end(tmp_path):
         assert result.exit_code == 2 and "no global position" in result.output
         assert len(result.output.strip().splitlines()) == 1
     assert not (tmp_path / "t").exists() and not (tmp_path / "t.csv").exists()
+
+
+def _telemetry_csv(path, roll, pitch, yaw, pan, tilt):
+    with path.open("w", newline="") as handle:
+        sink = csv.writer(handle)
+        sink.writerow(["time_s", "lat_deg", "lon_deg", "alt_m", "roll_deg", "pitch_deg", "yaw_deg", "pan_deg",
+                       "tilt_deg", "pixel_u", "pixel_v"])
+        for k, (u, v) in enumerate([(640, 360), (100, 80), (1200, 700), (900, 200)]):
+            sink.writerow([k * 0.1, 47.0, 8.0, 600.0, roll, pitch, yaw, pan, tilt, u, v])
+    return path
+
+
+def test_csv_gimbal_frames(tmp_path):
+    # A levelled gimbal at azimuth 100°, elevation −40°: the vehicle's roll and pitch do not move
+    # its camera; in the heading frame its pan is counted from the vehicle's yaw (30°).
+    cases = {"body": (0, 0, 0, 100, -40), "earth": (20, 5, 30, 100, -40), "heading": (20, 5, 30, 70, -40)}
+    fixes = {}
+    for frame, angles in cases.items():
+        telemetry = _telemetry_csv(tmp_path / f"{frame}.csv", *angles)
+        out = tmp_path / f"{frame}_fixes.csv"
+        result = runner.invoke(app, ["geolocate", str(telemetry), *CAMERA_ARGS, "--terrain-height-m", "500",
+                                     "--filter", "none", "--gimbal-frame", frame, "--out", str(out)])
+        assert result.exit_code == 0, result.output
+        with out.open() as handle:
+            fixes[frame] = [(r["target_lat_deg"], r["target_lon_deg"]) for r in csv.DictReader(handle)]
+    assert fixes["earth"] == fixes["body"] == fixes["heading"]
+    assert len(set(fixes["body"])) == 4
+    # the same angles in the body frame do depend on the roll
+    telemetry = _telemetry_csv(tmp_path / "rolled.csv", *cases["earth"])
+    out = tmp_path / "rolled_fixes.csv"
+    assert runner.invoke(app, ["geolocate", str(telemetry), *CAMERA_ARGS, "--terrain-height-m", "500", "--filter",
+                               "none", "--out", str(out)]).exit_code == 0
+    with out.open() as handle:
+        assert [(r["target_lat_deg"], r["target_lon_deg"]) for r in csv.DictReader(handle)] != fixes["body"]
+
+
+def test_log_options_need_a_log(tmp_path):
+    telemetry = _telemetry_csv(tmp_path / "t.csv", 0, 0, 0, 0, -90)
+    for extra, message in ((["--detections", str(telemetry)], "--detections: applies to a flight log"),
+                           (["--mount-pan-deg", "0"], "--mount-pan-deg: applies to a flight log"),
+                           (["--gimbal-frame", "sideways"], "--gimbal-frame: 'sideways'")):
+        result = runner.invoke(app, ["geolocate", str(telemetry), *CAMERA_ARGS, "--terrain-height-m", "500",
+                                     *extra, "--out", str(tmp_path / "f.csv")])
+        assert result.exit_code == 2 and message in result.output, result.output
+    assert not (tmp_path / "f.csv").exists()
+
+
+def test_a_gimbal_that_switches_frames_is_read_in_the_earth_frame(flight, tmp_path):
+    run, _ = flight
+    earth = read_log(write_flight_log(tmp_path / "e.ulg", run.result, HOME, aim_ned=AIM_NED, gimbal_frame="earth"))
+    heading = read_log(write_flight_log(tmp_path / "h.ulg", run.result, HOME, aim_ned=AIM_NED, gimbal_frame="heading"))
+    # a log whose gimbal reports the heading frame for its first half, then the earth frame
+    name = "gimbal_device_attitude_status"
+    half = len(earth.topics[name]) // 2
+    fields = {k: np.concatenate([heading.topics[name].get(k)[:half], earth.topics[name].get(k)[half:]])
+              for k in earth.topics[name].fields}
+    mixed = replace(earth, topics={**earth.topics, name: replace(earth.topics[name], fields=fields)})
+    times = np.array([5.0, 40.0, 100.0, 150.0])
+    placeholder = {"time_s": times, "pixel_u": np.full(4, 640.0), "pixel_v": np.full(4, 360.0)}
+    got = log_frames(mixed, placeholder, "DET.csv")
+    want = log_frames(earth, placeholder, "DET.csv")
+    assert got.gimbal == "gimbal_device_attitude_status (earth frame)"
+    np.testing.assert_allclose(got.frames.attitude.camera_to_ned(), want.frames.attitude.camera_to_ned(), atol=1e-6)

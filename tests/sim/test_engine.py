@@ -68,3 +68,12 @@ def test_decimation_keeps_metrics_and_last_sample():
     assert len(full.trace.time_s) == 1001
     assert thin.trace.time_s[-1] == full.trace.time_s[-1] == pytest.approx(10.0)
     np.testing.assert_array_equal(thin.trace.time_s[:-1], full.trace.time_s[:-1:7])
+
+
+def test_overshoot_side_is_not_decided_by_rounding():
+    # A start on the path (y_e of ~1e-13 from rounding): the side is the first beyond 1e-6 m.
+    metrics = MetricsAccumulator(2, 4.0, 1.0, 1.0)
+    for k, y in enumerate([(1e-13, -1e-13), (-0.5, -0.5), (-1.0, -1.0), (0.5, 0.5)]):
+        metrics.update(float(k), np.array(y), np.zeros(2), np.zeros(2))
+    overshoot = metrics.result()["overshoot_m"]
+    assert overshoot.tolist() == [0.5, 0.5]

@@ -34,6 +34,7 @@ from fwguide.guidance.smc import CHORD_BAND_FRACTION, SURFACE_TURN_FRACTION, TUR
 from fwguide.paths.line import LinePath
 from fwguide.messages import UAVState
 from fwguide.plants.kinematic import KinematicPlant
+from fwguide.sim.metrics import SIDE_NOISE_M
 
 if TYPE_CHECKING:
     from fwguide.guidance.base import GuidanceLaw
@@ -308,7 +309,7 @@ if numba is not None:  # the compiled functions, cached on disk by numba
                     else:
                         entered[i] = 1.0
                     max_after_entry[i] = max(max_after_entry[i], abs_y * entered[i])
-                    if start_side[i] == 0.0:
+                    if start_side[i] == 0.0 and abs_y > SIDE_NOISE_M:
                         start_side[i] = sign(y)
                     if y * start_side[i] < 0.0:
                         overshoot[i] = max(overshoot[i], abs_y)

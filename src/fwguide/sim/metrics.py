@@ -5,7 +5,8 @@ reach time that never happens) and becomes null in JSON.
 Definitions (all per UAV):
     reach_time_s          first time after which |y_e| ≤ reach band to the end of the run
     overshoot_m           largest |y_e| on the far side of the path after the first crossing
-                          (the starting side is the sign of the first non-zero y_e); 0 if none
+                          (the starting side is the sign of the first y_e beyond SIDE_NOISE_M:
+                          a start on the path is not decided by rounding); 0 if none
     rms_cross_track_m     RMS of y_e over the last quarter of the run (t ≥ 0.75·T)
     max_abs_bank_deg      max |φ| of the aircraft's bank
     bank_total_variation_deg      Σ|Δφ| of the aircraft's bank (the chattering measure)
@@ -32,6 +33,12 @@ METRIC_NAMES = (
     "control_effort_rad2s",
     "max_abs_cross_track_after_reach_m",
 )
+
+
+SIDE_NOISE_M = 1e-6
+"""|y_e| at or below this is on the path for deciding the starting side: a UAV started on the path
+sees y_e of ~1e-13 m from rounding alone, and its sign (which the same flight read back from a log
+may not share) must not pick the side the overshoot is measured on."""
 
 
 class MetricsAccumulator:
@@ -70,7 +77,8 @@ class MetricsAccumulator:
         else:
             np.maximum(self.max_after_entry, abs_y, out=self.max_after_entry)
         if not self.sides_decided:
-            self.start_side = np.where(self.start_side == 0.0, np.sign(cross_track_m), self.start_side)
+            decided = np.where(np.abs(cross_track_m) > SIDE_NOISE_M, np.sign(cross_track_m), 0.0)
+            self.start_side = np.where(self.start_side == 0.0, decided, self.start_side)
             self.sides_decided = bool(np.all(self.start_side != 0.0))
         beyond = cross_track_m * self.start_side < 0.0
         # abs_y ≥ 0, so masking by multiplication keeps the running maximum exact.

@@ -68,3 +68,22 @@ def _first_outside_line(time_s: np.ndarray, *spans: np.ndarray | None) -> int:
         if span is not None:
             outside |= (time_s < span[0]) | (time_s > span[-1])
     return int(np.flatnonzero(outside)[0]) + 2 if outside.any() else 2
+
+
+def synthesise_detections(log: FlightLog, camera: PinholeCamera, target_geodetic: np.ndarray, time_s: np.ndarray,
+                          geoid_offset_m: float | None = None, mount_pan_rad: float | None = None,
+                          mount_tilt_rad: float | None = None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The detections a camera with the log's poses would make of a ground point (lat_deg,
+    lon_deg, h_m) at `time_s`: ({time_s, pixel_u, pixel_v}, in_view), pixels NaN where the point
+    is out of view (a check of a camera set-up, and the round trip's input)."""
+    import pymap3d
+
+    from fwguide.sensing.camera import project
+
+    placeholder = {"time_s": time_s, "pixel_u": np.zeros(time_s.shape), "pixel_v": np.zeros(time_s.shape)}
+    frames = log_frames(log, placeholder, "the detections", geoid_offset_m, mount_pan_rad, mount_tilt_rad).frames
+    target = np.broadcast_to(np.asarray(target_geodetic, dtype=float), frames.position.shape)
+    line_of_sight = np.stack(pymap3d.geodetic2ned(target[:, 0], target[:, 1], target[:, 2], frames.position[:, 0],
+                                                  frames.position[:, 1], frames.position[:, 2]), axis=-1)
+    u, v, in_view = project(camera, frames.attitude, line_of_sight)
+    return {"time_s": time_s, "pixel_u": np.where(in_view, u, np.nan), "pixel_v": np.where(in_view, v, np.nan)}, in_view
