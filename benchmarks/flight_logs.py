@@ -7,8 +7,8 @@ flown by smc-dubins at 20 m/s, τ_φ 0.3 s, dt 0.02 s, recorded every step, in s
 4 m/s wind, from the first waypoint and from off the route; each flight written as a ULog file
 (`experiments.runs.flight_log`) with a gimbal pointed at a ground point, logged in the earth and
 in the heading frame. Printed per flight: the largest error of a second ground point geolocated
-back from detections synthesised with the log's poses (40 detection times on and between the
-samples), in-process and through `fwguide geolocate`'s CSV (10 decimals of a degree, heights to
+back from detections synthesised with the log's poses (40 detection times, half on samples, half
+between them), in-process and through `fwguide geolocate`'s CSV (10 decimals of a degree, heights to
 1e-6 m); the largest difference of `fwguide score`'s metre figures (rms, overshoot, after-reach
 and after-capture cross-track, progress, every leg's max cross-track) from the flight's own; and
 the difference of its mission time.
@@ -53,7 +53,8 @@ def _distance_m(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _round_trip(log_path: Path, aim: np.ndarray, duration_s: float, folder: Path) -> tuple[float, float]:
     log = read_log(log_path)
     target = np.array(HOME.geodetic(aim[0] + 18.0, aim[1] - 12.0, 0.0)).reshape(1, 3)
-    times = np.linspace(0.0, duration_s, 40) + np.where(np.arange(40) % 2 == 1, 0.0123, 0.0)
+    # even ones on the 0.02 s samples, odd ones between them
+    times = np.round(np.linspace(0.0, duration_s, 40) / 0.02) * 0.02 + np.where(np.arange(40) % 2 == 1, 0.0123, 0.0)
     times = np.clip(times, 0.0, duration_s)
     detections, in_view = synthesise_detections(log, CAMERA, target, times)
     frames = log_frames(log, detections, "detections").frames

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, cast
 
 import typer
 
-from fwguide.cli_io import console, fail, output_file
+from fwguide.cli_io import console, fail, output_file, warn
 
 if TYPE_CHECKING:
     from fwguide.sensing.camera import PinholeCamera
@@ -41,9 +41,10 @@ def geolocate(
     pixel_sigma_px: float = typer.Option(2.0, "--pixel-sigma-px", help="Detection σ per pixel coordinate [px]."),
     terrain_sigma_m: float = typer.Option(1.0, "--terrain-sigma-m", help="Terrain height σ [m]."),
     max_range_m: float = typer.Option(10_000.0, "--max-range-m", help="Longest ray searched for the ground [m]."),
-    gimbal_frame: str = typer.Option("body", "--gimbal-frame", help="CSV: what pan_deg and tilt_deg are relative to: "
-                                     "body (pan-tilt on the airframe) | earth (levelled, pan = azimuth from north) | "
-                                     "heading (levelled, pan from the vehicle's heading)."),
+    gimbal_frame: str | None = typer.Option(None, "--gimbal-frame", help="What the gimbal's angles are relative to: "
+                                            "body (on the airframe) | earth (levelled, yaw = azimuth from north) | "
+                                            "heading (levelled, yaw from the vehicle's heading). Default: body for a "
+                                            "CSV; for a log, what its gimbal's flags say.", show_default=False),
     detections: Path | None = typer.Option(None, "--detections", help="Log: the detections CSV (time_s since the "
                                            "log's start, pixel_u, pixel_v).", show_default=False),
     mount_pan_deg: float | None = typer.Option(None, "--mount-pan-deg", help="Log: a camera fixed to the airframe at "
@@ -132,13 +133,13 @@ def geolocate(
     console.print(f"results: {out}, {geo_out}")
 
 
-def _frames(telemetry: Path, camera: PinholeCamera, gimbal_frame: str, detections: Path | None,
+def _frames(telemetry: Path, camera: PinholeCamera, gimbal_frame: str | None, detections: Path | None,
             mount_pan_deg: float | None, mount_tilt_deg: float | None, geoid_offset_m: float | None) -> CameraFrames:
     """The camera frames of a telemetry CSV or of a log at its detections (exit 2 on bad input)."""
     from fwguide.experiments.runs.geolocate import TelemetryError, read_telemetry
     from fwguide.flightlogs.ulog import LogError, is_ulog
 
-    if gimbal_frame not in GIMBAL_FRAMES:
+    if gimbal_frame is not None and gimbal_frame not in GIMBAL_FRAMES:
         fail(f"--gimbal-frame: {gimbal_frame!r}; allowed: {', '.join(GIMBAL_FRAMES)}")
     log_only = {"--detections": detections, "--mount-pan-deg": mount_pan_deg, "--mount-tilt-deg": mount_tilt_deg,
                 "--geoid-offset-m": geoid_offset_m}
@@ -147,15 +148,15 @@ def _frames(telemetry: Path, camera: PinholeCamera, gimbal_frame: str, detection
         if given:
             fail(f"{given[0]}: applies to a flight log (.ulg); {telemetry} is a telemetry CSV")
         try:
-            return read_telemetry(telemetry, camera, gimbal_frame)
+            return read_telemetry(telemetry, camera, gimbal_frame or "body")
         except TelemetryError as exc:
             fail(str(exc))
-    if gimbal_frame != "body":
-        fail("--gimbal-frame: applies to a telemetry CSV; a log's gimbal says its own frame")
     if detections is None:
         fail(f"{telemetry} is a flight log: give --detections DET.csv (time_s, pixel_u, pixel_v)")
     if (mount_pan_deg is None) != (mount_tilt_deg is None):
         fail("give both --mount-pan-deg and --mount-tilt-deg, or neither")
+    if mount_pan_deg is not None and gimbal_frame is not None:
+        fail("--gimbal-frame: a fixed mount (--mount-pan-deg, --mount-tilt-deg) is on the airframe; give one or the other")
     for flag, value, low, high in (("--mount-pan-deg", mount_pan_deg, -360.0, 360.0),
                                    ("--mount-tilt-deg", mount_tilt_deg, -180.0, 180.0),
                                    ("--geoid-offset-m", geoid_offset_m, -200.0, 200.0)):
@@ -168,10 +169,12 @@ def _frames(telemetry: Path, camera: PinholeCamera, gimbal_frame: str, detection
         log = read_log(telemetry)
         found = log_frames(log, read_detections(detections, camera), detections, geoid_offset_m,
                            None if mount_pan_deg is None else math.radians(mount_pan_deg),
-                           None if mount_tilt_deg is None else math.radians(mount_tilt_deg))
+                           None if mount_tilt_deg is None else math.radians(mount_tilt_deg), gimbal_frame)
     except (LogError, TelemetryError) as exc:
         fail(str(exc))
-    console.print(f"{telemetry}: position from {found.position_source}, camera from {found.gimbal}")
+    if found.note is not None:
+        warn(found.note)
+    console.print(f"log: position from {found.position_source}, camera from {found.gimbal}")
     return found.frames
 
 

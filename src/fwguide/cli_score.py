@@ -30,7 +30,8 @@ def score(
                                                "default turn radius and --simulate."),
     reach_band_m: float = typer.Option(1.0, "--reach-band-m", help="|cross-track| that counts as on the route [m]."),
     geoid_offset_m: float | None = typer.Option(None, "--geoid-offset-m", help="The geoid's height above the WGS-84 "
-                                                "ellipsoid [m] (only heights in track.geojson use it).",
+                                                "ellipsoid [m], for a log with AMSL heights (only the heights of "
+                                                "track.geojson use it).",
                                                 show_default=False),
 ) -> None:
     """Score a flown path against its mission: plan the mission's turns as `fwguide mission`

@@ -319,3 +319,79 @@ def test_a_gimbal_that_switches_frames_is_read_in_the_earth_frame(flight, tmp_pa
     want = log_frames(earth, placeholder, "DET.csv")
     assert got.gimbal == "gimbal_device_attitude_status (earth frame)"
     np.testing.assert_allclose(got.frames.attitude.camera_to_ned(), want.frames.attitude.camera_to_ned(), atol=1e-6)
+
+
+def _thinned(log, keep):
+    """The log with only the samples `keep` (a boolean mask over the position samples' times) of
+    every topic logged at the flight's rate."""
+    base = log.topics["vehicle_global_position"].time_s
+    wanted = set(base[keep].tolist())
+    topics = {}
+    for name, topic in log.topics.items():
+        if topic.time_s.size == base.size:
+            mask = np.array([t in wanted for t in topic.time_s.tolist()])
+            topic = replace(topic, time_s=topic.time_s[mask], fields={k: v[mask] for k, v in topic.fields.items()})
+        topics[name] = topic
+    return replace(log, topics=topics)
+
+
+def test_score_of_an_unevenly_sampled_log(flight, tmp_path):
+    # PX4 logs jitter and drop samples: a log keeping a random 30 % of the flight's samples (and its
+    # ends) scores on a uniform grid, close to the flight's own figures
+    run, folder = flight
+    log = read_log(write_flight_log(tmp_path / "m.ulg", run.result, HOME, wind_mps=(2.0, -1.0)))
+    rng = np.random.default_rng(3)
+    keep = rng.random(log.topics["vehicle_global_position"].time_s.size) < 0.3
+    keep[[0, -1]] = True
+    radius = run.path.route.turn_radius_m
+    score = score_log(_thinned(log, keep), folder / "m.plan", tmp_path, turn_radius_m=radius,
+                      roll_time_constant_s=0.3)
+    assert score.metrics["control_effort_rad2s"] == pytest.approx(run.metrics["control_effort_rad2s"], rel=0.02)
+    assert score.metrics["reach_time_s"] == pytest.approx(run.metrics["reach_time_s"], abs=0.5)
+    assert score.metrics["mission_time_s"] == pytest.approx(run.metrics["mission_time_s"], abs=0.5)
+    assert score.metrics["max_abs_cross_track_m"] == pytest.approx(run.metrics["max_abs_cross_track_m"], abs=0.05)
+    assert score.metrics["largest_sample_gap_s"] > 0.1
+
+
+def test_local_position_only_log_uses_px4s_projection(flight, tmp_path):
+    # Without vehicle_global_position, the referenced local position (PX4's map projection) gives
+    # the same positions back
+    run, folder = flight
+    log = read_log(write_flight_log(tmp_path / "m.ulg", run.result, HOME))
+    local_only = replace(log, topics={k: v for k, v in log.topics.items() if k != "vehicle_global_position"})
+    from fwguide.flightlogs.poses import read_positions
+
+    global_track = read_positions(log)
+    local_track = read_positions(local_only, geoid_offset_m=0.0)
+    assert local_track.source == "vehicle_local_position"
+    distance = _distance_m(local_track.geodetic, global_track.geodetic)
+    assert float(distance.max()) < 0.01  # float32 x, y of PX4's local position: mm over 700 m
+    with pytest.raises(LogError, match="reference height is AMSL"):
+        read_positions(local_only)
+
+
+def test_detections_in_a_gap_are_rejected(flight, tmp_path):
+    run, _ = flight
+    log = read_log(write_flight_log(tmp_path / "g.ulg", run.result, HOME, aim_ned=AIM_NED))
+    times = log.topics["vehicle_global_position"].time_s
+    keep = (times < 50.0) | (times > 55.0)
+    thinned = _thinned(log, keep)
+    detections = {"time_s": np.array([10.0, 52.0]), "pixel_u": np.full(2, 640.0), "pixel_v": np.full(2, 360.0),
+                  "line": np.array([2, 3])}
+    with pytest.raises(Exception, match=r"DET.csv: line 3, column 'time_s': 52.0 s is in a 5.0\d* s gap"):
+        log_frames(thinned, detections, "DET.csv")
+
+
+def test_a_gimbal_without_frame_flags_warns_and_can_be_told(flight, tmp_path):
+    run, _ = flight
+    log = read_log(write_flight_log(tmp_path / "g.ulg", run.result, HOME, aim_ned=AIM_NED, gimbal_frame="earth"))
+    name = "gimbal_device_attitude_status"
+    legacy = replace(log, topics={**log.topics, name: replace(log.topics[name], fields={
+        **log.topics[name].fields, "device_flags": np.full(len(log.topics[name]), 16)})})
+    detections = {"time_s": np.array([10.0, 20.0]), "pixel_u": np.full(2, 640.0), "pixel_v": np.full(2, 360.0)}
+    found = log_frames(legacy, detections, "DET.csv")
+    assert found.gimbal.endswith("(earth frame)") and "YAW_LOCK" in found.note and "--gimbal-frame body" in found.note
+    told = log_frames(legacy, detections, "DET.csv", gimbal_frame="heading")
+    assert told.gimbal.endswith("(heading frame)") and told.note is None
+    assert not np.allclose(told.frames.attitude.camera_to_ned(), found.frames.attitude.camera_to_ned())
+    assert log_frames(log, detections, "DET.csv").note is None  # YAW_IN_EARTH_FRAME set: no doubt

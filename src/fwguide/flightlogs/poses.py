@@ -3,8 +3,7 @@
 - Position: `vehicle_global_position` (lat, lon, `alt_ellipsoid`; a log with AMSL heights only,
   `alt`, needs the geoid height N: h = H + N), or else `vehicle_local_position` with its global
   reference (`xy_global` and `z_global` set; ref_lat, ref_lon, AMSL ref_alt, so N is needed too):
-  the local (x, y, z) are NED metres about the reference (PX4's azimuthal-equidistant projection,
-  taken as the reference's tangent plane: within 1 mm to 5 km).
+  (x, y) through PX4's own map projection (`px4_reproject`), the height ref_alt − z + N.
 - Attitude: `vehicle_attitude` q, the rotation from the FRD body to NED (w, x, y, z).
 - Gimbal: `gimbal_device_attitude_status` q, the camera's rotation from a frame levelled to the
   horizon; its yaw is absolute (earth frame) or from the vehicle's heading, per the flags: MAVLink's
@@ -59,7 +58,9 @@ class AttitudeTrack:
 class GimbalTrack:
     attitude: AttitudeTrack
     frame: str
-    """earth | heading (the levelled frame its yaw is in)."""
+    """earth | heading (the levelled frame its yaw is in) | body (relative to the airframe)."""
+    note: str | None = None
+    """Why the frame may be wrong (a frame read from YAW_LOCK alone), for the user."""
 
 
 def _finite_rows(topic: Topic, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -99,8 +100,6 @@ def read_positions(log: FlightLog, geoid_offset_m: float | None = None) -> Posit
 
 
 def _local_positions(log: FlightLog, geoid_offset_m: float | None) -> PositionTrack:
-    import pymap3d
-
     no_global = f"{log.source}: no global position: {POSITION_TOPIC} is not logged"
     if not log.has(LOCAL_TOPIC):
         raise LogError(f"{no_global}, nor {LOCAL_TOPIC}")
@@ -116,10 +115,55 @@ def _local_positions(log: FlightLog, geoid_offset_m: float | None) -> PositionTr
     names = ("x", "y", "z", "ref_lat", "ref_lon", "ref_alt")
     values = np.stack([np.asarray(topic.get(n), dtype=float) for n in names], axis=-1)
     keep = referenced & np.all(np.isfinite(values), axis=1)
+    if not keep.any():
+        raise LogError(f"{no_global} and {LOCAL_TOPIC} has no finite sample with its global reference set")
     time_s, v = topic.time_s[keep], values[keep]
-    lat, lon, h = pymap3d.ned2geodetic(v[:, 0], v[:, 1], v[:, 2], v[:, 3], v[:, 4], v[:, 5] + geoid_offset_m)
-    time_s, geodetic = _distinct_times(time_s, np.stack([lat, lon, h], axis=-1))
+    lat, lon = px4_reproject(v[:, 0], v[:, 1], v[:, 3], v[:, 4])
+    height = v[:, 5] - v[:, 2] + geoid_offset_m
+    time_s, geodetic = _distinct_times(time_s, np.stack([lat, lon, height], axis=-1))
     return PositionTrack(time_s, geodetic, LOCAL_TOPIC)
+
+
+PX4_EARTH_RADIUS_M = 6371000.0
+"""The sphere of PX4's map projection (lib/geo: CONSTANTS_RADIUS_OF_EARTH)."""
+
+
+def px4_reproject(north_m: ArrayLike, east_m: ArrayLike, ref_lat_deg: ArrayLike,
+                  ref_lon_deg: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """(lat_deg, lon_deg) of local (x, y) about a reference: PX4's own map projection, the
+    azimuthal equidistant projection on a sphere of PX4_EARTH_RADIUS_M (its `MapProjection::
+    reproject`; the ellipsoid's tangent plane differs from it by 3 m at 1 km east at 47°)."""
+    x = np.asarray(north_m, dtype=float) / PX4_EARTH_RADIUS_M
+    y = np.asarray(east_m, dtype=float) / PX4_EARTH_RADIUS_M
+    lat0, lon0 = np.radians(ref_lat_deg), np.radians(ref_lon_deg)
+    c = np.hypot(x, y)
+    safe_c = np.where(c > 0.0, c, 1.0)
+    sin_c, cos_c = np.sin(c), np.cos(c)
+    lat = np.arcsin(np.clip(cos_c * np.sin(lat0) + x * sin_c * np.cos(lat0) / safe_c, -1.0, 1.0))
+    lon = lon0 + np.arctan2(y * sin_c, c * np.cos(lat0) * cos_c - x * np.sin(lat0) * sin_c)
+    lat = np.where(c > 0.0, lat, lat0)
+    lon = np.where(c > 0.0, lon, lon0)
+    return np.degrees(lat), wrap_longitude(np.degrees(lon))
+
+
+def wrap_longitude(lon_deg: np.ndarray) -> np.ndarray:
+    """Longitudes into [−180, 180) where they are outside it (others untouched, not even rounded)."""
+    lon_deg = np.asarray(lon_deg, dtype=float)
+    return np.where((lon_deg < -180.0) | (lon_deg >= 180.0), (lon_deg + 180.0) % 360.0 - 180.0, lon_deg)
+
+
+def px4_project(lat_deg: ArrayLike, lon_deg: ArrayLike, ref_lat_deg: ArrayLike,
+                ref_lon_deg: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """(x north, y east) metres of geodetic points about a reference: the inverse of
+    `px4_reproject` (PX4's `MapProjection::project`)."""
+    lat, lon = np.radians(lat_deg), np.radians(lon_deg)
+    lat0, lon0 = np.radians(ref_lat_deg), np.radians(ref_lon_deg)
+    cos_d_lon = np.cos(lon - lon0)
+    c = np.arccos(np.clip(np.sin(lat0) * np.sin(lat) + np.cos(lat0) * np.cos(lat) * cos_d_lon, -1.0, 1.0))
+    k = np.where(c > 0.0, c / np.where(c > 0.0, np.sin(c), 1.0), 1.0)
+    x = k * (np.cos(lat0) * np.sin(lat) - np.sin(lat0) * np.cos(lat) * cos_d_lon) * PX4_EARTH_RADIUS_M
+    y = k * np.cos(lat) * np.sin(lon - lon0) * PX4_EARTH_RADIUS_M
+    return x, y
 
 
 def _quaternions(log: FlightLog, name: str, needed_for: str) -> tuple[Topic, np.ndarray, np.ndarray]:
@@ -148,26 +192,41 @@ def gimbal_frame_of(flags: np.ndarray) -> np.ndarray:
     return np.where(explicit_earth, True, np.where(explicit_vehicle, False, legacy_earth))
 
 
-def read_gimbal(log: FlightLog, vehicle: AttitudeTrack | None = None) -> GimbalTrack | None:
-    """The gimbal's attitude, or None when the log has no gimbal topic."""
+LEGACY_NOTE = ("{source}: gimbal_device_attitude_status sets neither YAW_IN_VEHICLE_FRAME nor YAW_IN_EARTH_FRAME; "
+               "its yaw is taken as {frame}-frame from YAW_LOCK (MAVLink's rule for older gimbals). Some PX4 servo "
+               "gimbals log angles relative to the airframe: give --gimbal-frame body if so")
+
+
+def read_gimbal(log: FlightLog, vehicle: AttitudeTrack | None = None, frame: str | None = None) -> GimbalTrack | None:
+    """The gimbal's attitude, or None when the log has no gimbal topic. `frame` (earth, heading
+    or body) overrides the frame its flags give."""
     if not log.has(GIMBAL_TOPIC):
         return None
     topic, good, q = _quaternions(log, GIMBAL_TOPIC, "the gimbal's attitude")
     time_s = topic.time_s[good]
+    if frame is not None:
+        time_s, q = _distinct_times(time_s, q)
+        return GimbalTrack(AttitudeTrack(time_s, q, GIMBAL_TOPIC), frame)
     flags = np.asarray(topic.get("device_flags"), dtype=np.int64) if topic.has("device_flags") else np.zeros(len(topic), np.int64)
-    earth = gimbal_frame_of(flags[good])
+    flags = flags[good]
+    earth = gimbal_frame_of(flags)
+    legacy = ((flags & (YAW_IN_EARTH_FRAME | YAW_IN_VEHICLE_FRAME)) == 0).any()
     if earth.all() or not earth.any():
-        frame = "earth" if earth.all() else "heading"
+        found = "earth" if earth.all() else "heading"
     else:
         if vehicle is None:
             vehicle = read_attitude(log)
+        # heading-frame samples the vehicle's attitude does not cover cannot be turned: dropped
+        covered = earth | ((time_s >= vehicle.time_s[0]) & (time_s <= vehicle.time_s[-1]))
+        time_s, q, earth = time_s[covered], q[covered], earth[covered]
         heading = ~earth
-        yaw = euler_zyx(interpolate_quaternions(vehicle, time_s[heading], "the gimbal's heading-frame yaw"))[0]
+        yaw = euler_zyx(interpolate_quaternions(vehicle, time_s[heading]))[0]
         q = q.copy()
         q[heading] = quaternion_multiply(yaw_quaternion(yaw), q[heading])
-        frame = "earth"
+        found = "earth"
     time_s, q = _distinct_times(time_s, q)
-    return GimbalTrack(AttitudeTrack(time_s, q, GIMBAL_TOPIC), frame)
+    note = LEGACY_NOTE.format(source=log.source, frame=found) if legacy else None
+    return GimbalTrack(AttitudeTrack(time_s, q, GIMBAL_TOPIC), found, note)
 
 
 def yaw_quaternion(yaw_rad: np.ndarray) -> np.ndarray:
@@ -184,14 +243,23 @@ def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def euler_zyx(quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(yaw, pitch, roll) of (N, 4) quaternions (w, x, y, z): R = Rz(yaw)·Ry(pitch)·Rx(roll). At
-    pitch ±90° the split between yaw and roll is scipy's (the rotation is kept exactly)."""
+    """(yaw, pitch, roll) of (N, 4) quaternions (w, x, y, z): R = Rz(yaw)·Ry(pitch)·Rx(roll).
+
+    pitch = atan2(−R₂₀, √(R₀₀² + R₁₀²)) and yaw = atan2(R₁₀, R₀₀); the roll is then what is left,
+    Rx(roll) = (Rz(yaw)·Ry(pitch))ᵀ·R. Near pitch ±90° the yaw is ill-conditioned, but the roll
+    taken this way absorbs its error (there a yaw about the vertical is a roll about the body's x),
+    so the angles give R back to rounding at any pitch, the lock included (scipy's `as_euler`
+    snaps to the lock within ~1e-6° of it: 3.5e-8 rad)."""
     from scipy.spatial.transform import Rotation
 
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Gimbal lock detected")
-        angles = Rotation.from_quat(quaternion[:, [1, 2, 3, 0]]).as_euler("ZYX")
-    return angles[:, 0], angles[:, 1], angles[:, 2]
+    from fwguide.rotations import rot_y, rot_z
+
+    r = Rotation.from_quat(quaternion[:, [1, 2, 3, 0]]).as_matrix()
+    pitch = np.arctan2(-r[:, 2, 0], np.hypot(r[:, 0, 0], r[:, 1, 0]))
+    yaw = np.arctan2(r[:, 1, 0], r[:, 0, 0])
+    rest = np.swapaxes(rot_z(yaw) @ rot_y(pitch), -1, -2) @ r
+    roll = np.arctan2(rest[:, 2, 1], rest[:, 2, 2])
+    return yaw, pitch, roll
 
 
 def quaternion_from_euler(yaw_rad: ArrayLike, pitch_rad: ArrayLike, roll_rad: ArrayLike) -> np.ndarray:
@@ -208,15 +276,41 @@ def check_span(time_s: np.ndarray, span_time_s: np.ndarray, what: str) -> None:
     outside = (time_s < low) | (time_s > high)
     if outside.any():
         bad = float(time_s[np.flatnonzero(outside)[0]])
-        raise LogError(f"time {bad:g} s is outside the logged span of {what}, [{low:g}, {high:g}] s")
+        raise LogError(f"time {bad!r} s is outside the logged span of {what}, [{low!r}, {high!r}] s")
+
+
+MAX_GAP_S = 1.0
+MAX_GAP_SAMPLES = 10.0
+
+
+def largest_gap_s(sample_time_s: np.ndarray) -> float:
+    """The longest interval interpolated across: 1 s, or 10 of the topic's median intervals."""
+    if sample_time_s.size < 2:
+        return 0.0
+    return max(MAX_GAP_S, MAX_GAP_SAMPLES * float(np.median(np.diff(sample_time_s))))
+
+
+def gap_at(time_s: np.ndarray, sample_time_s: np.ndarray) -> np.ndarray:
+    """(N,) the interval between the samples bracketing each time within their span (0 at a sample)."""
+    count = sample_time_s.size
+    if count < 2:
+        return np.zeros(time_s.shape)
+    right = np.clip(np.searchsorted(sample_time_s, time_s), 0, count - 1)
+    left = np.clip(right - 1, 0, count - 1)
+    return np.where(sample_time_s[right] == time_s, 0.0, sample_time_s[right] - sample_time_s[left])
 
 
 def interpolate_positions(track: PositionTrack, time_s: np.ndarray) -> np.ndarray:
-    """(N, 3) lat_deg, lon_deg, h_m at time_s, linear between neighbouring samples."""
+    """(N, 3) lat_deg, lon_deg, h_m at time_s, linear between neighbouring samples (longitude
+    unwrapped across ±180°)."""
     check_span(time_s, track.time_s, track.source)
     if track.time_s.size == 1:
         return np.repeat(track.geodetic, time_s.size, axis=0)
-    return np.stack([np.interp(time_s, track.time_s, track.geodetic[:, k]) for k in range(3)], axis=-1)
+    lon = np.unwrap(track.geodetic[:, 1], period=360.0)
+    out = np.stack([np.interp(time_s, track.time_s, values) for values in (track.geodetic[:, 0], lon,
+                                                                          track.geodetic[:, 2])], axis=-1)
+    out[:, 1] = wrap_longitude(out[:, 1])
+    return out
 
 
 def interpolate_quaternions(track: AttitudeTrack, time_s: np.ndarray, what: str | None = None) -> np.ndarray:

@@ -1,9 +1,10 @@
-"""A flown track from a PX4 log, for scoring against a route (docs/flight-logs.md): the position
-samples of `fwguide.flightlogs.poses.read_positions` within the span where the velocity
-(`vehicle_local_position` vx, vy) and attitude (`vehicle_attitude`) are logged too, each of those
-interpolated to the positions' times; the bank command from `vehicle_attitude_setpoint` (roll_body,
-or the roll of q_d) where logged. Also the mission legs in `position_setpoint_triplet` and the
-log's wind (`wind_estimate`, or `wind` in PX4 ≥ 1.15) and airspeed (`airspeed_validated`).
+"""A flown track from a PX4 log, for scoring against a route (docs/flight-logs.md): over the span
+where the position (`fwguide.flightlogs.poses.read_positions`), the velocity (`vehicle_local_position`
+vx, vy) and the attitude (`vehicle_attitude`) are all logged, on a uniform grid at the positions'
+median interval (a run's metrics assume one step; a uniformly sampled log's grid is its own
+samples), each interpolated to it; the bank command from `vehicle_attitude_setpoint` (roll_body,
+else the roll of q_d) within its own span. Also the mission legs in `position_setpoint_triplet` and
+the log's mean wind (`wind_estimate`, or `wind`) and airspeed (`airspeed_validated`) over a span.
 """
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.flightlogs.poses import (AttitudeTrack, PositionTrack, euler_zyx, interpolate_quaternions, mean_or_none,
-                                      read_attitude, read_positions)
+from fwguide.flightlogs.poses import (AttitudeTrack, PositionTrack, euler_zyx, interpolate_positions,
+                                      interpolate_quaternions, mean_or_none, read_attitude, read_positions)
 from fwguide.flightlogs.ulog import FlightLog, LogError
 
 LOCAL_TOPIC = "vehicle_local_position"
@@ -28,9 +29,10 @@ SAME_WAYPOINT_M = 1.0
 
 @dataclass(frozen=True)
 class FlownTrack:
-    """The samples scored, arrays (N,): time since the log's start, geodetic position
-    (lat_deg, lon_deg, h_m) (N, 3), ground velocity north/east, bank, and the bank command (NaN
-    where not logged)."""
+    """The samples scored, arrays (N,) on a uniform grid: time since the log's start, geodetic
+    position (lat_deg, lon_deg, h_m) (N, 3), ground velocity north/east, bank, and the bank
+    command (NaN where not logged); and the longest interval between position samples that the
+    grid bridged."""
 
     time_s: np.ndarray
     geodetic: np.ndarray
@@ -38,6 +40,7 @@ class FlownTrack:
     ground_east_mps: np.ndarray
     bank_rad: np.ndarray
     bank_cmd_rad: np.ndarray
+    largest_gap_s: float = 0.0
 
     def __len__(self) -> int:
         return int(self.time_s.size)
@@ -45,6 +48,22 @@ class FlownTrack:
 
 def _interp(time_s: np.ndarray, times: np.ndarray, values: np.ndarray) -> np.ndarray:
     return np.interp(time_s, times, values) if times.size > 1 else np.full(time_s.shape, float(values[0]))
+
+
+def _bank_command(log: FlightLog) -> tuple[np.ndarray, np.ndarray] | None:
+    """(times, roll commands) of `vehicle_attitude_setpoint`: roll_body where finite, else the
+    roll of q_d; None without either."""
+    if not log.has(SETPOINT_TOPIC):
+        return None
+    setpoint = log.topics[SETPOINT_TOPIC]
+    values = np.asarray(setpoint.get("roll_body"), float) if setpoint.has("roll_body") else np.full(len(setpoint), np.nan)
+    if all(setpoint.has(f"q_d[{k}]") for k in range(4)):
+        q = np.stack([np.asarray(setpoint.get(f"q_d[{k}]"), float) for k in range(4)], axis=-1)
+        good = ~np.isfinite(values) & np.all(np.isfinite(q), axis=1) & (np.linalg.norm(q, axis=1) > 0.5)
+        if good.any():
+            values[good] = euler_zyx(q[good] / np.linalg.norm(q[good], axis=1, keepdims=True))[2]
+    ok = np.isfinite(values)
+    return (setpoint.time_s[ok], values[ok]) if ok.any() else None
 
 
 def flown_track(log: FlightLog, geoid_offset_m: float | None = None) -> FlownTrack:
@@ -61,30 +80,27 @@ def flown_track(log: FlightLog, geoid_offset_m: float | None = None) -> FlownTra
     v_time, velocity = local.time_s[finite], velocity[finite]
     low = max(positions.time_s[0], attitude.time_s[0], v_time[0])
     high = min(positions.time_s[-1], attitude.time_s[-1], v_time[-1])
-    keep = (positions.time_s >= low) & (positions.time_s <= high)
-    time_s = positions.time_s[keep]
-    if time_s.size < 2:
+    inside = positions.time_s[(positions.time_s >= low) & (positions.time_s <= high)]
+    if inside.size < 2:
         raise LogError(f"{log.source}: fewer than 2 position samples where velocity and attitude are logged too")
+    step = float(np.median(np.diff(inside)))
+    count = int(round((inside[-1] - inside[0]) / step)) + 1
+    if count > MAX_SAMPLES:
+        raise LogError(f"{log.source}: {count} samples at the positions' median interval of {step!r} s; at most "
+                       f"{MAX_SAMPLES} are scored")
+    time_s = np.linspace(inside[0], inside[-1], count)
     roll = euler_zyx(interpolate_quaternions(attitude, time_s))[2]
     command = np.full(time_s.shape, np.nan)
-    if log.has(SETPOINT_TOPIC):
-        setpoint = log.topics[SETPOINT_TOPIC]
-        if setpoint.has("roll_body"):
-            values = np.asarray(setpoint.get("roll_body"), float)
-        elif all(setpoint.has(f"q_d[{k}]") for k in range(4)):
-            q = np.stack([np.asarray(setpoint.get(f"q_d[{k}]"), float) for k in range(4)], axis=-1)
-            good = np.all(np.isfinite(q), axis=1) & (np.linalg.norm(q, axis=1) > 0.5)
-            values = np.full(q.shape[0], np.nan)
-            if good.any():
-                values[good] = euler_zyx(q[good] / np.linalg.norm(q[good], axis=1, keepdims=True))[2]
-        else:
-            values = np.full(len(setpoint), np.nan)
-        ok = np.isfinite(values)
-        if ok.any():
-            inside = (time_s >= setpoint.time_s[ok][0]) & (time_s <= setpoint.time_s[ok][-1])
-            command[inside] = _interp(time_s[inside], setpoint.time_s[ok], values[ok])
-    return FlownTrack(time_s, positions.geodetic[keep], _interp(time_s, v_time, velocity[:, 0]),
-                      _interp(time_s, v_time, velocity[:, 1]), roll, command)
+    logged = _bank_command(log)
+    if logged is not None:
+        within = (time_s >= logged[0][0]) & (time_s <= logged[0][-1])
+        command[within] = _interp(time_s[within], *logged)
+    return FlownTrack(time_s, interpolate_positions(positions, time_s), _interp(time_s, v_time, velocity[:, 0]),
+                      _interp(time_s, v_time, velocity[:, 1]), roll, command, float(np.max(np.diff(inside))))
+
+
+MAX_SAMPLES = 20_000_000
+"""The most samples scored (a day at 200 Hz); beyond, the median interval is not a log's."""
 
 
 def setpoint_waypoints(log: FlightLog) -> list[tuple[float, float, float]]:
@@ -132,19 +148,26 @@ def log_home(log: FlightLog) -> tuple[float, float, float] | None:
     return float(lat[k]), float(lon[k]), alt
 
 
-def log_wind(log: FlightLog) -> tuple[float | None, float | None]:
-    """The mean estimated wind (towards north, towards east) m/s, or (None, None)."""
+def _within(topic_time_s: np.ndarray, span: tuple[float, float] | None) -> np.ndarray:
+    return np.ones(topic_time_s.shape, bool) if span is None else (topic_time_s >= span[0]) & (topic_time_s <= span[1])
+
+
+def log_wind(log: FlightLog, span: tuple[float, float] | None = None) -> tuple[float | None, float | None]:
+    """The mean estimated wind (towards north, towards east) m/s within `span` (s), or (None, None)."""
     for name in ("wind_estimate", "wind"):
         if log.has(name):
             topic = log.topics[name]
             if topic.has("windspeed_north") and topic.has("windspeed_east"):
-                return mean_or_none(topic.get("windspeed_north")), mean_or_none(topic.get("windspeed_east"))
+                keep = _within(topic.time_s, span)
+                return (mean_or_none(np.asarray(topic.get("windspeed_north"), float)[keep]),
+                        mean_or_none(np.asarray(topic.get("windspeed_east"), float)[keep]))
     return None, None
 
 
-def log_airspeed(log: FlightLog) -> float | None:
-    """The mean true airspeed (m/s, samples > 0) of `airspeed_validated`, or None."""
+def log_airspeed(log: FlightLog, span: tuple[float, float] | None = None) -> float | None:
+    """The mean true airspeed (m/s, samples > 0) of `airspeed_validated` within `span`, or None."""
     if not log.has("airspeed_validated") or not log.topics["airspeed_validated"].has("true_airspeed_m_s"):
         return None
-    speed = np.asarray(log.topics["airspeed_validated"].get("true_airspeed_m_s"), float)
+    topic = log.topics["airspeed_validated"]
+    speed = np.asarray(topic.get("true_airspeed_m_s"), float)[_within(topic.time_s, span)]
     return mean_or_none(speed[np.isfinite(speed) & (speed > 0.0)])

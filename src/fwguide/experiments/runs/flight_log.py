@@ -6,8 +6,8 @@ Each recorded sample of the run's trace becomes one sample of each topic (a trac
 step logs every step). The local frame is put on the map as the missions put their waypoints
 (`GeoOrigin.from_local`: the ground point below the UAV, its height the origin's plus the
 altitude); `fwguide score` reads it back with `GeoOrigin.local` to ~1e-9 m. Topics:
-vehicle_global_position (lat, lon, alt = alt_ellipsoid), vehicle_local_position (x, y, z, vx, vy,
-heading; the origin as its global reference), vehicle_attitude (q of yaw = heading, pitch 0, roll
+vehicle_global_position (lat, lon, alt = alt_ellipsoid), vehicle_local_position (x, y in PX4's map
+projection about the origin, z, vx, vy, heading; the origin as its global reference), vehicle_attitude (q of yaw = heading, pitch 0, roll
 = bank), vehicle_attitude_setpoint (roll_body = the bank command, and q_d), airspeed_validated,
 wind_estimate, position_setpoint_triplet (one sample per route node) and, with an aim point,
 gimbal_device_attitude_status: a two-axis gimbal on the airframe pointed at the aim point,
@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fwguide.flightlogs.poses import (YAW_IN_EARTH_FRAME, YAW_IN_VEHICLE_FRAME, YAW_LOCK, quaternion_from_euler,
-                                      quaternion_multiply, yaw_quaternion)
+from fwguide.flightlogs.poses import (YAW_IN_EARTH_FRAME, YAW_IN_VEHICLE_FRAME, YAW_LOCK, px4_project,
+                                      quaternion_from_euler, quaternion_multiply, yaw_quaternion)
 from fwguide.flightlogs.write import write_ulog
 from fwguide.maps import GeoOrigin
 from fwguide.paths.route_plan import RouteNode
@@ -61,11 +61,13 @@ def flight_topics(result: SimulationResult, origin: GeoOrigin, uav: int = 0, win
     course, ground_speed = column("course_rad"), column("ground_speed_mps")
     lat, lon = origin.from_local(north, east)
     height = origin.height_m + altitude
+    # PX4's local frame is its own map projection about the reference, not the tangent plane
+    local_x, local_y = px4_project(lat, lon, origin.lat_deg, origin.lon_deg)
     attitude = quaternion_from_euler(heading, 0.0, bank)
     topics: dict[str, tuple[np.ndarray, dict[str, np.ndarray]]] = {
         "vehicle_global_position": (time_s, {"lat": lat, "lon": lon, "alt": height, "alt_ellipsoid": height}),
         "vehicle_local_position": (time_s, {
-            "x": north, "y": east, "z": -altitude, "vx": ground_speed * np.cos(course),
+            "x": local_x, "y": local_y, "z": -altitude, "vx": ground_speed * np.cos(course),
             "vy": ground_speed * np.sin(course), "heading": heading, "ref_lat": np.full(time_s.shape, origin.lat_deg),
             "ref_lon": np.full(time_s.shape, origin.lon_deg), "ref_alt": np.full(time_s.shape, origin.height_m),
             "xy_valid": np.ones(time_s.shape), "v_xy_valid": np.ones(time_s.shape),

@@ -45,9 +45,14 @@ class TelemetryError(ValueError):
     """Bad telemetry: the message names the line, the column, the value and what is allowed."""
 
 
+LINE = "line"
+"""`read_columns`' key for each row's line number in the file."""
+
+
 def read_columns(path: str | Path, columns: tuple[str, ...], camera: PinholeCamera, what: str) -> dict[str, np.ndarray]:
     """The named columns of a CSV (header row, any order, extra columns ignored), validated per
-    cell (`_cell`), pixels both given or both empty, time strictly increasing."""
+    cell (`_cell`), pixels both given or both empty, time strictly increasing; and LINE, each
+    row's line number."""
     from fwguide.files import MAX_CSV_BYTES, InputFileError, check_regular_file
 
     path = Path(path)
@@ -75,8 +80,10 @@ def _parse_columns(path: Path, reader: csv.DictReader, columns: tuple[str, ...],
         raise TelemetryError(f"{path}: missing column {missing[0]!r}; required: {', '.join(columns)}")
     reader.fieldnames = header
     values: dict[str, list[float]] = {name: [] for name in columns}
+    lines: list[int] = []
     for row in reader:
         line = reader.line_num
+        lines.append(line)
         for name in columns:
             values[name].append(_cell(row.get(name), line, name, camera))
         if math.isnan(values["pixel_u"][-1]) != math.isnan(values["pixel_v"][-1]):
@@ -87,8 +94,9 @@ def _parse_columns(path: Path, reader: csv.DictReader, columns: tuple[str, ...],
     steps = np.diff(data["time_s"])
     if steps.size and (steps <= 0).any():
         bad = int(np.flatnonzero(steps <= 0)[0]) + 1
-        raise TelemetryError(f"{path}: line {bad + 2}, column 'time_s': {data['time_s'][bad]!r} is not after "
-                             f"{data['time_s'][bad - 1]!r}; time must be strictly increasing")
+        raise TelemetryError(f"{path}: line {lines[bad]}, column 'time_s': {float(data['time_s'][bad])!r} is not "
+                             f"after {float(data['time_s'][bad - 1])!r}; time must be strictly increasing")
+    data[LINE] = np.asarray(lines)
     return data
 
 

@@ -21,6 +21,7 @@ from fwguide.atomic import write_atomic, write_json_atomic
 from fwguide.experiments.runs.legs import write_legs
 from fwguide.experiments.runs.mission import MissionCheck, check_mission_file
 from fwguide.experiments.runs.single import SingleRun
+from fwguide.flightlogs.poses import largest_gap_s
 from fwguide.flightlogs.track import (FlownTrack, flown_track, log_airspeed, log_home, log_wind,
                                       setpoint_waypoints)
 from fwguide.flightlogs.ulog import FlightLog, LogError
@@ -100,7 +101,7 @@ def score_track(track: FlownTrack, path: RoutePath, origin: GeoOrigin,
 def planning_speed(log: FlightLog, track: FlownTrack) -> tuple[float, float | None]:
     """(speed the turns are planned for, the logged mean airspeed or None): the mean true airspeed,
     else the mean ground speed (at least MIN_PLANNING_SPEED_MPS)."""
-    airspeed = log_airspeed(log)
+    airspeed = log_airspeed(log, (float(track.time_s[0]), float(track.time_s[-1])))
     if airspeed is not None:
         return max(airspeed, MIN_PLANNING_SPEED_MPS), airspeed
     ground = float(np.mean(np.hypot(track.ground_north_mps, track.ground_east_mps)))
@@ -139,15 +140,25 @@ def score_log(log: FlightLog, mission_file: Path | None, stage: Path, *, bank_li
     `stage`/setpoints.plan. ScenarioError or LogError (one line) for what cannot be scored."""
     track = flown_track(log, geoid_offset_m)
     speed, airspeed = planning_speed(log, track)
-    wind_north, wind_east = log_wind(log)
+    wind_north, wind_east = log_wind(log, (float(track.time_s[0]), float(track.time_s[-1])))
     bank, bank_source = bank_limit_of(log, bank_limit_deg)
+    from_setpoints = mission_file is None
     if mission_file is None:
         mission_file = setpoint_plan(log, stage / "setpoints.plan", 100.0, speed)
-    check = check_mission_file(mission_file, None, airspeed_mps=speed, bank_limit_deg=bank,
-                               wind_north_mps=wind_north or 0.0, wind_east_mps=wind_east or 0.0,
-                               roll_time_constant_s=roll_time_constant_s, turn_radius_m=turn_radius_m)
+    try:
+        check = check_mission_file(mission_file, None, airspeed_mps=speed, bank_limit_deg=bank,
+                                   wind_north_mps=wind_north or 0.0, wind_east_mps=wind_east or 0.0,
+                                   roll_time_constant_s=roll_time_constant_s, turn_radius_m=turn_radius_m)
+    except ValueError as exc:  # ScenarioError too; the staged setpoints.plan is no name for the user
+        if not from_setpoints:
+            raise
+        raise LogError(str(exc).replace(str(mission_file), f"{log.source}'s setpoint legs")) from None
     assert check.origin is not None  # a mission file's home is its origin
     figures, record, scored = score_track(track, check.path, check.origin, reach_band_m)
+    warnings = list(check.warnings)
+    if track.largest_gap_s > largest_gap_s(track.time_s):
+        warnings.append(f"{log.source}: its positions have a gap of {track.largest_gap_s:.3f} s, bridged by "
+                        "interpolation (score.json's largest_sample_gap_s)")
     metrics: dict[str, Any] = {
         "law": "flown", "plant": "log", "frame": "projection", "path_type": "mission",
         "min_turn_radius_m": float(min_turn_radius(speed, math.radians(bank))), "reach_band_m": reach_band_m,
@@ -156,7 +167,8 @@ def score_log(log: FlightLog, mission_file: Path | None, stage: Path, *, bank_li
         "turn_radius_m": check.path.route.turn_radius_m, "bank_limit_deg": bank, "bank_limit_source": bank_source,
         "planning_speed_mps": speed, "airspeed_mps": airspeed, "wind_north_mps": wind_north,
         "wind_east_mps": wind_east, "start_time_s": float(track.time_s[0]), "samples": len(track),
-        "log": log.source, "mission": str(mission_file), "warnings": list(check.warnings),
+        "largest_sample_gap_s": track.largest_gap_s, "log": log.source,
+        "mission": "setpoints.plan" if from_setpoints else str(mission_file), "warnings": warnings,
     }
     return Score(metrics, check, track, scored, record, mission_file)
 
