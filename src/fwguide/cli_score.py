@@ -20,8 +20,9 @@ def score(
                                         "110 file (default: the legs of the log's position_setpoint_triplet).",
                                         show_default=False),
     simulate: str | None = typer.Option(None, "--simulate", metavar="LAW", help="Also fly the mission in fwguide with "
-                                        "this law (`fwguide laws`), at the log's mean airspeed and wind, from where "
-                                        "the log starts; its run goes to DIR/simulated/.", show_default=False),
+                                        "this law (`fwguide laws`) at the planning speed (the log's mean airspeed, "
+                                        "else its ground speed) and mean wind, from where the log starts; its run "
+                                        "goes to DIR/simulated/.", show_default=False),
     bank_limit_deg: float | None = typer.Option(None, "--bank-limit-deg", help="Bank limit the turns are planned for "
                                                 "[°] (default: the log's FW_R_LIM, else 30).", show_default=False),
     turn_radius_m: float | None = typer.Option(None, "--turn-radius-m", help="Turn radius [m] (default: from the "
