@@ -82,7 +82,15 @@ def staged_folder(target: str | Path) -> Iterator[Path]:
         if not target.exists():
             target.mkdir()
             made_target = True
-        for item in sorted(stage.iterdir()):
+        items = sorted(stage.iterdir())
+        for item in items:  # all or nothing: what would stop a move is found before the first
+            destination = target / item.name
+            if os.path.lexists(destination) and (item.is_dir() != destination.is_dir() or destination.is_symlink()
+                                                 and item.is_dir()):
+                kind = "a directory" if destination.is_dir() else "not a directory"
+                raise IsADirectoryError(21, f"{destination} is {kind}, in the way of the {item.name} written",
+                                        str(destination))
+        for item in items:
             destination = target / item.name
             if item.is_dir() and destination.is_dir() and not destination.is_symlink():
                 shutil.rmtree(destination)  # a folder of results (a run inside) replaces the old one whole

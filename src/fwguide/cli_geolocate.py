@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, cast
 
 import typer
 
-from fwguide.cli_io import console, fail, output_file, warn
+from fwguide.cli_io import check_output_file, console, fail, output_file, warn
 
 if TYPE_CHECKING:
     from fwguide.sensing.camera import PinholeCamera
@@ -103,8 +103,8 @@ def geolocate(
         high = largest.get(flag, 1e4)
         if not (math.isfinite(value) and 0 <= value <= high):
             fail(f"{flag}: {value!r}; allowed: [0, {high:g}]")
-    if terrain_height_m is not None and not math.isfinite(terrain_height_m):
-        fail(f"--terrain-height-m: {terrain_height_m!r}; must be finite")
+    if terrain_height_m is not None and not (math.isfinite(terrain_height_m) and -1e4 <= terrain_height_m <= 1e6):
+        fail(f"--terrain-height-m: {terrain_height_m!r}; allowed: [-10000, 1e+06] m (the telemetry's altitudes)")
     try:
         camera = PinholeCamera(focal_px, width, height, principal_u, principal_v)
         target_filter = TargetFilter(model=model, acceleration_psd=acceleration_psd,
@@ -116,14 +116,17 @@ def geolocate(
         terrain = FlatTerrain(cast(float, terrain_height_m)) if dem is None else GeoTiffTerrain.open(dem)
     except ValueError as exc:
         fail(f"--dem: {exc}")
-    frames = _frames(telemetry, camera, gimbal_frame, detections, mount_pan_deg, mount_tilt_deg, geoid_offset_m)
-    noise = CameraNoise(position_sigma_m, vertical_sigma_m, math.radians(attitude_sigma_deg), (0.0, 0.0, 0.0),
-                        math.radians(gimbal_sigma_deg), (0.0, 0.0), pixel_sigma_px, terrain_sigma_m)
-    # OUT.csv and OUT.geojson (the stem of --out): both checked first, both written, or neither.
+    # OUT.csv and OUT.geojson (the stem of --out): both checked first (before a long log is read), both
+    # written, or neither.
     geo_out = str(Path(out).with_suffix(".geojson")) if Path(out).name not in ("", ".", "..") else out
     if Path(out).suffix == ".geojson":
         fail(f"--out {out}: ends in .geojson; give the CSV's name (the GeoJSON goes beside it)")
     inputs = [telemetry, dem, detections]
+    check_output_file(out, inputs)
+    check_output_file(geo_out, inputs)
+    frames = _frames(telemetry, camera, gimbal_frame, detections, mount_pan_deg, mount_tilt_deg, geoid_offset_m)
+    noise = CameraNoise(position_sigma_m, vertical_sigma_m, math.radians(attitude_sigma_deg), (0.0, 0.0, 0.0),
+                        math.radians(gimbal_sigma_deg), (0.0, 0.0), pixel_sigma_px, terrain_sigma_m)
     with output_file(out, inputs) as tmp, output_file(geo_out, inputs) as geo_tmp:
         run = geolocate_frames(frames, Geolocator(camera, terrain, max_range_m), noise, filter_name, target_filter)
         write_geolocation_csv(tmp, run)
@@ -172,6 +175,8 @@ def _frames(telemetry: Path, camera: PinholeCamera, gimbal_frame: str | None, de
                            None if mount_tilt_deg is None else math.radians(mount_tilt_deg), gimbal_frame)
     except (LogError, TelemetryError) as exc:
         fail(str(exc))
+    if log.damaged:
+        warn(f"{telemetry}: damaged in places; pyulog skipped what it could not read")
     if found.note is not None:
         warn(found.note)
     console.print(f"log: position from {found.position_source}, camera from {found.gimbal}")

@@ -151,13 +151,22 @@ def output_folder(out: str, inputs: Iterable[Path | None] = (), outputs: Iterabl
         cannot_write(out, exc, flag)
 
 
-@contextlib.contextmanager
-def output_file(out: str, inputs: Iterable[Path | None] = (), flag: str = "--out") -> Iterator[Path]:
-    """Check OUT (a file), then yield the temporary file to write; it replaces OUT on success."""
+def check_output_file(out: str, inputs: Iterable[Path | None] = (), flag: str = "--out") -> Path:
+    """OUT as a file destination, or exit 2: not a directory, not a device, FIFO or socket (a
+    rename would replace it), not an input. Commands call it before their work too."""
     path = _checked(out, flag)
     if path.is_dir():
         fail(f"{flag} {out}: is a directory; give a file name")
+    if path.exists() and not path.is_file():
+        fail(f"{flag} {out}: exists and is not a regular file (a device, pipe or socket); give a file name")
     _refuse_inputs(flag, out, [path], inputs)
+    return path
+
+
+@contextlib.contextmanager
+def output_file(out: str, inputs: Iterable[Path | None] = (), flag: str = "--out") -> Iterator[Path]:
+    """Check OUT (a file), then yield the temporary file to write; it replaces OUT on success."""
+    path = check_output_file(out, inputs, flag)
     created: list[Path] = []
     try:
         created = make_parents(path.parent)

@@ -47,8 +47,12 @@ def score(
     from fwguide.guidance import LAWS
     from fwguide.scenario import ScenarioError
 
-    for flag, value, low, high in (("--bank-limit-deg", bank_limit_deg, 1.0, 80.0),
-                                   ("--turn-radius-m", turn_radius_m, 0.1, 1e5),
+    from fwguide.scenario_ranges import MAX_BANK_LIMIT_DEG, MIN_BANK_LIMIT_DEG
+
+    if bank_limit_deg is not None and not (math.isfinite(bank_limit_deg)
+                                           and MIN_BANK_LIMIT_DEG <= bank_limit_deg < MAX_BANK_LIMIT_DEG):
+        fail(f"--bank-limit-deg: {bank_limit_deg!r}; allowed: [{MIN_BANK_LIMIT_DEG:g}, {MAX_BANK_LIMIT_DEG:g})")
+    for flag, value, low, high in (("--turn-radius-m", turn_radius_m, 1.0, 1e5),
                                    ("--roll-time-constant-s", roll_time_constant_s, 0.0, 10.0),
                                    ("--reach-band-m", reach_band_m, 1e-3, 1e4),
                                    ("--geoid-offset-m", geoid_offset_m, -200.0, 200.0)):
@@ -56,14 +60,11 @@ def score(
             fail(f"{flag}: {value!r}; allowed: [{low:g}, {high:g}]")
     if simulate is not None and simulate not in LAWS:
         fail(f"--simulate: {simulate!r}; allowed: {', '.join(LAWS)}")
-    try:
-        log = read_log(log_file)
-    except LogError as exc:
-        fail(str(exc))
     outputs = SCORE_OUTPUTS + (("setpoints.plan",) if mission is None else ()) + (("simulated",) if simulate else ())
     inputs = [log_file] + ([mission] if mission is not None else [])
-    with output_folder(out, inputs, outputs) as stage:
+    with output_folder(out, inputs, outputs) as stage:  # checked before the log is read
         try:
+            log = read_log(log_file)
             result = score_log(log, mission, stage, bank_limit_deg=bank_limit_deg, turn_radius_m=turn_radius_m,
                                reach_band_m=reach_band_m, roll_time_constant_s=roll_time_constant_s,
                                geoid_offset_m=geoid_offset_m)
@@ -73,6 +74,8 @@ def score(
             write_score(stage, result, simulated)
         except (LogError, ScenarioError, ValueError) as exc:
             fail(str(exc))
+    if log.damaged:
+        warn(f"{log_file}: damaged in places; pyulog skipped what it could not read")
     for message in result.metrics["warnings"]:
         warn(message)
     metrics = result.metrics

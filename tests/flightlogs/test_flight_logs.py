@@ -2,6 +2,8 @@
 its mission; on fwguide's own fixed-wing flights written as ULog, and on PX4's public sample logs."""
 
 import csv
+import os
+import stat
 from dataclasses import replace
 import json
 import math
@@ -395,3 +397,74 @@ def test_a_gimbal_without_frame_flags_warns_and_can_be_told(flight, tmp_path):
     assert told.gimbal.endswith("(heading frame)") and told.note is None
     assert not np.allclose(told.frames.attitude.camera_to_ned(), found.frames.attitude.camera_to_ned())
     assert log_frames(log, detections, "DET.csv").note is None  # YAW_IN_EARTH_FRAME set: no doubt
+
+
+def test_damaged_logs_are_one_line_errors(tmp_path):
+    raw = EVENTS.read_bytes()
+    header_overflow = bytearray(raw)
+    header_overflow[8:16] = (2**64 - 1).to_bytes(8, "little")  # a header timestamp beyond int64
+    bad_parameter = raw.replace(b"float EKF2_WIND_NSD", b"floa4 EKF2_WIND_NSD", 1)
+    no_timestamp = raw.replace(b"uint64_t timestamp;", b"uint64_t timesta4;", 1)
+    for name, data in (("overflow", bytes(header_overflow)), ("parameter", bad_parameter), ("stamp", no_timestamp)):
+        path = tmp_path / f"{name}.ulg"
+        path.write_bytes(data)
+        result = runner.invoke(app, ["score", str(path), "--out", str(tmp_path / name)])
+        assert result.exit_code in (0, 2), result.output
+        assert "Traceback" not in result.output
+        assert result.exit_code == 0 or len(result.output.strip().splitlines()) == 1, result.output
+
+
+def test_score_refuses_what_is_not_the_flight(flight, tmp_path):
+    run, folder = flight
+    log = read_log(write_flight_log(tmp_path / "m.ulg", run.result, HOME))
+    radius = run.path.route.turn_radius_m
+    # a stray timestamp far after the flight: the samples cover a tiny part of the span
+    stray = {}
+    for name, topic in log.topics.items():
+        if topic.time_s.size > 100:
+            time_s = topic.time_s.copy()
+            time_s[-1] = 1e5
+            topic = replace(topic, time_s=time_s)
+        stray[name] = topic
+    with pytest.raises(LogError, match="a stray timestamp"):
+        score_log(replace(log, topics=stray), folder / "m.plan", tmp_path, turn_radius_m=radius)
+    # a mission on another continent
+    far = tmp_path / "far.plan"
+    far.write_text(json.dumps({"fileType": "Plan", "version": 1, "mission": {
+        "version": 2, "plannedHomePosition": [-33.8, 151.0, 10.0], "items": [
+            {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0, 0, None, -33.8, 151.0, 50]},
+            {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0, 0, None, -33.81, 151.01, 50]}]}}))
+    with pytest.raises(LogError, match="km from the mission's home"):
+        score_log(log, far, tmp_path)
+    # a velocity spike (1e5 m/s) is dropped, not flown
+    local = log.topics["vehicle_local_position"]
+    vy = local.get("vy").copy()
+    vy[3000] = 1e5
+    spiked = replace(log, topics={**log.topics, "vehicle_local_position": replace(local, fields={**local.fields, "vy": vy})})
+    score = score_log(spiked, folder / "m.plan", tmp_path, turn_radius_m=radius, roll_time_constant_s=0.3)
+    assert score.metrics["mission_time_s"] == pytest.approx(run.metrics["mission_time_s"], abs=0.1)
+
+
+def test_outputs_are_checked_before_any_move(tmp_path):
+    # a folder in the way of score.png: nothing of the new results replaces the old ones
+    plan = tmp_path / "near.plan"
+    plan.write_text(json.dumps({"fileType": "Plan", "version": 1, "mission": {
+        "version": 2, "plannedHomePosition": [47.3977418, 8.545594, 488.0], "items": [
+            {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0, 0, None, 47.3977, 8.5450, 50]},
+            {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0, 0, None, 47.3978, 8.5470, 50]}]}}))
+    out = tmp_path / "D"
+    (out / "score.png").mkdir(parents=True)
+    (out / "legs.csv").write_text("old\n")
+    result = runner.invoke(app, ["score", str(EVENTS), "--mission", str(plan), "--out", str(out)])
+    assert result.exit_code == 2 and "score.png" in result.output
+    assert (out / "legs.csv").read_text() == "old\n" and not (out / "score.json").exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    # and a FIFO is not replaced by geolocate's CSV
+    fifo = tmp_path / "f.csv"
+    os.mkfifo(fifo)
+    det = tmp_path / "det.csv"
+    det.write_text("time_s,pixel_u,pixel_v\n12,640,360\n")
+    result = runner.invoke(app, ["geolocate", str(EVENTS), "--detections", str(det), *CAMERA_ARGS, "--terrain-height-m",
+                                 "487.9", "--mount-pan-deg", "0", "--mount-tilt-deg", "-60", "--out", str(fifo)])
+    assert result.exit_code == 2 and "not a regular file" in result.output
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)

@@ -86,17 +86,30 @@ def read_positions(log: FlightLog, geoid_offset_m: float | None = None) -> Posit
             if not topic.has("alt"):
                 raise LogError(f"{log.source}: topic {POSITION_TOPIC!r} has neither 'alt_ellipsoid' nor 'alt'")
             if geoid_offset_m is None:
-                raise LogError(f"{log.source}: {POSITION_TOPIC} has AMSL heights only ('alt', no 'alt_ellipsoid'); "
+                why = "no finite 'alt_ellipsoid'" if topic.has("alt_ellipsoid") else "no 'alt_ellipsoid'"
+                raise LogError(f"{log.source}: {POSITION_TOPIC} has AMSL heights only ('alt', {why}); "
                                "give --geoid-offset-m, the geoid's height above the WGS-84 ellipsoid there")
             time_s, values = _finite_rows(topic, ("lat", "lon", "alt"))
             values[:, 2] += geoid_offset_m
-        valid = (np.abs(values[:, 0]) <= 90.0) & (np.abs(values[:, 1]) <= 360.0) & ~((values[:, 0] == 0) & (values[:, 1] == 0))
+        valid = _plausible(values[:, 0], values[:, 1], values[:, 2])
         time_s, values = time_s[valid], values[valid]
         if time_s.size == 0:
             raise LogError(f"{log.source}: no global position: {POSITION_TOPIC} has no valid fix")
         time_s, values = _distinct_times(time_s, values)
         return PositionTrack(time_s, values, POSITION_TOPIC)
     return _local_positions(log, geoid_offset_m)
+
+
+MAX_LOCAL_M = 1e6
+"""The largest local coordinate read (PX4's local frame is for a flight's area, not a continent)."""
+MAX_HEIGHT_M = 1e5
+
+
+def _plausible(lat_deg: np.ndarray, lon_deg: np.ndarray, height_m: np.ndarray) -> np.ndarray:
+    """Positions that can be a fix: latitude within ±90°, longitude ±360°, not 0, 0 (PX4's "no
+    fix"), height within ±1e5 m."""
+    return ((np.abs(lat_deg) <= 90.0) & (np.abs(lon_deg) <= 360.0) & ~((lat_deg == 0.0) & (lon_deg == 0.0))
+            & (np.abs(height_m) <= MAX_HEIGHT_M))
 
 
 def _local_positions(log: FlightLog, geoid_offset_m: float | None) -> PositionTrack:
@@ -115,6 +128,7 @@ def _local_positions(log: FlightLog, geoid_offset_m: float | None) -> PositionTr
     names = ("x", "y", "z", "ref_lat", "ref_lon", "ref_alt")
     values = np.stack([np.asarray(topic.get(n), dtype=float) for n in names], axis=-1)
     keep = referenced & np.all(np.isfinite(values), axis=1)
+    keep &= _plausible(values[:, 3], values[:, 4], values[:, 5]) & np.all(np.abs(values[:, :3]) <= MAX_LOCAL_M, axis=1)
     if not keep.any():
         raise LogError(f"{no_global} and {LOCAL_TOPIC} has no finite sample with its global reference set")
     time_s, v = topic.time_s[keep], values[keep]

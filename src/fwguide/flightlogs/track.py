@@ -72,7 +72,7 @@ def flown_track(log: FlightLog, geoid_offset_m: float | None = None) -> FlownTra
     attitude: AttitudeTrack = read_attitude(log)
     local = log.topic(LOCAL_TOPIC, "the ground velocity", ("vx", "vy"))
     velocity = np.stack([np.asarray(local.get("vx"), float), np.asarray(local.get("vy"), float)], axis=-1)
-    finite = np.all(np.isfinite(velocity), axis=1)
+    finite = np.all(np.isfinite(velocity), axis=1) & (np.hypot(velocity[:, 0], velocity[:, 1]) <= MAX_GROUND_SPEED_MPS)
     if local.has("v_xy_valid"):
         finite &= np.asarray(local.get("v_xy_valid")).astype(bool)
     if not finite.any():
@@ -85,6 +85,12 @@ def flown_track(log: FlightLog, geoid_offset_m: float | None = None) -> FlownTra
         raise LogError(f"{log.source}: fewer than 2 position samples where velocity and attitude are logged too")
     step = float(np.median(np.diff(inside)))
     count = int(round((inside[-1] - inside[0]) / step)) + 1
+    if count > MAX_GRID_PER_SAMPLE * inside.size:
+        gaps = np.diff(inside)
+        at = int(np.argmax(gaps))
+        raise LogError(f"{log.source}: its {inside.size} position samples cover {100 * inside.size / count:.1f} % of "
+                       f"[{inside[0]!r}, {inside[-1]!r}] s at their median interval of {step!r} s (a gap of "
+                       f"{gaps[at]:.3f} s after {inside[at]!r} s: a stray timestamp?); not scored")
     if count > MAX_SAMPLES:
         raise LogError(f"{log.source}: {count} samples at the positions' median interval of {step!r} s; at most "
                        f"{MAX_SAMPLES} are scored")
@@ -99,8 +105,12 @@ def flown_track(log: FlightLog, geoid_offset_m: float | None = None) -> FlownTra
                       _interp(time_s, v_time, velocity[:, 1]), roll, command, float(np.max(np.diff(inside))))
 
 
-MAX_SAMPLES = 20_000_000
-"""The most samples scored (a day at 200 Hz); beyond, the median interval is not a log's."""
+MAX_GROUND_SPEED_MPS = 300.0
+"""Faster velocity samples are not a UAV's: dropped as invalid."""
+MAX_GRID_PER_SAMPLE = 10
+"""A log whose samples cover less than a tenth of its span (at their median interval) is refused."""
+MAX_SAMPLES = 1_000_000
+"""The most samples scored (14 h at 20 Hz; about 150 µs each, so ≈ 2.5 min)."""
 
 
 def setpoint_waypoints(log: FlightLog) -> list[tuple[float, float, float]]:
@@ -144,7 +154,8 @@ def log_home(log: FlightLog) -> tuple[float, float, float] | None:
     if not ok.any():
         return None
     k = int(np.flatnonzero(ok)[-1])
-    alt = float(home.get("alt")[k]) if home.has("alt") and math.isfinite(float(home.get("alt")[k])) else 0.0
+    alt = float(home.get("alt")[k]) if home.has("alt") else 0.0
+    alt = alt if math.isfinite(alt) and abs(alt) <= 1e4 else 0.0  # only the origin's height: metres do not matter
     return float(lat[k]), float(lon[k]), alt
 
 

@@ -6,6 +6,9 @@ or field (`LogError`).
 
 from __future__ import annotations
 
+import contextlib
+import io
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -60,6 +63,8 @@ class FlightLog:
     start_us: int
     topics: dict[str, Topic]
     parameters: dict[str, float] = field(default_factory=dict)
+    damaged: bool = False
+    """pyulog found corruption and skipped what it could not read."""
 
     def has(self, name: str) -> bool:
         return name in self.topics
@@ -96,16 +101,26 @@ def read_log(path: str | Path) -> FlightLog:
     except ImportError:
         raise LogError("reading a PX4 log needs pyulog: pip install 'fwguide[ulog]'") from None
     try:
-        ulog = ULog(str(path), list(TOPICS))
+        # pyulog reports damage on stdout and numpy warns on odd values: the one line below says it
+        with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            ulog = ULog(str(path), list(TOPICS))
+            start, topics, parameters = _contents(ulog)
     except Exception as exc:  # pyulog raises bare exceptions of many kinds on a damaged file
         raise LogError(f"{path}: not a readable ULog file ({type(exc).__name__}: {exc})") from None
-    start = int(ulog.start_timestamp)
+    return FlightLog(str(path), start, topics, parameters, bool(getattr(ulog, "file_corruption", False)))
+
+
+def _contents(ulog: object) -> tuple[int, dict[str, Topic], dict[str, float]]:
+    start = int(getattr(ulog, "start_timestamp"))
+    if not 0 <= start < 2**63:
+        raise ValueError(f"header timestamp {start} µs is out of range")
     topics: dict[str, Topic] = {}
-    for data in ulog.data_list:
-        if data.multi_id != 0 or data.name in topics:
+    for data in getattr(ulog, "data_list"):
+        if data.multi_id != 0 or data.name in topics or "timestamp" not in data.data:
             continue
         stamps = np.asarray(data.data["timestamp"], dtype=np.uint64)
-        keep = stamps != 0
+        keep = (stamps != 0) & (stamps < np.uint64(2**63))
         # uint64 differences wrap for samples stamped before the header's start: signed here
         offset_us = stamps[keep].astype(np.int64) - np.int64(start)
         order = np.argsort(offset_us, kind="stable")
@@ -114,5 +129,10 @@ def read_log(path: str | Path) -> FlightLog:
             continue
         fields = {name: np.asarray(values)[keep][order] for name, values in data.data.items() if name != "timestamp"}
         topics[data.name] = Topic(data.name, time_s, fields)
-    parameters = {name: float(value) for name, value in ulog.initial_parameters.items()}
-    return FlightLog(str(path), start, topics, parameters)
+    parameters: dict[str, float] = {}
+    for name, value in getattr(ulog, "initial_parameters").items():
+        try:
+            parameters[name] = float(value)
+        except (TypeError, ValueError):  # a damaged parameter is not one fwguide needs
+            continue
+    return start, topics, parameters

@@ -78,14 +78,21 @@ def _parse_columns(path: Path, reader: csv.DictReader, columns: tuple[str, ...],
     missing = [name for name in columns if name not in header]
     if missing:
         raise TelemetryError(f"{path}: missing column {missing[0]!r}; required: {', '.join(columns)}")
+    twice = [name for name in columns if header.count(name) > 1]
+    if twice:
+        raise TelemetryError(f"{path}: column {twice[0]!r} appears {header.count(twice[0])} times in the header; "
+                             "give it once")
     reader.fieldnames = header
     values: dict[str, list[float]] = {name: [] for name in columns}
     lines: list[int] = []
     for row in reader:
         line = reader.line_num
         lines.append(line)
-        for name in columns:
-            values[name].append(_cell(row.get(name), line, name, camera))
+        try:
+            for name in columns:
+                values[name].append(_cell(row.get(name), line, name, camera))
+        except TelemetryError as exc:
+            raise TelemetryError(f"{path}: {exc}") from None
         if math.isnan(values["pixel_u"][-1]) != math.isnan(values["pixel_v"][-1]):
             raise TelemetryError(f"{path}: line {line}: pixel_u and pixel_v must both be given or both be empty")
     data = {name: np.asarray(column, dtype=float) for name, column in values.items()}
@@ -117,6 +124,8 @@ def _cell(text: str | None, line: int, name: str, camera: PinholeCamera) -> floa
             return math.nan
         raise TelemetryError(f"line {line}, column {name!r}: empty; a number is required")
     try:
+        if "_" in text:  # Python's float() reads "1_2" as 12; a CSV number has no separators
+            raise ValueError(text)
         value = float(text)
     except ValueError:
         raise TelemetryError(f"line {line}, column {name!r}: {text!r} is not a number") from None

@@ -37,6 +37,10 @@ from fwguide.sim.route_record import RouteRecord
 SCORE_OUTPUTS = ("legs.csv", "score.json", "score.png", "track.geojson")
 MIN_PLANNING_SPEED_MPS = 5.0
 """The slowest speed turns are planned for (a hovering multicopter's log: a 1 m turn radius needs 2.4 m/s at 30°)."""
+MAX_PLANNING_SPEED_MPS = 150.0
+MAX_ROUTE_DISTANCE_M = 1e6
+"""A track farther than this from the mission's origin is refused (the local frame folds: the
+mission reader's limit, `missions.route.MAX_DISTANCE_M`)."""
 DEFAULT_BANK_LIMIT_DEG = 30.0
 """The bank limit a route's turns are planned for when neither --bank-limit-deg nor the log's
 FW_R_LIM gives one."""
@@ -141,6 +145,12 @@ def score_log(log: FlightLog, mission_file: Path | None, stage: Path, *, bank_li
     track = flown_track(log, geoid_offset_m)
     speed, airspeed = planning_speed(log, track)
     wind_north, wind_east = log_wind(log, (float(track.time_s[0]), float(track.time_s[-1])))
+    if speed > MAX_PLANNING_SPEED_MPS:
+        raise LogError(f"{log.source}: a mean airspeed (or ground speed) of {speed:.1f} m/s; at most "
+                       f"{MAX_PLANNING_SPEED_MPS:g} m/s is a UAV's (airspeed_validated.true_airspeed_m_s)")
+    if math.hypot(wind_north or 0.0, wind_east or 0.0) >= speed:
+        raise LogError(f"{log.source}: a mean wind of {math.hypot(wind_north or 0.0, wind_east or 0.0):.1f} m/s "
+                       f"(wind_estimate) is not below the planning speed of {speed:.1f} m/s")
     bank, bank_source = bank_limit_of(log, bank_limit_deg)
     from_setpoints = mission_file is None
     if mission_file is None:
@@ -154,6 +164,10 @@ def score_log(log: FlightLog, mission_file: Path | None, stage: Path, *, bank_li
             raise
         raise LogError(str(exc).replace(str(mission_file), f"{log.source}'s setpoint legs")) from None
     assert check.origin is not None  # a mission file's home is its origin
+    far = _farthest_m(track, check.origin)
+    if far > MAX_ROUTE_DISTANCE_M:
+        raise LogError(f"{log.source}: the flight is {far / 1000:.0f} km from the mission's home; at most "
+                       f"{MAX_ROUTE_DISTANCE_M / 1000:.0f} km is scored (is it the mission flown?)")
     figures, record, scored = score_track(track, check.path, check.origin, reach_band_m)
     warnings = list(check.warnings)
     if track.largest_gap_s > largest_gap_s(track.time_s):
@@ -171,6 +185,15 @@ def score_log(log: FlightLog, mission_file: Path | None, stage: Path, *, bank_li
         "mission": "setpoints.plan" if from_setpoints else str(mission_file), "warnings": warnings,
     }
     return Score(metrics, check, track, scored, record, mission_file)
+
+
+def _farthest_m(track: FlownTrack, origin: GeoOrigin) -> float:
+    """The largest geodesic distance of the track (at most 10 000 of its samples) from the origin."""
+    from pymap3d.vincenty import vdist
+
+    points = track.geodetic[:: max(1, len(track) // 10_000)]
+    distance, _ = vdist(origin.lat_deg, origin.lon_deg, points[:, 0], points[:, 1])
+    return float(np.max(np.asarray(distance, dtype=float)))
 
 
 def simulate_mission(score: Score, law: str, out_dir: Path) -> SingleRun:
