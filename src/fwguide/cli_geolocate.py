@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, cast
 
 import typer
 
-from fwguide.cli_io import check_output_file, console, fail, output_file, warn
+from fwguide.cli_io import check_output_file, check_ranges, console, fail, output_file, warn
 
 if TYPE_CHECKING:
     from fwguide.sensing.camera import PinholeCamera
@@ -160,11 +160,9 @@ def _frames(telemetry: Path, camera: PinholeCamera, gimbal_frame: str | None, de
         fail("give both --mount-pan-deg and --mount-tilt-deg, or neither")
     if mount_pan_deg is not None and gimbal_frame is not None:
         fail("--gimbal-frame: a fixed mount (--mount-pan-deg, --mount-tilt-deg) is on the airframe; give one or the other")
-    for flag, value, low, high in (("--mount-pan-deg", mount_pan_deg, -360.0, 360.0),
-                                   ("--mount-tilt-deg", mount_tilt_deg, -180.0, 180.0),
-                                   ("--geoid-offset-m", geoid_offset_m, -200.0, 200.0)):
-        if value is not None and not (math.isfinite(value) and low <= value <= high):
-            fail(f"{flag}: {value!r}; allowed: [{low:g}, {high:g}]")
+    check_ranges((("--mount-pan-deg", mount_pan_deg, -360.0, 360.0),
+                  ("--mount-tilt-deg", mount_tilt_deg, -180.0, 180.0),
+                  ("--geoid-offset-m", geoid_offset_m, -200.0, 200.0)))
     from fwguide.experiments.runs.log_geolocate import log_frames, read_detections
     from fwguide.flightlogs.ulog import read_log
 

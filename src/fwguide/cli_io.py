@@ -56,6 +56,16 @@ def handle_termination() -> None:
     signal.signal(signal.SIGTERM, _terminate)
 
 
+def check_ranges(options: Iterable[tuple[str, float | None, float, float]]) -> None:
+    """Exit 2 naming the first option (flag, value, low, high) whose value is not finite within
+    [low, high]; a value of None (an option not given) passes."""
+    import math
+
+    for flag, value, low, high in options:
+        if value is not None and not (math.isfinite(value) and low <= value <= high):
+            fail(f"{flag}: {value!r}; allowed: [{low:g}, {high:g}]")
+
+
 def fail(message: str, code: int = 2) -> NoReturn:
     """One line on stderr, no traceback, exit code 2 (bad input)."""
     error_console.print(f"error: {' '.join(str(message).split())}", markup=False)

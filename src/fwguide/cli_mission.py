@@ -4,14 +4,13 @@
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 from pathlib import Path
 
 import typer
 from rich.table import Table
 
-from fwguide.cli_io import console, fail, output_file, output_folder, warn
+from fwguide.cli_io import check_ranges, console, fail, output_file, output_folder, warn
 
 
 def mission(
@@ -49,11 +48,9 @@ def mission(
 
     if out is None and export is None:
         fail("give --out DIR (the mission check) or --export-plan OUT.plan, or both")
-    for flag, value, low, high in (("--wind-north-mps", wind_north_mps, -100.0, 100.0),
-                                   ("--wind-east-mps", wind_east_mps, -100.0, 100.0),
-                                   ("--roll-time-constant-s", roll_time_constant_s, 0.0, 600.0)):
-        if not (math.isfinite(value) and low <= value <= high):
-            fail(f"{flag}: {value!r}; allowed: [{low:g}, {high:g}]")
+    check_ranges((("--wind-north-mps", wind_north_mps, -100.0, 100.0),
+                  ("--wind-east-mps", wind_east_mps, -100.0, 100.0),
+                  ("--roll-time-constant-s", roll_time_constant_s, 0.0, 600.0)))
     if export is not None and not export.endswith(".plan"):
         fail(f"--export-plan {export}: give a file name ending in .plan")
     is_scenario = file.suffix.lower() == ".toml"

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from fwguide.cli_io import console, fail, output_folder, warn
+from fwguide.cli_io import check_ranges, console, fail, output_folder, warn
 
 
 def score(
@@ -52,12 +52,10 @@ def score(
     if bank_limit_deg is not None and not (math.isfinite(bank_limit_deg)
                                            and MIN_BANK_LIMIT_DEG <= bank_limit_deg < MAX_BANK_LIMIT_DEG):
         fail(f"--bank-limit-deg: {bank_limit_deg!r}; allowed: [{MIN_BANK_LIMIT_DEG:g}, {MAX_BANK_LIMIT_DEG:g})")
-    for flag, value, low, high in (("--turn-radius-m", turn_radius_m, 1.0, 1e5),
-                                   ("--roll-time-constant-s", roll_time_constant_s, 0.0, 10.0),
-                                   ("--reach-band-m", reach_band_m, 1e-3, 1e4),
-                                   ("--geoid-offset-m", geoid_offset_m, -200.0, 200.0)):
-        if value is not None and not (math.isfinite(value) and low <= value <= high):
-            fail(f"{flag}: {value!r}; allowed: [{low:g}, {high:g}]")
+    check_ranges((("--turn-radius-m", turn_radius_m, 1.0, 1e5),
+                  ("--roll-time-constant-s", roll_time_constant_s, 0.0, 10.0),
+                  ("--reach-band-m", reach_band_m, 1e-3, 1e4),
+                  ("--geoid-offset-m", geoid_offset_m, -200.0, 200.0)))
     if simulate is not None and simulate not in LAWS:
         fail(f"--simulate: {simulate!r}; allowed: {', '.join(LAWS)}")
     outputs = SCORE_OUTPUTS + (("setpoints.plan",) if mission is None else ()) + (("simulated",) if simulate else ())
