@@ -236,16 +236,11 @@ def read_gimbal(log: FlightLog, vehicle: AttitudeTrack | None = None, frame: str
         heading = ~earth
         yaw = euler_zyx(interpolate_quaternions(vehicle, time_s[heading]))[0]
         q = q.copy()
-        q[heading] = quaternion_multiply(yaw_quaternion(yaw), q[heading])
+        q[heading] = quaternion_multiply(quaternion_from_euler(yaw, 0.0, 0.0), q[heading])
         found = "earth"
     time_s, q = _distinct_times(time_s, q)
     note = LEGACY_NOTE.format(source=log.source, frame=found) if legacy else None
     return GimbalTrack(AttitudeTrack(time_s, q, GIMBAL_TOPIC), found, note)
-
-
-def yaw_quaternion(yaw_rad: np.ndarray) -> np.ndarray:
-    half = 0.5 * np.asarray(yaw_rad, dtype=float)
-    return np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], axis=-1)
 
 
 def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -51,9 +51,6 @@ class Topic:
     def get(self, name: str) -> np.ndarray:
         return self.fields[name]
 
-    def span(self) -> tuple[float, float]:
-        return float(self.time_s[0]), float(self.time_s[-1])
-
 
 @dataclass(frozen=True)
 class FlightLog:

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from fwguide.flightlogs.poses import (YAW_IN_EARTH_FRAME, YAW_IN_VEHICLE_FRAME, YAW_LOCK, px4_project,
-                                      quaternion_from_euler, quaternion_multiply, yaw_quaternion)
+                                      quaternion_from_euler, quaternion_multiply)
 from fwguide.flightlogs.write import write_ulog
 from fwguide.maps import GeoOrigin
 from fwguide.paths.route_plan import RouteNode
@@ -106,7 +106,7 @@ def _gimbal_fields(north: np.ndarray, east: np.ndarray, altitude: np.ndarray, he
     if frame == "earth":
         flags = YAW_LOCK | YAW_IN_EARTH_FRAME
     elif frame == "heading":
-        levelled = quaternion_multiply(yaw_quaternion(-heading), levelled)
+        levelled = quaternion_multiply(quaternion_from_euler(-heading, 0.0, 0.0), levelled)
         flags = YAW_IN_VEHICLE_FRAME
     else:
         raise ValueError(f"gimbal_frame = {frame!r}: must be earth or heading")

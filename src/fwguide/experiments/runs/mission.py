@@ -200,17 +200,21 @@ def _toml(mapping: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def route_feature(path: RoutePath, origin: GeoOrigin, height_m: float) -> dict[str, Any]:
+    """The route as a GeoJSON LineString Feature (every 10th sample and the last) at `height_m`."""
+    curve = path.curve
+    keep = np.unique(np.concatenate([np.arange(0, curve.arc_m.size, 10), [curve.arc_m.size - 1]]))
+    lat, lon = origin.from_local(curve.north[keep], curve.east[keep])
+    return {"type": "Feature", "properties": {"name": "route", "kind": "route"},
+            "geometry": {"type": "LineString", "coordinates": [[float(b), float(a), height_m] for a, b in zip(lat, lon)]}}
+
+
 def _write_geojson(target: Path, check: MissionCheck) -> None:
     import json
 
     assert check.origin is not None
-    curve = check.path.curve
-    keep = np.unique(np.concatenate([np.arange(0, curve.arc_m.size, 10), [curve.arc_m.size - 1]]))
     height = check.origin.height_m + check.scenario.uav.altitude_m
-    lat, lon = check.origin.from_local(curve.north[keep], curve.east[keep])
-    features: list[dict[str, Any]] = [{"type": "Feature", "properties": {"name": "route", "kind": "route"},
-                                       "geometry": {"type": "LineString",
-                                                    "coordinates": [[float(b), float(a), height] for a, b in zip(lat, lon)]}}]
+    features: list[dict[str, Any]] = [route_feature(check.path, check.origin, height)]
     node_lat, node_lon = check.origin.from_local([n.north_m for n in check.nodes], [n.east_m for n in check.nodes])
     for k, node in enumerate(check.nodes):
         properties: dict[str, Any] = {"name": f"{k + 1}", "kind": "loiter" if isinstance(node, RouteOrbit) else "waypoint"}

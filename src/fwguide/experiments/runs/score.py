@@ -19,7 +19,7 @@ import numpy as np
 
 from fwguide.atomic import write_atomic, write_json_atomic
 from fwguide.experiments.runs.legs import write_legs
-from fwguide.experiments.runs.mission import MissionCheck, check_mission_file
+from fwguide.experiments.runs.mission import DEFAULT_ALTITUDE_M, MissionCheck, check_mission_file, route_feature
 from fwguide.experiments.runs.single import SingleRun
 from fwguide.flightlogs.poses import largest_gap_s
 from fwguide.flightlogs.track import (FlownTrack, flown_track, log_airspeed, log_home, log_wind,
@@ -154,7 +154,7 @@ def score_log(log: FlightLog, mission_file: Path | None, stage: Path, *, bank_li
     bank, bank_source = bank_limit_of(log, bank_limit_deg)
     from_setpoints = mission_file is None
     if mission_file is None:
-        mission_file = setpoint_plan(log, stage / "setpoints.plan", 100.0, speed)
+        mission_file = setpoint_plan(log, stage / "setpoints.plan", DEFAULT_ALTITUDE_M, speed)
     try:
         check = check_mission_file(mission_file, None, airspeed_mps=speed, bank_limit_deg=bank,
                                    wind_north_mps=wind_north or 0.0, wind_east_mps=wind_east or 0.0,
@@ -233,16 +233,11 @@ def _write_geojson(target: Path, score: Score) -> None:
     track = score.track
     stride = max(1, len(track) // 100_000)
     flown = [[float(lon), float(lat), float(h)] for lat, lon, h in track.geodetic[::stride]]
-    curve = score.check.path.curve
     origin = score.check.origin
     assert origin is not None
-    lat, lon = origin.from_local(curve.north[::10], curve.east[::10])
-    height = float(np.median(track.geodetic[:, 2]))
     features = [{"type": "Feature", "properties": {"name": "flown", "kind": "uav"},
                  "geometry": {"type": "LineString", "coordinates": flown}},
-                {"type": "Feature", "properties": {"name": "route", "kind": "route"},
-                 "geometry": {"type": "LineString",
-                              "coordinates": [[float(b), float(a), height] for a, b in zip(lat, lon)]}}]
+                route_feature(score.check.path, origin, float(np.median(track.geodetic[:, 2])))]
     target.write_text(json.dumps({"type": "FeatureCollection", "features": features}, allow_nan=False) + "\n",
                       encoding="utf-8")
 
