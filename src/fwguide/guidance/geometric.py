@@ -21,27 +21,96 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.frames import wrap_angle
-from fwguide.guidance.base import StatelessLaw, bank_for_course_rate, law_param
-from fwguide.messages import PathErrors
-from fwguide.messages import Kinematics
+from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CURVATURE, njit, sinc, wrap
+from fwguide.guidance.base import (
+    KernelParameters,
+    StatelessLaw,
+    bank_for_rate,
+    ground_speed_squared_at,
+    law_param,
+)
 
 
-def point_ahead(curvature: np.ndarray | float,
-                arc_length: np.ndarray | float) -> tuple[np.ndarray | float, np.ndarray | float]:
-    """S(s) in path-frame coordinates (along, right), finite as κ → 0."""
+@njit
+def point_ahead(curvature: float, arc_length: float) -> tuple[float, float]:
+    """S(s) in path-frame coordinates (along, right), finite as κ → 0:
+    sin(κs)/κ = s·sinc(κs), (1 − cos κs)/κ = (κs²/2)·sinc²(κs/2)."""
     angle = curvature * arc_length
-    half = 0.5 * angle
-    # sin(κs)/κ = s·sinc(κs), (1 − cos κs)/κ = (κs²/2)·sinc²(κs/2), np.sinc(x) = sin(πx)/(πx)
-    along = arc_length * np.sinc(angle / math.pi)
-    right = 0.5 * curvature * arc_length * arc_length * np.sinc(half / math.pi) ** 2
-    return along, right
+    half_sinc = sinc(0.5 * angle)
+    return arc_length * sinc(angle), 0.5 * curvature * arc_length * arc_length * half_sinc * half_sinc
 
 
-def bearing_error_to(errors: PathErrors, along: np.ndarray | float, right: np.ndarray | float) -> np.ndarray:
+@njit
+def bearing_error_to(errors: np.ndarray, i: int, along: float, right: float) -> float:
     """wrap(bearing of S − χ): how far the ground velocity must turn to point at S."""
-    bearing_in_path = np.arctan2(right - errors.cross_track_m, along)
-    return wrap_angle(bearing_in_path - errors.course_error_rad)
+    return wrap(math.atan2(right - errors[CROSS_TRACK, i], along) - errors[COURSE_ERROR, i])
+
+
+@njit
+def carrot_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, i: int,
+                   dt_s: float) -> tuple[float, float]:
+    """χ̇_c = k_χ·wrap(χ_PS − χ), S the arc length δ ahead of the projection. p rows: δ, k_χ."""
+    along, right = point_ahead(errors[CURVATURE, i], p[0, i])
+    return bank_for_rate(p[1, i] * bearing_error_to(errors, i, along, right), kinematics, i), math.nan
+
+
+@njit
+def nonlinear_guidance_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray,
+                               i: int, dt_s: float) -> tuple[float, float]:
+    """a = 2·v_g²·sin η / L₁ towards where the circle of radius L₁ cuts the path (else the
+    projection); η clipped to ±90°. p rows: L₁."""
+    l1 = p[0, i]
+    y, kappa = errors[CROSS_TRACK, i], errors[CURVATURE, i]
+    reach = l1 * l1 - y * y
+    scale = max(1.0 - kappa * y, 1e-9)  # d/R on an orbit: 0 only at its centre
+    half_chord_sq = 0.25 * kappa * kappa * reach / scale  # = sin²(κs/2)
+    if reach >= 0.0 and half_chord_sq <= 1.0:
+        if abs(kappa) > 1e-12:
+            arc = 2.0 * math.asin(math.sqrt(min(max(half_chord_sq, 0.0), 1.0))) / abs(kappa)
+        else:
+            arc = math.sqrt(max(reach, 0.0) / scale)
+        along, right = point_ahead(kappa, arc)
+        eta = bearing_error_to(errors, i, along, right)
+    else:
+        # No intersection: aim at the projection Q (perpendicular to the path, towards it).
+        eta = bearing_error_to(errors, i, 0.0, 0.0)
+    eta = min(max(eta, -0.5 * math.pi), 0.5 * math.pi)  # beyond 90° hold the largest demand
+    speed = math.sqrt(ground_speed_squared_at(kinematics, i))
+    acceleration = 2.0 * speed * speed * math.sin(eta) / l1
+    return bank_for_rate(acceleration / max(speed, 1e-9), kinematics, i), math.nan
+
+
+@njit
+def pursuit_line_of_sight_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray,
+                                  i: int, dt_s: float) -> tuple[float, float]:
+    """χ̇_c = k₁·wrap(χ_PS − χ) + k₂·wrap(χ_LOS − χ). p rows: D, Δ, k₁, k₂."""
+    kappa = errors[CURVATURE, i]
+    along, right = point_ahead(kappa, p[0, i])
+    pursuit = bearing_error_to(errors, i, along, right)
+    along, right = point_ahead(kappa, p[1, i])
+    sight = bearing_error_to(errors, i, along, right)
+    return bank_for_rate(p[2, i] * pursuit + p[3, i] * sight, kinematics, i), math.nan
+
+
+@njit
+def carrot_commands(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, dt_s: float,
+                    bank_out: np.ndarray, airspeed_out: np.ndarray) -> None:
+    for i in range(bank_out.size):
+        bank_out[i], airspeed_out[i] = carrot_command(p, memory, errors, kinematics, i, dt_s)
+
+
+@njit
+def nonlinear_guidance_commands(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, dt_s: float,
+                                bank_out: np.ndarray, airspeed_out: np.ndarray) -> None:
+    for i in range(bank_out.size):
+        bank_out[i], airspeed_out[i] = nonlinear_guidance_command(p, memory, errors, kinematics, i, dt_s)
+
+
+@njit
+def pursuit_line_of_sight_commands(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, dt_s: float,
+                                   bank_out: np.ndarray, airspeed_out: np.ndarray) -> None:
+    for i in range(bank_out.size):
+        bank_out[i], airspeed_out[i] = pursuit_line_of_sight_command(p, memory, errors, kinematics, i, dt_s)
 
 
 @dataclass(frozen=True)
@@ -51,13 +120,14 @@ class CarrotLaw(StatelessLaw):
 
     name = "carrot"
     summary = "virtual target (carrot chasing) a fixed distance ahead of the projection (THESIS §2.1)"
+    kernel = "carrot"
+    kernel_loop = carrot_commands
 
     lookahead_m: float = law_param(80.0, key="lookahead_m", gt=0.0, doc="δ: arc length from the projection to S, m")
     course_gain_per_s: float = law_param(1.0, key="course_gain_per_s", gt=0.0, doc="k_χ: course-loop gain, 1/s")
 
-    def bank_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray:
-        along, right = point_ahead(errors.curvature_1pm, self.lookahead_m)
-        return bank_for_course_rate(self.course_gain_per_s * bearing_error_to(errors, along, right), kinematics)
+    def kernel_parameters(self) -> KernelParameters:
+        return self.lookahead_m, self.course_gain_per_s
 
 
 @dataclass(frozen=True)
@@ -73,30 +143,13 @@ class NonlinearGuidanceLaw(StatelessLaw):
 
     name = "nlgl"
     summary = "Park–Deyst–How nonlinear guidance law, a = 2v²·sin η / L1 (THESIS §2.2)"
+    kernel = "nlgl"
+    kernel_loop = nonlinear_guidance_commands
 
     l1_distance_m: float = law_param(100.0, key="l1_distance_m", gt=0.0, doc="L₁: look-ahead radius about the UAV, m")
 
-    def bank_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray:
-        y = errors.cross_track_m
-        kappa = errors.curvature_1pm
-        reach = self.l1_distance_m * self.l1_distance_m - y * y
-        scale = np.maximum(1.0 - kappa * y, 1e-9)  # d/R on an orbit: 0 only at its centre
-        half_chord_sq = 0.25 * kappa * kappa * reach / scale  # = sin²(κs/2)
-        meets = (reach >= 0.0) & (half_chord_sq <= 1.0)
-        abs_kappa = np.abs(kappa)
-        arc = np.where(
-            abs_kappa > 1e-12,
-            2.0 * np.arcsin(np.sqrt(np.clip(half_chord_sq, 0.0, 1.0))) / np.maximum(abs_kappa, 1e-12),
-            np.sqrt(np.maximum(reach, 0.0) / scale),
-        )
-        along, right = point_ahead(kappa, arc)
-        eta = bearing_error_to(errors, along, right)
-        # No intersection: aim at the projection Q (perpendicular to the path, towards it).
-        eta = np.where(meets, eta, bearing_error_to(errors, 0.0, 0.0 * y))
-        eta = np.clip(eta, -0.5 * math.pi, 0.5 * math.pi)  # beyond 90° hold the largest demand
-        speed = kinematics.ground_speed_mps
-        acceleration = 2.0 * speed * speed * np.sin(eta) / self.l1_distance_m
-        return bank_for_course_rate(acceleration / np.maximum(speed, 1e-9), kinematics)
+    def kernel_parameters(self) -> KernelParameters:
+        return (self.l1_distance_m,)
 
 
 @dataclass(frozen=True)
@@ -109,6 +162,8 @@ class PursuitLineOfSightLaw(StatelessLaw):
 
     name = "plos"
     summary = "pure pursuit of a point ahead blended with line-of-sight guidance (THESIS §2.3)"
+    kernel = "plos"
+    kernel_loop = pursuit_line_of_sight_commands
 
     pursuit_distance_m: float = law_param(
         300.0, key="pursuit_distance_m", gt=0.0, doc="D: arc length from the projection to the pursued point, m",
@@ -121,9 +176,6 @@ class PursuitLineOfSightLaw(StatelessLaw):
         1.0, key="line_of_sight_gain_per_s", ge=0.0, doc="k₂: line-of-sight gain, 1/s",
     )
 
-    def bank_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray:
-        along, right = point_ahead(errors.curvature_1pm, self.pursuit_distance_m)
-        pursuit = bearing_error_to(errors, along, right)
-        along, right = point_ahead(errors.curvature_1pm, self.line_of_sight_distance_m)
-        sight = bearing_error_to(errors, along, right)
-        return bank_for_course_rate(self.pursuit_gain_per_s * pursuit + self.line_of_sight_gain_per_s * sight, kinematics)
+    def kernel_parameters(self) -> KernelParameters:
+        return self.pursuit_distance_m, self.line_of_sight_distance_m, self.pursuit_gain_per_s, \
+            self.line_of_sight_gain_per_s

@@ -1,6 +1,6 @@
 """Several laws flown side by side in one engine call (`fwguide compare`): UAV i flies
-`laws[group[i]]`, on its own rows of the errors and kinematics, with its own memory — the same
-numbers each law gives flown alone."""
+`laws[group[i]]` — its kernel, its parameters and its memory in UAV i's column of the blocks
+(`guidance.dispatch`) — the same numbers each law gives flown alone."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fwguide.guidance.base import GuidanceLaw
-from fwguide.messages import Kinematics, PathErrors, take_rows
+from fwguide.guidance.base import MEMORY_ROWS, PARAMETER_ROWS, GuidanceLaw, memory_block
+from fwguide.guidance.dispatch import kernel_id, run_kernels
+from fwguide.messages import Kinematics, PathErrors
 
 
 @dataclass(frozen=True)
@@ -41,20 +42,32 @@ class LawSet(GuidanceLaw):
     def _rows(self, j: int) -> np.ndarray:
         return self._row_index[j]
 
-    def initial_memory(self, count: int) -> np.ndarray:
-        memories = np.empty(len(self.laws), dtype=object)
+    @functools.cached_property
+    def _kernels(self) -> np.ndarray:
+        kernels = np.empty(np.asarray(self.group).size, dtype=np.int64)
         for j, law in enumerate(self.laws):
-            memories[j] = law.initial_memory(self._rows(j).size)
-        return memories
+            kernels[self._rows(j)] = kernel_id(law)
+        return kernels
+
+    def initial_memory(self, count: int) -> np.ndarray:
+        """One (MEMORY_ROWS, N) block: each law's memory in its UAVs' columns."""
+        block = np.zeros((MEMORY_ROWS, count))
+        for j, law in enumerate(self.laws):
+            rows = self._rows(j)
+            block[:, rows] = memory_block(law.initial_memory(rows.size), law.memory_rows, rows.size)
+        return block
+
+    def parameter_block(self, count: int) -> np.ndarray:
+        block = np.zeros((PARAMETER_ROWS, count))
+        for j, law in enumerate(self.laws):
+            rows = self._rows(j)
+            block[:, rows] = law.parameter_block(rows.size)
+        return block
 
     def command(self, errors: PathErrors, kinematics: Kinematics, memory: np.ndarray | None,
                 dt_s: float) -> tuple[np.ndarray, np.ndarray | None]:
         assert memory is not None, "LawSet.command needs the memory of initial_memory()"
         count = np.asarray(self.group).size
-        bank = np.zeros(count)
-        next_memory = np.empty(len(self.laws), dtype=object)
-        for j, law in enumerate(self.laws):
-            rows = self._rows(j)
-            bank[rows], next_memory[j] = law.command(take_rows(errors, rows, count), take_rows(kinematics, rows, count),
-                                                     memory[j], dt_s)
+        next_memory = np.array(memory, dtype=float)
+        bank, _ = run_kernels(self._kernels, self.parameter_block(count), next_memory, errors, kinematics, dt_s)
         return bank, next_memory

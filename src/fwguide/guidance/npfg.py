@@ -40,10 +40,29 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.frames import sin_cos
-from fwguide.guidance.base import StatelessLaw, law_param
-from fwguide.messages import PathErrors
-from fwguide.messages import Kinematics
+from fwguide.compiled import (
+    AIRSPEED,
+    COS_HEADING,
+    CROSS_TRACK,
+    CURVATURE,
+    GROUND_EAST,
+    GROUND_NORTH,
+    PATH_COURSE,
+    SIN_HEADING,
+    WIND_EAST,
+    WIND_NORTH,
+    njit,
+    sin_cos,
+)
+from fwguide.guidance.base import (
+    KernelParameters,
+    StatelessLaw,
+    bank_for_acceleration,
+    ground_speed_squared_at,
+    law_param,
+    run_law,
+)
+from fwguide.messages import Kinematics, PathErrors
 
 EPSILON = 1e-6
 MIN_RADIUS_M = 0.5
@@ -53,48 +72,171 @@ MAX_GROUND_SPEED_DEMAND_MPS = 300.0
 """Upper bound of the ground-speed demands (the scenario's airspeed bound)."""
 TRACK_KEEPING_RAMP = 0.5
 """PX4's inverse normalised track-error fraction: the track-keeping ground speed ramps in as 0.5·ê."""
+PERIOD, DAMPING, ROLL_TIME_CONSTANT, NOMINAL_AIRSPEED, MAX_AIRSPEED, TRACK_KEEPING_SPEED, MIN_GROUND_SPEED = range(7)
+"""The rows of NPFG's parameter block (NaN airspeeds: not set)."""
 
 
-def _sat01(x: np.ndarray | float) -> np.ndarray | float:
-    return np.clip(x, 0.0, 1.0)
+@njit
+def sat01(x: float) -> float:
+    return min(max(x, 0.0), 1.0)
 
 
-@dataclass(frozen=True)
-class _Bearing:
-    """The bearing b (N,) and the wind's components across (w × b) and along (w·b) it."""
+@njit
+def track_error_bound(ground_speed: float, time_constant: float) -> float:
+    """e_b = v_g·T·ζ, or 0.5·T·ζ·(v_g² + 1) below 1 m/s."""
+    return ground_speed * time_constant if ground_speed > 1.0 else 0.5 * time_constant * (ground_speed * ground_speed + 1.0)
 
-    b_n: np.ndarray
-    b_e: np.ndarray
-    wind_cross: np.ndarray
-    wind_dot: np.ndarray
-    wind_n: np.ndarray | float
-    wind_e: np.ndarray | float
-    wind_speed: np.ndarray | float
 
-    def feasible(self, airspeed: np.ndarray | float) -> np.ndarray:
-        return np.asarray((np.abs(self.wind_cross) < airspeed) & ((self.wind_dot > 0.0) | (self.wind_speed < airspeed)))
+@njit
+def feasibility(wind_cross: float, wind_dot: float, airspeed: float, wind_speed: float) -> float:
+    """f = sin²((π/2)·sat((v_a − |w × b|)/1.5 m/s)), |w| when the wind has a component against b."""
+    effective = wind_speed if wind_dot < 0.0 else abs(wind_cross)
+    root = math.sin(0.5 * math.pi * sat01((airspeed - effective) / AIRSPEED_BUFFER_MPS))
+    return root * root
 
-    def triangle(self, airspeed: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """The air velocity of magnitude `airspeed` whose ground velocity lies along b."""
-        along = np.sqrt(np.maximum(airspeed * airspeed - self.wind_cross * self.wind_cross, 0.0))
-        return along * self.b_n - self.wind_cross * self.b_e, self.wind_cross * self.b_n + along * self.b_e
 
-    def reference_at(self, airspeed: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """The wind triangle onto b where the bearing is feasible at `airspeed`; else the run-away
-        mitigation √(|w|² − v²)·b − w, scaled to v."""
-        feasible = self.feasible(airspeed)
-        ref_n, ref_e = self.triangle(airspeed)
-        excess = np.sqrt(np.maximum(self.wind_speed * self.wind_speed - airspeed * airspeed, 0.0))
-        mit_n, mit_e = excess * self.b_n - self.wind_n, excess * self.b_e - self.wind_e
-        mit_norm = np.maximum(np.sqrt(mit_n * mit_n + mit_e * mit_e), EPSILON)
-        return (np.where(feasible, ref_n, mit_n / mit_norm * airspeed),
-                np.where(feasible, ref_e, mit_e / mit_norm * airspeed))
+@njit
+def feasible(wind_cross: float, wind_dot: float, wind_speed: float, airspeed: float) -> bool:
+    return abs(wind_cross) < airspeed and (wind_dot > 0.0 or wind_speed < airspeed)
+
+
+@njit
+def triangle(b_n: float, b_e: float, wind_cross: float, airspeed: float) -> tuple[float, float]:
+    """The air velocity of magnitude `airspeed` whose ground velocity lies along b."""
+    along = math.sqrt(max(airspeed * airspeed - wind_cross * wind_cross, 0.0))
+    return along * b_n - wind_cross * b_e, wind_cross * b_n + along * b_e
+
+
+@njit
+def reference_at(b_n: float, b_e: float, wind_cross: float, wind_dot: float, wind_n: float, wind_e: float,
+                 wind_speed: float, airspeed: float) -> tuple[float, float]:
+    """The wind triangle onto b where the bearing is feasible at `airspeed`; else the run-away
+    mitigation √(|w|² − v²)·b − w, scaled to v."""
+    if feasible(wind_cross, wind_dot, wind_speed, airspeed):
+        return triangle(b_n, b_e, wind_cross, airspeed)
+    excess = math.sqrt(max(wind_speed * wind_speed - airspeed * airspeed, 0.0))
+    mit_n, mit_e = excess * b_n - wind_n, excess * b_e - wind_e
+    mit_norm = max(math.sqrt(mit_n * mit_n + mit_e * mit_e), EPSILON)
+    return mit_n / mit_norm * airspeed, mit_e / mit_norm * airspeed
+
+
+@njit
+def regulated_reference(p: np.ndarray, i: int, b_n: float, b_e: float, wind_cross: float, wind_dot: float,
+                        wind_n: float, wind_e: float, wind_speed: float, normalised: float,
+                        feas_combined: float) -> tuple[float, float]:
+    """PX4's reference air velocity with wind-excess regulation (module docstring)."""
+    nominal, ceiling = p[NOMINAL_AIRSPEED, i], p[MAX_AIRSPEED, i]
+    track_keeping_speed, min_speed = p[TRACK_KEEPING_SPEED, i], p[MIN_GROUND_SPEED, i]
+    track_keeping = (1.0 - feas_combined) * track_keeping_speed * sat01(normalised * TRACK_KEEPING_RAMP)
+    min_ground_speed = max(track_keeping, min_speed)
+    if min_ground_speed > wind_dot and track_keeping_speed + min_speed > 0.0:
+        # A forward ground speed is demanded that the wind would take away.
+        needed = math.sqrt((min_ground_speed - wind_dot) ** 2 + wind_cross * wind_cross)
+        if needed > ceiling:
+            return reference_at(b_n, b_e, wind_cross, wind_dot, wind_n, wind_e, wind_speed, ceiling)
+        return triangle(b_n, b_e, wind_cross, min(max(needed, nominal), ceiling))
+    # Regulate the excess wind within v_nom … v_max.
+    if feasible(wind_cross, wind_dot, wind_speed, nominal):
+        return triangle(b_n, b_e, wind_cross, nominal)
+    if feasible(wind_cross, wind_dot, wind_speed, ceiling):
+        if wind_dot <= 0.0:
+            # Into the wind: the air velocity −w, zero ground velocity (see the module docstring).
+            return -wind_n, -wind_e
+        return -wind_cross * b_e, wind_cross * b_n  # the triangle at zero along b
+    return reference_at(b_n, b_e, wind_cross, wind_dot, wind_n, wind_e, wind_speed, ceiling)
+
+
+@njit
+def adapted_period(p: np.ndarray, i: int, y: float, kappa: float, ground_speed: float, airspeed: float,
+                   wind_speed: float, feas_on_track: float) -> float:
+    """The period within PX4's lower and upper bounds (module docstring)."""
+    zeta, tau = p[DAMPING, i], p[ROLL_TIME_CONSTANT, i]
+    air_turn_rate = abs(kappa * airspeed)
+    ratio = min(1.0, wind_speed / max(airspeed, EPSILON))
+    wind_factor = 2.0 if wind_speed > airspeed else 2.0 * (1.0 - math.sqrt(1.0 - ratio))
+    straight_lb = math.pi * tau / zeta
+    if zeta >= 0.5 and air_turn_rate * wind_factor >= EPSILON:
+        period_lb = 4.0 * math.pi * tau * zeta * feas_on_track + (1.0 - feas_on_track) * straight_lb
+    else:
+        period_lb = straight_lb
+    period = max(period_lb * PERIOD_SAFETY_FACTOR, p[PERIOD, i])
+    denominator = air_turn_rate * wind_factor * feas_on_track
+    if not denominator > EPSILON:
+        return period
+    period_ub = 4.0 * math.pi * zeta / denominator
+    if not period > period_ub:
+        return period
+    adapted = max(period_lb * PERIOD_SAFETY_FACTOR, period_ub)
+    normalised = sat01(abs(y) / track_error_bound(ground_speed, period * zeta))
+    root = math.sin(0.5 * math.pi * (normalised - 1.0) ** 2)
+    proximity = root * root
+    return adapted * proximity + (1.0 - proximity) * period
+
+
+@njit
+def npfg_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, i: int,
+                 dt_s: float) -> tuple[float, float]:
+    """(bank command, airspeed reference |v_ref| or NaN without regulation) of UAV i (module docstring)."""
+    y, kappa = errors[CROSS_TRACK, i], errors[CURVATURE, i]
+    vn, ve = kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i]
+    wn, we = kinematics[WIND_NORTH, i], kinematics[WIND_EAST, i]
+    ground_speed = math.sqrt(ground_speed_squared_at(kinematics, i))
+    airspeed = kinematics[AIRSPEED, i]
+    air_n, air_e = airspeed * kinematics[COS_HEADING, i], airspeed * kinematics[SIN_HEADING, i]
+    wind_speed = math.sqrt(wn * wn + we * we)
+    t_e, t_n = sin_cos(errors[PATH_COURSE, i])
+    wind_cross_t = wn * t_e - we * t_n
+    wind_dot_t = wn * t_n + we * t_e
+    feas_on_track = feasibility(wind_cross_t, wind_dot_t, airspeed, wind_speed)
+
+    period = adapted_period(p, i, y, kappa, ground_speed, airspeed, wind_speed, feas_on_track)
+    p_gain = 4.0 * math.pi * p[DAMPING, i] / period
+    normalised = sat01(abs(y) / track_error_bound(ground_speed, period * p[DAMPING, i]))
+    sin_la, cos_la = sin_cos(0.5 * math.pi * (normalised - 1.0) ** 2)
+    # unit vector towards the path: −sgn(y)·(right-hand normal), normal = (−t_e, t_n)
+    towards = 1.0 if y < 0.0 else -1.0
+    b_n = cos_la * towards * (-t_e) + sin_la * t_n
+    b_e = cos_la * towards * t_n + sin_la * t_e
+    proximity = sin_la * sin_la
+    wind_cross_b = wn * b_e - we * b_n
+    wind_dot_b = wn * b_n + we * b_e
+    feas = feasibility(wind_cross_b, wind_dot_b, airspeed, wind_speed)
+    regulates = not math.isnan(p[MAX_AIRSPEED, i])
+    if regulates:
+        ref_n, ref_e = regulated_reference(p, i, b_n, b_e, wind_cross_b, wind_dot_b, wn, we, wind_speed, normalised,
+                                           feas * feas_on_track)
+    else:
+        ref_n, ref_e = reference_at(b_n, b_e, wind_cross_b, wind_dot_b, wn, we, wind_speed, airspeed)
+    ref_speed = max(math.sqrt(ref_n * ref_n + ref_e * ref_e), EPSILON)
+
+    dot = air_n * ref_n + air_e * ref_e
+    cross = air_n * ref_e - air_e * ref_n
+    if dot < 0.0:
+        lateral = p_gain * (-airspeed if cross < 0.0 else airspeed)
+    else:
+        lateral = p_gain * cross / ref_speed
+    frame_curvature = kappa / max(1.0 - kappa * y, abs(kappa) * MIN_RADIUS_M + EPSILON)
+    tangent_speed = max(vn * t_n + ve * t_e, 0.0)
+    speed_ratio = 1.0 + wind_dot_t / max(math.sqrt(max(airspeed * airspeed - wind_cross_t * wind_cross_t, 0.0)),
+                                         EPSILON)
+    feed_forward = airspeed * speed_ratio * frame_curvature * tangent_speed
+    acceleration = lateral + feas * feas_on_track * proximity * feed_forward
+    return bank_for_acceleration(acceleration, kinematics, i), (ref_speed if regulates else math.nan)
+
+
+@njit
+def npfg_commands(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, dt_s: float,
+                  bank_out: np.ndarray, airspeed_out: np.ndarray) -> None:
+    for i in range(bank_out.size):
+        bank_out[i], airspeed_out[i] = npfg_command(p, memory, errors, kinematics, i, dt_s)
 
 
 @dataclass(frozen=True)
 class NPFGLaw(StatelessLaw):
     name = "npfg"
     summary = "PX4 NPFG: track-error bound, look-ahead bearing, curvature feed-forward, wind feasibility"
+    kernel = "npfg"
+    kernel_loop = npfg_commands
 
     period_s: float = law_param(10.0, key="period_s", gt=0.0, doc="T: nominal period (PX4 NPFG_PERIOD), s")
     damping: float = law_param(0.7071, key="damping", gt=0.0, le=1.0, doc="ζ: damping (NPFG_DAMPING)")
@@ -133,121 +275,15 @@ class NPFGLaw(StatelessLaw):
     def regulates_airspeed(self) -> bool:
         return self.max_airspeed_mps is not None
 
-    def _track_error_bound(self, ground_speed: np.ndarray, time_constant: np.ndarray) -> np.ndarray:
-        return np.where(ground_speed > 1.0, ground_speed * time_constant, 0.5 * time_constant * (ground_speed * ground_speed + 1.0))
-
-    @staticmethod
-    def _feasibility(wind_cross: np.ndarray | float, wind_dot: np.ndarray | float, airspeed: np.ndarray | float,
-                     wind_speed: np.ndarray | float) -> np.ndarray | float:
-        effective = np.where(wind_dot < 0.0, wind_speed, np.abs(wind_cross))
-        return np.sin(0.5 * math.pi * _sat01((airspeed - effective) / AIRSPEED_BUFFER_MPS)) ** 2
-
-    def bank_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray:
-        acceleration, _ = self._guidance(errors, kinematics)
-        limit = kinematics.bank_limit_rad
-        return np.clip(np.arctan(acceleration / kinematics.gravity_mps2), -limit, limit)
+    def kernel_parameters(self) -> KernelParameters:
+        nan = math.nan
+        return (self.period_s, self.damping, self.roll_time_constant_s or 0.0,
+                nan if self.nominal_airspeed_mps is None else self.nominal_airspeed_mps,
+                nan if self.max_airspeed_mps is None else self.max_airspeed_mps,
+                self.track_keeping_ground_speed_mps, self.min_ground_speed_mps)
 
     def airspeed_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray | None:
         """|v_ref| (N,), the airspeed reference, with wind-excess regulation on; else None."""
         if not self.regulates_airspeed:
             return None
-        return self._guidance(errors, kinematics)[1]
-
-    def _guidance(self, errors: PathErrors, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:
-        """(lateral acceleration (N,), airspeed reference |v_ref| (N,))."""
-        y = errors.cross_track_m
-        kappa = errors.curvature_1pm
-        vn, ve = kinematics.ground_north_mps, kinematics.ground_east_mps
-        wn, we = kinematics.wind_north_mps, kinematics.wind_east_mps
-        ground_speed = kinematics.ground_speed_mps
-        airspeed = kinematics.airspeed_mps
-        air_n, air_e = airspeed * kinematics.cos_heading, airspeed * kinematics.sin_heading
-        wind_speed = np.sqrt(wn * wn + we * we)
-        t_e, t_n = sin_cos(errors.path_course_rad)
-        wind_cross_t = wn * t_e - we * t_n
-        wind_dot_t = wn * t_n + we * t_e
-        feas_on_track = self._feasibility(wind_cross_t, wind_dot_t, airspeed, wind_speed)
-
-        period = self._adapted_period(y, kappa, ground_speed, airspeed, wind_speed, feas_on_track)
-        p_gain = 4.0 * math.pi * self.damping / period
-        time_constant = period * self.damping
-        bound = self._track_error_bound(ground_speed, time_constant)
-        normalised = _sat01(np.abs(y) / bound)
-        look_ahead = 0.5 * math.pi * (normalised - 1.0) ** 2
-        sin_la, cos_la = sin_cos(look_ahead)
-        # unit vector towards the path: −sgn(y)·(right-hand normal), normal = (−t_e, t_n)
-        towards = -np.where(y < 0.0, -1.0, 1.0)
-        b_n = cos_la * towards * (-t_e) + sin_la * t_n
-        b_e = cos_la * towards * t_n + sin_la * t_e
-        proximity = sin_la * sin_la
-        wind_cross_b = wn * b_e - we * b_n
-        wind_dot_b = wn * b_n + we * b_e
-        feas = self._feasibility(wind_cross_b, wind_dot_b, airspeed, wind_speed)
-        bearing = _Bearing(b_n, b_e, wind_cross_b, wind_dot_b, wn, we, wind_speed)
-        if self.regulates_airspeed:
-            ref_n, ref_e = self._regulated_reference(bearing, normalised, feas * feas_on_track)
-        else:
-            ref_n, ref_e = bearing.reference_at(airspeed)
-        ref_speed = np.maximum(np.sqrt(ref_n * ref_n + ref_e * ref_e), EPSILON)
-
-        dot = air_n * ref_n + air_e * ref_e
-        cross = air_n * ref_e - air_e * ref_n
-        lateral = np.where(dot < 0.0, p_gain * np.where(cross < 0.0, -airspeed, airspeed), p_gain * cross / ref_speed)
-
-        frame_curvature = kappa / np.maximum(1.0 - kappa * y, np.abs(kappa) * MIN_RADIUS_M + EPSILON)
-        tangent_speed = np.maximum(vn * t_n + ve * t_e, 0.0)
-        speed_ratio = 1.0 + wind_dot_t / np.maximum(np.sqrt(np.maximum(airspeed * airspeed - wind_cross_t * wind_cross_t, 0.0)), EPSILON)
-        feed_forward = airspeed * speed_ratio * frame_curvature * tangent_speed
-        return lateral + feas * feas_on_track * proximity * feed_forward, ref_speed
-
-    def _regulated_reference(self, bearing: _Bearing, normalised: np.ndarray | float,
-                             feas_combined: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """PX4's reference air velocity with wind-excess regulation (module docstring)."""
-        nominal, ceiling = self.nominal_airspeed_mps, self.max_airspeed_mps
-        assert nominal is not None and ceiling is not None  # regulates_airspeed; __post_init__
-        wind_cross_b, wind_dot_b = bearing.wind_cross, bearing.wind_dot
-        track_keeping = (1.0 - feas_combined) * self.track_keeping_ground_speed_mps * _sat01(normalised * TRACK_KEEPING_RAMP)
-        min_ground_speed = np.maximum(track_keeping, self.min_ground_speed_mps)
-        # Branch 1: a forward ground speed is demanded that the wind would take away.
-        needed = np.sqrt((min_ground_speed - wind_dot_b) ** 2 + wind_cross_b * wind_cross_b)
-        at_max_n, at_max_e = bearing.reference_at(ceiling)
-        speed_n, speed_e = bearing.triangle(np.clip(needed, nominal, ceiling))
-        demand_n = np.where(needed > ceiling, at_max_n, speed_n)
-        demand_e = np.where(needed > ceiling, at_max_e, speed_e)
-        # Branch 2: regulate the excess wind within v_nom … v_max.
-        nominal_n, nominal_e = bearing.triangle(nominal)
-        beside_n, beside_e = -wind_cross_b * bearing.b_e, wind_cross_b * bearing.b_n  # the triangle at zero along b
-        into = wind_dot_b <= 0.0
-        # Into the wind: the air velocity −w, zero ground velocity (see the module docstring).
-        excess_n = np.where(into, -bearing.wind_n, beside_n)
-        excess_e = np.where(into, -bearing.wind_e, beside_e)
-        feasible_nominal = bearing.feasible(nominal)
-        feasible_max = bearing.feasible(ceiling)
-        regulate_n = np.where(feasible_nominal, nominal_n, np.where(feasible_max, excess_n, at_max_n))
-        regulate_e = np.where(feasible_nominal, nominal_e, np.where(feasible_max, excess_e, at_max_e))
-        demanding = (min_ground_speed > wind_dot_b) & (self.track_keeping_ground_speed_mps + self.min_ground_speed_mps > 0.0)
-        return np.where(demanding, demand_n, regulate_n), np.where(demanding, demand_e, regulate_e)
-
-    def _adapted_period(self, y: np.ndarray, kappa: np.ndarray | float, ground_speed: np.ndarray,
-                        airspeed: np.ndarray | float, wind_speed: np.ndarray | float, feas_on_track: np.ndarray | float) -> np.ndarray:
-        zeta, tau = self.damping, self.roll_time_constant_s or 0.0
-        air_turn_rate = np.abs(kappa * airspeed)
-        ratio = np.minimum(1.0, wind_speed / np.maximum(airspeed, EPSILON))
-        wind_factor = np.where(wind_speed > airspeed, 2.0, 2.0 * (1.0 - np.sqrt(1.0 - ratio)))
-        straight_lb = math.pi * tau / zeta
-        curved = air_turn_rate * wind_factor >= EPSILON
-        if zeta < 0.5:
-            period_lb = np.zeros_like(air_turn_rate * wind_factor) + straight_lb
-        else:
-            period_lb = np.where(curved, 4.0 * math.pi * tau * zeta * feas_on_track + (1.0 - feas_on_track) * straight_lb, straight_lb)
-        period = np.maximum(period_lb * PERIOD_SAFETY_FACTOR, self.period_s)
-        denominator = air_turn_rate * wind_factor * feas_on_track
-        period_ub = np.where(denominator > EPSILON, 4.0 * math.pi * zeta / np.maximum(denominator, EPSILON), np.inf)
-        shorten = np.isfinite(period_ub) & (period > period_ub)
-        if not np.any(shorten):
-            return period
-        adapted = np.maximum(period_lb * PERIOD_SAFETY_FACTOR, period_ub)
-        bound = self._track_error_bound(ground_speed, period * zeta)
-        normalised = _sat01(np.abs(y) / bound)
-        proximity = np.sin(0.5 * math.pi * (normalised - 1.0) ** 2) ** 2
-        return np.where(shorten, adapted * proximity + (1.0 - proximity) * period, period)
+        return run_law(self, errors, kinematics, None, 0.0)[1]

@@ -50,24 +50,32 @@ to ±φ_max.
 
 from __future__ import annotations
 
-import abc
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from fwguide.frames import wrap_angle
+from fwguide.compiled import (
+    AIRSPEED,
+    COURSE_ERROR,
+    CROSS_TRACK,
+    CROSS_TRACK_RATE,
+    PATH_COURSE_RATE,
+    TWO_PI,
+    njit,
+    sign,
+    wrap,
+)
 from fwguide.guidance.base import (
     GuidanceLaw,
-    bank_for_course_rate,
-    course_rate_of_bank,
+    KernelParameters,
+    bank_for_rate,
+    course_rate_of_bank_at,
     law_param,
-    max_turn_rate,
-    min_turn_radius_of,
+    max_turn_rate_at,
 )
-from fwguide.messages import PathErrors
-from fwguide.messages import Kinematics
 
 SURFACE_TURN_FRACTION = 0.9
 """f: the share of the maximum turn rate that riding each surface's default may need."""
@@ -84,33 +92,172 @@ DECIDE_ABOVE_RAD = 0.5 * math.pi
 RELEASE_BELOW_RAD = 0.25 * math.pi
 
 
-def mirror_branch(cross_track_m: np.ndarray, radius_m: np.ndarray | float) -> np.ndarray:
+LINEAR_SURFACE, MIXED_SURFACE, ARCTAN_SURFACE, DUBINS_SURFACE, WEAVE_SURFACE = range(5)
+"""The surfaces' kinds, the kernel's first parameter."""
+CHORD_ANGLE = math.acos(1.0 - CHORD_BAND_FRACTION)
+"""arccos(1 − b/r) of the Dubins surface's chord band."""
+
+
+@njit
+def mirror_branch(cross_track_m: float, radius_m: float) -> float:
     """χ_e = sgn(y_e)·arccos(1 − |y_e|/r) (|y_e| ≤ 2r): the states heading away from the path
     from which one full-rate turn of 2π − |χ_e| towards it ends on the path with χ_e = 0."""
-    return np.sign(cross_track_m) * np.arccos(np.clip(1.0 - np.abs(cross_track_m) / radius_m, -1.0, 1.0))
+    return sign(cross_track_m) * math.acos(min(max(1.0 - abs(cross_track_m) / radius_m, -1.0), 1.0))
 
 
-def dubins_surface_time(cross_track_m: np.ndarray, radius_m: np.ndarray | float,
-                        speed_mps: np.ndarray | float) -> np.ndarray:
+@njit
+def dubins_surface_time(cross_track_m: float, radius_m: float, speed_mps: float) -> float:
     """Time to ride the Dubins surface of radius r from y_e to the path, THESIS (3.64):
     r·arccos(1 − |y|/r)/v inside r, plus the straight (|y| − r)/v and a quarter circle outside."""
-    y = np.abs(cross_track_m)
-    inside = radius_m * np.arccos(1.0 - np.minimum(y, radius_m) / radius_m)
-    return (inside + np.maximum(y - radius_m, 0.0)) / speed_mps
+    y = abs(cross_track_m)
+    return (radius_m * math.acos(1.0 - min(y, radius_m) / radius_m) + max(y - radius_m, 0.0)) / speed_mps
 
 
-def _rows(kinematics: Kinematics, index: np.ndarray) -> Kinematics:
-    """The kinematics of UAVs `index` as (M, 1) columns, to broadcast against (M, grid) arrays
-    (per-UAV airspeeds or bank limits, as a sweep batch has)."""
-    from dataclasses import fields, replace
+@njit
+def surface(kind: float, gain: float, alpha: float, dubins_radius_m: float, cross_track_m: float,
+            min_radius_m: float, max_turn_rate_rps: float, airspeed_mps: float) -> tuple[float, float]:
+    """(δ(y_e), δ'(y_e)): the course error the surface of `kind` asks for, and its slope, rad/m.
 
-    return replace(kinematics, **{f.name: np.asarray(getattr(kinematics, f.name))[index][:, None]
-                                  for f in fields(kinematics) if np.ndim(getattr(kinematics, f.name)) >= 1})
+    linear  δ = −sat(λ·y_e, π/2), λ = gain/r_min (THESIS (2.34));
+    mixed   δ = −arcsin(sat(λ·y_e/v_a, 1)), λ = gain·ω_max;
+    arctan  δ = −α·atan(β·y_e), β = gain/r_min (THESIS (2.50)–(2.59));
+    dubins  δ = −sgn(e₁)·arccos(1 − |e₁|/r), e₁ = sat(y_e, r) (THESIS (2.63)–(2.71)), its chord
+            within CHORD_BAND_FRACTION·r;
+    weave   the Dubins surface over |e₁| ≤ 2r, held at ±π beyond (`WeaveDubinsSMC`).
+    """
+    y = cross_track_m
+    if kind == LINEAR_SURFACE:
+        lam = gain / min_radius_m
+        raw = lam * y
+        return -min(max(raw, -0.5 * math.pi), 0.5 * math.pi), (-lam if abs(raw) < 0.5 * math.pi else 0.0)
+    if kind == MIXED_SURFACE:
+        lam = gain * max_turn_rate_rps
+        ratio = min(max(lam * y / airspeed_mps, -1.0), 1.0)
+        root = math.sqrt(max(1.0 - ratio * ratio, 1e-12))
+        return -math.asin(ratio), (-(lam / airspeed_mps) / root if abs(ratio) < 1.0 else 0.0)
+    if kind == ARCTAN_SURFACE:
+        beta = gain / min_radius_m
+        scaled = beta * y
+        return -alpha * math.atan(scaled), -alpha * beta / (1.0 + scaled * scaled)
+    r = dubins_radius_m if dubins_radius_m > 0.0 else min_radius_m / SURFACE_TURN_FRACTION
+    band = CHORD_BAND_FRACTION * r
+    abs_y = abs(y)
+    chord = -CHORD_ANGLE / band
+    if kind == DUBINS_SURFACE:
+        if abs_y < band:  # the chord: a finite slope through 0 (where a settled UAV always is)
+            return chord * y, chord
+        e1 = min(abs_y, r)
+        offset = math.copysign(math.acos(1.0 - e1 / r), -y)
+        slope = -1.0 / math.sqrt(max(e1 * (2.0 * r - e1), 1e-18 * r * r))
+        return offset, (slope if abs_y < r else 0.0)
+    e1 = min(abs_y, 2.0 * r)
+    if e1 < band:
+        return chord * y, chord
+    root = math.sqrt(max(e1 * (2.0 * r - e1), 1e-18 * r * r))
+    offset = -sign(y) * math.acos(min(max(1.0 - e1 / r, -1.0), 1.0))
+    return offset, (-1.0 / max(root, 1e-6 * r) if abs_y < 2.0 * r else 0.0)
+
+
+@njit
+def decide_turn(p: np.ndarray, i: int, s: float, cross_track_m: float, course_error_rad: float, offset: float,
+                min_radius_m: float, max_turn_rate_rps: float, airspeed_mps: float) -> float:
+    """The turn of a UAV with |s| > 90° and no latch: on TURN_GRID's turn angles θ, (1) for both
+    directions a full-rate turn until the surface is met plus the ride on the Dubins surface from
+    there, and (2) a turn away onto the mirror branch followed by the long full-rate turn back;
+    the fastest wins. ±1: that direction the long way if need be; ±2: away first."""
+    kind, gain, alpha, dubins_r = p[KIND, i], p[SURFACE_GAIN, i], p[ALPHA, i], p[DUBINS_RADIUS, i]
+    radius, speed = min_radius_m, airspeed_mps
+    ride_radius = dubins_r if kind >= DUBINS_SURFACE and dubins_r > 0.0 else radius / SURFACE_TURN_FRACTION
+    y0, chi0 = cross_track_m, course_error_rad
+    best_time, best = np.inf, 0.0
+    n = TURN_GRID.size
+    for direction in (1.0, -1.0):
+        s_start = s - TWO_PI * direction if sign(s) == direction else s
+        first = n - 1
+        for j in range(n):
+            y_arc = y0 + direction * radius * (math.cos(chi0) - math.cos(chi0 + direction * TURN_GRID[j]))
+            offset_arc = surface(kind, gain, alpha, dubins_r, y_arc, radius, max_turn_rate_rps, speed)[0]
+            if direction * (s_start + direction * TURN_GRID[j] - (offset_arc - offset)) >= 0.0:
+                first = j
+                break
+        y_first = y0 + direction * radius * (math.cos(chi0) - math.cos(chi0 + direction * TURN_GRID[first]))
+        time = TURN_GRID[first] * radius / speed + dubins_surface_time(y_first, ride_radius, speed)
+        if time < best_time:
+            best, best_time = direction, time
+        final = -direction
+        if sign(y0) == final and final * chi0 > final * mirror_branch(y0, radius):
+            for j in range(n):
+                y_arc = y0 + direction * radius * (math.cos(chi0) - math.cos(chi0 + direction * TURN_GRID[j]))
+                if abs(y_arc) <= 2.0 * radius and sign(y_arc) == final:
+                    branch = mirror_branch(y_arc, radius)
+                    if direction * (wrap(chi0 + direction * TURN_GRID[j]) - branch) >= 0.0:
+                        time = (TURN_GRID[j] + TWO_PI - abs(branch)) * radius / speed
+                        if time < best_time:
+                            best, best_time = 2.0 * direction, time
+                        break
+    return best
+
+
+KIND, COURSE_GAIN, REACHING_FRACTION, ROLL_TIME_CONSTANT, SURFACE_GAIN, ALPHA, DUBINS_RADIUS = range(7)
+"""The rows of a sliding-mode law's parameter block."""
+
+
+@njit
+def sliding_mode_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, i: int,
+                         dt_s: float) -> tuple[float, float]:
+    """(bank command, no airspeed command) of UAV i: s = wrap(χ_e − δ(y_e)), χ̇_c = χ̇_p + δ'·ẏ_e − K·sat(s/Φ)
+    with the lead s + τ·(χ̇ − χ̇_eq) and the turn-direction latch (module docstring).
+
+    memory[0, i]: 0 free; ±1 turn right/left the long way if need be, until |s| < 45°; ±2 turn
+    right/left (away from the path) until the mirror branch χ_e = sgn(y_e)·arccos(1 − |y_e|/r_min)
+    is met, then ∓1 (a full-rate turn of more than 180° that ends on the path).
+    """
+    y, course_error = errors[CROSS_TRACK, i], errors[COURSE_ERROR, i]
+    omega_max = max_turn_rate_at(kinematics, i)
+    airspeed = kinematics[AIRSPEED, i]
+    min_radius = airspeed / omega_max
+    offset, slope = surface(p[KIND, i], p[SURFACE_GAIN, i], p[ALPHA, i], p[DUBINS_RADIUS, i], y, min_radius,
+                            omega_max, airspeed)
+    s = wrap(course_error - offset)
+    latch = memory[0, i]
+    if abs(latch) == 2.0:
+        branch = mirror_branch(y, min_radius)
+        if sign(latch) * (course_error - branch) >= 0.0 or abs(y) > 2.0 * min_radius:
+            latch = -sign(latch)
+    if abs(s) < RELEASE_BELOW_RAD and abs(latch) == 1.0:
+        latch = 0.0
+    if abs(s) > DECIDE_ABOVE_RAD and latch == 0.0:
+        latch = decide_turn(p, i, s, y, course_error, offset, min_radius, omega_max, airspeed)
+    memory[0, i] = latch
+    reach = p[REACHING_FRACTION, i] * omega_max
+    feed_forward = min(max(slope * errors[CROSS_TRACK_RATE, i], -omega_max), omega_max)
+    # The latched direction d asks for χ̇ with sign d, i.e. s of sign −d: go the other way round.
+    if abs(latch) == 1.0 and sign(s) == latch:
+        s = s - TWO_PI * latch
+    equivalent = errors[PATH_COURSE_RATE, i] + feed_forward
+    tau = p[ROLL_TIME_CONSTANT, i]
+    if tau > 0.0:
+        # The bank lags the command by τ: act on s predicted τ ahead from the turn rate the
+        # aircraft has now, ṡ ≈ χ̇ − χ̇_eq (a lead that cancels the lag's phase).
+        s = s + tau * (course_rate_of_bank_at(kinematics, i) - equivalent)
+    course_rate = equivalent - min(max(p[COURSE_GAIN, i] * s, -reach), reach)
+    if abs(latch) == 2.0:
+        # Turning away onto the mirror branch: full rate, no surface terms.
+        course_rate = sign(latch) * reach
+    return bank_for_rate(course_rate, kinematics, i), math.nan
+
+
+@njit
+def sliding_mode_commands(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, dt_s: float,
+                          bank_out: np.ndarray, airspeed_out: np.ndarray) -> None:
+    for i in range(bank_out.size):
+        bank_out[i], airspeed_out[i] = sliding_mode_command(p, memory, errors, kinematics, i, dt_s)
 
 
 @dataclass(frozen=True)
 class SlidingModeLaw(GuidanceLaw):
-    """Shared machinery of the four surfaces; subclasses give δ(y_e) and δ'(y_e)."""
+    """Shared machinery of the four surfaces (`sliding_mode_command`); subclasses name the surface
+    and its parameters."""
 
     course_gain_per_s: float = law_param(
         4.0, key="course_gain_per_s", gt=0.0,
@@ -126,104 +273,22 @@ class SlidingModeLaw(GuidanceLaw):
             "law acts on s predicted τ ahead",
     )
 
-    @abc.abstractmethod
-    def surface(self, cross_track_m: np.ndarray, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:
-        """(δ(y_e), δ'(y_e)) — the course error the surface asks for, and its slope, rad/m."""
+    kernel = "sliding_mode"
+    kernel_loop = sliding_mode_commands
+    memory_rows = 1
+    surface_kind: ClassVar[int] = LINEAR_SURFACE
+
+    def surface_parameters(self) -> tuple[float | np.ndarray, float | np.ndarray, float | np.ndarray]:
+        """(gain, α, Dubins r or 0 for derived) of the surface."""
+        return 0.0, 0.0, 0.0
+
+    def kernel_parameters(self) -> KernelParameters:
+        gain, alpha, radius = self.surface_parameters()
+        return (float(self.surface_kind), self.course_gain_per_s, self.reaching_fraction,
+                self.roll_time_constant_s or 0.0, gain, alpha, radius)
 
     def initial_memory(self, count: int) -> np.ndarray:
         return np.zeros(count)
-
-    def command(self, errors: PathErrors, kinematics: Kinematics, memory: np.ndarray | None,
-                dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        assert memory is not None, "SlidingModeLaw.command needs the memory of initial_memory()"
-        y = errors.cross_track_m
-        omega_max = max_turn_rate(kinematics)
-        offset, slope = self.surface(y, kinematics)
-        s = wrap_angle(errors.course_error_rad - offset)
-        memory = self._turn_direction(s, y, errors.course_error_rad, offset, kinematics, memory)
-        reach = self.reaching_fraction * omega_max
-        feed_forward = np.minimum(np.maximum(slope * errors.cross_track_rate_mps, -omega_max), omega_max)
-        if memory.any():
-            latched = np.abs(memory) == 1.0
-            # The latched direction d asks for χ̇ with sign d, i.e. s of sign −d: go the other way round.
-            against = latched & (np.sign(s) == memory)
-            s = np.where(against, s - 2.0 * math.pi * memory, s)
-        equivalent = errors.path_course_rate_rps + feed_forward
-        if self.roll_time_constant_s:
-            # The bank lags the command by τ: act on s predicted τ ahead from the turn rate the
-            # aircraft has now, ṡ ≈ χ̇ − χ̇_eq (a lead that cancels the lag's phase).
-            s = s + self.roll_time_constant_s * (course_rate_of_bank(kinematics) - equivalent)
-        course_rate = equivalent - np.minimum(np.maximum(self.course_gain_per_s * s, -reach), reach)
-        if memory.any() and (np.abs(memory) == 2.0).any():
-            # Turning away onto the mirror branch: full rate, no surface terms.
-            course_rate = np.where(np.abs(memory) == 2.0, np.sign(memory) * reach, course_rate)
-        return bank_for_course_rate(course_rate, kinematics), memory
-
-    def _turn_direction(self, s: np.ndarray, y: np.ndarray, course_error: np.ndarray, offset: np.ndarray,
-                        kinematics: Kinematics, memory: np.ndarray) -> np.ndarray:
-        """Latch, release and decide the turn of UAVs with a large surface error.
-
-        memory per UAV: 0 free; ±1 turn right/left the long way if need be, until |s| < 45°;
-        ±2 turn right/left (away from the path) until the mirror branch
-        χ_e = sgn(y_e)·arccos(1 − |y_e|/r_min) is met, then ∓1 (a full-rate turn of more than
-        180° that ends on the path: the last arc of the time-optimal capture).
-        """
-        abs_memory = np.abs(memory)
-        away = abs_memory == 2.0
-        if away.any():
-            radius_all = np.broadcast_to(min_turn_radius_of(kinematics), y.shape)
-            branch = mirror_branch(y, radius_all)
-            met = away & (np.sign(memory) * (course_error - branch) >= 0.0) | (away & (np.abs(y) > 2.0 * radius_all))
-            memory = np.where(met, -np.sign(memory), memory)
-            abs_memory = np.abs(memory)
-        abs_s = np.abs(s)
-        release = (abs_s < RELEASE_BELOW_RAD) & (abs_memory == 1.0)
-        if release.any():
-            memory = np.where(release, 0.0, memory)
-        undecided = (abs_s > DECIDE_ABOVE_RAD) & (memory == 0.0)
-        if not undecided.any():
-            return memory
-        radius_all = np.broadcast_to(min_turn_radius_of(kinematics), y.shape)
-        index = np.nonzero(undecided)[0]
-        radius = radius_all[index]
-        speed = np.broadcast_to(kinematics.airspeed_mps, y.shape)[index]
-        dubins_r = self.direction_radius(radius)
-        y0, chi0 = y[index][:, None], course_error[index][:, None]
-        rows_kinematics = _rows(kinematics, index)
-        theta = TURN_GRID[None, :]
-        rows = np.arange(index.size)
-        best_time = np.full(index.size, np.inf)
-        best_choice = np.zeros(index.size)
-        for direction in (1.0, -1.0):
-            # 1) turn now, until the surface is met, then ride it
-            s_start = s[index]
-            s_start = np.where(np.sign(s_start) == direction, s_start - 2.0 * math.pi * direction, s_start)
-            y_arc = y0 + direction * radius[:, None] * (np.cos(chi0) - np.cos(chi0 + direction * theta))
-            offset_arc, _ = self.surface(y_arc, rows_kinematics)
-            s_arc = s_start[:, None] + direction * theta - (offset_arc - offset[index][:, None])
-            met = direction * s_arc >= 0.0
-            first = np.where(met.any(axis=1), met.argmax(axis=1), TURN_GRID.size - 1)
-            time = TURN_GRID[first] * radius / speed + dubins_surface_time(y_arc[rows, first], dubins_r, speed)
-            better = time < best_time
-            best_choice = np.where(better, direction, best_choice)
-            best_time = np.where(better, time, best_time)
-            # 2) turn away (this direction) onto the mirror branch, then the long full-rate turn back
-            final = -direction
-            chi_arc = chi0 + direction * theta
-            branch = mirror_branch(y_arc, radius[:, None])
-            reachable = (np.abs(y_arc) <= 2.0 * radius[:, None]) & (np.sign(y_arc) == final)
-            on_branch = reachable & (direction * (wrap_angle(chi_arc) - branch) >= 0.0)
-            on_branch &= (np.sign(y0) == final) & (final * chi0 > final * mirror_branch(y0, radius[:, None]))
-            found = on_branch.any(axis=1)
-            first = on_branch.argmax(axis=1)
-            final_turn = 2.0 * math.pi - np.abs(branch[rows, first])
-            time = (TURN_GRID[first] + final_turn) * radius / speed
-            better = found & (time < best_time)
-            best_choice = np.where(better, 2.0 * direction, best_choice)
-            best_time = np.where(better, time, best_time)
-        memory = memory.copy()
-        memory[index] = best_choice
-        return memory
 
     def direction_radius(self, min_radius_m: np.ndarray | float) -> np.ndarray | float:
         """Radius of the Dubins surface used to estimate ride times for the turn-direction rule."""
@@ -242,11 +307,8 @@ class LinearSMC(SlidingModeLaw):
         doc="λ·r_min: slope of the surface relative to the minimum turn radius",
     )
 
-    def surface(self, cross_track_m: np.ndarray, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:
-        lam = self.surface_gain / min_turn_radius_of(kinematics)
-        raw = lam * cross_track_m
-        inside = np.abs(raw) < 0.5 * math.pi
-        return -np.clip(raw, -0.5 * math.pi, 0.5 * math.pi), np.where(inside, -lam, 0.0)
+    def surface_parameters(self) -> tuple[float | np.ndarray, float | np.ndarray, float | np.ndarray]:
+        return self.surface_gain, 0.0, 0.0
 
 
 @dataclass(frozen=True)
@@ -255,18 +317,15 @@ class MixedSMC(SlidingModeLaw):
 
     name = "smc-mixed"
     summary = "sliding mode, mixed surface s = ẏ_e/v + λ·y_e/v, saturated (THESIS §4)"
+    surface_kind = MIXED_SURFACE
 
     surface_gain: float = law_param(
         SURFACE_TURN_FRACTION, key="surface_gain", gt=0.0,
         doc="λ/ω_max: decay rate of y_e on the surface relative to the maximum turn rate",
     )
 
-    def surface(self, cross_track_m: np.ndarray, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:
-        lam = self.surface_gain * max_turn_rate(kinematics)
-        ratio = np.clip(lam * cross_track_m / kinematics.airspeed_mps, -1.0, 1.0)
-        root = np.sqrt(np.maximum(1.0 - ratio * ratio, 1e-12))
-        slope = np.where(np.abs(ratio) < 1.0, -(lam / kinematics.airspeed_mps) / root, 0.0)
-        return -np.arcsin(ratio), slope
+    def surface_parameters(self) -> tuple[float | np.ndarray, float | np.ndarray, float | np.ndarray]:
+        return self.surface_gain, 0.0, 0.0
 
 
 @dataclass(frozen=True)
@@ -275,6 +334,7 @@ class ArctanSMC(SlidingModeLaw):
 
     name = "smc-arctan"
     summary = "sliding mode, arctan surface s = χ_e + α·atan(β·y_e) (THESIS 2.50–2.59)"
+    surface_kind = ARCTAN_SURFACE
 
     far_field_fraction: float = law_param(
         1.0, key="alpha", gt=0.0, le=1.0,
@@ -285,11 +345,8 @@ class ArctanSMC(SlidingModeLaw):
         doc="β·r_min: slope of the arctan relative to the minimum turn radius",
     )
 
-    def surface(self, cross_track_m: np.ndarray, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:
-        beta = self.surface_gain / min_turn_radius_of(kinematics)
-        scaled = beta * cross_track_m
-        alpha = self.far_field_fraction
-        return -alpha * np.arctan(scaled), -alpha * beta / (1.0 + scaled * scaled)
+    def surface_parameters(self) -> tuple[float | np.ndarray, float | np.ndarray, float | np.ndarray]:
+        return self.surface_gain, self.far_field_fraction, 0.0
 
 
 @dataclass(frozen=True)
@@ -298,14 +355,15 @@ class DubinsSMC(SlidingModeLaw):
 
     name = "smc-dubins"
     summary = "sliding mode, Dubins surface s = e₂ + sgn(e₁)·arccos(1−|e₁|/r) (THESIS 2.63–2.71)"
+    surface_kind = DUBINS_SURFACE
 
     dubins_radius_m: float | None = law_param(
         None, key="dubins_radius_m", gt=0.0,
         doc=f"r: radius of the Dubins circles, m; default r_min/{SURFACE_TURN_FRACTION} (= 1.11·r_min)",
     )
 
-    def radius(self, kinematics: Kinematics) -> np.ndarray | float:
-        return self.direction_radius(min_turn_radius_of(kinematics))
+    def surface_parameters(self) -> tuple[float | np.ndarray, float | np.ndarray, float | np.ndarray]:
+        return 0.0, 0.0, 0.0 if self.dubins_radius_m is None else self.dubins_radius_m
 
     def direction_radius(self, min_radius_m: np.ndarray | float) -> np.ndarray | float:
         if self.dubins_radius_m is not None:
@@ -318,30 +376,6 @@ class DubinsSMC(SlidingModeLaw):
             return self
         return WeaveDubinsSMC(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
 
-    def surface(self, cross_track_m: np.ndarray, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:
-        r = self.radius(kinematics)
-        band = CHORD_BAND_FRACTION * r
-        y = np.asarray(cross_track_m, dtype=float)
-        abs_y = np.abs(y)
-        e1 = np.minimum(abs_y, r)
-        # δ = −sgn(e₁)·arccos(1 − |e₁|/r); copysign is sgn without its extra pass (δ(0) = ∓0).
-        offset = np.copysign(np.arccos(1.0 - e1 / r), -y)
-        # δ' = −1/sqrt(|e₁|(2r − |e₁|)) inside r, 0 outside (the floor keeps it finite at 0).
-        slope = -1.0 / np.sqrt(np.maximum(e1 * (2.0 * r - e1), 1e-18 * r * r))
-        if np.ndim(slope):
-            slope *= abs_y < r
-        elif abs_y >= r:
-            slope = 0.0 * slope
-        # Inside the chord band: δ = −y_e·arccos(1 − b/r)/b, a finite slope through 0.
-        chord_slope = -np.arccos(1.0 - CHORD_BAND_FRACTION) / band
-        near = abs_y < band
-        if np.ndim(near) == 0:
-            return (chord_slope * y, chord_slope + 0.0 * slope) if near else (offset, slope)
-        if near.any():
-            offset = np.where(near, chord_slope * y, offset)
-            slope = np.where(near, chord_slope, slope)
-        return offset, slope
-
 
 @dataclass(frozen=True)
 class WeaveDubinsSMC(DubinsSMC):
@@ -353,18 +387,4 @@ class WeaveDubinsSMC(DubinsSMC):
     held at ±π. Not a path-following law of its own (it would fly away from a far path)."""
 
     name = "smc-dubins-weave"
-
-    def surface(self, cross_track_m: np.ndarray, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:
-        r = self.radius(kinematics)
-        band = CHORD_BAND_FRACTION * r
-        e1 = np.minimum(np.abs(cross_track_m), 2.0 * r)
-        sign = np.sign(cross_track_m)
-        inside = np.abs(cross_track_m) < 2.0 * r
-        root = np.sqrt(np.maximum(e1 * (2.0 * r - e1), 1e-18 * r * r))
-        offset = -sign * np.arccos(np.clip(1.0 - e1 / r, -1.0, 1.0))
-        slope = np.where(inside, -1.0 / np.maximum(root, 1e-6 * r), 0.0)
-        chord_slope = -np.arccos(1.0 - CHORD_BAND_FRACTION) / band
-        near = e1 < band
-        offset = np.where(near, chord_slope * cross_track_m, offset)
-        slope = np.where(near, chord_slope, slope)
-        return offset, slope
+    surface_kind = WEAVE_SURFACE

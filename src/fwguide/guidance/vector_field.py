@@ -24,16 +24,43 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.frames import wrap_angle
-from fwguide.guidance.base import DEG, StatelessLaw, bank_for_course_rate, law_param
-from fwguide.messages import PathErrors
-from fwguide.messages import Kinematics
+from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CROSS_TRACK_RATE, CURVATURE, PATH_COURSE_RATE, njit, wrap
+from fwguide.guidance.base import DEG, KernelParameters, StatelessLaw, bank_for_rate, law_param
+
+
+@njit
+def vector_field_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, i: int,
+                         dt_s: float) -> tuple[float, float]:
+    """(bank command, no airspeed command): χ̇_c = χ̇_p + δ'(y_e)·ẏ_e + k_χ·wrap(δ − χ_e), δ the
+    field's course offset on a line (κ = 0) or an orbit (module docstring).
+    p rows: χ_∞, k, k_o, k_χ."""
+    y, curvature = errors[CROSS_TRACK, i], errors[CURVATURE, i]
+    abs_curvature = abs(curvature)
+    if abs_curvature > 0.0:
+        gain, far_angle = p[2, i] * abs_curvature, 0.5 * math.pi
+    else:
+        gain, far_angle = p[1, i], p[0, i]
+    scaled = gain * y
+    field_scale = far_angle * (2.0 / math.pi)
+    course_offset = -field_scale * math.atan(scaled)
+    offset_slope = -field_scale * gain / (1.0 + scaled * scaled)
+    course_rate = offset_slope * errors[CROSS_TRACK_RATE, i] + p[3, i] * wrap(course_offset - errors[COURSE_ERROR, i])
+    return bank_for_rate(course_rate + errors[PATH_COURSE_RATE, i], kinematics, i), math.nan
+
+
+@njit
+def vector_field_commands(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, dt_s: float,
+                          bank_out: np.ndarray, airspeed_out: np.ndarray) -> None:
+    for i in range(bank_out.size):
+        bank_out[i], airspeed_out[i] = vector_field_command(p, memory, errors, kinematics, i, dt_s)
 
 
 @dataclass(frozen=True)
 class VectorFieldLaw(StatelessLaw):
     name = "vector-field"
     summary = "Nelson–Beard–McLain vector field with course-rate feed-forward (THESIS §2.4)"
+    kernel = "vector_field"
+    kernel_loop = vector_field_commands
 
     entry_angle_rad: float = law_param(
         60.0, key="entry_angle_deg", scale=DEG, gt=0.0, le=90.0,
@@ -52,29 +79,5 @@ class VectorFieldLaw(StatelessLaw):
         doc="k_χ: proportional gain of the course loop, 1/s",
     )
 
-    def bank_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray:
-        y = errors.cross_track_m
-        curvature = errors.curvature_1pm
-        abs_curvature: np.ndarray | float
-        gain: np.ndarray | float
-        far_angle: np.ndarray | float
-        if np.ndim(curvature) == 0:
-            # One path shape for all UAVs (the usual case): no per-element selection needed.
-            abs_curvature = abs(float(curvature))
-            gain = self.orbit_gain * abs_curvature if abs_curvature > 0.0 else self.line_gain_per_m
-            far_angle = 0.5 * math.pi if abs_curvature > 0.0 else self.entry_angle_rad
-        else:
-            abs_curvature = np.abs(curvature)
-            is_curved = abs_curvature > 0.0
-            gain = np.where(is_curved, self.orbit_gain * abs_curvature, self.line_gain_per_m)
-            far_angle = np.where(is_curved, 0.5 * math.pi, self.entry_angle_rad)
-        scaled = gain * y
-        field_scale = far_angle * (2.0 / math.pi)
-        course_offset = -field_scale * np.arctan(scaled)
-        offset_slope = -field_scale * gain / (1.0 + scaled * scaled)
-        course_rate = offset_slope * errors.cross_track_rate_mps + self.course_gain_per_s * wrap_angle(
-            course_offset - errors.course_error_rad
-        )
-        if np.ndim(errors.path_course_rate_rps) or errors.path_course_rate_rps != 0.0:
-            course_rate = course_rate + errors.path_course_rate_rps
-        return bank_for_course_rate(course_rate, kinematics)
+    def kernel_parameters(self) -> KernelParameters:
+        return self.entry_angle_rad, self.line_gain_per_m, self.orbit_gain, self.course_gain_per_s

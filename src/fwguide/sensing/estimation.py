@@ -185,8 +185,8 @@ def _mix(states: list[tuple[np.ndarray, np.ndarray]], weights: np.ndarray,
     mixed = []
     for j in range(len(states)):
         mu = transition[:, j] * weights / max(predicted[j], 1e-300)
-        x = sum(m * s[0] for m, s in zip(mu, states))
-        p = sum(m * (s[1] + np.outer(s[0] - x, s[0] - x)) for m, s in zip(mu, states))
+        x = np.sum([m * s[0] for m, s in zip(mu, states)], axis=0)
+        p = np.sum([m * (s[1] + np.outer(s[0] - x, s[0] - x)) for m, s in zip(mu, states)], axis=0)
         mixed.append((x, p))
     return mixed
 
@@ -194,6 +194,6 @@ def _mix(states: list[tuple[np.ndarray, np.ndarray]], weights: np.ndarray,
 def _combine(states: list[tuple[np.ndarray, np.ndarray]], weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if len(states) == 1:
         return states[0]
-    x = sum(w * s[0] for w, s in zip(weights, states))
-    p = sum(w * (s[1] + np.outer(s[0] - x, s[0] - x)) for w, s in zip(weights, states))
+    x = np.sum([w * s[0] for w, s in zip(weights, states)], axis=0)
+    p = np.sum([w * (s[1] + np.outer(s[0] - x, s[0] - x)) for w, s in zip(weights, states)], axis=0)
     return x, p

@@ -56,7 +56,8 @@ def _pyplot() -> ModuleType:
 
 def _figure(width: float = 8.0, height: float = 4.5) -> tuple[ModuleType, Figure, Axes]:
     plt = _pyplot()
-    return plt, *plt.subplots(figsize=(width, height), constrained_layout=True)
+    figure, axes = plt.subplots(figsize=(width, height), constrained_layout=True)
+    return plt, figure, axes
 
 
 def step_pathfollow(settings: Settings) -> tuple[Section, list[dict]]:

@@ -1,0 +1,130 @@
+"""The compiled core's ground: numba's `njit` as every kernel of the package uses it, and the
+scalar helpers the kernels share (angle wrapping, a sign, sin/cos from one tangent, sinc).
+
+Each law, path, plant step and metric is written once, as scalar `njit` functions of one UAV;
+the NumPy-facing API (`law.command`, `path.errors`, `plant.step`, `MetricsAccumulator.update`)
+runs those same functions over its (N,) arrays, and the engine's compiled loop composes them into
+one step (`sim.loop`). Compilation is lazy (on first call, per argument types) and cached on disk
+by numba (`cache=True`): a fresh checkout compiles once, later processes load the machine code.
+
+`fastmath` stays off: the kernels must give the NumPy API's numbers exactly, and IEEE semantics
+(NaN, signed zero) are part of the singular-geometry rules. `error_model="numpy"`: a division by
+zero gives inf/NaN as NumPy does instead of raising, and spares the check on every division.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+
+from fwguide.messages import Kinematics, PathErrors
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+TWO_PI = 2.0 * math.pi
+
+
+def njit(function: _F) -> _F:
+    """`numba.njit` with the package's options: cached on disk, no fastmath, NumPy's error model."""
+    return cast(_F, numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")(function))
+
+
+def njit_parallel(function: _F) -> _F:
+    """`njit` for a loop over UAVs that runs on every core (`numba.prange`)."""
+    return cast(_F, numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", parallel=True)(function))
+
+
+@njit
+def sign(x: float) -> float:
+    """sgn x, with sgn 0 = 0 (NaN stays NaN... as 0: a kernel never feeds one)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit
+def clip(x: float, low: float, high: float) -> float:
+    """min(max(x, low), high), as np.clip for low ≤ high."""
+    return min(max(x, low), high)
+
+
+@njit
+def wrap(x: float) -> float:
+    """x wrapped to (−π, π] (π and −π both to π), as `frames.wrap_angle`."""
+    if -math.pi < x <= math.pi:
+        return x
+    w = x - TWO_PI * math.ceil((x - math.pi) * (1.0 / TWO_PI))
+    # Rounding of the quotient can leave a value a hair outside (−π, π] for large |x|: fold back.
+    if w <= -math.pi or w > math.pi:
+        w -= TWO_PI * math.ceil((w - math.pi) * (1.0 / TWO_PI))
+        if w <= -math.pi:
+            w += TWO_PI
+    return w
+
+
+@njit
+def sin_cos(x: float) -> tuple[float, float]:
+    """(sin x, cos x) from t = tan(x/2), as `frames.sin_cos` (one transcendental for both)."""
+    t = math.tan(0.5 * x)
+    t2 = t * t
+    inv = 1.0 / (1.0 + t2)
+    return 2.0 * t * inv, (1.0 - t2) * inv
+
+
+@njit
+def sinc_half(h: float) -> float:
+    """sin(h)/h, 1 at 0 (series near it), as `frames.sinc_half`."""
+    h2 = h * h
+    if h2 < 1e-4:
+        return 1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0))
+    if h2 < 0.09:
+        return 1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0 - h2 * (1.0 / 362880.0))))
+    return 1.0 if h == 0.0 else math.sin(h) / h
+
+
+@njit
+def sinc(x: float) -> float:
+    """sin(x)/x with sinc 0 = 1 (np.sinc(x/π))."""
+    return 1.0 if x == 0.0 else math.sin(x) / x
+
+
+@njit
+def angle_of(y: float, x: float) -> float:
+    """atan2(y, x) in (−π, π]: −π (atan2 of (−0, x < 0)) is π, the package's one convention."""
+    a = math.atan2(y, x)
+    return math.pi if a == -math.pi else a
+
+
+# The blocks a kernel reads: a message's fields as the rows of one (rows, N) float64 array, so
+# one compiled signature serves scalar and per-UAV values alike (a scalar fills its row).
+ERROR_ROWS = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "course_error_rad", "path_course_rad",
+              "curvature_1pm", "path_course_rate_rps", "along_track_m", "along_track_error_m", "moving_path_rate_rps")
+(CROSS_TRACK, CROSS_TRACK_RATE, ALONG_PATH_SPEED, COURSE_ERROR, PATH_COURSE, CURVATURE, PATH_COURSE_RATE,
+ ALONG_TRACK, ALONG_TRACK_ERROR, MOVING_PATH_RATE) = range(len(ERROR_ROWS))
+KINEMATIC_ROWS = ("ground_north_mps", "ground_east_mps", "heading_rad", "cos_heading", "sin_heading", "bank_rad",
+                  "airspeed_mps", "bank_limit_rad", "gravity_mps2", "wind_north_mps", "wind_east_mps")
+(GROUND_NORTH, GROUND_EAST, HEADING, COS_HEADING, SIN_HEADING, BANK, AIRSPEED, BANK_LIMIT, GRAVITY, WIND_NORTH,
+ WIND_EAST) = range(len(KINEMATIC_ROWS))
+
+
+def block_of(message: object, rows: tuple[str, ...], count: int | None = None) -> np.ndarray:
+    """The (len(rows), N) float64 block of a message's fields (N: the first array's length, or `count`)."""
+    values = [getattr(message, name) for name in rows]
+    if count is None:
+        count = next((int(np.shape(v)[-1]) for v in values if np.ndim(v) >= 1), 1)
+    block = np.empty((len(rows), count))
+    for row, value in enumerate(values):
+        block[row] = value
+    return block
+
+
+def errors_block(errors: PathErrors, count: int | None = None) -> np.ndarray:
+    """PathErrors as an ERROR_ROWS block."""
+    return block_of(errors, ERROR_ROWS, count)
+
+
+def kinematics_block(kinematics: Kinematics, count: int | None = None) -> np.ndarray:
+    """Kinematics as a KINEMATIC_ROWS block."""
+    return block_of(kinematics, KINEMATIC_ROWS, count)
