@@ -1,13 +1,13 @@
-"""Engine throughput: agent-steps per second of the vectorised engine for N = 1, 100, 10 000,
-against the same plant and law written for one UAV in plain Python (floats and `math`), measured
-side by side in this one run; then smc-dubins (the thesis's law, issue 8's figure) at N = 10 000
-against the same scalar loop.
+"""Engine throughput: agent-steps per second of `simulate` for every law at N = 1 and N = 10 000
+on a line, and at N = 10 000 on an orbit, against the same plant and law written for one UAV in
+plain Python (floats and `math`), measured side by side in this one run.
 
-    python benchmarks/engine.py [--seconds S]
+    python benchmarks/engine.py [--seconds S] [--out FILE.md]
 
 The scalar loop is the exact per-UAV transcription of KinematicPlant (ideal inner loop) and
-VectorFieldLaw on a line, so both sides do the same work per agent-step; it is checked against
-the engine before timing. The last line printed is JSON for N = 10 000.
+VectorFieldLaw on a line, so for that law both sides do the same work per agent-step; it is
+checked against the engine before timing. Every law is run from the same random starts (±500 m,
+any heading), 20 m/s, 30° bank limit, dt 0.01 s, nothing recorded. The last line printed is JSON.
 """
 
 from __future__ import annotations
@@ -17,11 +17,12 @@ import json
 import math
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from fwguide.guidance import DubinsSMC, VectorFieldLaw
-from fwguide.paths import LinePath
+from fwguide.guidance import LAWS, VectorFieldLaw
+from fwguide.paths import LinePath, OrbitPath
 from fwguide.plants import KinematicPlant
 from fwguide.sim import simulate
 
@@ -67,11 +68,11 @@ def scalar_run(north, east, heading, steps, law: VectorFieldLaw):
     return north, east, heading
 
 
-def engine_rate(count: int, seconds: float, rng, law=None) -> float:
+def engine_rate(count: int, seconds: float, rng, law=None, path=None) -> float:
     plant = KinematicPlant(AIRSPEED, BANK_LIMIT)
     state = plant.initial_state(rng.uniform(-500, 500, count), rng.uniform(-500, 500, count), rng.uniform(-3, 3, count))
-    law, path = law or VectorFieldLaw(), LinePath(0.0, 0.0, 0.0)
-    # warm-up: compiles the fused loop once (sim/fused.py; cached on disk after the first process)
+    law, path = law or VectorFieldLaw(), path or LinePath(0.0, 0.0, 0.0)
+    # warm-up: compiles the loop once (sim/loop.py; cached on disk after the first process)
     simulate(plant, path, law, state, duration_s=5 * DT, dt_s=DT, record=False)
     steps = 50
     while True:  # grow the run until it lasts long enough to time
@@ -106,26 +107,36 @@ def check_scalar_matches_engine() -> float:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2.0, help="minimum timed duration per measurement")
+    parser.add_argument("--out", help="also write the table as Markdown to this file")
     args = parser.parse_args(argv)
     mismatch = check_scalar_matches_engine()
     print(f"scalar loop vs engine after 30 s of flight: {mismatch:.2e} m apart")
     if mismatch > 1e-6:
         print("scalar transcription disagrees with the engine", file=sys.stderr)
         return 1
-    rng = np.random.default_rng(0)
     scalar = scalar_rate(args.seconds)
-    print(f"{'N':>7} {'agent-steps/s':>15} {'vs scalar':>10}")
-    print(f"{'scalar':>7} {scalar:15.4g} {1.0:10.2f}")
-    figures = {}
-    for count in (1, 100, 10_000):
-        rate = engine_rate(count, args.seconds, rng)
-        figures[count] = rate
-        print(f"{count:>7} {rate:15.4g} {rate / scalar:10.2f}")
-    dubins = engine_rate(10_000, args.seconds, rng, DubinsSMC())
-    print(f"{'smc-dubins N=10000':>7} {dubins:15.4g} {dubins / scalar:10.2f}")
-    print(json.dumps({"agent_steps_per_s": round(figures[10_000]), "ratio_vs_scalar": round(figures[10_000] / scalar, 2),
-                      "scalar_steps_per_s": round(scalar), "n": 10_000,
-                      "smc_dubins_agent_steps_per_s": round(dubins), "smc_dubins_ratio_vs_scalar": round(dubins / scalar, 2)}))
+    print(f"scalar loop (vector field, plain Python): {scalar:.4g} agent-steps/s")
+    header = f"{'law':<14} {'N=1 line':>12} {'×':>7} {'N=1e4 line':>12} {'×':>7} {'N=1e4 orbit':>12} {'×':>7}"
+    print(header)
+    rows, figures = [], {}
+    for name in sorted(n for n in LAWS if n != "smc-dubins-weave"):
+        rng = np.random.default_rng(0)
+        law = LAWS[name]()
+        one = engine_rate(1, args.seconds, rng, law)
+        many = engine_rate(10_000, args.seconds, rng, law)
+        orbit = engine_rate(10_000, args.seconds, rng, law, OrbitPath(0.0, 0.0, 300.0, 1))
+        figures[name] = {"n1_line": round(one), "n10000_line": round(many), "n10000_orbit": round(orbit)}
+        print(f"{name:<14} {one:12.4g} {one / scalar:7.1f} {many:12.4g} {many / scalar:7.1f} {orbit:12.4g} "
+              f"{orbit / scalar:7.1f}")
+        rows.append(f"| {name} | {one:.3g} | {one / scalar:.1f} | {many:.3g} | {many / scalar:.1f} | {orbit:.3g} | "
+                    f"{orbit / scalar:.1f} |")
+    if args.out:
+        table = ["| law | N = 1, line | × scalar | N = 10 000, line | × scalar | N = 10 000, orbit | × scalar |",
+                 "|---|---|---|---|---|---|---|", *rows,
+                 f"\nScalar loop (one UAV, plain Python `math`, vector field on a line): {scalar:.3g} agent-steps/s. "
+                 f"`python benchmarks/engine.py --seconds {args.seconds:g} --out {args.out}`, 2 cores."]
+        Path(args.out).write_text("\n".join(table) + "\n", encoding="utf-8")
+    print(json.dumps({"scalar_steps_per_s": round(scalar), "laws": figures}))
     return 0
 
 

@@ -43,7 +43,8 @@ class LawSet(GuidanceLaw):
         return self._row_index[j]
 
     @functools.cached_property
-    def _kernels(self) -> np.ndarray:
+    def kernel_ids(self) -> np.ndarray:
+        """(N,) the kernel id each UAV flies (`guidance.dispatch.KERNELS`)."""
         kernels = np.empty(np.asarray(self.group).size, dtype=np.int64)
         for j, law in enumerate(self.laws):
             kernels[self._rows(j)] = kernel_id(law)
@@ -69,5 +70,13 @@ class LawSet(GuidanceLaw):
         assert memory is not None, "LawSet.command needs the memory of initial_memory()"
         count = np.asarray(self.group).size
         next_memory = np.array(memory, dtype=float)
-        bank, _ = run_kernels(self._kernels, self.parameter_block(count), next_memory, errors, kinematics, dt_s)
+        bank, _ = run_kernels(self.kernel_ids, self.parameter_block(count), next_memory, errors, kinematics, dt_s)
         return bank, next_memory
+
+    def airspeed_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray | None:
+        """Each law's airspeed command on its UAVs (NaN, i.e. the cruise, where a law has none);
+        None if no law of the set commands one."""
+        count = np.asarray(self.group).size
+        _, airspeed = run_kernels(self.kernel_ids, self.parameter_block(count), self.initial_memory(count), errors,
+                                  kinematics, 0.0)
+        return None if np.all(np.isnan(airspeed)) else airspeed

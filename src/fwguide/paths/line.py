@@ -2,13 +2,70 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import (
+    ALONG_PATH_SPEED,
+    ALONG_TRACK,
+    ALONG_TRACK_ERROR,
+    COURSE_ERROR,
+    CROSS_TRACK,
+    CROSS_TRACK_RATE,
+    CURVATURE,
+    ERROR_ROWS,
+    MOVING_PATH_RATE,
+    PATH_COURSE,
+    PATH_COURSE_RATE,
+    angle_of,
+    njit,
+)
 from fwguide.messages import PathErrors
+
+
+@njit
+def line_errors_at(path: np.ndarray, north_m: float, east_m: float, ground_north_mps: float, ground_east_mps: float,
+                   errors: np.ndarray, i: int) -> None:
+    """Column i of an ERROR_ROWS block: y_e = −(x − x_i) sin χ_p + (y − y_i) cos χ_p and
+    χ_e = atan2(ẏ_e, ṡ), THESIS (2.22). `path`: (north, east, χ_p, sin χ_p, cos χ_p)."""
+    sin_p, cos_p = path[3], path[4]
+    d_north, d_east = north_m - path[0], east_m - path[1]
+    cross_rate = ground_east_mps * cos_p - ground_north_mps * sin_p
+    along_rate = ground_north_mps * cos_p + ground_east_mps * sin_p
+    errors[CROSS_TRACK, i] = d_east * cos_p - d_north * sin_p
+    errors[CROSS_TRACK_RATE, i] = cross_rate
+    errors[ALONG_PATH_SPEED, i] = along_rate
+    errors[COURSE_ERROR, i] = angle_of(cross_rate, along_rate)
+    errors[PATH_COURSE, i] = path[2]
+    errors[CURVATURE, i] = 0.0
+    errors[PATH_COURSE_RATE, i] = 0.0
+    errors[ALONG_TRACK, i] = d_north * cos_p + d_east * sin_p
+    errors[ALONG_TRACK_ERROR, i] = 0.0
+    errors[MOVING_PATH_RATE, i] = 0.0
+
+
+@njit
+def line_errors(path: np.ndarray, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
+                ground_east_mps: np.ndarray, errors: np.ndarray) -> None:
+    for i in range(north_m.size):
+        line_errors_at(path, north_m[i], east_m[i], ground_north_mps[i], ground_east_mps[i], errors, i)
+
+
+def uav_arrays(*values: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The (N,) float64 arrays a path kernel loops over, broadcast to one length."""
+    return tuple(np.ascontiguousarray(a, dtype=float) for a in np.broadcast_arrays(*(np.atleast_1d(v) for v in values)))
+
+
+def errors_from_block(block: np.ndarray, shape: tuple[int, ...], **constant: float) -> PathErrors:
+    """PathErrors of an ERROR_ROWS block, shaped as the positions were; `constant` fields kept as floats."""
+    fields: dict[str, Any] = {name: (constant[name] if name in constant else block[row].reshape(shape))
+                              for row, name in enumerate(ERROR_ROWS)}
+    return PathErrors(**fields)
 
 
 @dataclass(frozen=True)
@@ -21,35 +78,25 @@ class LinePath:
 
     min_radius_m = math.inf
 
+    @functools.cached_property
+    def kernel_parameters(self) -> np.ndarray:
+        """(north, east, χ_p, sin χ_p, cos χ_p): the parameters of `line_errors_at`."""
+        return np.array([self.north_m, self.east_m, self.course_rad, math.sin(self.course_rad),
+                         math.cos(self.course_rad)])
+
     def errors(self, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
                ground_east_mps: np.ndarray) -> PathErrors:
-        """y_e = −(x − x_i) sin χ_p + (y − y_i) cos χ_p, χ_e = χ − χ_p, THESIS (2.22).
+        """y_e = −(x − x_i) sin χ_p + (y − y_i) cos χ_p, χ_e = χ − χ_p, THESIS (2.22) (`line_errors_at`).
 
         χ_e is the angle of the ground velocity in path axes, atan2(ẏ_e, ṡ): the same as
         wrap(χ − χ_p) without needing χ.
         """
-        sin_p, cos_p = math.sin(self.course_rad), math.cos(self.course_rad)
-        d_north = north_m - self.north_m
-        d_east = east_m - self.east_m
-        cross_rate = ground_east_mps * cos_p - ground_north_mps * sin_p
-        along_rate = ground_north_mps * cos_p + ground_east_mps * sin_p
-        course_error = np.arctan2(cross_rate, along_rate)
-        if np.ndim(course_error):
-            # atan2 returns −π for (−0, negative); the project's convention is (−π, π]
-            np.putmask(course_error, course_error == -math.pi, math.pi)
-        elif course_error == -math.pi:
-            # 0-d input: arctan2 gave a NumPy scalar, which NumPy's stubs type as ndarray
-            course_error = math.pi  # type: ignore[assignment]
-        return PathErrors(
-            cross_track_m=d_east * cos_p - d_north * sin_p,
-            cross_track_rate_mps=cross_rate,
-            along_path_speed_mps=along_rate,
-            course_error_rad=course_error,
-            path_course_rad=self.course_rad,
-            curvature_1pm=0.0,
-            path_course_rate_rps=0.0,
-            along_track_m=d_north * cos_p + d_east * sin_p,
-        )
+        shape = np.broadcast_shapes(*(np.shape(a) for a in (north_m, east_m, ground_north_mps, ground_east_mps)))
+        north, east, ground_north, ground_east = uav_arrays(north_m, east_m, ground_north_mps, ground_east_mps)
+        block = np.empty((len(ERROR_ROWS), north.size))
+        line_errors(self.kernel_parameters, north, east, ground_north, ground_east, block)
+        return errors_from_block(block, shape, path_course_rad=self.course_rad, curvature_1pm=0.0,
+                                 path_course_rate_rps=0.0, along_track_error_m=0.0, moving_path_rate_rps=0.0)
 
     period_m = None
 

@@ -2,17 +2,69 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import (
+    ALONG_PATH_SPEED,
+    ALONG_TRACK,
+    ALONG_TRACK_ERROR,
+    COURSE_ERROR,
+    CROSS_TRACK,
+    CROSS_TRACK_RATE,
+    CURVATURE,
+    ERROR_ROWS,
+    MOVING_PATH_RATE,
+    PATH_COURSE,
+    PATH_COURSE_RATE,
+    angle_of,
+    njit,
+)
 from fwguide.messages import PathErrors
+from fwguide.paths.line import errors_from_block, uav_arrays
 
 CENTRE_FLOOR_FRACTION = 1e-3
 """Within this fraction of R from the centre the projection is undefined (THESIS §3); the UAV is
 treated as being this far due north of the centre, so every error stays finite."""
+
+
+@njit
+def orbit_errors_at(path: np.ndarray, north_m: float, east_m: float, ground_north_mps: float, ground_east_mps: float,
+                    errors: np.ndarray, i: int) -> None:
+    """Column i of an ERROR_ROWS block: d = |p − c|, γ = bearing c→p, χ_p = γ + λπ/2,
+    y_e = λ(R − d), THESIS §3 (`OrbitPath.errors`). `path`: (north, east, R, λ)."""
+    radius, lam = path[2], path[3]
+    d_north, d_east = north_m - path[0], east_m - path[1]
+    distance = math.sqrt(d_north * d_north + d_east * d_east)
+    errors[CROSS_TRACK, i] = lam * (radius - distance)
+    floor = CENTRE_FLOOR_FRACTION * radius
+    if distance < floor:
+        d_north, d_east, distance = floor, 0.0, floor
+    inverse_distance = 1.0 / distance
+    tangent_north, tangent_east = -lam * d_east, lam * d_north
+    along_speed = (tangent_north * ground_north_mps + tangent_east * ground_east_mps) * inverse_distance
+    errors[CROSS_TRACK_RATE, i] = -lam * (d_north * ground_north_mps + d_east * ground_east_mps) * inverse_distance
+    errors[ALONG_PATH_SPEED, i] = along_speed
+    errors[COURSE_ERROR, i] = angle_of((tangent_north * ground_east_mps - tangent_east * ground_north_mps)
+                                       * inverse_distance, along_speed)
+    errors[PATH_COURSE, i] = math.atan2(tangent_east, tangent_north)
+    errors[CURVATURE, i] = lam / radius
+    errors[PATH_COURSE_RATE, i] = (d_north * ground_east_mps - d_east * ground_north_mps) \
+        * (inverse_distance * inverse_distance)
+    errors[ALONG_TRACK, i] = math.atan2(d_east, d_north) * (lam * radius)
+    errors[ALONG_TRACK_ERROR, i] = 0.0
+    errors[MOVING_PATH_RATE, i] = 0.0
+
+
+@njit
+def orbit_errors(path: np.ndarray, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
+                 ground_east_mps: np.ndarray, errors: np.ndarray) -> None:
+    for i in range(north_m.size):
+        orbit_errors_at(path, north_m[i], east_m[i], ground_north_mps[i], ground_east_mps[i], errors, i)
 
 
 @dataclass(frozen=True)
@@ -35,44 +87,26 @@ class OrbitPath:
     def min_radius_m(self) -> float:
         return self.radius_m
 
+    @functools.cached_property
+    def kernel_parameters(self) -> np.ndarray:
+        """(north, east, R, λ): the parameters of `orbit_errors_at`."""
+        return np.array([self.north_m, self.east_m, self.radius_m, float(self.direction)])
+
     def errors(self, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
                ground_east_mps: np.ndarray) -> PathErrors:
-        """d = |p − c|, γ = bearing c→p, χ_p = γ + λπ/2, y_e = λ(R − d), THESIS §3.
+        """d = |p − c|, γ = bearing c→p, χ_p = γ + λπ/2, y_e = λ(R − d), THESIS §3 (`orbit_errors_at`).
 
         ẏ_e = −λ·ḋ and χ̇_p = γ̇ = (Δn·v_e − Δe·v_n)/d² come from the ground velocity; χ_e is the
         angle from the path tangent λ·(−Δe, Δn)/d to the ground velocity. Within
         CENTRE_FLOOR_FRACTION·R of the centre the directions and rates are taken as if the UAV
         were that far due north of it (γ = 0), so every output stays finite; y_e stays exact.
         """
-        lam = self.direction
-        d_north = north_m - self.north_m
-        d_east = east_m - self.east_m
-        distance = np.sqrt(d_north * d_north + d_east * d_east)
-        cross_track = lam * (self.radius_m - distance)
-        floor = CENTRE_FLOOR_FRACTION * self.radius_m
-        near_centre = distance < floor
-        if np.any(near_centre):
-            d_north = np.where(near_centre, floor, d_north)
-            d_east = np.where(near_centre, 0.0, d_east)
-            distance = np.where(near_centre, floor, distance)
-        inverse_distance = 1.0 / distance
-        tangent_north = -lam * d_east
-        tangent_east = lam * d_north
-        along_speed = (tangent_north * ground_north_mps + tangent_east * ground_east_mps) * inverse_distance
-        course_error = np.arctan2(
-            (tangent_north * ground_east_mps - tangent_east * ground_north_mps) * inverse_distance, along_speed
-        )
-        np.putmask(course_error, course_error == -math.pi, math.pi)  # (−π, π] convention
-        return PathErrors(
-            cross_track_m=cross_track,
-            cross_track_rate_mps=-lam * (d_north * ground_north_mps + d_east * ground_east_mps) * inverse_distance,
-            along_path_speed_mps=along_speed,
-            course_error_rad=course_error,
-            path_course_rad=np.arctan2(tangent_east, tangent_north),
-            curvature_1pm=lam / self.radius_m,
-            path_course_rate_rps=(d_north * ground_east_mps - d_east * ground_north_mps) * (inverse_distance * inverse_distance),
-            along_track_m=np.arctan2(d_east, d_north) * (lam * self.radius_m),
-        )
+        shape = np.broadcast_shapes(*(np.shape(a) for a in (north_m, east_m, ground_north_mps, ground_east_mps)))
+        north, east, ground_north, ground_east = uav_arrays(north_m, east_m, ground_north_mps, ground_east_mps)
+        block = np.empty((len(ERROR_ROWS), north.size))
+        orbit_errors(self.kernel_parameters, north, east, ground_north, ground_east, block)
+        return errors_from_block(block, shape, curvature_1pm=self.direction / self.radius_m, along_track_error_m=0.0,
+                                 moving_path_rate_rps=0.0)
 
     @property
     def period_m(self) -> float:

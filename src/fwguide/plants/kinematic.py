@@ -25,9 +25,116 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import (
+    AIRSPEED,
+    BANK,
+    BANK_LIMIT,
+    COS_HEADING,
+    GRAVITY,
+    GROUND_EAST,
+    GROUND_NORTH,
+    HEADING,
+    KINEMATIC_ROWS,
+    SIN_HEADING,
+    WIND_EAST,
+    WIND_NORTH,
+    njit,
+    sin_cos,
+    sinc_half,
+    wrap,
+)
+from fwguide.frames import GRAVITY_MPS2, min_turn_radius, wrap_angle
+from fwguide.frames import sin_cos as sin_cos_of_arrays
 from fwguide.messages import Kinematics, UAVState
-from fwguide.frames import GRAVITY_MPS2, min_turn_radius, sin_cos, sinc_half, wrap_angle
 from fwguide.turbulence import DrydenTurbulence
+
+STATE_ROWS = ("north_m", "east_m", "heading_rad", "bank_rad", "airspeed_mps")
+"""The rows of the plant's state block (the airspeed row: the cruise at constant airspeed)."""
+NORTH, EAST, STATE_HEADING, STATE_BANK, STATE_AIRSPEED = range(len(STATE_ROWS))
+CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST = range(4)
+"""The rows of the plant's per-UAV parameter block."""
+(SCALAR_GRAVITY, ROLL_TIME_CONSTANT, BANK_RATE_LIMIT, MIN_AIRSPEED, MAX_AIRSPEED, AIRSPEED_TIME_CONSTANT,
+ VARIABLE_AIRSPEED) = range(7)
+"""The plant's scalar parameters (a bank-rate limit ≤ 0: none)."""
+
+
+@njit
+def kinematics_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: int, gust_north_mps: float,
+                  gust_east_mps: float, kinematics: np.ndarray) -> None:
+    """Column i of a KINEMATIC_ROWS block: ground velocity v_a·(cos ψ, sin ψ) + w (+ the gust)."""
+    heading, airspeed = state[STATE_HEADING, i], state[STATE_AIRSPEED, i]
+    sin_heading, cos_heading = sin_cos(heading)
+    wind_north, wind_east = parameters[PLANT_WIND_NORTH, i], parameters[PLANT_WIND_EAST, i]
+    kinematics[GROUND_NORTH, i] = airspeed * cos_heading + wind_north + gust_north_mps
+    kinematics[GROUND_EAST, i] = airspeed * sin_heading + wind_east + gust_east_mps
+    kinematics[HEADING, i] = heading
+    kinematics[COS_HEADING, i] = cos_heading
+    kinematics[SIN_HEADING, i] = sin_heading
+    kinematics[BANK, i] = state[STATE_BANK, i]
+    kinematics[AIRSPEED, i] = airspeed
+    kinematics[BANK_LIMIT, i] = parameters[PLANT_BANK_LIMIT, i]
+    kinematics[GRAVITY, i] = scalars[SCALAR_GRAVITY]
+    kinematics[WIND_NORTH, i] = wind_north
+    kinematics[WIND_EAST, i] = wind_east
+
+
+@njit
+def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: int, bank_cmd_rad: float,
+            airspeed_cmd_mps: float, gust_north_mps: float, gust_east_mps: float, dt_s: float) -> None:
+    """Advance column i of the state block by dt (module docstring): the bank exactly (lag, rate
+    limit), the airspeed through its lag (NaN command: the cruise), the heading by the trapezoid
+    of tan φ, the position by the exact chord plus (wind + gust)·dt."""
+    bank, heading = state[STATE_BANK, i], state[STATE_HEADING, i]
+    airspeed = state[STATE_AIRSPEED, i]
+    airspeed_next = airspeed
+    if scalars[VARIABLE_AIRSPEED] > 0.0:
+        wanted = parameters[CRUISE, i] if math.isnan(airspeed_cmd_mps) else airspeed_cmd_mps
+        command = min(max(wanted, scalars[MIN_AIRSPEED]), scalars[MAX_AIRSPEED])
+        tau_v = scalars[AIRSPEED_TIME_CONSTANT]
+        if tau_v <= 0.0:
+            airspeed = airspeed_next = command
+        else:
+            decay_v = math.exp(-dt_s / tau_v)
+            airspeed, airspeed_next = (command + (airspeed - command) * (tau_v / dt_s) * (1.0 - decay_v),
+                                       command + (airspeed - command) * decay_v)
+    limit = parameters[PLANT_BANK_LIMIT, i]
+    target = min(max(bank_cmd_rad, -limit), limit)
+    tau = scalars[ROLL_TIME_CONSTANT]
+    lagged = tau > 0.0
+    bank_next = target + (bank - target) * math.exp(-dt_s / tau) if lagged else target
+    rate_limit = scalars[BANK_RATE_LIMIT]
+    if rate_limit > 0.0:
+        max_change = rate_limit * dt_s
+        bank_next = bank + min(max(bank_next - bank, -max_change), max_change)
+        lagged = True
+    turn_per_tan = scalars[SCALAR_GRAVITY] / airspeed * dt_s
+    if lagged:
+        heading_change = turn_per_tan * 0.5 * (math.tan(bank) + math.tan(bank_next))
+    else:
+        heading_change = turn_per_tan * math.tan(bank_next)
+    half_change = 0.5 * heading_change
+    chord = (airspeed * dt_s) * sinc_half(half_change)
+    sin_mid, cos_mid = sin_cos(heading + half_change)
+    state[NORTH, i] += chord * cos_mid + (parameters[PLANT_WIND_NORTH, i] + gust_north_mps) * dt_s
+    state[EAST, i] += chord * sin_mid + (parameters[PLANT_WIND_EAST, i] + gust_east_mps) * dt_s
+    state[STATE_HEADING, i] = wrap(heading + heading_change)
+    state[STATE_BANK, i] = bank_next
+    state[STATE_AIRSPEED, i] = airspeed_next
+
+
+@njit
+def kinematics_all(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, gust_north_mps: np.ndarray,
+                   gust_east_mps: np.ndarray, kinematics: np.ndarray) -> None:
+    for i in range(state.shape[1]):
+        kinematics_at(parameters, scalars, state, i, gust_north_mps[i], gust_east_mps[i], kinematics)
+
+
+@njit
+def step_all(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, bank_cmd_rad: np.ndarray,
+             airspeed_cmd_mps: np.ndarray, gust_north_mps: np.ndarray, gust_east_mps: np.ndarray, dt_s: float) -> None:
+    for i in range(state.shape[1]):
+        step_at(parameters, scalars, state, i, bank_cmd_rad[i], airspeed_cmd_mps[i], gust_north_mps[i],
+                gust_east_mps[i], dt_s)
 
 
 
@@ -78,10 +185,6 @@ class KinematicPlant:
             return None
         return self.min_airspeed_mps, self.max_airspeed_mps
 
-    @functools.cached_property
-    def _windy(self) -> bool:
-        return bool(np.any(np.asarray(self.wind_north_mps) != 0.0) or np.any(np.asarray(self.wind_east_mps) != 0.0))
-
     @property
     def min_turn_radius_m(self) -> np.ndarray:
         """r_min = v_a²/(g·tan φ_max), THESIS (1.19)."""
@@ -111,26 +214,57 @@ class KinematicPlant:
         u, v = self.turbulence.gust_body(state.gust)
         return u * cos_heading - v * sin_heading, u * sin_heading + v * cos_heading
 
+    def parameter_block(self, count: int) -> np.ndarray:
+        """The per-UAV parameters (CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST) of the kernels."""
+        block = np.empty((4, count))
+        block[CRUISE], block[PLANT_BANK_LIMIT] = self.airspeed_mps, self.bank_limit_rad
+        block[PLANT_WIND_NORTH], block[PLANT_WIND_EAST] = self.wind_north_mps, self.wind_east_mps
+        return block
+
+    @functools.cached_property
+    def scalar_parameters(self) -> np.ndarray:
+        """The kernels' scalar parameters (SCALAR_GRAVITY … VARIABLE_AIRSPEED)."""
+        limits = self.airspeed_range_mps or (math.nan, math.nan)
+        return np.array([self.gravity_mps2, self.roll_time_constant_s,
+                         -1.0 if self.bank_rate_limit_rps is None else self.bank_rate_limit_rps, limits[0], limits[1],
+                         self.airspeed_time_constant_s, 1.0 if self.variable_airspeed else 0.0])
+
+    def state_block(self, state: UAVState) -> np.ndarray:
+        """The STATE_ROWS block of a state (the cruise in the airspeed row at constant airspeed)."""
+        block = np.empty((len(STATE_ROWS), state.count))
+        block[NORTH], block[EAST], block[STATE_HEADING], block[STATE_BANK] = (state.north_m, state.east_m,
+                                                                            state.heading_rad, state.bank_rad)
+        block[STATE_AIRSPEED] = self.airspeed_mps if state.airspeed_mps is None else state.airspeed_mps
+        return block
+
+    def state_of(self, block: np.ndarray, altitude_m: np.ndarray, gust: np.ndarray | None) -> UAVState:
+        """The UAVState of a STATE_ROWS block."""
+        airspeed = block[STATE_AIRSPEED].copy() if self.variable_airspeed else None
+        return UAVState(block[NORTH].copy(), block[EAST].copy(), block[STATE_HEADING].copy(), block[STATE_BANK].copy(),
+                        altitude_m, gust, airspeed)
+
+    def _gust(self, state: UAVState) -> tuple[np.ndarray, np.ndarray]:
+        """(north, east) gust velocity of each UAV (zeros without turbulence)."""
+        if state.gust is None:
+            return np.zeros(state.count), np.zeros(state.count)
+        sin_heading, cos_heading = sin_cos_of_arrays(state.heading_rad)
+        return self.gust_ned(state, sin_heading, cos_heading)
+
     def kinematics(self, state: UAVState) -> Kinematics:
-        sin_heading, cos_heading = sin_cos(state.heading_rad)
-        airspeed = self.airspeed_mps if state.airspeed_mps is None else state.airspeed_mps
-        ground_north = airspeed * cos_heading
-        ground_east = airspeed * sin_heading
-        if self._windy:
-            ground_north = ground_north + self.wind_north_mps
-            ground_east = ground_east + self.wind_east_mps
-        if state.gust is not None:
-            gust_north, gust_east = self.gust_ned(state, sin_heading, cos_heading)
-            ground_north = ground_north + gust_north
-            ground_east = ground_east + gust_east
+        """What the laws know (`kinematics_at` over the UAVs): the plant's airspeed, bank limit and
+        steady wind stay the scalars they are (the gust is in the ground velocity only)."""
+        count = state.count
+        block = np.empty((len(KINEMATIC_ROWS), count))
+        kinematics_all(self.parameter_block(count), self.scalar_parameters, self.state_block(state), *self._gust(state),
+                       block)
         return Kinematics(
-            ground_north_mps=ground_north,
-            ground_east_mps=ground_east,
+            ground_north_mps=block[GROUND_NORTH],
+            ground_east_mps=block[GROUND_EAST],
             heading_rad=state.heading_rad,
-            cos_heading=cos_heading,
-            sin_heading=sin_heading,
+            cos_heading=block[COS_HEADING],
+            sin_heading=block[SIN_HEADING],
             bank_rad=state.bank_rad,
-            airspeed_mps=airspeed,
+            airspeed_mps=self.airspeed_mps if state.airspeed_mps is None else state.airspeed_mps,
             bank_limit_rad=self.bank_limit_rad,
             gravity_mps2=self.gravity_mps2,
             wind_north_mps=self.wind_north_mps,
@@ -139,64 +273,24 @@ class KinematicPlant:
 
     def step(self, state: UAVState, bank_cmd_rad: np.ndarray, dt_s: float, rng: np.random.Generator | None = None,
              airspeed_cmd_mps: np.ndarray | None = None) -> UAVState:
-        """Advance every UAV by dt with the bank commands (N,) held over the step (and the gust,
-        which then moves on with fresh noise from `rng`). `airspeed_cmd_mps` (N,): the airspeed
-        command on a plant with an airspeed range (None: cruise); ignored at constant airspeed."""
-        airspeed, airspeed_next = self._airspeed_over_step(state, airspeed_cmd_mps, dt_s)
-        bank_target = np.clip(bank_cmd_rad, -self.bank_limit_rad, self.bank_limit_rad)
-        lagged = self.roll_time_constant_s > 0.0
-        if lagged:
-            decay = math.exp(-dt_s / self.roll_time_constant_s)
-            bank_next = bank_target + (state.bank_rad - bank_target) * decay
-        else:
-            bank_next = bank_target
-        if self.bank_rate_limit_rps is not None:
-            max_change = self.bank_rate_limit_rps * dt_s
-            bank_next = state.bank_rad + np.clip(bank_next - state.bank_rad, -max_change, max_change)
-            lagged = True
-        turn_per_tan = self.gravity_mps2 / airspeed * dt_s
-        if lagged:
-            heading_change = turn_per_tan * 0.5 * (np.tan(state.bank_rad) + np.tan(bank_next))
-        else:
-            heading_change = turn_per_tan * np.tan(bank_next)
-        half_change = 0.5 * heading_change
-        mid_heading = state.heading_rad + half_change
-        chord = (airspeed * dt_s) * sinc_half(half_change)
-        sin_mid, cos_mid = sin_cos(mid_heading)
-        north = state.north_m + chord * cos_mid
-        east = state.east_m + chord * sin_mid
-        if self._windy:
-            north = north + self.wind_north_mps * dt_s
-            east = east + self.wind_east_mps * dt_s
+        """Advance every UAV by dt with the bank commands (N,) held over the step (`step_at`; the
+        gust moves on with fresh noise from `rng`). `airspeed_cmd_mps` (N,): the airspeed command
+        on a plant with an airspeed range (None: cruise); ignored at constant airspeed."""
+        count = state.count
+        block = self.state_block(state)
+        gust_north, gust_east = self._gust(state)
+        commands = np.full(count, math.nan) if airspeed_cmd_mps is None else \
+            np.ascontiguousarray(np.broadcast_to(np.asarray(airspeed_cmd_mps, dtype=float), (count,)))
+        bank = np.ascontiguousarray(np.broadcast_to(np.asarray(bank_cmd_rad, dtype=float), (count,)))
+        step_all(self.parameter_block(count), self.scalar_parameters, block, bank, commands, gust_north, gust_east,
+                 float(dt_s))
         gust = state.gust
         if gust is not None:
-            sin_heading, cos_heading = sin_cos(state.heading_rad)
-            gust_north, gust_east = self.gust_ned(state, sin_heading, cos_heading)
-            north = north + gust_north * dt_s
-            east = east + gust_east * dt_s
             if rng is None:
                 raise ValueError("a plant with turbulence needs a seeded rng for its step")
             assert self.turbulence is not None  # a state has gust filters only on a plant with turbulence
             gust = self.turbulence.step(gust, rng, dt_s)
-        return UAVState(north, east, wrap_angle(state.heading_rad + heading_change), bank_next, state.altitude_m, gust,
-                        airspeed_next)
-
-    def _airspeed_over_step(self, state: UAVState, command_mps: np.ndarray | None,
-                            dt_s: float) -> tuple[np.ndarray | float, np.ndarray | None]:
-        """(mean airspeed over the step, airspeed at its end; None at constant airspeed)."""
-        limits = self.airspeed_range_mps
-        if state.airspeed_mps is None or limits is None:
-            return self.airspeed_mps, None
-        wanted = self.airspeed_mps if command_mps is None else command_mps
-        command = np.clip(np.asarray(wanted, dtype=float), *limits)
-        now = state.airspeed_mps
-        tau = self.airspeed_time_constant_s
-        if tau <= 0.0:
-            command = np.broadcast_to(command, now.shape).astype(float)
-            return command, command
-        decay = math.exp(-dt_s / tau)
-        mean = command + (now - command) * (tau / dt_s) * (1.0 - decay)
-        return mean, command + (now - command) * decay
+        return self.state_of(block, state.altitude_m, gust)
 
 
 def check_airspeed_range(airspeed_mps: float | np.ndarray, min_airspeed_mps: float | None,

@@ -17,18 +17,16 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol, TypeVar, cast
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from fwguide.guidance.base import GuidanceLaw
-from fwguide.guidance.smc import DubinsSMC
-from fwguide.messages import PathErrors
+from fwguide.messages import Kinematics, PathErrors, UAVState
 from fwguide.paths.line import LinePath
+from fwguide.paths.orbit import OrbitPath
 from fwguide.paths.route import RoutePath
-from fwguide.messages import Kinematics, UAVState
 from fwguide.plants.kinematic import KinematicPlant
-from fwguide.sim import fused
+from fwguide.sim import loop
 from fwguide.sim.heap import reserve_heap
-from fwguide.sim.metrics import MetricsAccumulator
+from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator
 from fwguide.sim.route_record import RouteRecord
 
 if TYPE_CHECKING:
@@ -153,6 +151,7 @@ def simulate(
     record: bool = True,
     seed: int = 0,
     navigation: NavigationNoise | None = None,
+    compiled: bool = True,
 ) -> SimulationResult:
     """Fly every UAV of `initial_state` along `path` (a path, a moving frame or a path provider)
     with `law` on `plant`.
@@ -162,6 +161,8 @@ def simulate(
     derived from `seed`. With `navigation` (a NavigationNoise) the law (and a provider) sees noisy
     positions and course; metrics use the truth. A provider's run returns its own metrics (and the
     plant's), its trace fields beside TRACE_FIELDS, and its final state as `provider_state`.
+    With `compiled` (the default) a run the compiled loop covers (`sim.loop.supports`) is flown in
+    one call of it; False steps it here, one NumPy call per kernel and step (the same kernels).
     """
     if record_every < 1:
         raise ValueError(f"record_every must be ≥ 1, got {record_every}")
@@ -201,21 +202,19 @@ def simulate(
     route = route_of(path)
     route_record = RouteRecord(route, count, reach_band_m) if route is not None else None
     sample = 0
-    # The fused loop (sim/fused.py) runs the steps between recorded ones where it applies; the
-    # first step, the last and every recorded step run here, on the NumPy reference code.
-    fused_path = not providing and not moving_frame and not noisy and fused.supports(plant, path, law, navigation)
+    if compiled and not providing and not moving_frame and loop.supports(plant, path, law, noisy):
+        # The whole run in one compiled call (sim/loop.py), of the same kernels as the steps below.
+        final, recorded = loop.run(cast(KinematicPlant, plant), cast(LinePath | OrbitPath, path), law, initial_state,
+                                steps, dt_s, metrics, progress, record_every, samples)
+        for row, name in enumerate(loop.LOOP_TRACE):
+            buffers[name] = recorded[row]
+        times[:] = np.asarray(record_steps[:samples], dtype=float) * dt_s
+        result = metrics.result()
+        result["path_progress_m"] = progress.total
+        return SimulationResult(Trace(times, buffers) if record else None, result, cast(StateT, final), steps)
     airspeed_cmd: np.ndarray | None = None
     k = 0
     while k <= steps:
-        if fused_path and 0 < k < steps and not (record and sample < samples and record_steps[sample] == k):
-            stop = min(record_steps[sample], steps) if record and sample < samples else steps
-            # fused.supports checked the exact types: KinematicPlant (state UAVState), LinePath, DubinsSMC.
-            assert memory is not None
-            state = cast(StateT, fused.run_steps(cast(KinematicPlant, plant), cast(LinePath, path),
-                                                 cast(DubinsSMC, law), state, memory, metrics, progress, k, stop,
-                                                 dt_s))
-            k = stop
-            continue
         time_s = k * dt_s
         kinematics = plant.kinematics(state)
         weaving = None
@@ -317,7 +316,6 @@ def simulate(
         result = session.metrics()
     else:
         result = metrics.result()
-        assert isinstance(progress.total, np.ndarray)  # updated at step 0 at the latest
         result["path_progress_m"] = progress.total
         if route_record is not None:
             result.update(route_record.metrics())
@@ -356,24 +354,3 @@ def command_with_weave(law: GuidanceLaw, weave_law: GuidanceLaw, weaving: np.nda
     kept = other_next if memory is None else np.where(weaving, memory, np.asarray(other_next))
     weave_kept = weave_next if weave_memory is None else np.where(weaving, np.asarray(weave_next), weave_memory)
     return bank, kept, weave_kept
-
-
-class ProgressAccumulator:
-    """Arc length travelled by each UAV's reference point, unwrapped on closed paths."""
-
-    def __init__(self, period_m: float | None) -> None:
-        self.period_m = period_m
-        self.previous: np.ndarray | None = None
-        self.total: np.ndarray | float = 0.0
-        """(N,) once `update` has run."""
-
-    def update(self, along_track_m: ArrayLike) -> None:
-        along = np.asarray(along_track_m, dtype=float)
-        if self.previous is not None:
-            step = along - self.previous
-            if self.period_m:
-                step = step - self.period_m * np.round(step / self.period_m)
-            self.total = self.total + step
-        else:
-            self.total = np.zeros_like(along)
-        self.previous = along

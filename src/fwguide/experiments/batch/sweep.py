@@ -80,11 +80,11 @@ class SweepOutcome:
 
 def run_chunk(spec_data: dict, start: int, stop: int, single_thread: bool = False) -> pa.Table:
     """Fly runs start..stop-1 of the sweep; one row per run. `single_thread`: the caller runs one
-    chunk per core already, so the fused engine loop (sim/fused.py) uses one thread."""
+    chunk per core already, so the engine's compiled loop (sim/loop.py) uses one thread."""
     from fwguide.scenario import ScenarioError, scenario_from_mapping
 
     if single_thread:
-        from fwguide.sim.fused import limit_threads
+        from fwguide.sim.loop import limit_threads
 
         limit_threads(1)
 

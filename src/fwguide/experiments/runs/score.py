@@ -30,8 +30,7 @@ from fwguide.maps import GeoOrigin
 from fwguide.missions.export import plan_document, write_plan
 from fwguide.paths.route import RoutePath
 from fwguide.paths.route_plan import RouteNode, RoutePoint
-from fwguide.sim.engine import ProgressAccumulator
-from fwguide.sim.metrics import MetricsAccumulator
+from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator
 from fwguide.sim.route_record import RouteRecord
 
 SCORE_OUTPUTS = ("legs.csv", "score.json", "score.png", "track.geojson")

@@ -1,0 +1,161 @@
+"""The engine's compiled loop: a whole path-following run in one numba call.
+
+Each step of each UAV is the composition of the kernels every layer defines once — the plant's
+kinematics (`plants.kinematic.kinematics_at`), the path's errors (`paths.line.line_errors_at`,
+`paths.orbit.orbit_errors_at`), the law (`guidance.dispatch.law_command`), the metrics
+(`sim.metrics.metrics_update_at`, `progress_update_at`), the trace, and the plant step
+(`plants.kinematic.step_at`) — the same functions the NumPy API (`path.errors`, `law.command`,
+`plant.step`, `MetricsAccumulator.update`) runs over its arrays, so a run gives the same numbers
+either way. UAVs are independent: blocks of them run on every core (`prange`), and inside a
+block the UAVs step together (step-major), so the CPU overlaps one UAV's long chain of dependent
+operations with the others'.
+
+`simulate` uses it for a projected line or orbit on the kinematic plant without turbulence or
+navigation noise, for every law (a `LawSet` too); everything else runs the NumPy engine loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from fwguide.compiled import (
+    AIRSPEED,
+    ALONG_TRACK,
+    COURSE_ERROR,
+    CROSS_TRACK,
+    ERROR_ROWS,
+    GROUND_EAST,
+    GROUND_NORTH,
+    KINEMATIC_ROWS,
+    njit,
+    njit_parallel,
+)
+from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, ground_speed_squared_at, memory_block
+from fwguide.guidance.dispatch import kernel_id, law_command
+from fwguide.guidance.law_set import LawSet
+from fwguide.messages import UAVState
+from fwguide.paths.line import LinePath, line_errors_at
+from fwguide.paths.orbit import OrbitPath, orbit_errors_at
+from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, step_at
+from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator, is_steady, metrics_update_at, \
+    progress_update_at
+
+LINE, ORBIT = 0, 1
+"""The path kinds of `path_errors_at`."""
+LOOP_TRACE = ("north_m", "east_m", "heading_rad", "course_rad", "bank_rad", "bank_cmd_rad", "cross_track_m",
+              "course_error_rad", "ground_speed_mps", "airspeed_mps", "altitude_m")
+"""The trace rows the loop records (the reference point's fields stay NaN: a projection has none)."""
+BLOCK = 32
+"""UAVs stepped together in one thread."""
+
+
+@njit
+def path_errors_at(kind: int, path: np.ndarray, north_m: float, east_m: float, ground_north_mps: float,
+                   ground_east_mps: float, errors: np.ndarray, i: int) -> None:
+    """Column i of the errors block on the path of `kind` (LINE, ORBIT) with parameters `path`."""
+    if kind == LINE:
+        line_errors_at(path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
+    else:
+        orbit_errors_at(path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
+
+
+@njit
+def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinematics: np.ndarray, errors: np.ndarray,
+              bank_cmd_rad: float, altitude_m: float) -> None:
+    """Sample `sample` of UAV i in the (LOOP_TRACE, T, N) trace."""
+    trace[0, sample, i] = state[NORTH, i]
+    trace[1, sample, i] = state[EAST, i]
+    trace[2, sample, i] = state[STATE_HEADING, i]
+    trace[3, sample, i] = math.atan2(kinematics[GROUND_EAST, i], kinematics[GROUND_NORTH, i])
+    trace[4, sample, i] = state[STATE_BANK, i]
+    trace[5, sample, i] = bank_cmd_rad
+    trace[6, sample, i] = errors[CROSS_TRACK, i]
+    trace[7, sample, i] = errors[COURSE_ERROR, i]
+    trace[8, sample, i] = math.sqrt(ground_speed_squared_at(kinematics, i))
+    trace[9, sample, i] = kinematics[AIRSPEED, i]
+    trace[10, sample, i] = altitude_m
+
+
+@njit_parallel
+def fly(kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path_kind: int, path: np.ndarray,
+        plant_parameters: np.ndarray, plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray,
+        sums: np.ndarray, progress: np.ndarray, period_m: float, reach_band_m: float, steady_start_s: float,
+        steps: int, dt_s: float, record_every: int, trace: np.ndarray) -> None:
+    """Steps 0 … `steps` of every UAV, as `sim.engine.simulate` runs them: the errors, the law,
+    the metrics and (every `record_every` steps, and at the last) the trace at each step, then the
+    plant step (not after the last). `state`, `memory`, `sums` and `progress` move on in place.
+    An empty trace (0 samples) records nothing."""
+    count = state.shape[1]
+    errors = np.empty((len(ERROR_ROWS), count))
+    kinematics = np.empty((len(KINEMATIC_ROWS), count))
+    samples = trace.shape[1]
+    for b in numba.prange((count + BLOCK - 1) // BLOCK):
+        lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
+        for k in range(steps + 1):
+            time_s = k * dt_s
+            first, last = k == 0, k == steps
+            steady = time_s >= steady_start_s - 1e-9 * dt_s
+            sample = -1
+            if samples > 0:
+                if k % record_every == 0:
+                    sample = k // record_every
+                elif last:
+                    sample = samples - 1
+            for i in range(lo, hi):
+                kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
+                path_errors_at(path_kind, path, state[NORTH, i], state[EAST, i], kinematics[GROUND_NORTH, i],
+                               kinematics[GROUND_EAST, i], errors, i)
+                bank_cmd, airspeed_cmd = law_command(kernels[i], law_parameters, memory, errors, kinematics, i, dt_s)
+                progress_update_at(progress, i, errors[ALONG_TRACK, i], first, period_m)
+                metrics_update_at(sums, i, time_s, errors[CROSS_TRACK, i], state[STATE_BANK, i], bank_cmd, first,
+                                  last, steady, reach_band_m)
+                if sample >= 0:
+                    record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
+                if not last:
+                    step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, 0.0, 0.0, dt_s)
+
+
+def limit_threads(count: int) -> None:
+    """Threads of the compiled loop in this process (a sweep worker already has a core of its own)."""
+    available = int(getattr(numba.config, "NUMBA_NUM_THREADS"))
+    numba.set_num_threads(max(1, min(int(count), available)))
+
+
+def supports(plant: object, path: object, law: GuidanceLaw, noisy: bool) -> bool:
+    """Whether `fly` runs this combination: a projected line or orbit on the kinematic plant
+    without turbulence, no navigation noise, a law with a kernel (or a set of them)."""
+    if noisy or type(plant) is not KinematicPlant or plant.turbulence is not None:
+        return False
+    if type(path) not in (LinePath, OrbitPath):
+        return False
+    return isinstance(law, LawSet) or type(law).kernel_loop is not None
+
+
+def run(plant: KinematicPlant, path: LinePath | OrbitPath, law: GuidanceLaw, initial_state: UAVState, steps: int,
+        dt_s: float, metrics: MetricsAccumulator, progress: ProgressAccumulator, record_every: int,
+        samples: int) -> tuple[UAVState, np.ndarray]:
+    """Fly a run through `fly`: (final state, trace (LOOP_TRACE, samples, N)). `metrics` and
+    `progress` (fresh) hold the run's sums afterwards, as the NumPy loop leaves them."""
+    count = initial_state.count
+    if isinstance(law, LawSet):
+        kernels = law.kernel_ids
+        memory = np.ascontiguousarray(law.initial_memory(count))
+    else:
+        kernels = np.full(count, kernel_id(law), dtype=np.int64)
+        memory = memory_block(law.initial_memory(count), law.memory_rows, count)
+    assert memory.shape == (MEMORY_ROWS, count)
+    kind = LINE if isinstance(path, LinePath) else ORBIT
+    state = plant.state_block(initial_state)
+    altitude = np.ascontiguousarray(np.broadcast_to(np.asarray(initial_state.altitude_m, dtype=float), (count,)))
+    progress.block = np.zeros((2, count))
+    trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
+    fly(kernels, law.parameter_block(count), memory, kind, path.kernel_parameters, plant.parameter_block(count),
+        plant.scalar_parameters, state, altitude, metrics.sums, progress.block, float(path.period_m or 0.0),
+        float(metrics.reach_band_m), float(metrics.steady_start_s), int(steps), float(dt_s), int(record_every), trace)
+    metrics.steady_samples = int(np.count_nonzero(is_steady(np.arange(steps + 1) * dt_s, metrics.steady_start_s, dt_s)))
+    metrics.steps = steps + 1
+    metrics.final_time_s = steps * dt_s
+    return plant.state_of(state, initial_state.altitude_m, None), trace
