@@ -48,9 +48,15 @@ from fwguide.frames import sin_cos as sin_cos_of_arrays
 from fwguide.messages import Kinematics, UAVState
 from fwguide.turbulence import DrydenTurbulence
 
-STATE_ROWS = ("north_m", "east_m", "heading_rad", "bank_rad", "airspeed_mps")
-"""The rows of the plant's state block (the airspeed row: the cruise at constant airspeed)."""
-NORTH, EAST, STATE_HEADING, STATE_BANK, STATE_AIRSPEED = range(len(STATE_ROWS))
+STATE_ROWS = ("north_m", "east_m", "heading_rad", "bank_rad", "airspeed_mps", "sin_heading", "cos_heading",
+              "tan_bank", "carried_steps")
+"""The rows of the plant's state block (the airspeed row: the cruise at constant airspeed; the last
+four: `UAVState.carried`)."""
+NORTH, EAST, STATE_HEADING, STATE_BANK, STATE_AIRSPEED, STATE_SIN, STATE_COS, STATE_TAN, CARRIED_STEPS = \
+    range(len(STATE_ROWS))
+RENEW_STEPS = 256
+"""sin ψ, cos ψ and tan φ are computed afresh from ψ and φ every this many steps, so rotating them
+step by step cannot build up rounding."""
 CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST = range(4)
 """The rows of the plant's per-UAV parameter block."""
 (SCALAR_GRAVITY, ROLL_TIME_CONSTANT, BANK_RATE_LIMIT, MIN_AIRSPEED, MAX_AIRSPEED, AIRSPEED_TIME_CONSTANT,
@@ -59,11 +65,37 @@ CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST = range(4)
 
 
 @njit
+def rotate(sin_x: float, cos_x: float, angle: float) -> tuple[float, float]:
+    """(sin, cos) of x + angle from those of x: small angles by series (exact to rounding), no trigonometry."""
+    a2 = angle * angle
+    if a2 < 2.5e-3:
+        sin_a = angle * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))))
+        cos_a = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))))
+    else:
+        sin_a, cos_a = math.sin(angle), math.cos(angle)
+    return sin_x * cos_a + cos_x * sin_a, cos_x * cos_a - sin_x * sin_a
+
+
+@njit
+def renew_at(state: np.ndarray, i: int) -> None:
+    """sin ψ, cos ψ, tan φ of column i computed from ψ and φ."""
+    state[STATE_SIN, i], state[STATE_COS, i] = sin_cos(state[STATE_HEADING, i])
+    state[STATE_TAN, i] = math.tan(state[STATE_BANK, i])
+    state[CARRIED_STEPS, i] = 0.0
+
+
+@njit
+def renew_all(state: np.ndarray) -> None:
+    for i in range(state.shape[1]):
+        renew_at(state, i)
+
+
+@njit
 def kinematics_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: int, gust_north_mps: float,
                   gust_east_mps: float, kinematics: np.ndarray) -> None:
     """Column i of a KINEMATIC_ROWS block: ground velocity v_a·(cos ψ, sin ψ) + w (+ the gust)."""
     heading, airspeed = state[STATE_HEADING, i], state[STATE_AIRSPEED, i]
-    sin_heading, cos_heading = sin_cos(heading)
+    sin_heading, cos_heading = state[STATE_SIN, i], state[STATE_COS, i]
     wind_north, wind_east = parameters[PLANT_WIND_NORTH, i], parameters[PLANT_WIND_EAST, i]
     kinematics[GROUND_NORTH, i] = airspeed * cos_heading + wind_north + gust_north_mps
     kinematics[GROUND_EAST, i] = airspeed * sin_heading + wind_east + gust_east_mps
@@ -108,18 +140,25 @@ def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: i
         bank_next = bank + min(max(bank_next - bank, -max_change), max_change)
         lagged = True
     turn_per_tan = scalars[SCALAR_GRAVITY] / airspeed * dt_s
+    tan_next = math.tan(bank_next)
     if lagged:
-        heading_change = turn_per_tan * 0.5 * (math.tan(bank) + math.tan(bank_next))
+        heading_change = turn_per_tan * 0.5 * (state[STATE_TAN, i] + tan_next)
     else:
-        heading_change = turn_per_tan * math.tan(bank_next)
+        heading_change = turn_per_tan * tan_next
     half_change = 0.5 * heading_change
     chord = (airspeed * dt_s) * sinc_half(half_change)
-    sin_mid, cos_mid = sin_cos(heading + half_change)
+    sin_heading, cos_heading = state[STATE_SIN, i], state[STATE_COS, i]
+    sin_mid, cos_mid = rotate(sin_heading, cos_heading, half_change)
     state[NORTH, i] += chord * cos_mid + (parameters[PLANT_WIND_NORTH, i] + gust_north_mps) * dt_s
     state[EAST, i] += chord * sin_mid + (parameters[PLANT_WIND_EAST, i] + gust_east_mps) * dt_s
     state[STATE_HEADING, i] = wrap(heading + heading_change)
     state[STATE_BANK, i] = bank_next
     state[STATE_AIRSPEED, i] = airspeed_next
+    state[STATE_TAN, i] = tan_next
+    state[STATE_SIN, i], state[STATE_COS, i] = rotate(sin_heading, cos_heading, heading_change)
+    state[CARRIED_STEPS, i] += 1.0
+    if state[CARRIED_STEPS, i] >= RENEW_STEPS:
+        renew_at(state, i)
 
 
 @njit
@@ -206,7 +245,8 @@ class KinematicPlant:
             gust = self.turbulence.initial_state(north.size, rng if rng is not None else np.random.default_rng(0), 0.01)
         airspeed = np.broadcast_to(np.asarray(self.airspeed_mps, dtype=float), north.shape).copy() \
             if self.variable_airspeed else None
-        return UAVState(north, east, wrap_angle(heading), bank, altitude, gust, airspeed)
+        return self.state_of(self.state_block(UAVState(north, east, wrap_angle(heading), bank, altitude, gust, airspeed)),
+                             altitude, gust)
 
     def gust_ned(self, state: UAVState, sin_heading: np.ndarray, cos_heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(north, east) gust velocity of each UAV, from its body-axis gust and heading."""
@@ -235,13 +275,17 @@ class KinematicPlant:
         block[NORTH], block[EAST], block[STATE_HEADING], block[STATE_BANK] = (state.north_m, state.east_m,
                                                                             state.heading_rad, state.bank_rad)
         block[STATE_AIRSPEED] = self.airspeed_mps if state.airspeed_mps is None else state.airspeed_mps
+        if state.carried is None:
+            renew_all(block)
+        else:
+            block[STATE_SIN:] = state.carried
         return block
 
     def state_of(self, block: np.ndarray, altitude_m: np.ndarray, gust: np.ndarray | None) -> UAVState:
         """The UAVState of a STATE_ROWS block."""
         airspeed = block[STATE_AIRSPEED].copy() if self.variable_airspeed else None
         return UAVState(block[NORTH].copy(), block[EAST].copy(), block[STATE_HEADING].copy(), block[STATE_BANK].copy(),
-                        altitude_m, gust, airspeed)
+                        altitude_m, gust, airspeed, block[STATE_SIN:].copy())
 
     def _gust(self, state: UAVState) -> tuple[np.ndarray, np.ndarray]:
         """(north, east) gust velocity of each UAV (zeros without turbulence)."""

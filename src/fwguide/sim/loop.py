@@ -80,14 +80,17 @@ def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinemat
 
 
 @njit_parallel
-def fly(kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path_kind: int, path: np.ndarray,
+def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path_kind: int, path: np.ndarray,
         plant_parameters: np.ndarray, plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray,
         sums: np.ndarray, progress: np.ndarray, period_m: float, reach_band_m: float, steady_start_s: float,
         steps: int, dt_s: float, record_every: int, trace: np.ndarray) -> None:
     """Steps 0 … `steps` of every UAV, as `sim.engine.simulate` runs them: the errors, the law,
     the metrics and (every `record_every` steps, and at the last) the trace at each step, then the
     plant step (not after the last). `state`, `memory`, `sums` and `progress` move on in place.
-    An empty trace (0 samples) records nothing."""
+    An empty trace (0 samples) records nothing. `kernel` ≥ 0: every UAV flies that law kernel (a
+    compile-time constant: the loop is compiled for it alone, on first use); −1: UAV i flies
+    `kernels[i]` (a LawSet)."""
+    numba.literally(kernel)
     count = state.shape[1]
     errors = np.empty((len(ERROR_ROWS), count))
     kinematics = np.empty((len(KINEMATIC_ROWS), count))
@@ -108,7 +111,8 @@ def fly(kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, pat
                 kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
                 path_errors_at(path_kind, path, state[NORTH, i], state[EAST, i], kinematics[GROUND_NORTH, i],
                                kinematics[GROUND_EAST, i], errors, i)
-                bank_cmd, airspeed_cmd = law_command(kernels[i], law_parameters, memory, errors, kinematics, i, dt_s)
+                law = kernel if kernel >= 0 else kernels[i]
+                bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, errors, kinematics, i, dt_s)
                 progress_update_at(progress, i, errors[ALONG_TRACK, i], first, period_m)
                 metrics_update_at(sums, i, time_s, errors[CROSS_TRACK, i], state[STATE_BANK, i], bank_cmd, first,
                                   last, steady, reach_band_m)
@@ -141,10 +145,11 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath, law: GuidanceLaw, ini
     `progress` (fresh) hold the run's sums afterwards, as the NumPy loop leaves them."""
     count = initial_state.count
     if isinstance(law, LawSet):
-        kernels = law.kernel_ids
+        kernels, kernel = law.kernel_ids, -1
         memory = np.ascontiguousarray(law.initial_memory(count))
     else:
-        kernels = np.full(count, kernel_id(law), dtype=np.int64)
+        kernel = kernel_id(law)
+        kernels = np.full(count, kernel, dtype=np.int64)
         memory = memory_block(law.initial_memory(count), law.memory_rows, count)
     assert memory.shape == (MEMORY_ROWS, count)
     kind = LINE if isinstance(path, LinePath) else ORBIT
@@ -152,7 +157,7 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath, law: GuidanceLaw, ini
     altitude = np.ascontiguousarray(np.broadcast_to(np.asarray(initial_state.altitude_m, dtype=float), (count,)))
     progress.block = np.zeros((2, count))
     trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
-    fly(kernels, law.parameter_block(count), memory, kind, path.kernel_parameters, plant.parameter_block(count),
+    fly(kernel, kernels, law.parameter_block(count), memory, kind, path.kernel_parameters, plant.parameter_block(count),
         plant.scalar_parameters, state, altitude, metrics.sums, progress.block, float(path.period_m or 0.0),
         float(metrics.reach_band_m), float(metrics.steady_start_s), int(steps), float(dt_s), int(record_every), trace)
     metrics.steady_samples = int(np.count_nonzero(is_steady(np.arange(steps + 1) * dt_s, metrics.steady_start_s, dt_s)))
