@@ -30,7 +30,7 @@ docs: $(STAMP)
 	@echo "Docs site: $(abspath site)/index.html"
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/engine.py
+	$(BIN)/python benchmarks/engine.py --out docs/results/engine.md
 
 bench-sweep: $(STAMP)
 	$(BIN)/python benchmarks/sweep.py --out docs/results/sweep.md

@@ -135,7 +135,10 @@ def main(argv=None) -> int:
                  "|---|---|---|---|---|---|---|", *rows,
                  f"\nScalar loop (one UAV, plain Python `math`, vector field on a line): {scalar:.3g} agent-steps/s. "
                  f"`python benchmarks/engine.py --seconds {args.seconds:g} --out {args.out}`, 2 cores."]
-        Path(args.out).write_text("\n".join(table) + "\n", encoding="utf-8")
+        out = Path(args.out)
+        temporary = out.with_name(out.name + ".tmp")
+        temporary.write_text("\n".join(table) + "\n", encoding="utf-8")
+        temporary.replace(out)
     print(json.dumps({"scalar_steps_per_s": round(scalar), "laws": figures}))
     return 0
 

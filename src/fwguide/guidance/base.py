@@ -197,8 +197,7 @@ def memory_block(memory: np.ndarray | None, rows: int, count: int) -> np.ndarray
 
 def uav_count(errors: PathErrors, kinematics: Kinematics) -> int:
     """N of a law's inputs (1 for scalars)."""
-    shape = np.broadcast_shapes(np.shape(errors.cross_track_m), np.shape(kinematics.ground_north_mps))
-    return int(np.prod(shape)) if shape else 1
+    return max(int(np.size(errors.cross_track_m)), int(np.size(kinematics.ground_north_mps)), 1)
 
 
 def run_law(law: GuidanceLaw, errors: PathErrors, kinematics: Kinematics, memory: np.ndarray | None,
