@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm, solve_discrete_lyapunov
 
 FT = 0.3048
 KNOT = 0.514444
@@ -59,6 +58,8 @@ def _discrete_filter(time_constant_s: float, dt_s: float, second_order: bool) ->
     block[:n, :n] = -a
     block[:n, n:] = b @ b.T
     block[n:, n:] = a.T
+    from scipy.linalg import expm, solve_discrete_lyapunov  # imported here: scipy costs every command's start
+
     van_loan = expm(block * dt_s)
     phi = van_loan[n:, n:].T
     q = phi @ van_loan[:n, n:]

@@ -7,8 +7,8 @@ Hamiltonian is H = 1 + λ_y·v·sin χ + λ_χ·u with λ_y constant and λ̇_χ
 bang-bang (±v/r, full bank) except on singular arcs, where λ_χ ≡ 0 forces cos χ = 0: straight
 segments can only be perpendicular to the line. The candidates are therefore turn sequences
 (C C, C C C, alternating directions) and C S⊥ C (turn to face the line, fly straight at it, turn
-onto it). Each family is solved in closed form for its turn angles, the terminal condition
-y = 0 by root finding on a fine grid; the shortest candidate wins.
+onto it). The last two arcs of C C and C C C that end on the line are in closed form
+(`second_arcs`); C C C scans its first angle in 1° steps; the shortest candidate wins.
 
 Arc of direction d (+1 right, −1 left) through angle a: χ₁ = χ₀ + d·a,
 y₁ = y₀ + d·r·(cos χ₀ − cos χ₁).
@@ -17,15 +17,12 @@ y₁ = y₀ + d·r·(cos χ₀ − cos χ₁).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import overload
 
 import numpy as np
-from scipy.optimize import brentq
 
 TWO_PI = 2.0 * math.pi
-GRID = 2048
 MAX_ARC_SAMPLES = 20_000
 
 
@@ -60,7 +57,9 @@ class OptimalCapture:
         bounded whatever the input); a straight segment (y linear in t) by its end points and, with
         `band_m`, the exact instants where |y| = band — so a capture from thousands of kilometres
         costs no more than one from a hundred metres."""
-        times, ys, chis = [0.0], [self.start_cross_track_m], [self.start_course_error_rad]
+        times = [np.array([0.0])]
+        ys = [np.array([self.start_cross_track_m])]
+        chis = [np.array([self.start_course_error_rad])]
         t, y, chi = 0.0, self.start_cross_track_m, self.start_course_error_rad
         r, v = self.radius_m, self.speed_mps
         for seg in self.segments:
@@ -81,11 +80,11 @@ class OptimalCapture:
                 chi_t = np.full(local.shape, chi)
                 y_t = y + v * local * math.sin(chi)
             if local.size:
-                times.extend(t + local)
-                ys.extend(y_t)
-                chis.extend(chi_t)
+                times.append(t + local)
+                ys.append(y_t)
+                chis.append(chi_t)
                 t, y, chi = t + duration, float(y_t[-1]), float(chi_t[-1])
-        return np.array(times), np.array(ys), np.array(chis)
+        return np.concatenate(times), np.concatenate(ys), np.concatenate(chis)
 
     def bank_total_variation(self, bank_limit_rad: float) -> float:
         """Σ|Δφ| of the bang-bang bank sequence, starting and ending wings level."""
@@ -109,31 +108,22 @@ def _angle_to(chi_from: np.ndarray | float, chi_to: np.ndarray | float, directio
     return np.mod(direction * (chi_to - chi_from), TWO_PI)
 
 
-def _roots(function: Callable[[np.ndarray], np.ndarray], grid: np.ndarray) -> list[float]:
-    """Roots of a function on a grid, where it is continuous: sign changes refined by brentq."""
-    values = function(grid)
-    finite = np.isfinite(values)
-    change = (np.sign(values[:-1]) != np.sign(values[1:])) & finite[:-1] & finite[1:]
-    roots = [grid[i] for i in np.nonzero(values == 0.0)[0]]
-    for i in np.nonzero(change)[0]:
-        try:
-            roots.append(brentq(lambda x: float(function(np.array([x]))[0]), grid[i], grid[i + 1], xtol=1e-13))
-        except ValueError:
-            continue
-    return roots
-
-
-def _two_arc_residual(y0: float, chi0: float, d1: int, radius: float) -> Callable[[np.ndarray], np.ndarray]:
-    """y at the end of C(d1, a1) C(−d1, to χ = 0), as a function of a1; NaN where a2 wraps."""
-
-    def residual(a1: np.ndarray) -> np.ndarray:
-        y1, chi1 = _arc(y0, chi0, d1, a1, radius)
-        a2 = _angle_to(chi1, 0.0, -d1)
-        y2, _ = _arc(y1, chi1, -d1, a2, radius)
-        # a2 jumps from 2π to 0 where χ₁ passes 0: mask the neighbourhood of the jump
-        return np.where(np.minimum(a2, TWO_PI - a2) < 1e-9, np.where(np.abs(y2) < 1e-9, 0.0, np.nan), y2)
-
-    return residual
+def second_arcs(y: np.ndarray | float, chi: np.ndarray | float, direction: int,
+                radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The two-arc endings C(d, a) C(−d, to χ = 0) from (y, χ) that end on the line, in closed
+    form: the end is y + d·r·(cos χ − 2 cos χ₁ + 1) = 0, so cos χ₁ = (d·y/r + cos χ + 1)/2 and
+    χ₁ = ±arccos of it. (first angles (2, M), second angles (2, M), valid (2, M)) for the two
+    roots; an end angle within 1e-9 of a full turn is none (the single arc C onto the line)."""
+    y, chi = np.atleast_1d(np.asarray(y, dtype=float)), np.atleast_1d(np.asarray(chi, dtype=float))
+    cosine = 0.5 * (direction * y / radius + np.cos(chi) + 1.0)
+    valid = np.abs(cosine) <= 1.0
+    root = np.arccos(np.clip(cosine, -1.0, 1.0))
+    ends = np.stack([root, -root])
+    first = _angle_to(chi[None, :], ends, direction)
+    second = _angle_to(ends, 0.0, -direction)
+    first = np.where(first > TWO_PI - 1e-9, 0.0, first)
+    second = np.where(second > TWO_PI - 1e-9, 0.0, second)
+    return first, second, np.broadcast_to(valid, first.shape)
 
 
 def time_optimal_capture(y0: float, chi0: float, speed_mps: float, radius_m: float) -> OptimalCapture:
@@ -150,12 +140,12 @@ def time_optimal_capture(y0: float, chi0: float, speed_mps: float, radius_m: flo
 
     if abs(y0) < 1e-12 and abs(chi0) < 1e-12:
         return OptimalCapture((), r, speed_mps, y0, chi0)
-    grid = np.linspace(0.0, TWO_PI, GRID + 1)
+    scan = np.linspace(0.0, TWO_PI, 361)[:-1]
     for d1 in (1, -1):
         # C C (and C alone, when the second angle is 0)
-        for a1 in _roots(_two_arc_residual(y0, chi0, d1, r), grid):
-            _, chi1 = _arc(y0, chi0, d1, a1, r)
-            consider([Segment(d1, a1), Segment(-d1, float(_angle_to(chi1, 0.0, -d1)))])
+        first, second, valid = second_arcs(y0, chi0, d1, r)
+        for a1, a2 in sorted((float(f), float(g)) for f, g, ok in zip(first[:, 0], second[:, 0], valid[:, 0]) if ok):
+            consider([Segment(d1, a1), Segment(-d1, a2)])
         # C S⊥ C: turn to face the line, straight, quarter turn onto it
         toward = -math.copysign(0.5 * math.pi, y0) if y0 != 0.0 else None
         if toward is not None:
@@ -164,13 +154,14 @@ def time_optimal_capture(y0: float, chi0: float, speed_mps: float, radius_m: flo
             straight = abs(y1) - r
             if straight >= 0.0 and math.copysign(1.0, y1) == math.copysign(1.0, y0):
                 consider([Segment(d1, a1), Segment(0, straight), Segment(int(math.copysign(1.0, y0)), 0.5 * math.pi)])
-        # C C C: scan the first angle, solve the second
-        for a1 in np.linspace(0.0, TWO_PI, 361)[:-1]:
-            y1, chi1 = _arc(y0, chi0, d1, a1, r)
-            for a2 in _roots(_two_arc_residual(float(y1), float(chi1), -d1, r), np.linspace(0.0, TWO_PI, 361)):
-                y2, chi2 = _arc(y1, chi1, -d1, a2, r)
-                a3 = float(_angle_to(chi2, 0.0, d1))
-                consider([Segment(d1, float(a1)), Segment(-d1, float(a2)), Segment(d1, a3)])
+        # C C C: scan the first angle (1° steps), the other two in closed form
+        scan_y, scan_chi = _arc(y0, chi0, d1, scan, r)
+        second, third, valid = second_arcs(scan_y, scan_chi, -d1, r)
+        total = np.where(valid, scan[None, :] + second + third, np.inf)
+        if np.isfinite(total).any():
+            row, column = np.unravel_index(int(np.argmin(total)), total.shape)
+            consider([Segment(d1, float(scan[column])), Segment(-d1, float(second[row, column])),
+                      Segment(d1, float(third[row, column]))])
     if not best[1]:
         raise ArithmeticError(f"no time-optimal capture found from y0={y0}, chi0={chi0}")
     return OptimalCapture(best[1], r, speed_mps, y0, chi0)

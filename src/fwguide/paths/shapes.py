@@ -21,7 +21,6 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import CubicSpline
 
 from fwguide.paths.curve import SAMPLE_SPACING_M, SampledCurve, sampled
 from fwguide.paths.route_plan import MAX_CURVE_SAMPLES, RoutePoint, plan_route
@@ -104,6 +103,8 @@ def spline(north_m: float, east_m: float, points_m: ArrayLike, closed: bool = Tr
     chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
     if np.any(np.diff(chord) <= 0.0):
         raise ValueError("spline points must be distinct, consecutive points apart")
+    from scipy.interpolate import CubicSpline  # imported here: scipy costs every command's start
+
     fit = CubicSpline(chord, points, bc_type="periodic" if closed else "natural")
     t = np.linspace(0.0, chord[-1], max(DENSE, int(chord[-1] / _spacing(chord[-1])) + 1))
     p, d1, d2 = fit(t), fit(t, 1), fit(t, 2)

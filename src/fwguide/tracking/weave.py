@@ -15,10 +15,18 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import brentq
+
+
+def brentq(function: Callable[[float], float], low: float, high: float, **options: float) -> float:
+    """scipy.optimize.brentq, imported on first use (scipy costs every command's start)."""
+    from scipy.optimize import brentq as root
+
+    return float(root(function, low, high, **options))
+
 
 ALPHA_MIN_RAD, ALPHA_MAX_RAD = 0.15, 3.0
 """The adaptive law's clamp on the chord angle α."""
