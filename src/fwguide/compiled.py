@@ -15,7 +15,10 @@ zero gives inf/NaN as NumPy does instead of raising, and spares the check on eve
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import numba
@@ -26,6 +29,37 @@ from fwguide.messages import Kinematics, PathErrors
 _F = TypeVar("_F", bound=Callable[..., Any])
 
 TWO_PI = 2.0 * math.pi
+
+
+def writable_directory(path: Path) -> bool:
+    """Whether `path` is (or can be made) a directory this process can write in."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return path.is_dir() and os.access(path, os.W_OK | os.X_OK)
+
+
+def fallback_cache_dir(package_dir: Path, user_cache_dir: Path, configured: str) -> Path | None:
+    """Where numba must cache the kernels when it has nowhere of its own: None if the cache
+    directory is configured (NUMBA_CACHE_DIR) or numba can write beside the sources or in the
+    user's cache directory; else a per-user folder in the system's temporary directory. Without
+    it numba refuses to compile a cached function ("cannot cache function"), e.g. for a user
+    without a writable home on a read-only installation."""
+    if configured or writable_directory(package_dir / "__pycache__") or writable_directory(user_cache_dir):
+        return None
+    return Path(tempfile.gettempdir()) / f"fwguide-numba-cache-{os.getuid() if hasattr(os, 'getuid') else 0}"
+
+
+def _user_cache_dir() -> Path:
+    from numba.misc.appdirs import AppDirs
+
+    return Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+
+
+_FALLBACK = fallback_cache_dir(Path(__file__).parent, _user_cache_dir(), str(numba.config.CACHE_DIR or ""))
+if _FALLBACK is not None:
+    numba.config.CACHE_DIR = str(_FALLBACK)
 
 
 def njit(function: _F) -> _F:
