@@ -57,9 +57,9 @@ def _user_cache_dir() -> Path:
     return Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
 
 
-_FALLBACK = fallback_cache_dir(Path(__file__).parent, _user_cache_dir(), str(numba.config.CACHE_DIR or ""))
+_FALLBACK = fallback_cache_dir(Path(__file__).parent, _user_cache_dir(), str(getattr(numba.config, "CACHE_DIR", "")))
 if _FALLBACK is not None:
-    numba.config.CACHE_DIR = str(_FALLBACK)
+    setattr(numba.config, "CACHE_DIR", str(_FALLBACK))
 
 
 def njit(function: _F) -> _F:
