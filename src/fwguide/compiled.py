@@ -79,6 +79,12 @@ def sign(x: float) -> float:
 
 
 @njit
+def maximum(a: float, b: float) -> float:
+    """np.maximum of two floats: NaN if either is (Python's max would drop a NaN second argument)."""
+    return a if (a != a or a >= b) else b
+
+
+@njit
 def clip(x: float, low: float, high: float) -> float:
     """min(max(x, low), high), as np.clip for low ≤ high."""
     return min(max(x, low), high)
@@ -86,9 +92,11 @@ def clip(x: float, low: float, high: float) -> float:
 
 @njit
 def wrap(x: float) -> float:
-    """x wrapped to (−π, π] (π and −π both to π), as `frames.wrap_angle`."""
+    """x wrapped to (−π, π] (π and −π both to π), as `frames.wrap_angle`; NaN for ±inf and NaN."""
     if -math.pi < x <= math.pi:
         return x
+    if not math.isfinite(x):
+        return math.nan
     w = x - TWO_PI * math.ceil((x - math.pi) * (1.0 / TWO_PI))
     # Rounding of the quotient can leave a value a hair outside (−π, π] for large |x|: fold back.
     if w <= -math.pi or w > math.pi:
@@ -138,9 +146,12 @@ ERROR_ROWS = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "
 (CROSS_TRACK, CROSS_TRACK_RATE, ALONG_PATH_SPEED, COURSE_ERROR, PATH_COURSE, CURVATURE, PATH_COURSE_RATE,
  ALONG_TRACK, ALONG_TRACK_ERROR, MOVING_PATH_RATE) = range(len(ERROR_ROWS))
 KINEMATIC_ROWS = ("ground_north_mps", "ground_east_mps", "heading_rad", "cos_heading", "sin_heading", "bank_rad",
-                  "airspeed_mps", "bank_limit_rad", "gravity_mps2", "wind_north_mps", "wind_east_mps")
+                  "airspeed_mps", "bank_limit_rad", "gravity_mps2", "wind_north_mps", "wind_east_mps", "still_air")
 (GROUND_NORTH, GROUND_EAST, HEADING, COS_HEADING, SIN_HEADING, BANK, AIRSPEED, BANK_LIMIT, GRAVITY, WIND_NORTH,
- WIND_EAST) = range(len(KINEMATIC_ROWS))
+ WIND_EAST, STILL_AIR) = range(len(KINEMATIC_ROWS))
+"""`still_air` (1.0 or 0.0) is `Kinematics.still_air`: no wind given at all, so the ground velocity
+the laws use is the air velocity (v_g² = v_a²) — not the same as a UAV whose wind entry is 0, whose
+ground velocity may still carry gusts or navigation errors."""
 
 
 def block_of(message: object, rows: tuple[str, ...], count: int | None = None) -> np.ndarray:

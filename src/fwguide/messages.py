@@ -28,9 +28,10 @@ class UAVState:
     airspeed_mps: np.ndarray | None = None
     """Airspeed v_a (N,) on a plant with an airspeed range; None: the plant's constant airspeed."""
     carried: np.ndarray | None = None
-    """(4, N): sin ψ, cos ψ, tan φ and the steps since they were last computed from ψ and φ, which
-    the kinematic plant carries from step to step (a turn rotates them) so that a step needs no
-    trigonometry of its own; None: computed from ψ and φ when needed."""
+    """(6, N): sin ψ, cos ψ, tan φ, the steps since they were last computed from ψ and φ, and the ψ
+    and φ they belong to, which the kinematic plant carries from step to step (a turn rotates
+    them) so that a step needs no trigonometry of its own; used only while ψ and φ are still those;
+    None: computed from ψ and φ when needed."""
 
     @property
     def count(self) -> int:

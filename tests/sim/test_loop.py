@@ -70,3 +70,58 @@ def test_what_the_loop_does_not_cover_stays_on_numpy():
     law = LAWS["smc-dubins"]()
     assert not loop.supports(KinematicPlant(20.0, 0.5, turbulence=DrydenTurbulence("moderate", 100.0, 20.0)), LinePath(0, 0, 0), law, False)
     assert not loop.supports(KinematicPlant(20.0, 0.5), LinePath(0, 0, 0), law, True)
+
+
+def test_a_state_given_a_new_heading_flies_that_heading():
+    plant = KinematicPlant(20.0, math.radians(30.0))
+    state = plant.initial_state(0.0, 0.0, 0.0)
+    from dataclasses import replace
+
+    turned = replace(state, heading_rad=np.array([0.5 * math.pi]))
+    assert float(plant.kinematics(turned).ground_east_mps[0]) == pytest.approx(20.0)
+    moved = plant.step(turned, np.zeros(1), 1.0)
+    assert (float(moved.north_m[0]), float(moved.east_m[0])) == pytest.approx((0.0, 20.0), abs=1e-9)
+
+
+def test_a_diverging_uav_spoils_its_maxima_as_numpy_does():
+    from fwguide.sim.metrics import MetricsAccumulator
+
+    metrics = MetricsAccumulator(2, 3.0, 1.0, 1.0)
+    for k, y in enumerate((5.0, -2.0, math.nan)):
+        metrics.update(float(k), np.array([y, y]), np.array([0.1, math.nan]), np.zeros(2))
+    result = metrics.result()
+    assert np.isnan(result["overshoot_m"]).all() and np.isnan(result["max_abs_bank_deg"][1])
+
+
+def test_a_law_of_ones_own_flies_its_numpy_code_alone_and_in_a_law_set():
+    from dataclasses import dataclass
+
+    from fwguide.guidance.base import StatelessLaw, bank_for_course_rate
+    from fwguide.guidance.vector_field import VectorFieldLaw
+
+    @dataclass(frozen=True)
+    class TurnTowards(StatelessLaw):
+        name = "turn-towards"
+
+        def bank_command(self, errors, kinematics):
+            return bank_for_course_rate(-0.02 * np.asarray(errors.cross_track_m) - errors.course_error_rad, kinematics)
+
+    @dataclass(frozen=True)
+    class Halved(VectorFieldLaw):
+        def bank_command(self, errors, kinematics):
+            return 0.5 * super().bank_command(errors, kinematics)
+
+    plant = KinematicPlant(20.0, math.radians(30.0))
+    state = plant.initial_state(np.array([0.0, 0.0]), np.array([150.0, -150.0]), np.array([0.5, -0.5]))
+    path = LinePath(0.0, 0.0, 0.0)
+    for law in (TurnTowards(), Halved()):
+        assert not loop.supports(plant, path, law, False)
+        result = simulate(plant, path, law, state, duration_s=60.0, dt_s=0.05)
+        assert np.all(np.abs(result.metrics["rms_cross_track_m"]) < 5.0)
+    assert np.max(np.abs(simulate(plant, path, Halved(), state, duration_s=5.0, dt_s=0.05).trace["bank_cmd_rad"])) \
+        <= 0.5 * math.radians(30.0) + 1e-12
+    mixed = LawSet((TurnTowards(), VectorFieldLaw()), np.array([0, 1]))
+    assert not loop.supports(plant, path, mixed, False)
+    together = simulate(plant, path, mixed, state, duration_s=30.0, dt_s=0.05)
+    alone = simulate(plant, path, VectorFieldLaw(), state, duration_s=30.0, dt_s=0.05)
+    assert together.metrics["rms_cross_track_m"][1] == pytest.approx(alone.metrics["rms_cross_track_m"][1], rel=1e-9)

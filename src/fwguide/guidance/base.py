@@ -3,7 +3,10 @@
 A law is a frozen dataclass of parameters (SI units) with a pure, vectorised method
 `bank_command(errors, kinematics) -> bank_cmd` on arrays of shape (N,). A law that needs memory
 (an integrator) overrides `initial_memory` and `command`, which return the next memory
-explicitly; the engine always calls `command`.
+explicitly; the engine always calls `command`. The built-in laws are scalar numba kernels of one
+UAV (`kernel`, `kernel_loop`, `kernel_parameters`) that `command` runs over the UAVs and the
+engine's compiled loop calls directly; a law of one's own may implement `bank_command` or
+`command` in NumPy instead (`compiled_law` tells them apart).
 
 Scenario keys: each dataclass field carries its scenario key, display unit scale, bounds and a
 one-line doc (`law_param`), so the scenario schema, the docs and the CLI help are generated from
@@ -30,6 +33,7 @@ from fwguide.compiled import (
     GROUND_EAST,
     GROUND_NORTH,
     SIN_HEADING,
+    STILL_AIR,
     WIND_EAST,
     WIND_NORTH,
     errors_block,
@@ -76,16 +80,16 @@ class ParamSpec:
 @njit
 def along_nose_at(kinematics: np.ndarray, i: int) -> float:
     """v_g·cos N = v_a + w·(cos ψ, sin ψ) of UAV i (a KINEMATIC_ROWS block): the ground velocity along the nose."""
-    wind_north, wind_east = kinematics[WIND_NORTH, i], kinematics[WIND_EAST, i]
-    if wind_north == 0.0 and wind_east == 0.0:
+    if kinematics[STILL_AIR, i] > 0.0:
         return kinematics[AIRSPEED, i]
-    return kinematics[AIRSPEED, i] + wind_north * kinematics[COS_HEADING, i] + wind_east * kinematics[SIN_HEADING, i]
+    return kinematics[AIRSPEED, i] + kinematics[WIND_NORTH, i] * kinematics[COS_HEADING, i] \
+        + kinematics[WIND_EAST, i] * kinematics[SIN_HEADING, i]
 
 
 @njit
 def ground_speed_squared_at(kinematics: np.ndarray, i: int) -> float:
     """v_g² of UAV i; v_a² in still air (the ground velocity is the air velocity)."""
-    if kinematics[WIND_NORTH, i] == 0.0 and kinematics[WIND_EAST, i] == 0.0:
+    if kinematics[STILL_AIR, i] > 0.0:
         return kinematics[AIRSPEED, i] * kinematics[AIRSPEED, i]
     north, east = kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i]
     return north * north + east * east
@@ -95,7 +99,7 @@ def ground_speed_squared_at(kinematics: np.ndarray, i: int) -> float:
 def bank_for_rate(course_rate_rps: float, kinematics: np.ndarray, i: int) -> float:
     """Bank that gives the ground course the rate χ̇, clipped to ±φ_max (`bank_for_course_rate` of one UAV)."""
     along_nose = along_nose_at(kinematics, i)
-    if not (kinematics[WIND_NORTH, i] == 0.0 and kinematics[WIND_EAST, i] == 0.0):
+    if not kinematics[STILL_AIR, i] > 0.0:
         along_nose = max(along_nose, MIN_CRAB_COSINE * kinematics[AIRSPEED, i])
     tan_bank = course_rate_rps * ground_speed_squared_at(kinematics, i) / (kinematics[GRAVITY, i] * along_nose)
     limit = kinematics[BANK_LIMIT, i]
@@ -205,7 +209,8 @@ def run_law(law: GuidanceLaw, errors: PathErrors, kinematics: Kinematics, memory
     """(bank (N,), airspeed command (N,), NaN where none, next memory) of `law`'s kernel over the UAVs."""
     loop = type(law).kernel_loop
     if loop is None:
-        raise TypeError(f"{type(law).__name__} has no compiled kernel (kernel_loop)")
+        raise TypeError(f"{type(law).__name__} has no compiled kernel (kernel_loop); a law without one implements "
+                        "bank_command (memoryless, StatelessLaw) or command")
     count = uav_count(errors, kinematics)
     rows = law.memory_rows
     block = memory_block(memory, rows, count)
@@ -292,8 +297,25 @@ DEG = math.pi / 180.0
 
 @dataclass(frozen=True)
 class StatelessLaw(GuidanceLaw):
-    """A law without memory: `bank_command(errors, kinematics) -> (N,)`."""
+    """A law without memory: `bank_command(errors, kinematics) -> (N,)`. The built-in laws run
+    their kernel; a law of one's own may implement `bank_command` in NumPy instead (it then flies
+    on the engine's NumPy loop, `compiled_law`)."""
 
     def bank_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray:
         """Bank commands (N,), radians, within ±φ_max."""
-        return self.command(errors, kinematics, None, 0.0)[0]
+        return run_law(self, errors, kinematics, None, 0.0)[0]
+
+    def command(self, errors: PathErrors, kinematics: Kinematics, memory: np.ndarray | None,
+                dt_s: float) -> tuple[np.ndarray, np.ndarray | None]:
+        return self.bank_command(errors, kinematics), memory
+
+
+def compiled_law(law: GuidanceLaw) -> bool:
+    """Whether `law` flies exactly its kernel: its class has one (`kernel_loop`) and no class below
+    the one that set it overrides `command` or `bank_command` (a subclass of a built-in law that
+    does flies its own NumPy code, not the kernel)."""
+    classes = type(law).__mro__
+    owner = next((i for i, c in enumerate(classes) if c.__dict__.get("kernel_loop") is not None), None)
+    if owner is None:
+        return False
+    return not any("command" in c.__dict__ or "bank_command" in c.__dict__ for c in classes[:owner])

@@ -9,9 +9,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fwguide.guidance.base import MEMORY_ROWS, PARAMETER_ROWS, GuidanceLaw, memory_block
+from fwguide.guidance.base import MEMORY_ROWS, PARAMETER_ROWS, GuidanceLaw, compiled_law, memory_block
 from fwguide.guidance.dispatch import kernel_id, run_kernels
-from fwguide.messages import Kinematics, PathErrors
+from fwguide.messages import Kinematics, PathErrors, take_rows
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,12 @@ class LawSet(GuidanceLaw):
         return self._row_index[j]
 
     @functools.cached_property
+    def compiled(self) -> bool:
+        """Whether every law of the set flies its kernel (`compiled_law`); else each law runs its
+        own `command` on its rows (a law of one's own, in NumPy)."""
+        return all(compiled_law(law) for law in self.laws)
+
+    @functools.cached_property
     def kernel_ids(self) -> np.ndarray:
         """(N,) the kernel id each UAV flies (`guidance.dispatch.KERNELS`)."""
         kernels = np.empty(np.asarray(self.group).size, dtype=np.int64)
@@ -51,7 +57,13 @@ class LawSet(GuidanceLaw):
         return kernels
 
     def initial_memory(self, count: int) -> np.ndarray:
-        """One (MEMORY_ROWS, N) block: each law's memory in its UAVs' columns."""
+        """One (MEMORY_ROWS, N) block: each law's memory in its UAVs' columns (compiled); else an
+        object array of each law's own memory."""
+        if not self.compiled:
+            memories = np.empty(len(self.laws), dtype=object)
+            for j, law in enumerate(self.laws):
+                memories[j] = law.initial_memory(self._rows(j).size)
+            return memories
         block = np.zeros((MEMORY_ROWS, count))
         for j, law in enumerate(self.laws):
             rows = self._rows(j)
@@ -69,13 +81,23 @@ class LawSet(GuidanceLaw):
                 dt_s: float) -> tuple[np.ndarray, np.ndarray | None]:
         assert memory is not None, "LawSet.command needs the memory of initial_memory()"
         count = np.asarray(self.group).size
+        if not self.compiled:
+            bank = np.zeros(count)
+            memories = np.empty(len(self.laws), dtype=object)
+            for j, law in enumerate(self.laws):
+                rows = self._rows(j)
+                bank[rows], memories[j] = law.command(take_rows(errors, rows, count), take_rows(kinematics, rows, count),
+                                                      memory[j], dt_s)
+            return bank, memories
         next_memory = np.array(memory, dtype=float)
         bank, _ = run_kernels(self.kernel_ids, self.parameter_block(count), next_memory, errors, kinematics, dt_s)
         return bank, next_memory
 
     def airspeed_command(self, errors: PathErrors, kinematics: Kinematics) -> np.ndarray | None:
         """Each law's airspeed command on its UAVs (NaN, i.e. the cruise, where a law has none);
-        None if no law of the set commands one."""
+        None if no law of the set commands one (or the set is not compiled)."""
+        if not self.compiled or not any(getattr(law, "regulates_airspeed", False) for law in self.laws):
+            return None
         count = np.asarray(self.group).size
         _, airspeed = run_kernels(self.kernel_ids, self.parameter_block(count), self.initial_memory(count), errors,
                                   kinematics, 0.0)

@@ -59,9 +59,11 @@ import numpy as np
 
 from fwguide.compiled import (
     AIRSPEED,
+    BANK_LIMIT,
     COURSE_ERROR,
     CROSS_TRACK,
     CROSS_TRACK_RATE,
+    GRAVITY,
     PATH_COURSE_RATE,
     TWO_PI,
     njit,
@@ -215,7 +217,9 @@ def sliding_mode_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, 
     y, course_error = errors[CROSS_TRACK, i], errors[COURSE_ERROR, i]
     omega_max = max_turn_rate_at(kinematics, i)
     airspeed = kinematics[AIRSPEED, i]
-    min_radius = airspeed / omega_max
+    # r_min = v²/(g·tan φ_max) as `frames.min_turn_radius` writes it (v/ω_max differs in the last
+    # bit, which decides exact ties of the turn-direction choice, e.g. on the path reversed).
+    min_radius = airspeed * airspeed / (kinematics[GRAVITY, i] * math.tan(kinematics[BANK_LIMIT, i]))
     offset, slope = surface(p[KIND, i], p[SURFACE_GAIN, i], p[ALPHA, i], p[DUBINS_RADIUS, i], y, min_radius,
                             omega_max, airspeed)
     s = wrap(course_error - offset)

@@ -36,6 +36,7 @@ from fwguide.compiled import (
     HEADING,
     KINEMATIC_ROWS,
     SIN_HEADING,
+    STILL_AIR,
     WIND_EAST,
     WIND_NORTH,
     njit,
@@ -60,7 +61,7 @@ step by step cannot build up rounding."""
 CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST = range(4)
 """The rows of the plant's per-UAV parameter block."""
 (SCALAR_GRAVITY, ROLL_TIME_CONSTANT, BANK_RATE_LIMIT, MIN_AIRSPEED, MAX_AIRSPEED, AIRSPEED_TIME_CONSTANT,
- VARIABLE_AIRSPEED) = range(7)
+ VARIABLE_AIRSPEED, SCALAR_STILL_AIR) = range(8)
 """The plant's scalar parameters (a bank-rate limit ≤ 0: none)."""
 
 
@@ -108,6 +109,7 @@ def kinematics_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray
     kinematics[GRAVITY, i] = scalars[SCALAR_GRAVITY]
     kinematics[WIND_NORTH, i] = wind_north
     kinematics[WIND_EAST, i] = wind_east
+    kinematics[STILL_AIR, i] = scalars[SCALAR_STILL_AIR]
 
 
 @njit
@@ -267,7 +269,13 @@ class KinematicPlant:
         limits = self.airspeed_range_mps or (math.nan, math.nan)
         return np.array([self.gravity_mps2, self.roll_time_constant_s,
                          -1.0 if self.bank_rate_limit_rps is None else self.bank_rate_limit_rps, limits[0], limits[1],
-                         self.airspeed_time_constant_s, 1.0 if self.variable_airspeed else 0.0])
+                         self.airspeed_time_constant_s, 1.0 if self.variable_airspeed else 0.0,
+                         1.0 if self.still_air else 0.0])
+
+    @property
+    def still_air(self) -> bool:
+        """No wind given (scalar zeros): `Kinematics.still_air` of this plant's kinematics."""
+        return all(np.ndim(w) == 0 and w == 0.0 for w in (self.wind_north_mps, self.wind_east_mps))
 
     def state_block(self, state: UAVState) -> np.ndarray:
         """The STATE_ROWS block of a state (the cruise in the airspeed row at constant airspeed)."""
@@ -275,17 +283,22 @@ class KinematicPlant:
         block[NORTH], block[EAST], block[STATE_HEADING], block[STATE_BANK] = (state.north_m, state.east_m,
                                                                             state.heading_rad, state.bank_rad)
         block[STATE_AIRSPEED] = self.airspeed_mps if state.airspeed_mps is None else state.airspeed_mps
-        if state.carried is None:
+        carried = state.carried
+        # Carried values hold for the heading and bank they were carried with: a state whose ψ or φ
+        # was set anew (dataclasses.replace) has them computed afresh.
+        if carried is None or carried.shape != (6, state.count) or not (
+                np.array_equal(carried[4], state.heading_rad) and np.array_equal(carried[5], state.bank_rad)):
             renew_all(block)
         else:
-            block[STATE_SIN:] = state.carried
+            block[STATE_SIN:] = carried[:4]
         return block
 
     def state_of(self, block: np.ndarray, altitude_m: np.ndarray, gust: np.ndarray | None) -> UAVState:
         """The UAVState of a STATE_ROWS block."""
         airspeed = block[STATE_AIRSPEED].copy() if self.variable_airspeed else None
+        carried = np.vstack([block[STATE_SIN:], block[STATE_HEADING], block[STATE_BANK]])
         return UAVState(block[NORTH].copy(), block[EAST].copy(), block[STATE_HEADING].copy(), block[STATE_BANK].copy(),
-                        altitude_m, gust, airspeed, block[STATE_SIN:].copy())
+                        altitude_m, gust, airspeed, carried)
 
     def _gust(self, state: UAVState) -> tuple[np.ndarray, np.ndarray]:
         """(north, east) gust velocity of each UAV (zeros without turbulence)."""

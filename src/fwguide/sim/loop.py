@@ -33,7 +33,7 @@ from fwguide.compiled import (
     njit,
     njit_parallel,
 )
-from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, ground_speed_squared_at, memory_block
+from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, ground_speed_squared_at, memory_block
 from fwguide.guidance.dispatch import kernel_id, law_command
 from fwguide.guidance.law_set import LawSet
 from fwguide.messages import UAVState
@@ -135,7 +135,7 @@ def supports(plant: object, path: object, law: GuidanceLaw, noisy: bool) -> bool
         return False
     if type(path) not in (LinePath, OrbitPath):
         return False
-    return isinstance(law, LawSet) or type(law).kernel_loop is not None
+    return law.compiled if isinstance(law, LawSet) else compiled_law(law)
 
 
 def run(plant: KinematicPlant, path: LinePath | OrbitPath, law: GuidanceLaw, initial_state: UAVState, steps: int,

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import njit
+from fwguide.compiled import maximum, njit
 
 METRIC_NAMES = (
     "reach_time_s",
@@ -64,14 +64,14 @@ def metrics_update_at(sums: np.ndarray, i: int, time_s: float, cross_track_m: fl
     else:
         sums[ENTERED, i] = 1.0
     if sums[ENTERED, i] > 0.0:
-        sums[MAX_AFTER_ENTRY, i] = max(sums[MAX_AFTER_ENTRY, i], abs_y)
+        sums[MAX_AFTER_ENTRY, i] = maximum(sums[MAX_AFTER_ENTRY, i], abs_y)
     if sums[START_SIDE, i] == 0.0 and abs_y > SIDE_NOISE_M:
         sums[START_SIDE, i] = 1.0 if cross_track_m > 0.0 else -1.0
-    if cross_track_m * sums[START_SIDE, i] < 0.0:
-        sums[OVERSHOOT, i] = max(sums[OVERSHOOT, i], abs_y)
+    if cross_track_m * sums[START_SIDE, i] < 0.0 or abs_y != abs_y:  # a NaN error spoils the maxima, as in NumPy
+        sums[OVERSHOOT, i] = maximum(sums[OVERSHOOT, i], abs_y)
     if steady:
         sums[STEADY_SUM_SQ, i] += cross_track_m * cross_track_m
-    sums[MAX_ABS_BANK, i] = max(sums[MAX_ABS_BANK, i], abs(bank_rad))
+    sums[MAX_ABS_BANK, i] = maximum(sums[MAX_ABS_BANK, i], abs(bank_rad))
     if not first:
         sums[BANK_VARIATION, i] += abs(bank_rad - sums[PREVIOUS_BANK, i])
         sums[BANK_CMD_VARIATION, i] += abs(bank_cmd_rad - sums[PREVIOUS_BANK_CMD, i])
