@@ -65,10 +65,13 @@ class ConvoyState:
     """The regulated weave's distance-error integral (`regulated.next_integral`, m·s)."""
 
 
+CONVOY_FIELDS = tuple(ConvoyState.__dataclass_fields__)
+"""ConvoyState's fields in order."""
+
+
 def where_state(mask: np.ndarray, a: ConvoyState, b: ConvoyState) -> ConvoyState:
     """Per UAV: a where mask, else b."""
-    return ConvoyState(*(np.where(mask, np.broadcast_to(getattr(a, f), mask.shape), getattr(b, f))
-                         for f in ConvoyState.__dataclass_fields__))
+    return ConvoyState(*(np.where(mask, getattr(a, f), getattr(b, f)) for f in CONVOY_FIELDS))
 
 
 def plan_course_error(off_track_rad: np.ndarray, state: ConvoyState) -> np.ndarray:

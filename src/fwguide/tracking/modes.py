@@ -356,11 +356,14 @@ class TrackingController:
         ground_n, ground_e = kinematics.ground_north_mps, kinematics.ground_east_mps
         wind_n, wind_e = kinematics.wind_north_mps, kinematics.wind_east_mps
         loiter = self.loiter if loiter_direction is None else replace(self.loiter, direction=loiter_direction)
-        loiter_errors = loiter.errors(north_m, east_m, ground_n, ground_e, seen, kinematics.airspeed_mps, wind_n, wind_e)
         slower = speed_seen < self._fastest_mps
         convoying = _flies_convoy(mode, provisional, slower)
+        # The circle's errors only where some UAV flies it: they are most of a convoy step's cost.
+        loiter_errors = None if convoying.size and np.all(convoying) else \
+            loiter.errors(north_m, east_m, ground_n, ground_e, seen, kinematics.airspeed_mps, wind_n, wind_e)
         approaching = (mode == APPROACH) & ~convoying
         if np.any(approaching):
+            assert loiter_errors is not None  # an approaching UAV is not convoying
             # Approach on a circle that can be flown at the speed seen so far (never inside R_d):
             # an infeasible circle is cut on its upwind side, which is how the approach used to dive.
             ratio_seen = np.minimum(np.where(time_s > dt_s, estimate, speed_seen) / self.airspeed_mps, 0.999)
@@ -422,7 +425,8 @@ class TrackingController:
                                          kinematics.airspeed_mps, capture_speed_ratio=flying,
                                          capture_turn_radius_m=turn_radius)
             convoy_state = where_state(convoying, updated, convoy_state)
-            errors = select_errors(convoying, convoy_errors, loiter_errors)
+            errors = select_errors(convoying, convoy_errors, convoy_errors if loiter_errors is None else loiter_errors)
+        assert errors is not None  # None only when every UAV convoys, and then set just above
         command = None
         if self.speed_range is not None:
             to_entry = np.zeros(convoying.shape)
