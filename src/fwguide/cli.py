@@ -13,7 +13,7 @@ from rich.table import Table
 
 from fwguide import __version__
 from fwguide.cli_io import (OneLineErrors, Terminated, console, error_console, fail, handle_termination, output_file,
-                            output_folder, warn)
+                            output_folder, raise_if_terminated, warn)
 
 if TYPE_CHECKING:
     from fwguide.experiments.runs.single import SingleRun
@@ -347,7 +347,13 @@ def main() -> None:
             stream.reconfigure(errors="backslashreplace")
     handle_termination()
     try:
-        app()
+        try:
+            app()
+        except SystemExit as exc:  # a swallowed SIGTERM still ends the command as terminated
+            if exc.code in (0, None):
+                raise_if_terminated()
+            raise
+        raise_if_terminated()
     except KeyboardInterrupt:
         error_console.print("interrupted")
         sys.exit(130)

@@ -43,8 +43,22 @@ class Terminated(BaseException):
     """SIGTERM, raised where the command is: not an Exception, so no `except Exception` stops it."""
 
 
+_terminated = False
+"""Whether SIGTERM has come: raised where it lands can be lost (inside a ctypes callback, as numba's
+compiler runs while it writes its cache, the exception is printed and dropped), so the writes
+check again before they commit, and `main` before it exits 0."""
+
+
 def _terminate(signum: int, frame: object) -> None:
+    global _terminated
+    _terminated = True
     raise Terminated
+
+
+def raise_if_terminated() -> None:
+    """Raise Terminated if SIGTERM came, even where its exception was swallowed."""
+    if _terminated:
+        raise Terminated
 
 
 def handle_termination() -> None:
@@ -157,6 +171,7 @@ def output_folder(out: str, inputs: Iterable[Path | None] = (), outputs: Iterabl
     try:
         with staged_folder(path) as stage:
             yield stage
+            raise_if_terminated()
     except OSError as exc:
         cannot_write(out, exc, flag)
 
@@ -182,6 +197,7 @@ def output_file(out: str, inputs: Iterable[Path | None] = (), flag: str = "--out
         created = make_parents(path.parent)
         with atomic_path(path) as tmp:
             yield tmp
+            raise_if_terminated()
     except BaseException as exc:
         remove_empty(created)
         if isinstance(exc, OSError):

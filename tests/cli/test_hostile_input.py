@@ -524,3 +524,26 @@ def test_sigterm_unwinds_like_ctrl_c_and_leaves_nothing_behind(tmp_path):
     assert process.returncode == 143, stderr
     assert stderr.strip().splitlines()[-1] == "terminated" and "Traceback" not in stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
+
+
+def test_a_sigterm_whose_exception_was_swallowed_still_stops_the_write(tmp_path, monkeypatch):
+    """SIGTERM landing inside a ctypes callback (numba writing its cache) loses its exception:
+    the write it interrupted must still not commit, and the command must still end terminated."""
+    import signal
+
+    from fwguide import cli_io
+
+    monkeypatch.setattr(cli_io, "_terminated", False)
+    out = tmp_path / "out"
+    with pytest.raises(cli_io.Terminated):
+        with cli_io.output_folder(str(out)) as stage:
+            (stage / "a.csv").write_text("x\n")
+            try:  # what the callback does with the handler's exception: prints it and goes on
+                cli_io._terminate(signal.SIGTERM, None)
+            except cli_io.Terminated:
+                pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    with pytest.raises(cli_io.Terminated):
+        with cli_io.output_file(str(tmp_path / "one.csv")) as tmp:
+            tmp.write_text("x\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
