@@ -58,6 +58,7 @@ def limit_share(spec, out: Path, chunk_size: int) -> dict:
     options = {"speed_mps": BASE["uav"]["airspeed_mps"], "bank_limit_rad": math.radians(BASE["uav"]["bank_limit_deg"]),
                "reach_band_m": float(table.column("reach_band_m").to_numpy()[0])}
     starts = np.unique(np.stack([y0, chi0]), axis=1)
+    limit_metrics(1.0, 1.0, np.nan, **options)  # loads the compiled kernels, as the sweep's workers have
     _optimal.cache_clear()
     begin = time.perf_counter()
     distinct = limit_metrics(starts[0], starts[1], np.full(starts.shape[1], np.nan), **options)

@@ -59,3 +59,39 @@ def test_reach_in_band_and_bank_variation():
     reach, overshoot = reach_in_band(capture, 1.0)
     assert 0 < reach < capture.time_s and overshoot == 0.0
     assert math.isclose(capture.bank_total_variation(math.radians(30)), math.radians(120), rel_tol=1e-9)
+
+
+def _reach_by_full_scan(capture, band_m, dt_s=1e-3):
+    """reach_in_band's definition over every sample of the path."""
+    t, y, _ = capture.sample(dt_s, band_m)
+    outside = np.nonzero(np.abs(y) > band_m * (1.0 + 1e-12))[0]
+    reach = 0.0 if outside.size == 0 else float(t[min(outside[-1] + 1, t.size - 1)])
+    nonzero = np.nonzero(y)[0]
+    side = np.sign(y[nonzero[0]]) if nonzero.size else 0.0
+    past = y * side < 0.0
+    return reach, float(np.max(np.abs(y[past]))) if past.any() else 0.0
+
+
+def test_reach_in_band_by_bisection_equals_the_full_scan_of_the_samples():
+    """reach_in_band bisects the monotone pieces of each arc instead of scanning ~10⁴ samples:
+    the same numbers, bit for bit, from starts on, near and far from the line, any heading."""
+    rng = np.random.default_rng(11)
+    starts = [(0.0, math.pi), (0.0, 1.0), (1.0, 0.0), (0.5, 0.0), (0.0, -0.3), (3.0, 3.0), (2 * R, 0.0), (1e4, 0.2)]
+    starts += [(rng.uniform(-600, 600), rng.uniform(-math.pi, math.pi)) for _ in range(150)]
+    starts += [(rng.uniform(-3, 3), rng.uniform(-math.pi, math.pi)) for _ in range(60)]
+    for y0, chi0 in starts:
+        for band, speed, radius in ((1.0, V, R), (5.0, V, R), (0.2, 30.0, 40.0)):
+            capture = time_optimal_capture(y0, chi0, speed, radius)
+            assert reach_in_band(capture, band) == _reach_by_full_scan(capture, band), (y0, chi0, band)
+
+
+def test_mod_two_pi_is_pythons_modulo_bit_for_bit():
+    from fwguide.paths.dubins import mod_two_pi
+
+    rng = np.random.default_rng(2)
+    two_pi = 2 * math.pi
+    values = list(rng.uniform(-5 * two_pi, 5 * two_pi, 20000)) + [0.0, -0.0, two_pi, -two_pi, 2 * two_pi, -2 * two_pi,
+                                                                   math.nextafter(two_pi, 0), -1e-300, 1e-300,
+                                                                   math.nextafter(-two_pi, 0), 3 * two_pi, 1e6]
+    for x in values:
+        assert math.copysign(1.0, mod_two_pi(x)) == math.copysign(1.0, x % two_pi) and mod_two_pi(x) == x % two_pi, x
