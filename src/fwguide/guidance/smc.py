@@ -76,7 +76,6 @@ from fwguide.guidance.base import (
     bank_for_rate,
     course_rate_of_bank_at,
     law_param,
-    max_turn_rate_at,
 )
 
 SURFACE_TURN_FRACTION = 0.9
@@ -215,11 +214,12 @@ def sliding_mode_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, 
     is met, then ∓1 (a full-rate turn of more than 180° that ends on the path).
     """
     y, course_error = errors[CROSS_TRACK, i], errors[COURSE_ERROR, i]
-    omega_max = max_turn_rate_at(kinematics, i)
-    airspeed = kinematics[AIRSPEED, i]
+    airspeed, gravity = kinematics[AIRSPEED, i], kinematics[GRAVITY, i]
+    tan_limit = math.tan(kinematics[BANK_LIMIT, i])
+    omega_max = gravity * tan_limit / airspeed  # `max_turn_rate_at`, sharing the one tan
     # r_min = v²/(g·tan φ_max) as `frames.min_turn_radius` writes it (v/ω_max differs in the last
     # bit, which decides exact ties of the turn-direction choice, e.g. on the path reversed).
-    min_radius = airspeed * airspeed / (kinematics[GRAVITY, i] * math.tan(kinematics[BANK_LIMIT, i]))
+    min_radius = airspeed * airspeed / (gravity * tan_limit)
     offset, slope = surface(p[KIND, i], p[SURFACE_GAIN, i], p[ALPHA, i], p[DUBINS_RADIUS, i], y, min_radius,
                             omega_max, airspeed)
     s = wrap(course_error - offset)
