@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from fwguide.paths.dubins import reach_in_band, time_optimal_capture
+from fwguide.paths.dubins import OptimalCapture, Segment, reach_in_band, time_optimal_capture
 
 R, V = 70.0, 20.0
 
@@ -95,3 +95,15 @@ def test_mod_two_pi_is_pythons_modulo_bit_for_bit():
                                                                    math.nextafter(-two_pi, 0), 3 * two_pi, 1e6]
     for x in values:
         assert math.copysign(1.0, mod_two_pi(x)) == math.copysign(1.0, x % two_pi) and mod_two_pi(x) == x % two_pi, x
+
+
+@pytest.mark.parametrize("speed,radius,dt", [(1e-300, 1e10, 1e-3), (0.0, 70.0, 1e-3), (float("nan"), 70.0, 1e-3),
+                                             (20.0, 70.0, float("nan")), (20.0, 70.0, 0.0), (20.0, 70.0, math.inf)])
+def test_a_capture_that_cannot_be_sampled_is_refused_not_flown_for_ever(speed, radius, dt):
+    """A duration that overflows (r/v ~ 1e308) would keep the band-entry scan going for ever; a
+    zero or NaN speed or step has no samples: each is a ValueError naming the value."""
+    capture = OptimalCapture((Segment(1, 1.0), Segment(-1, 0.5)), radius, speed, 100.0, 0.3)
+    with pytest.raises(ValueError, match="speed_mps|dt_s|too long"):
+        reach_in_band(capture, 1.0, dt)
+    with pytest.raises(ValueError, match="speed_mps|dt_s|too long"):
+        capture.sample(dt, 1.0)

@@ -234,14 +234,26 @@ class OptimalCapture:
         bounded whatever the input); a straight segment (y linear in t) by its end points and, with
         `band_m`, the exact instants where |y| = band — so a capture from thousands of kilometres
         costs no more than one from a hundred metres (`segment_sample`)."""
+        y0, chi0, radius, speed, dt = self.kernel_arguments(dt_s)
         directions, amounts = self.segment_arrays()
         band = math.nan if band_m is None else float(band_m)
-        count = _sample_count(self.start_cross_track_m, self.start_course_error_rad, self.radius_m, self.speed_mps,
-                              directions, amounts, float(dt_s), band)
+        count = _sample_count(y0, chi0, radius, speed, directions, amounts, dt, band)
         out = np.empty((3, count))
-        _fill_samples(self.start_cross_track_m, self.start_course_error_rad, self.radius_m, self.speed_mps, directions,
-                      amounts, float(dt_s), band, out)
+        _fill_samples(y0, chi0, radius, speed, directions, amounts, dt, band, out)
         return out[0], out[1], out[2]
+
+    def kernel_arguments(self, dt_s: float) -> tuple[float, float, float, float, float]:
+        """(y₀, χ₀, r, v, dt) as floats for the sampling kernels, or ValueError where they cannot
+        sample the path: r and v finite and > 0, dt finite and > 0, and a finite duration (a path
+        of ~1e308 s would never end its scan of the sin χ = 0 instants)."""
+        radius, speed, dt = float(self.radius_m), float(self.speed_mps), float(dt_s)
+        for name, value in (("radius_m", radius), ("speed_mps", speed), ("dt_s", dt)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be finite and > 0 to sample a capture, got {value!r}")
+        if not math.isfinite(self.time_s):
+            raise ValueError(f"the capture lasts {self.time_s!r} s (radius_m={radius!r}, speed_mps={speed!r}): "
+                             "too long to sample")
+        return float(self.start_cross_track_m), float(self.start_course_error_rad), radius, speed, dt
 
     def segment_arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """(directions, amounts) of the segments, as the kernels take them."""
@@ -367,8 +379,7 @@ def time_optimal_capture(y0: float, chi0: float, speed_mps: float, radius_m: flo
 def reach_in_band(capture: OptimalCapture, band_m: float, dt_s: float = 1e-3) -> tuple[float, float]:
     """(time after which |y| ≤ band to the end, overshoot past the line after the first
     crossing) of the optimal path, with the engine's metric definitions."""
+    y0, chi0, radius, speed, dt = capture.kernel_arguments(dt_s)
     directions, amounts = capture.segment_arrays()
-    reach, overshoot = _reach_overshoot(float(capture.start_cross_track_m), float(capture.start_course_error_rad),
-                                        float(capture.radius_m), float(capture.speed_mps), directions, amounts,
-                                        float(dt_s), float(band_m))
+    reach, overshoot = _reach_overshoot(y0, chi0, radius, speed, directions, amounts, dt, float(band_m))
     return float(reach), float(overshoot)
