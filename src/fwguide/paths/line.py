@@ -56,7 +56,7 @@ def line_errors(path: np.ndarray, north_m: np.ndarray, east_m: np.ndarray, groun
         line_errors_at(path, north_m[i], east_m[i], ground_north_mps[i], ground_east_mps[i], errors, i)
 
 
-def uav_arrays(*values: np.ndarray) -> tuple[np.ndarray, ...]:
+def uav_arrays(*values: ArrayLike) -> tuple[np.ndarray, ...]:
     """The (N,) float64 arrays a path kernel loops over, broadcast to one length."""
     return tuple(np.ascontiguousarray(a, dtype=float) for a in np.broadcast_arrays(*(np.atleast_1d(v) for v in values)))
 

@@ -9,7 +9,32 @@ otherwise, so the output stays finite).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from fwguide.compiled import maximum, njit
+from fwguide.paths.line import uav_arrays
+
+
+@njit
+def collision_course_at(to_north_m: float, to_east_m: float, point_north_mps: float, point_east_mps: float,
+                        airspeed_mps: float, wind_north_mps: float, wind_east_mps: float) -> float:
+    """`collision_course` of one UAV."""
+    distance = maximum(math.hypot(to_north_m, to_east_m), 1e-9)
+    unit_n, unit_e = to_north_m / distance, to_east_m / distance
+    u_n, u_e = point_north_mps - wind_north_mps, point_east_mps - wind_east_mps
+    u_along = u_n * unit_n + u_e * unit_e
+    mu = -u_along + math.sqrt(maximum(airspeed_mps * airspeed_mps - (u_n * u_n + u_e * u_e) + u_along * u_along, 0.0))
+    return math.atan2(u_e + mu * unit_e + wind_east_mps, u_n + mu * unit_n + wind_north_mps)
+
+
+@njit
+def _collision_courses(columns: np.ndarray, out: np.ndarray) -> None:
+    """`collision_course_at` of each column of (to north, to east, point north, point east, v_a, w_n, w_e)."""
+    for i in range(out.size):
+        out[i] = collision_course_at(columns[0, i], columns[1, i], columns[2, i], columns[3, i], columns[4, i],
+                                     columns[5, i], columns[6, i])
 
 
 def collision_course(to_north_m: np.ndarray | float, to_east_m: np.ndarray | float,
@@ -17,11 +42,11 @@ def collision_course(to_north_m: np.ndarray | float, to_east_m: np.ndarray | flo
                      airspeed_mps: np.ndarray | float, wind_north_mps: np.ndarray | float = 0.0,
                      wind_east_mps: np.ndarray | float = 0.0) -> np.ndarray | float:
     """Ground course (rad) of the collision course to a point `to` away moving at `point` through
-    the air (u = its ground velocity − wind)."""
-    distance = np.maximum(np.hypot(to_north_m, to_east_m), 1e-9)
-    unit_n, unit_e = to_north_m / distance, to_east_m / distance
-    u_n, u_e = point_north_mps - wind_north_mps, point_east_mps - wind_east_mps
-    u_along = u_n * unit_n + u_e * unit_e
-    mu = -u_along + np.sqrt(np.maximum(airspeed_mps * airspeed_mps - (u_n * u_n + u_e * u_e) + u_along * u_along,
-                                       0.0))
-    return np.arctan2(u_e + mu * unit_e + wind_east_mps, u_n + mu * unit_n + wind_north_mps)
+    the air (u = its ground velocity − wind): the air velocity u + μ·û whose velocity relative to
+    the point is along û, the unit vector towards it (`collision_course_at` per UAV)."""
+    arguments = (to_north_m, to_east_m, point_north_mps, point_east_mps, airspeed_mps, wind_north_mps, wind_east_mps)
+    shape = np.broadcast_shapes(*(np.shape(a) for a in arguments))
+    columns = np.stack(uav_arrays(*arguments))
+    out = np.empty(columns.shape[1])
+    _collision_courses(columns, out)
+    return out.reshape(shape) if shape else float(out[0])
