@@ -146,9 +146,10 @@ ERROR_ROWS = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "
 (CROSS_TRACK, CROSS_TRACK_RATE, ALONG_PATH_SPEED, COURSE_ERROR, PATH_COURSE, CURVATURE, PATH_COURSE_RATE,
  ALONG_TRACK, ALONG_TRACK_ERROR, MOVING_PATH_RATE) = range(len(ERROR_ROWS))
 KINEMATIC_ROWS = ("ground_north_mps", "ground_east_mps", "heading_rad", "cos_heading", "sin_heading", "bank_rad",
-                  "airspeed_mps", "bank_limit_rad", "gravity_mps2", "wind_north_mps", "wind_east_mps", "still_air")
+                  "airspeed_mps", "bank_limit_rad", "gravity_mps2", "wind_north_mps", "wind_east_mps", "still_air",
+                  "tan_bank_limit")
 (GROUND_NORTH, GROUND_EAST, HEADING, COS_HEADING, SIN_HEADING, BANK, AIRSPEED, BANK_LIMIT, GRAVITY, WIND_NORTH,
- WIND_EAST, STILL_AIR) = range(len(KINEMATIC_ROWS))
+ WIND_EAST, STILL_AIR, TAN_BANK_LIMIT) = range(len(KINEMATIC_ROWS))
 """`still_air` (1.0 or 0.0) is `Kinematics.still_air`: no wind given at all, so the ground velocity
 the laws use is the air velocity (v_g² = v_a²) — not the same as a UAV whose wind entry is 0, whose
 ground velocity may still carry gusts or navigation errors."""

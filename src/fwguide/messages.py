@@ -58,6 +58,12 @@ class Kinematics:
     wind_east_mps: np.ndarray | float = 0.0
 
     @functools.cached_property
+    def tan_bank_limit(self) -> np.ndarray | float:
+        """tan φ_max: the kernels read it as a row, not recomputing it every step (ω_max, r_min)."""
+        value = np.tan(self.bank_limit_rad)
+        return float(value) if np.ndim(value) == 0 else value
+
+    @functools.cached_property
     def still_air(self) -> bool:
         return np.ndim(self.wind_north_mps) == 0 and np.ndim(self.wind_east_mps) == 0 \
             and self.wind_north_mps == 0.0 and self.wind_east_mps == 0.0

@@ -34,6 +34,7 @@ from fwguide.compiled import (
     GROUND_NORTH,
     SIN_HEADING,
     STILL_AIR,
+    TAN_BANK_LIMIT,
     WIND_EAST,
     WIND_NORTH,
     errors_block,
@@ -123,7 +124,7 @@ def course_rate_of_bank_at(kinematics: np.ndarray, i: int) -> float:
 @njit
 def max_turn_rate_at(kinematics: np.ndarray, i: int) -> float:
     """ω_max = g·tan φ_max / v_a of UAV i (THESIS (1.19))."""
-    return kinematics[GRAVITY, i] * math.tan(kinematics[BANK_LIMIT, i]) / kinematics[AIRSPEED, i]
+    return kinematics[GRAVITY, i] * kinematics[TAN_BANK_LIMIT, i] / kinematics[AIRSPEED, i]
 
 
 @njit

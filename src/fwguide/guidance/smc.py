@@ -59,12 +59,12 @@ import numpy as np
 
 from fwguide.compiled import (
     AIRSPEED,
-    BANK_LIMIT,
     COURSE_ERROR,
     CROSS_TRACK,
     CROSS_TRACK_RATE,
     GRAVITY,
     PATH_COURSE_RATE,
+    TAN_BANK_LIMIT,
     TWO_PI,
     njit,
     sign,
@@ -215,8 +215,8 @@ def sliding_mode_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, 
     """
     y, course_error = errors[CROSS_TRACK, i], errors[COURSE_ERROR, i]
     airspeed, gravity = kinematics[AIRSPEED, i], kinematics[GRAVITY, i]
-    tan_limit = math.tan(kinematics[BANK_LIMIT, i])
-    omega_max = gravity * tan_limit / airspeed  # `max_turn_rate_at`, sharing the one tan
+    tan_limit = kinematics[TAN_BANK_LIMIT, i]
+    omega_max = gravity * tan_limit / airspeed  # `max_turn_rate_at`
     # r_min = v²/(g·tan φ_max) as `frames.min_turn_radius` writes it (v/ω_max differs in the last
     # bit, which decides exact ties of the turn-direction choice, e.g. on the path reversed).
     min_radius = airspeed * airspeed / (gravity * tan_limit)

@@ -37,6 +37,7 @@ from fwguide.compiled import (
     KINEMATIC_ROWS,
     SIN_HEADING,
     STILL_AIR,
+    TAN_BANK_LIMIT,
     WIND_EAST,
     WIND_NORTH,
     njit,
@@ -58,7 +59,7 @@ NORTH, EAST, STATE_HEADING, STATE_BANK, STATE_AIRSPEED, STATE_SIN, STATE_COS, ST
 RENEW_STEPS = 256
 """sin ψ, cos ψ and tan φ are computed afresh from ψ and φ every this many steps, so rotating them
 step by step cannot build up rounding."""
-CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST = range(4)
+CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST, PLANT_TAN_BANK_LIMIT = range(5)
 """The rows of the plant's per-UAV parameter block."""
 (SCALAR_GRAVITY, ROLL_TIME_CONSTANT, BANK_RATE_LIMIT, MIN_AIRSPEED, MAX_AIRSPEED, AIRSPEED_TIME_CONSTANT,
  VARIABLE_AIRSPEED, SCALAR_STILL_AIR) = range(8)
@@ -110,6 +111,7 @@ def kinematics_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray
     kinematics[WIND_NORTH, i] = wind_north
     kinematics[WIND_EAST, i] = wind_east
     kinematics[STILL_AIR, i] = scalars[SCALAR_STILL_AIR]
+    kinematics[TAN_BANK_LIMIT, i] = parameters[PLANT_TAN_BANK_LIMIT, i]
 
 
 @njit
@@ -257,10 +259,12 @@ class KinematicPlant:
         return u * cos_heading - v * sin_heading, u * sin_heading + v * cos_heading
 
     def parameter_block(self, count: int) -> np.ndarray:
-        """The per-UAV parameters (CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST) of the kernels."""
-        block = np.empty((4, count))
+        """The per-UAV parameters (CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST,
+        PLANT_TAN_BANK_LIMIT) of the kernels."""
+        block = np.empty((5, count))
         block[CRUISE], block[PLANT_BANK_LIMIT] = self.airspeed_mps, self.bank_limit_rad
         block[PLANT_WIND_NORTH], block[PLANT_WIND_EAST] = self.wind_north_mps, self.wind_east_mps
+        block[PLANT_TAN_BANK_LIMIT] = np.tan(block[PLANT_BANK_LIMIT])
         return block
 
     @functools.cached_property
