@@ -65,5 +65,9 @@ bench-jsbsim: $(STAMP)
 bench-geolocation: $(STAMP)
 	$(BIN)/python benchmarks/geolocation.py --out docs/results/geolocation.md
 
+# The numba caches go too: numba keys a cached kernel by its own file only, so a changed row
+# constant in fwguide/compiled.py leaves other files' kernels stale in a checkout (an installed
+# release rewrites every file).
 clean:
 	rm -rf $(VENV) results .pytest_cache .hypothesis
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
