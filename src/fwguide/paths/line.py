@@ -56,9 +56,12 @@ def line_errors(path: np.ndarray, north_m: np.ndarray, east_m: np.ndarray, groun
         line_errors_at(path, north_m[i], east_m[i], ground_north_mps[i], ground_east_mps[i], errors, i)
 
 
-def uav_arrays(*values: ArrayLike) -> tuple[np.ndarray, ...]:
-    """The (N,) float64 arrays a path kernel loops over, broadcast to one length."""
-    return tuple(np.ascontiguousarray(a, dtype=float) for a in np.broadcast_arrays(*(np.atleast_1d(v) for v in values)))
+def uav_columns(*values: ArrayLike) -> tuple[tuple[int, ...], np.ndarray]:
+    """(the shape the values broadcast to, a (len(values), N) float64 block of them flattened): the
+    rows a kernel loop takes, one column per UAV; its results reshape to that shape."""
+    shape = np.broadcast_shapes(*(np.shape(v) for v in values))
+    arrays = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float)) for v in values))
+    return shape, np.stack([a.ravel() for a in arrays])
 
 
 def errors_from_block(block: np.ndarray, shape: tuple[int, ...], **constant: float) -> PathErrors:
@@ -91,8 +94,7 @@ class LinePath:
         χ_e is the angle of the ground velocity in path axes, atan2(ẏ_e, ṡ): the same as
         wrap(χ − χ_p) without needing χ.
         """
-        shape = np.broadcast_shapes(*(np.shape(a) for a in (north_m, east_m, ground_north_mps, ground_east_mps)))
-        north, east, ground_north, ground_east = uav_arrays(north_m, east_m, ground_north_mps, ground_east_mps)
+        shape, (north, east, ground_north, ground_east) = uav_columns(north_m, east_m, ground_north_mps, ground_east_mps)
         block = np.empty((len(ERROR_ROWS), north.size))
         line_errors(self.kernel_parameters, north, east, ground_north, ground_east, block)
         return errors_from_block(block, shape, path_course_rad=self.course_rad, curvature_1pm=0.0,

@@ -25,7 +25,7 @@ from fwguide.compiled import (
     njit,
 )
 from fwguide.messages import PathErrors
-from fwguide.paths.line import errors_from_block, uav_arrays
+from fwguide.paths.line import errors_from_block, uav_columns
 
 CENTRE_FLOOR_FRACTION = 1e-3
 """Within this fraction of R from the centre the projection is undefined (THESIS §3); the UAV is
@@ -101,8 +101,7 @@ class OrbitPath:
         CENTRE_FLOOR_FRACTION·R of the centre the directions and rates are taken as if the UAV
         were that far due north of it (γ = 0), so every output stays finite; y_e stays exact.
         """
-        shape = np.broadcast_shapes(*(np.shape(a) for a in (north_m, east_m, ground_north_mps, ground_east_mps)))
-        north, east, ground_north, ground_east = uav_arrays(north_m, east_m, ground_north_mps, ground_east_mps)
+        shape, (north, east, ground_north, ground_east) = uav_columns(north_m, east_m, ground_north_mps, ground_east_mps)
         block = np.empty((len(ERROR_ROWS), north.size))
         orbit_errors(self.kernel_parameters, north, east, ground_north, ground_east, block)
         return errors_from_block(block, shape, curvature_1pm=self.direction / self.radius_m, along_track_error_m=0.0,

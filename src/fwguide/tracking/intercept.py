@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from fwguide.compiled import maximum, njit
-from fwguide.paths.line import uav_arrays
+from fwguide.paths.line import uav_columns
 
 
 @njit
@@ -45,8 +45,7 @@ def collision_course(to_north_m: np.ndarray | float, to_east_m: np.ndarray | flo
     the air (u = its ground velocity − wind): the air velocity u + μ·û whose velocity relative to
     the point is along û, the unit vector towards it (`collision_course_at` per UAV)."""
     arguments = (to_north_m, to_east_m, point_north_mps, point_east_mps, airspeed_mps, wind_north_mps, wind_east_mps)
-    shape = np.broadcast_shapes(*(np.shape(a) for a in arguments))
-    columns = np.stack(uav_arrays(*arguments))
+    shape, columns = uav_columns(*arguments)
     out = np.empty(columns.shape[1])
     _collision_courses(columns, out)
     return out.reshape(shape) if shape else float(out[0])

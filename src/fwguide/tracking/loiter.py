@@ -33,7 +33,7 @@ from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK, ALONG_TRACK_ERROR, 
                               maximum, njit, sign, wrap)
 from fwguide.messages import PathErrors
 from fwguide.messages import TargetState
-from fwguide.paths.line import errors_from_block, uav_arrays
+from fwguide.paths.line import errors_from_block, uav_columns
 from fwguide.tracking.intercept import collision_course_at
 
 CENTRE_FLOOR_FRACTION = 1e-3
@@ -94,8 +94,7 @@ def desired_course(n_hat_n: np.ndarray, n_hat_e: np.ndarray, u_n: np.ndarray, u_
     """χ_p and whether the point is holdable, for unit radial n̂ and relative-air target velocity u
     (`desired_course_at` per UAV; arrays broadcast together)."""
     arguments = (n_hat_n, n_hat_e, u_n, u_e, wind_n, wind_e, airspeed, lam)
-    shape = np.broadcast_shapes(*(np.shape(a) for a in arguments))
-    columns = np.stack(uav_arrays(*arguments))
+    shape, columns = uav_columns(*arguments)
     course, holdable = np.empty(columns.shape[1]), np.empty(columns.shape[1], dtype=bool)
     _desired_courses(columns, course, holdable)
     return course.reshape(shape), holdable.reshape(shape)
@@ -185,8 +184,7 @@ class LoiterGeometry:
         arguments = (self.radius_m, self.direction, beyond, north_m, east_m, ground_north_mps, ground_east_mps,
                      target.north_m, target.east_m, target.north_mps, target.east_mps, target.turn_rate_rps,
                      airspeed_mps, wind_north_mps, wind_east_mps)
-        shape = np.broadcast_shapes(*(np.shape(a) for a in arguments))
-        columns = np.stack(uav_arrays(*arguments))
+        shape, columns = uav_columns(*arguments)
         block = np.empty((len(ERROR_ROWS), columns.shape[1]))
         _loiter_errors(columns, block)
         return errors_from_block(block, shape, along_track_error_m=0.0)

@@ -27,20 +27,13 @@ shifts its flown mean 25 % beyond the prediction (tests/tracking/test_tracking_l
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
 from fwguide.guidance.base import GuidanceLaw
 from fwguide.guidance.geometric import CarrotLaw, NonlinearGuidanceLaw, PursuitLineOfSightLaw
 from fwguide.tracking.loiter import desired_course
-
-
-def brentq(function: Callable[[float], float], low: float, high: float, **options: float) -> float:
-    """scipy.optimize.brentq, imported on first use (scipy costs every command's start)."""
-    from scipy.optimize import brentq as root
-
-    return float(root(function, low, high, **options))
+from fwguide.tracking.weave import brentq
 
 
 DIFFERENCE_STEP_RAD = 1e-5
