@@ -264,8 +264,13 @@ class KinematicPlant:
         block = np.empty((5, count))
         block[CRUISE], block[PLANT_BANK_LIMIT] = self.airspeed_mps, self.bank_limit_rad
         block[PLANT_WIND_NORTH], block[PLANT_WIND_EAST] = self.wind_north_mps, self.wind_east_mps
-        block[PLANT_TAN_BANK_LIMIT] = np.tan(block[PLANT_BANK_LIMIT])
+        block[PLANT_TAN_BANK_LIMIT] = self._tan_bank_limit
         return block
+
+    @functools.cached_property
+    def _tan_bank_limit(self) -> np.ndarray | float:
+        """tan φ_max, once per plant: `parameter_block` runs every NumPy step."""
+        return np.tan(self.bank_limit_rad)
 
     @functools.cached_property
     def scalar_parameters(self) -> np.ndarray:
