@@ -205,27 +205,34 @@ def _tracking(mode, speed, start, wind_east, ranged_speed=True, duration=500.0):
         "tracking": {"mode": mode, "standoff_m": 150.0}})
 
 
-@pytest.mark.parametrize("wind", [0.0, 4.0], ids=["still", "crosswind"])
-@pytest.mark.parametrize("start", [(-300.0, -150.0, 0.0), (400.0, 100.0, 180.0), (0.0, 400.0, 90.0)],
-                         ids=["behind", "ahead", "beside"])
+STARTS = {"behind": (-300.0, -150.0, 0.0), "ahead": (400.0, 100.0, 180.0), "beside": (0.0, 400.0, 90.0)}
+WINDS_EAST = {"still": 0.0, "crosswind": 4.0}
+
+
 @pytest.mark.parametrize("mode,speed", [("loiter", 10.0), ("loiter", 13.0), ("convoy", 11.0), ("convoy", 15.0),
                                         ("auto", 12.0)])
-def test_tracking_with_a_range_holds_from_every_start(mode, speed, start, wind):
-    """20 m/s cruise, 14–20 m/s range, τ_v = 2 s, R_d = 150 m: captured, never beyond 2·R_d after
-    capture, the last 100 s within 2 % of R_d on average and 10 % at most, the airspeed inside
-    the range. Loiter at 10–13 m/s is infeasible at the constant cruise (R_d < r(1 + ρ)²)."""
-    from fwguide.experiments.runs.track import fly_tracking
+def test_tracking_with_a_range_holds_from_every_start(mode, speed):
+    """20 m/s cruise, 14–20 m/s range, τ_v = 2 s, R_d = 150 m, from three starts (behind, ahead,
+    beside) in still air and a crosswind: captured, never beyond 2·R_d after capture, the last
+    100 s within 2 % of R_d on average and 10 % at most, the airspeed inside the range. Loiter at
+    10–13 m/s is infeasible at the constant cruise (R_d < r(1 + ρ)²). The six starts fly as one
+    batch (`build.build_batch`, which gives each UAV its single run's numbers: tests/experiments)."""
+    from fwguide.build import build_batch, fly_setup
+    from fwguide.sim.tracking import TrackingResult
 
-    run = fly_tracking(_tracking(mode, speed, start, wind))
-    result, m = run.result, run.metrics
-    t, distance = result.time_s, result.column("distance_m") / 150.0
-    airspeed = result.column("airspeed_mps")
-    capture = m["capture_time_s"]
-    assert capture is not None and math.isfinite(capture)
-    assert distance[t >= capture].max() <= 2.0
-    last = distance[t >= t[-1] - 100.0]
-    assert abs(last.mean() - 1.0) <= 0.02 and np.abs(last - 1.0).max() <= 0.10
-    assert finite(airspeed) and airspeed.min() >= 14.0 - 1e-9 and airspeed.max() <= 20.0 + 1e-9
+    cases = [(start, wind) for start in STARTS for wind in WINDS_EAST]
+    result = TrackingResult.of(fly_setup(build_batch([_tracking(mode, speed, STARTS[start], WINDS_EAST[wind])
+                                                      for start, wind in cases])))
+    t = result.time_s
+    for uav, case in enumerate(cases):
+        distance = result.column("distance_m", uav) / 150.0
+        airspeed = result.column("airspeed_mps", uav)
+        capture = result.metrics["capture_time_s"][uav]
+        assert math.isfinite(capture), case
+        assert distance[t >= capture].max() <= 2.0, case
+        last = distance[t >= t[-1] - 100.0]
+        assert abs(last.mean() - 1.0) <= 0.02 and np.abs(last - 1.0).max() <= 0.10, case
+        assert finite(airspeed) and airspeed.min() >= 14.0 - 1e-9 and airspeed.max() <= 20.0 + 1e-9, case
 
 
 def test_a_range_takes_the_loiter_deviation_from_a_quarter_of_r_d_to_none():
