@@ -97,7 +97,7 @@ def test_no_private_name_is_imported_from_another_module():
 
 
 LAYERS = (
-    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.compiled", "fwguide.files", "fwguide.frames", "fwguide.messages", "fwguide.wind",
+    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.compiled", "fwguide.files", "fwguide.frames", "fwguide.messages", "fwguide.numerics", "fwguide.wind",
                   "fwguide.rotations", "fwguide.turbulence", "fwguide.paths")),
     ("plants", ("fwguide.plants",)),
     ("guidance", ("fwguide.guidance",)),

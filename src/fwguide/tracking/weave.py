@@ -7,8 +7,10 @@ the switch band and |χ_e| ≤ 5°) it switches to the other. Going from one lin
 arcs of chord angle α (radius r), so 2q = 2r(1 − cos α) (3.68); one period (l₋ → l₊ → l₋) is four
 arcs: the UAV flies L_u = 4rα (3.66), advances L_Tu = 4r·sin α along the track (3.67), the target
 L_T = 4rα·v_t/v_a (3.69), and the gap changes by ΔL = L_T − L_Tu = 4r(α·ρ − sin α), ρ = v_t/v_a
-(3.70). The gap holds when sin α/α = ρ: `chord_angle_exact` solves it (brentq); (3.74) is its
-Taylor start α₀ ≈ √(6(1 − ρ)) and (3.75) q₀ ≈ r·α₀²/2.
+(3.70). The gap holds when sin α/α = ρ: `chord_angle_exact` solves it (Brent's method,
+`fwguide.numerics`, SciPy's brentq step for step); (3.74) is its Taylor start α₀ ≈ √(6(1 − ρ)) and
+(3.75) q₀ ≈ r·α₀²/2. The solvers and the ideal weave are scalar kernels (`*_at`, `ideal_weave_into`)
+that the compiled tracking step calls; the functions of floats and arrays run the same kernels.
 """
 
 from __future__ import annotations
@@ -20,6 +22,10 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import njit
+from fwguide.numerics import (BRENT_CONTINUE, BRENT_RTOL, BRENT_XTOL, array_sum, brent_begin, brent_next, brent_point,
+                              brent_root)
+
 
 def brentq(function: Callable[[float], float], low: float, high: float, **options: float) -> float:
     """scipy.optimize.brentq, imported on first use (scipy costs every command's start)."""
@@ -30,13 +36,31 @@ def brentq(function: Callable[[float], float], low: float, high: float, **option
 
 ALPHA_MIN_RAD, ALPHA_MAX_RAD = 0.15, 3.0
 """The adaptive law's clamp on the chord angle α."""
+IDEAL_WEAVE_SAMPLES = 4000
+"""Samples over one period of the ideal weave (its entry gap and predicted deviation)."""
+CHORD_ANGLE_XTOL = 1e-14
+GAP_CHANGE_XTOL = 1e-12
+
+
+@njit
+def chord_angle_at(speed_ratio: float) -> float:
+    """α with sin α/α = ρ, 0 < ρ < 1 (NaN outside): Brent's method on [1e-9, π − 1e-12]."""
+    if not 0.0 < speed_ratio < 1.0:
+        return math.nan
+    low, high = 1e-9, math.pi - 1e-12
+    state, status = brent_begin(low, high, math.sin(low) / low - speed_ratio, math.sin(high) / high - speed_ratio,
+                                CHORD_ANGLE_XTOL, BRENT_RTOL)
+    while status == BRENT_CONTINUE:
+        alpha = brent_point(state)
+        state, status = brent_next(state, math.sin(alpha) / alpha - speed_ratio, CHORD_ANGLE_XTOL, BRENT_RTOL)
+    return brent_root(state, status)
 
 
 def chord_angle_exact(speed_ratio: float) -> float:
     """α with sin α/α = ρ (the gap-holding weave), 0 < ρ < 1."""
     if not 0.0 < speed_ratio < 1.0:
         raise ValueError(f"speed ratio v_t/v_a = {speed_ratio!r}: convoy needs 0 < ρ < 1")
-    return float(brentq(lambda a: math.sin(a) / a - speed_ratio, 1e-9, math.pi - 1e-12, xtol=1e-14))
+    return float(chord_angle_at(float(speed_ratio)))
 
 
 def chord_angle_start(speed_ratio: float) -> float:
@@ -50,22 +74,38 @@ def gap_change(alpha_rad: np.ndarray | float, speed_ratio: np.ndarray | float,
     return 4.0 * radius_m * (alpha_rad * speed_ratio - np.sin(alpha_rad))
 
 
-def chord_angle_for_gap_change(speed_ratio: float, radius_m: float, wanted_m: float) -> float:
+@njit
+def gap_change_at(alpha_rad: float, speed_ratio: float, radius_m: float) -> float:
+    """`gap_change` of one weave."""
+    return 4.0 * radius_m * (alpha_rad * speed_ratio - math.sin(alpha_rad))
+
+
+@njit
+def chord_angle_for_gap_change_at(speed_ratio: float, radius_m: float, wanted_m: float) -> float:
     """α whose period changes the gap by `wanted_m` (clamped to what [α_min, α_max] can do)."""
-    low = gap_change(ALPHA_MIN_RAD, speed_ratio, radius_m)
-    high = gap_change(ALPHA_MAX_RAD, speed_ratio, radius_m)
+    low = gap_change_at(ALPHA_MIN_RAD, speed_ratio, radius_m)
+    high = gap_change_at(ALPHA_MAX_RAD, speed_ratio, radius_m)
     if wanted_m <= low:
         return ALPHA_MIN_RAD
     if wanted_m >= high:
         return ALPHA_MAX_RAD
-    return float(brentq(lambda a: gap_change(a, speed_ratio, radius_m) - wanted_m, ALPHA_MIN_RAD, ALPHA_MAX_RAD,
-                        xtol=1e-12))
+    state, status = brent_begin(ALPHA_MIN_RAD, ALPHA_MAX_RAD, low - wanted_m, high - wanted_m, GAP_CHANGE_XTOL,
+                                BRENT_RTOL)
+    while status == BRENT_CONTINUE:
+        alpha = brent_point(state)
+        state, status = brent_next(state, gap_change_at(alpha, speed_ratio, radius_m) - wanted_m, GAP_CHANGE_XTOL,
+                                   BRENT_RTOL)
+    return brent_root(state, status)
+
+
+def chord_angle_for_gap_change(speed_ratio: float, radius_m: float, wanted_m: float) -> float:
+    """α whose period changes the gap by `wanted_m` (clamped to what [α_min, α_max] can do)."""
+    return float(chord_angle_for_gap_change_at(float(speed_ratio), float(radius_m), float(wanted_m)))
 
 
 def line_offset(alpha_rad: np.ndarray | float, radius_m: np.ndarray | float) -> np.ndarray | float:
     """q = r(1 − cos α), THESIS (3.68) (its Taylor form r·α²/2 is (3.86))."""
     return radius_m * (1.0 - np.cos(alpha_rad))
-
 
 
 def weave_period_s(speed_ratio: ArrayLike, radius_m: ArrayLike, airspeed_mps: ArrayLike) -> np.ndarray | float:
@@ -76,29 +116,86 @@ def weave_period_s(speed_ratio: ArrayLike, radius_m: ArrayLike, airspeed_mps: Ar
     return period if np.ndim(speed_ratio) else float(period[0])
 
 
+@njit
+def _mean_distance_error(shift: float, gap: np.ndarray, lateral: np.ndarray, distance: np.ndarray,
+                         standoff_over_r: float) -> float:
+    for i in range(gap.shape[0]):
+        distance[i] = math.hypot(shift + gap[i], lateral[i])
+    return array_sum(distance) / gap.shape[0] - standoff_over_r
 
-def _ideal_weave(speed_ratio: float, standoff_over_r: float, samples: int = 4000) -> tuple[np.ndarray, np.ndarray]:
+
+@njit
+def ideal_weave_into(speed_ratio: float, standoff_over_r: float, gap: np.ndarray, lateral: np.ndarray,
+                     distance: np.ndarray) -> None:
+    """Fill (gap, lateral, distance) with the ideal weave of `_ideal_weave` (its samples: the arrays'
+    length; every array /r), as NumPy computes it there (linspace, cumsum, a pairwise mean)."""
+    samples = gap.shape[0]
+    alpha = chord_angle_at(speed_ratio)
+    step = 4.0 * alpha / samples
+    along = 0.0
+    across = 0.0
+    for i in range(samples):
+        arc = i * step + 0.0
+        segment = min(int(arc / alpha), 3)
+        u = arc - segment * alpha
+        heading = u if segment == 0 else (alpha - u if segment == 1 else (-u if segment == 2 else -alpha + u))
+        along += math.cos(heading)
+        across += math.sin(heading)
+        gap[i] = speed_ratio * arc - along * step
+        lateral[i] = across * step
+    highest, lowest = lateral[0], lateral[0]
+    for i in range(samples):
+        highest = max(highest, lateral[i])
+        lowest = min(lowest, lateral[i])
+    middle = 0.5 * (highest + lowest)
+    smallest_gap = gap[0]
+    for i in range(samples):
+        lateral[i] -= middle
+        smallest_gap = min(smallest_gap, gap[i])
+    low = -smallest_gap
+    shift = low
+    f_low = _mean_distance_error(low, gap, lateral, distance, standoff_over_r)
+    if f_low < 0.0:
+        high = low + 10.0 * standoff_over_r + 10.0
+        state, status = brent_begin(low, high, f_low, _mean_distance_error(high, gap, lateral, distance,
+                                                                           standoff_over_r), BRENT_XTOL, BRENT_RTOL)
+        while status == BRENT_CONTINUE:
+            point = brent_point(state)
+            state, status = brent_next(state, _mean_distance_error(point, gap, lateral, distance, standoff_over_r),
+                                       BRENT_XTOL, BRENT_RTOL)
+        shift = brent_root(state, status)
+    for i in range(samples):
+        gap[i] += shift
+        distance[i] = math.hypot(gap[i], lateral[i])
+
+
+@njit
+def ideal_weave_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
+    """(entry gap g_e/r, predicted deviation) of the ideal weave (`weave_entry_gap`,
+    `predicted_convoy_deviation`, unrounded)."""
+    gap = np.empty(IDEAL_WEAVE_SAMPLES)
+    lateral = np.empty(IDEAL_WEAVE_SAMPLES)
+    distance = np.empty(IDEAL_WEAVE_SAMPLES)
+    ideal_weave_into(speed_ratio, standoff_over_r, gap, lateral, distance)
+    largest = 0.0
+    for i in range(IDEAL_WEAVE_SAMPLES):
+        largest = max(largest, abs(distance[i] - standoff_over_r))
+    return gap[0], largest / standoff_over_r
+
+
+def _ideal_weave(speed_ratio: float, standoff_over_r: float,
+                 samples: int = IDEAL_WEAVE_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
     """(along-track gap/r, lateral/r) over one period of the ideal weave (four arcs of the exact
     α, radius r, the target straight at ρ·v_a), the gap shifted so the mean distance is R_d,
     starting at an arrival on a line."""
-    alpha = chord_angle_exact(speed_ratio)
-    arc = np.linspace(0.0, 4.0 * alpha, samples, endpoint=False)
-    step = arc[1] - arc[0]
-    segment = np.minimum((arc / alpha).astype(int), 3)
-    u = arc - segment * alpha
-    heading = np.choose(segment, [u, alpha - u, -u, -alpha + u])
-    along = np.cumsum(np.cos(heading)) * step
-    lateral = np.cumsum(np.sin(heading)) * step
-    lateral -= 0.5 * (lateral.max() + lateral.min())
-    gap = speed_ratio * arc - along
-    def mean_distance(shift: float) -> float:
-        return float(np.mean(np.hypot(shift + gap, lateral))) - standoff_over_r
-    low = -gap.min()
-    shift = brentq(mean_distance, low, low + 10.0 * standoff_over_r + 10.0) if mean_distance(low) < 0 else low
-    return shift + gap, lateral
+    chord_angle_exact(speed_ratio)  # its ValueError for ρ outside (0, 1)
+    gap, lateral, distance = np.empty(samples), np.empty(samples), np.empty(samples)
+    ideal_weave_into(float(speed_ratio), float(standoff_over_r), gap, lateral, distance)
+    return gap, lateral
 
 
-def ideal_weave_distance(speed_ratio: float, standoff_over_r: float, samples: int = 4000) -> np.ndarray:
+def ideal_weave_distance(speed_ratio: float, standoff_over_r: float,
+                         samples: int = IDEAL_WEAVE_SAMPLES) -> np.ndarray:
     """Distance/r over one period of the ideal weave, its mean set to R_d: the model behind the
     predictions."""
     gap, lateral = _ideal_weave(speed_ratio, standoff_over_r, samples)
@@ -106,25 +203,20 @@ def ideal_weave_distance(speed_ratio: float, standoff_over_r: float, samples: in
 
 
 @functools.lru_cache(maxsize=4096)
-def _cached_entry_gap(speed_ratio: float, standoff_over_r: float) -> float:
-    gap, _ = _ideal_weave(speed_ratio, standoff_over_r)
-    return float(gap[0])
+def _cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
+    chord_angle_exact(speed_ratio)  # its ValueError for ρ outside (0, 1)
+    entry, deviation = ideal_weave_summary(speed_ratio, standoff_over_r)
+    return float(entry), float(deviation)
 
 
 def weave_entry_gap(speed_ratio: float, standoff_over_r: float) -> float:
     """g_e/r: the along-track gap behind the target at a line arrival of the ideal weave whose
     mean distance is R_d — where convoy capture hands over to the weave."""
-    return _cached_entry_gap(round(float(speed_ratio), 4), round(float(standoff_over_r), 4))
+    return _cached_summary(round(float(speed_ratio), 4), round(float(standoff_over_r), 4))[0]
 
 
 def predicted_convoy_deviation(speed_ratio: float, standoff_over_r: float) -> float:
     """Largest |R − mean R|/R_d of the ideal weave: the error convoy mode should be expected to
     have (Table 1's measure). Inputs are rounded to 1e-4 and the answer cached (auto mode asks
     every step)."""
-    return _cached_deviation(round(float(speed_ratio), 4), round(float(standoff_over_r), 4))
-
-
-@functools.lru_cache(maxsize=4096)
-def _cached_deviation(speed_ratio: float, standoff_over_r: float) -> float:
-    distance = ideal_weave_distance(speed_ratio, standoff_over_r)
-    return float(np.max(np.abs(distance - standoff_over_r)) / standoff_over_r)
+    return _cached_summary(round(float(speed_ratio), 4), round(float(standoff_over_r), 4))[1]
