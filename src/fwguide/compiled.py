@@ -174,3 +174,19 @@ def errors_block(errors: PathErrors, count: int | None = None) -> np.ndarray:
 def kinematics_block(kinematics: Kinematics, count: int | None = None) -> np.ndarray:
     """Kinematics as a KINEMATIC_ROWS block."""
     return block_of(kinematics, KINEMATIC_ROWS, count)
+
+
+def elementwise(kernel: Callable[..., Any], *values: Any) -> Any:
+    """A scalar kernel over the broadcast of `values`, one call per element: for the functions of
+    arrays that sit off the hot path (tests, a run's set-up) beside the kernels the compiled steps
+    call. A float (or tuple of floats) for scalar inputs, else arrays of the broadcast shape."""
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in values))
+    shape = arrays[0].shape
+    results = [kernel(*row) for row in zip(*(a.ravel().tolist() for a in arrays))]
+    if not shape:
+        return results[0]
+    if results and isinstance(results[0], tuple):
+        return tuple(np.array(column).reshape(shape) for column in zip(*results))
+    if not results:
+        return np.empty(shape)
+    return np.array(results).reshape(shape)

@@ -7,7 +7,21 @@ import math
 import numpy as np
 import pytest
 
-from fwguide.tracking.rendezvous import FINAL_TURNS, FIRST_TURNS, csc_paths, rendezvous_plans
+from fwguide.tracking.rendezvous import FINAL_TURNS as FINAL, FIRST_TURNS as FIRST, csc_path_at, rendezvous_plan_at
+
+FIRST_TURNS, FINAL_TURNS = np.array(FIRST), np.array(FINAL)
+PLAN_KEYS = ("ok", "time_s", "first_turn", "first_rad", "heading_rad", "final_turn", "side", "behind_m")
+
+
+def csc_paths(x0, y0, h0, x1, y1, h1, radius_m):
+    """(length, θ₁, ψ, ℓ, θ₂) of the four CSC types (RSR, LSL, RSL, LSR) as arrays (1, 4)."""
+    rows = [csc_path_at(x0[0], y0[0], h0[0], x1[0], y1[0], h1[0], radius_m, FIRST[k], FINAL[k]) for k in range(4)]
+    return tuple(np.array([[row[j] for row in rows]]) for j in range(5))
+
+
+def rendezvous_plans(along, lateral, heading, speed, airspeed, radius, gap, offset, keep_out, horizon):
+    plan = rendezvous_plan_at(along[0], lateral[0], heading[0], speed, airspeed, radius, gap, offset, keep_out, horizon)
+    return {key: np.array([value]) for key, value in zip(PLAN_KEYS, plan)}
 
 RADIUS_M = 70.0
 AIRSPEED_MPS = 20.0

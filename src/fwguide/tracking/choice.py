@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import elementwise, njit
 from fwguide.tracking.loiter import feasible_exact
-from fwguide.tracking.weave import predicted_convoy_deviation
+from fwguide.tracking.weave import predicted_convoy_deviation, weave_key
 
 NONE, LOITER, CONVOY, APPROACH = 0, 1, 2, 3
 """Mode codes (auto's APPROACH: before its first choice)."""
@@ -34,25 +35,42 @@ def choose_mode(speed_ratio: float, standoff_over_r: float, allowed_error_fracti
                   f"{allowed_error_fraction:.3g}")
 
 
+@njit
+def loiter_feasible_at(speed_ratio: float, standoff_over_r: float) -> bool:
+    """`loiter.feasible_exact` in units of v_a and r: ρ < 1 and R_d/r ≥ (1 + ρ)²."""
+    widened = 1.0 + speed_ratio
+    return speed_ratio < 1.0 and standoff_over_r >= 1.0 * (widened * widened)
+
+
+@njit
+def mode_for_at(loiter_feasible: bool, speed_ratio: float, deviation: float, allowed_error_fraction: float) -> float:
+    """LOITER where the circle is flyable; else CONVOY for a slower target (0 < ρ < 1) whose
+    predicted deviation is within the allowed error; else NONE."""
+    if loiter_feasible:
+        return float(LOITER)
+    if 0.0 < speed_ratio < 1.0 and deviation <= allowed_error_fraction:
+        return float(CONVOY)
+    return float(NONE)
+
+
 def choose_modes(speed_ratio: ArrayLike, standoff_over_r: ArrayLike,
                  allowed_error_fraction: np.ndarray | float, loiter_feasible: np.ndarray | None = None) -> np.ndarray:
-    """`choose_mode`'s mode for arrays (N,), vectorised: the convoy's predicted deviation is
-    evaluated once per distinct (ρ, R_d/r) rounded as `predicted_convoy_deviation` rounds them
-    (auto mode decides every step). `loiter_feasible` (N,) replaces the constant-airspeed loiter
-    test (with an airspeed range: `speed_range.loiter_feasible_with_range`; ρ is then convoy's)."""
+    """`choose_mode`'s mode for arrays (N,) (`mode_for_at`): the convoy's predicted deviation is
+    evaluated once per distinct (ρ, R_d/r) rounded as `predicted_convoy_deviation` rounds them.
+    `loiter_feasible` (N,) replaces the constant-airspeed loiter test (with an airspeed range:
+    `speed_range.loiter_feasible_with_range`; ρ is then convoy's)."""
     ratio = np.asarray(speed_ratio, dtype=float)
     over = np.broadcast_to(np.asarray(standoff_over_r, dtype=float), ratio.shape)
     loiter = feasible_exact(ratio, 1.0, over, 1.0) if loiter_feasible is None else np.asarray(loiter_feasible)
-    slower = (ratio > 0.0) & (ratio < 1.0)
-    candidates = slower & ~loiter
+    candidates = (ratio > 0.0) & (ratio < 1.0) & ~loiter
     deviation = np.full(ratio.shape, np.inf)
     if np.any(candidates):
-        keys = np.round(np.stack([ratio[candidates], over[candidates]], axis=1), 4)
-        unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-        values = np.array([predicted_convoy_deviation(rho, c) for rho, c in unique])
-        deviation[candidates] = values[inverse.ravel()]
-    return np.where(loiter, float(LOITER), np.where(candidates & (deviation <= allowed_error_fraction),
-                                                     float(CONVOY), float(NONE)))
+        pairs = sorted({(weave_key(rho), weave_key(c)) for rho, c in zip(ratio[candidates].tolist(),
+                                                                          over[candidates].tolist())})
+        values = {pair: predicted_convoy_deviation(*pair) for pair in pairs}
+        deviation[candidates] = [values[(weave_key(rho), weave_key(c))] for rho, c in
+                                 zip(ratio[candidates].tolist(), over[candidates].tolist())]
+    return np.asarray(elementwise(mode_for_at, loiter, ratio, deviation, allowed_error_fraction))
 
 
 def expected_error(mode: str, speed_ratio: float, standoff_over_r: float) -> tuple[bool, str]:

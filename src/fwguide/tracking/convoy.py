@@ -19,27 +19,29 @@ Table 1 (docs/tracking.md) — taken at every arrival on l₊.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import cast
+from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from fwguide.frames import wrap_angle
-from fwguide.messages import PathErrors
-from fwguide.paths.base import select_errors
-from fwguide.messages import Kinematics
-from fwguide.messages import TargetState
-from fwguide.targets import velocity_through_air
+from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK, ALONG_TRACK_ERROR, AIRSPEED, COS_HEADING, COURSE_ERROR,
+                              CROSS_TRACK, CROSS_TRACK_RATE, CURVATURE, HEADING, MOVING_PATH_RATE, PATH_COURSE,
+                              PATH_COURSE_RATE, SIN_HEADING, WIND_EAST, WIND_NORTH, angle_of, maximum, njit, sign, wrap)
+from fwguide.paths.dubins import mod_two_pi
 from fwguide.tracking import regulated
-from fwguide.tracking.intercept import collision_course
-from fwguide.tracking.loiter import LoiterGeometry
-from fwguide.tracking.convoy_state import (CIRCLING, FALL_BACK, JOIN, REGULATED, RENDEZVOUS, SETTLE_IN, SETTLE_OUT,
-                                          WEAVE, ConvoyState, begin_weave, plan_course_error, where_state)
-from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plans
-from fwguide.tracking.turns import heading_errors, landing_lateral, predicted_along
-from fwguide.tracking.weave import (chord_angle_exact, chord_angle_for_gap_change, line_offset,
-                                   predicted_convoy_deviation, weave_entry_gap)
+from fwguide.tracking.convoy_state import (ACTIVE, ALPHA, CIRCLING, CIRCULATION, CONVOY_SWITCHES, COURSE,
+                                          DISTANCE_INTEGRAL, ENTRY_GAP, ERROR_SUM, FALL_BACK, GAP_INTEGRAL, JOIN,
+                                          KEY_DEVIATION, KEY_ENTRY_GAP, KEY_RATIO, KEY_STANDOFF, OFFSET, P_ADAPTIVE_GAIN,
+                                          P_INTEGRAL_GAIN, P_STANDOFF, P_SWITCH_FRACTION, P_SWITCH_MIN, P_THESIS,
+                                          P_TURN_RADIUS, PERIOD_TIME, PERIODS, PHASE, PLAN_DEADLINE, PLAN_FINAL_TURN,
+                                          PLAN_HEADING, PLAN_TURN, PREDICTED_DEVIATION, REFERENCE_COURSE, REGULATED,
+                                          RENDEZVOUS, SETTLE_IN, SETTLE_OFFSET, SETTLE_OUT, SIDE, SPEED_RATIO,
+                                          T_EAST, T_EAST_MPS, T_NORTH, T_NORTH_MPS, T_TURN_RATE, WEAVE, begin_weave_at,
+                                          plan_course_error_at)
+from fwguide.tracking.intercept import collision_course_at
+from fwguide.tracking.loiter import loiter_errors_at
+from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plan_at
+from fwguide.tracking.turns import heading_errors_at, landing_lateral_at, predicted_along_at, short_turn
+from fwguide.tracking.weave import chord_angle_at, chord_angle_for_gap_change_at, ideal_weave_summary, weave_key
 
 SWITCH_COURSE_RAD = math.radians(5.0)
 CENTRE_LINE_BELOW_M = 2.0
@@ -97,7 +99,7 @@ class ConvoyGeometry:
     """
 
     standoff_m: float | np.ndarray
-    radius_m: float | np.ndarray
+    radius_m: float
     adaptive_gain: float = 0.5
     integral_gain: float = 0.1
     switch_band_fraction: float = 0.02
@@ -109,367 +111,336 @@ class ConvoyGeometry:
         if self.pattern not in PATTERNS:
             raise ValueError(f"convoy pattern = {self.pattern!r}: allowed: {', '.join(PATTERNS)}")
 
-    def start(self, count: int, speed_ratio: ArrayLike, target_course_rad: ArrayLike) -> ConvoyState:
-        ratio = np.broadcast_to(np.asarray(speed_ratio, dtype=float), (count,))
-        alpha = np.array([chord_angle_exact(min(max(r, 1e-3), 0.999)) for r in ratio])
-        radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), (count,))
-        standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), (count,))
-        gap = np.array([weave_entry_gap(min(max(r, 1e-3), 0.999), s / q) for r, s, q in zip(ratio, standoff, radius)])
-        entry = gap * radius
-        offset = cast(np.ndarray, line_offset(alpha, radius))  # arrays in, an array out
-        zeros = np.zeros(count)
-        return ConvoyState(np.ones(count), alpha, offset, zeros.copy(), zeros.copy(),
-                           zeros.copy(), zeros.copy(), np.broadcast_to(target_course_rad, (count,)).astype(float),
-                           zeros.copy(), np.full(count, float(JOIN)), np.ones(count), entry, zeros.copy(),
-                           np.array([predicted_convoy_deviation(min(max(r, 1e-3), 0.999), s / q)
-                                     for r, s, q in zip(ratio, standoff, radius)]), np.ones(count),
-                           zeros.copy(), zeros.copy(), np.ones(count), zeros.copy(),
-                           np.broadcast_to(target_course_rad, (count,)).astype(float),
-                           np.clip(ratio, 1e-3, 0.999).astype(float), zeros.copy())
 
-    def _frame(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics, target: TargetState,
-               state: ConvoyState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(course of û, t̂, n̂, along-track a, lateral y) of the UAVs relative to the target."""
-        u_n, u_e = velocity_through_air(target, kinematics)
-        moving = np.hypot(u_n, u_e) > 0.1
-        course_t = np.where(moving, np.arctan2(u_e, u_n), state.course_rad)
-        t_n, t_e = np.cos(course_t), np.sin(course_t)
-        d_n, d_e = north_m - target.north_m, east_m - target.east_m
-        return course_t, t_n, t_e, d_n * t_n + d_e * t_e, -d_n * t_e + d_e * t_n
+# The convoy's kernels: one UAV, column i of the blocks. P: the controller's parameters
+# (convoy_state.PARAMETER_FIELDS), K: kinematics (compiled.KINEMATIC_ROWS), T: the target seen
+# (convoy_state.TARGET_FIELDS), S: the state (convoy_state.STATE_FIELDS), E: errors (ERROR_ROWS).
 
-    def errors(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics, target: TargetState,
-               state: ConvoyState) -> tuple[PathErrors, ConvoyState]:
-        """Errors to what the UAV flies now (weave line, capture line, S-turn line, the collision
-        course to the entry point, or the fall-back circle), in the air mass: course error =
-        heading − course wanted."""
-        course_t, t_n, t_e, along, lateral = self._frame(north_m, east_m, kinematics, target, state)
-        state = replace(state, course_rad=course_t)
-        weave_offset = np.where(state.offset_m < CENTRE_LINE_BELOW_M, 0.0, state.active * state.offset_m)
-        capture_offset = np.where(state.phase == SETTLE_OUT, state.offset_m + state.settle_offset_m, state.offset_m)
-        offset = np.where(state.phase == WEAVE, weave_offset, state.side * capture_offset)
-        cross_track = lateral - offset
-        line_course = course_t
-        course_error = wrap_angle(kinematics.heading_rad - line_course)
-        airspeed = np.broadcast_to(np.asarray(kinematics.airspeed_mps, dtype=float), along.shape)
-        errors = PathErrors(
-            cross_track_m=cross_track,
-            cross_track_rate_mps=airspeed * np.sin(course_error),
-            along_path_speed_mps=airspeed * np.cos(course_error),
-            course_error_rad=course_error,
-            path_course_rad=line_course,
-            curvature_1pm=0.0,
-            path_course_rate_rps=np.broadcast_to(target.turn_rate_rps, cross_track.shape),
-            along_track_m=along,
-        )
-        # Far behind the entry point E, JOIN closes on E on the collision course (in the air mass:
-        # E moves at u) rather than flying to the line first and then along it.
-        far = (state.phase == JOIN) & self._far_behind_entry(state, along, lateral)
-        if np.any(far):
-            to_along, to_lateral = -state.entry_gap_m - along, state.side * state.offset_m - lateral
-            speed_u = np.hypot(*velocity_through_air(target, kinematics))
-            wanted = collision_course(to_along * t_n - to_lateral * t_e, to_along * t_e + to_lateral * t_n,
-                                      speed_u * t_n, speed_u * t_e, airspeed)
-            direct = heading_errors(wanted, wrap_angle(kinematics.heading_rad - wanted), airspeed, along)
-            errors = select_errors(far, direct, errors)
-        rendezvous = state.phase == RENDEZVOUS
-        if np.any(rendezvous):
-            errors = select_errors(rendezvous, heading_errors(
-                course_t + state.plan_heading_rad, plan_course_error(kinematics.heading_rad - course_t, state),
-                airspeed, along), errors)
-        fall_back = state.phase == FALL_BACK
-        if np.any(fall_back):
-            errors = select_errors(fall_back, self._fall_back_errors(north_m, east_m, kinematics, target, state), errors)
-        circling = state.phase == CIRCLING
-        if np.any(circling):
-            circle = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
-            errors = select_errors(circling, self._air_circle_errors(north_m, east_m, kinematics, target, circle,
-                                                                     state.circulation), errors)
-        regulating = state.phase == REGULATED
-        if np.any(regulating):
-            off_track = wrap_angle(kinematics.heading_rad - course_t)
-            width = regulated.half_width(state.speed_ratio, self.radius_m)
-            error = regulated.anticipated_error(regulated.gap_error(along, lateral, self.standoff_m, width),
-                                                off_track, state.speed_ratio, airspeed)
-            relative = regulated.relative_heading(error, state.gap_integral_ms, state.speed_ratio,
-                                                  airspeed, state.active, lateral, width)
-            heading_error = regulated.course_error(off_track, relative)
-            direct = heading_errors(course_t + relative, heading_error, airspeed, along)
-            errors = select_errors(regulating, direct, errors)
-        return errors, state
 
-    def _far_behind_entry(self, state: ConvoyState, along: np.ndarray, lateral: np.ndarray) -> np.ndarray:
-        """Behind the entry point E on the UAV's capture line and farther from it than R_d +
-        INTERCEPT_BEYOND_TURN_RADII·r: where JOIN closes on E on the collision course."""
-        to_along, to_lateral = -state.entry_gap_m - along, state.side * state.offset_m - lateral
-        return (to_along > 0.0) & (np.hypot(to_along, to_lateral) > np.asarray(self.standoff_m, dtype=float)
-                                   + INTERCEPT_BEYOND_TURN_RADII * np.asarray(self.radius_m, dtype=float))
+@njit
+def weave_summary_at(S: np.ndarray, i: int, speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
+    """(g_e/r, predicted deviation) of the ideal weave (`weave.weave_entry_gap`,
+    `weave.predicted_convoy_deviation`: the same rounded inputs), remembered per UAV for the last
+    inputs."""
+    ratio_key, standoff_key = weave_key(speed_ratio), weave_key(standoff_over_r)
+    if S[KEY_RATIO, i] != ratio_key or S[KEY_STANDOFF, i] != standoff_key:
+        S[KEY_ENTRY_GAP, i], S[KEY_DEVIATION, i] = ideal_weave_summary(ratio_key, standoff_key)
+        S[KEY_RATIO, i], S[KEY_STANDOFF, i] = ratio_key, standoff_key
+    return S[KEY_ENTRY_GAP, i], S[KEY_DEVIATION, i]
 
-    def _fall_back_errors(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics, target: TargetState,
-                          state: ConvoyState) -> PathErrors:
-        """The loiter field about the target on the circle through the weave's entry point (at
-        least R_d), circulating backwards on the UAV's side (clockwise right of û), in the air
-        mass (target velocity u, no wind): the target overtakes at a safe distance and the back of
-        the circle passes the capture lines at the entry gap. A UAV already on that circle ahead of
-        the target keeps the sense it circles in (reversing there would turn it across the
-        target's path) and goes round the front instead."""
-        return self._air_circle_errors(north_m, east_m, kinematics, target, self._fall_back_radius(state),
-                                       state.circulation)
 
-    @staticmethod
-    def _air_circle_errors(north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics, target: TargetState,
-                           radius_m: np.ndarray, circulation: np.ndarray) -> PathErrors:
-        """The loiter field about the target in the air mass (target velocity u, no wind)."""
-        airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
-        in_air = TargetState(target.north_m, target.east_m, *velocity_through_air(target, kinematics),
-                             target.turn_rate_rps)
-        return LoiterGeometry(radius_m, circulation).errors(north_m, east_m, airspeed * kinematics.cos_heading,
-                                                            airspeed * kinematics.sin_heading, in_air, airspeed)
+@njit
+def weave_geometry_at(P: np.ndarray, S: np.ndarray, i: int, speed_ratio: float) -> None:
+    """The weave's geometry for ρ (clipped to [0.001, 0.999]): α, q, g_e, the predicted deviation
+    and the ρ they were built for."""
+    ratio = min(max(speed_ratio, 1e-3), 0.999)
+    radius, standoff = P[P_TURN_RADIUS, i], P[P_STANDOFF, i]
+    alpha = chord_angle_at(ratio)
+    entry, deviation = weave_summary_at(S, i, ratio, standoff / radius)
+    S[ALPHA, i] = alpha
+    S[OFFSET, i] = radius * (1.0 - math.cos(alpha))
+    S[ENTRY_GAP, i] = entry * radius
+    S[PREDICTED_DEVIATION, i] = deviation
+    S[SPEED_RATIO, i] = ratio
 
-    def _fall_back_radius(self, state: ConvoyState) -> np.ndarray:
-        """The fall-back circle: through the weave's entry point, at least R_d."""
-        return np.maximum(np.hypot(state.entry_gap_m, state.offset_m), np.asarray(self.standoff_m, dtype=float))
 
-    def capture(self, state: ConvoyState, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics,
-                target: TargetState, mask: np.ndarray) -> ConvoyState:
-        """Start capture for the UAVs in `mask`: the side of the track they are on; JOIN where the
-        capture line is reached behind the entry gap, or behind the target no nearer to it than
-        JOIN_DISTANCE_FRACTION·R_d (a_pred, less |u|/v_a of the way in beyond 2r; an S-turn then
-        loses the rest), else FALL_BACK."""
-        course_t, _, _, along, lateral = self._frame(north_m, east_m, kinematics, target, state)
-        u_n, u_e = velocity_through_air(target, kinematics)
-        airspeed = np.asarray(kinematics.airspeed_mps, dtype=float)
-        ratio = np.minimum(np.hypot(u_n, u_e) / airspeed, 0.999)
-        radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), along.shape)
-        standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
-        side = np.where(lateral >= 0.0, 1.0, -1.0)
-        off_track = wrap_angle(kinematics.heading_rad - course_t)
-        predicted = predicted_along(along, np.abs(off_track), ratio, radius)
-        predicted = predicted - ratio * np.maximum(np.abs(lateral - side * state.offset_m) - 2.0 * radius, 0.0)
-        lands_at = landing_lateral(lateral, off_track, radius)
-        safe = np.hypot(predicted, np.maximum(np.minimum(np.abs(lands_at), state.offset_m), 0.0)) >= \
-            JOIN_DISTANCE_FRACTION * standoff
-        phase = np.where((predicted <= -state.entry_gap_m) | ((predicted < 0.0) & safe), float(JOIN), float(FALL_BACK))
-        circle = self._fall_back_radius(state)
-        p_n, p_e = north_m - target.north_m, east_m - target.east_m
-        rel_n, rel_e = airspeed * kinematics.cos_heading - u_n, airspeed * kinematics.sin_heading - u_e
-        distance = np.maximum(np.hypot(p_n, p_e), 1e-9)
-        tangential = (p_n * rel_e - p_e * rel_n) / distance
-        on_circle = (np.abs(distance - circle) <= radius) & (np.abs(tangential) >= 0.3 * airspeed) & (along > 0.0)
-        circulation = np.where(on_circle, np.sign(tangential), side)
-        state = replace(state, phase=np.where(mask, phase, state.phase), side=np.where(mask, side, state.side),
-                        reference_course_rad=np.where(mask, course_t, state.reference_course_rad),
-                        circulation=np.where(mask, circulation, state.circulation),
-                        period_time_s=np.where(mask, 0.0, state.period_time_s))
-        # Near the entry point (not closing on it from far behind), the quickest safe rendezvous
-        # replaces falling back or following the line (`tracking.rendezvous`: why).
-        far = self._far_behind_entry(state, along, lateral)
-        opening = (p_n * rel_n + p_e * rel_e) / distance  # the range rate through the air
-        candidates = np.flatnonzero(mask & ~far & (opening > RENDEZVOUS_OPENING_FRACTION * airspeed)
-                                    & (ratio >= RENDEZVOUS_MIN_SPEED_RATIO))
-        if candidates.size == 0:
-            return state
-        speed = np.hypot(u_n, u_e)
-        entry_distance = np.hypot(state.entry_gap_m, state.offset_m)
-        keep_out = SAFE_DISTANCE_FRACTION * np.minimum(np.minimum(standoff, np.hypot(along, lateral)), entry_distance)
-        airspeed = np.broadcast_to(airspeed, along.shape)
-        horizon = np.clip(4.0 * (np.hypot(along, lateral) + state.entry_gap_m + 2.0 * math.pi * radius)
-                          / np.maximum(airspeed - speed, 0.05 * airspeed), 30.0, 3000.0)
-        i = candidates
-        plan = rendezvous_plans(along[i], lateral[i], off_track[i], speed[i], airspeed[i], radius[i],
-                                state.entry_gap_m[i], state.offset_m[i], keep_out[i], horizon[i])
-        plan["deadline_s"] = PLAN_OVERRUN * plan["time_s"] + 2.0 * math.pi * radius[i] / airspeed[i]
-        chosen = np.zeros(along.shape, dtype=bool)
-        chosen[i] = plan["ok"]
+@njit
+def convoy_start_at(P: np.ndarray, S: np.ndarray, i: int, speed_ratio: float, target_course_rad: float) -> None:
+    """A fresh convoy state for UAV i: JOIN on the right-hand line, the weave built for ρ."""
+    for row in (DISTANCE_INTEGRAL, PERIOD_TIME, PERIODS, CONVOY_SWITCHES, ERROR_SUM, SETTLE_OFFSET, PLAN_HEADING,
+                PLAN_TURN, PLAN_DEADLINE, GAP_INTEGRAL):
+        S[row, i] = 0.0
+    for row in (ACTIVE, SIDE, CIRCULATION, PLAN_FINAL_TURN):
+        S[row, i] = 1.0
+    S[PHASE, i] = float(JOIN)
+    S[COURSE, i] = target_course_rad
+    S[REFERENCE_COURSE, i] = target_course_rad
+    weave_geometry_at(P, S, i, speed_ratio)
 
-        def planned(key: str, default: np.ndarray) -> np.ndarray:
-            value = np.array(default, dtype=float)
-            value[i] = np.where(plan["ok"], plan[key], value[i])
-            return value
 
-        return replace(state, phase=np.where(chosen, float(RENDEZVOUS), state.phase),
-                       side=planned("side", state.side),
-                       plan_heading_rad=planned("heading_rad", state.plan_heading_rad),
-                       plan_turn=planned("first_turn", state.plan_turn),
-                       plan_final_turn=planned("final_turn", state.plan_final_turn),
-                       plan_deadline_s=planned("deadline_s", state.plan_deadline_s))
+@njit
+def frame_at(K: np.ndarray, T: np.ndarray, S: np.ndarray, i: int, north_m: float,
+             east_m: float) -> tuple[float, float, float, float, float]:
+    """(course of û, t̂, n̂, along-track a, lateral y) of UAV i relative to the target."""
+    u_n, u_e = T[T_NORTH_MPS, i] - K[WIND_NORTH, i], T[T_EAST_MPS, i] - K[WIND_EAST, i]
+    course_t = math.atan2(u_e, u_n) if math.hypot(u_n, u_e) > 0.1 else S[COURSE, i]
+    t_n, t_e = math.cos(course_t), math.sin(course_t)
+    d_n, d_e = north_m - T[T_NORTH, i], east_m - T[T_EAST, i]
+    return course_t, t_n, t_e, d_n * t_n + d_e * t_e, -d_n * t_e + d_e * t_n
 
-    def track_coordinates(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics, target: TargetState,
-                          state: ConvoyState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(a, y, φ): how far ahead of the target the UAV is along û, a = (P − T)·û (negative:
-        behind), how far right of its track, and heading − course of û (positive: to the right)."""
-        course_t, _, _, along, lateral = self._frame(north_m, east_m, kinematics, target, state)
-        return along, lateral, wrap_angle(kinematics.heading_rad - course_t)
 
-    def update(self, state: ConvoyState, errors: PathErrors, distance_m: np.ndarray, speed_ratio: ArrayLike,
-               dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
-               airspeed_mps: np.ndarray | float, capture_speed_ratio: ArrayLike | None = None,
-               capture_turn_radius_m: ArrayLike | None = None) -> ConvoyState:
-        """Capture transitions; accumulate the period's distance; switch lines on arrival; adapt
-        α once per period. The regulated weave: flip its heading's sign across the track and
-        integrate its gap error. `speed_ratio` is ρ of the pattern's geometry (at the airspeed it
-        flies). The capture predicts where a full-rate turn onto û lands with ρ and the turn radius
-        at the airspeed flown now, `capture_speed_ratio` and `capture_turn_radius_m` (defaults: ρ
-        and r): with an airspeed range the UAV may still be slowing to the pattern's airspeed, and
-        below the top speed its full-rate turn is tighter than r."""
-        regulating = state.phase >= REGULATED
-        if np.any(regulating):
-            if track_coordinates is None:
-                raise ValueError("the regulated weave needs track_coordinates (ConvoyGeometry.track_coordinates)")
-            along, lateral, off_track = track_coordinates
-            phase, active, circulation = regulated.next_phase(state.phase, state.active, state.circulation, along,
-                                                              lateral, off_track, state.speed_ratio, self.standoff_m,
-                                                              self.radius_m)
-            integral = np.where(state.phase == REGULATED, regulated.next_integral(
-                state.gap_integral_ms, along, lateral, self.standoff_m, airspeed_mps, dt_s), state.gap_integral_ms)
-            # Back from a circle the weave starts afresh, as at capture.
-            integral = np.where((state.phase == CIRCLING) & (phase == REGULATED), 0.0, integral)
-            state = replace(state, phase=np.where(regulating, phase, state.phase),
-                            circulation=np.where(regulating, circulation, state.circulation),
-                            active=np.where(regulating, regulated.next_sign(active, lateral), state.active),
-                            gap_integral_ms=np.where(regulating, integral, state.gap_integral_ms))
-            if np.all(regulating):
-                return state
-            return where_state(regulating, state, self._thesis_update(
-                state, errors, distance_m, speed_ratio, dt_s, track_coordinates, capture_speed_ratio,
-                capture_turn_radius_m))
-        return self._thesis_update(state, errors, distance_m, speed_ratio, dt_s, track_coordinates, capture_speed_ratio,
-                                   capture_turn_radius_m)
+@njit
+def far_behind_entry_at(P: np.ndarray, S: np.ndarray, i: int, along: float, lateral: float) -> bool:
+    """Behind the entry point E on the UAV's capture line and farther from it than R_d +
+    INTERCEPT_BEYOND_TURN_RADII·r: where JOIN closes on E on the collision course."""
+    to_along, to_lateral = -S[ENTRY_GAP, i] - along, S[SIDE, i] * S[OFFSET, i] - lateral
+    return to_along > 0.0 and math.hypot(to_along, to_lateral) > P[P_STANDOFF, i] + \
+        INTERCEPT_BEYOND_TURN_RADII * P[P_TURN_RADIUS, i]
 
-    def _thesis_update(self, state: ConvoyState, errors: PathErrors, distance_m: np.ndarray, speed_ratio: ArrayLike,
-                       dt_s: float, track_coordinates: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
-                       capture_speed_ratio: ArrayLike | None = None,
-                       capture_turn_radius_m: ArrayLike | None = None) -> ConvoyState:
-        band = np.minimum(np.maximum(self.switch_band_fraction * state.offset_m, self.switch_band_min_m),
-                          0.25 * state.offset_m)
-        on_line = (np.abs(errors.cross_track_m) <= band) & (np.abs(errors.course_error_rad) <= SWITCH_COURSE_RAD)
-        if track_coordinates is not None and np.any(state.phase != WEAVE):
-            state = self._capture_step(state, on_line, *track_coordinates, speed_ratio, capture_speed_ratio,
-                                       capture_turn_radius_m)
-        weaving = state.phase == WEAVE
-        integral = state.distance_integral + distance_m * dt_s
-        period_time = state.period_time_s + dt_s
-        # The band stays well inside the 2q between the lines, so a switch can never re-trigger.
-        arrived = on_line & weaving
-        completes = arrived & (state.active > 0)
+
+@njit
+def air_circle_errors_at(K: np.ndarray, T: np.ndarray, E: np.ndarray, i: int, north_m: float, east_m: float,
+                         radius_m: float, circulation: float) -> None:
+    """The loiter field about the target in the air mass (target velocity u, no wind)."""
+    airspeed = K[AIRSPEED, i]
+    loiter_errors_at(radius_m, circulation, math.nan, north_m, east_m, airspeed * K[COS_HEADING, i],
+                     airspeed * K[SIN_HEADING, i], T[T_NORTH, i], T[T_EAST, i], T[T_NORTH_MPS, i] - K[WIND_NORTH, i],
+                     T[T_EAST_MPS, i] - K[WIND_EAST, i], T[T_TURN_RATE, i], airspeed, 0.0, 0.0, E, i)
+
+
+@njit
+def fall_back_radius_at(P: np.ndarray, S: np.ndarray, i: int) -> float:
+    """The fall-back circle: through the weave's entry point, at least R_d."""
+    return maximum(math.hypot(S[ENTRY_GAP, i], S[OFFSET, i]), P[P_STANDOFF, i])
+
+
+@njit
+def convoy_errors_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarray, E: np.ndarray, i: int,
+                     north_m: float, east_m: float) -> None:
+    """Column i of E: the errors to what the UAV flies now (weave line, capture line, S-turn line,
+    the collision course to the entry point, the fall-back circle, the regulated weave's heading
+    or its circle), in the air mass: course error = heading − course wanted. The target's course
+    through the air is remembered (S[COURSE]) for when it stops."""
+    course_t, t_n, t_e, along, lateral = frame_at(K, T, S, i, north_m, east_m)
+    S[COURSE, i] = course_t
+    phase, heading, airspeed = S[PHASE, i], K[HEADING, i], K[AIRSPEED, i]
+    if phase == JOIN and far_behind_entry_at(P, S, i, along, lateral):
+        # Far behind the entry point E, JOIN closes on E on the collision course (in the air
+        # mass: E moves at u) rather than flying to the line first and then along it.
+        to_along, to_lateral = -S[ENTRY_GAP, i] - along, S[SIDE, i] * S[OFFSET, i] - lateral
+        speed_u = math.hypot(T[T_NORTH_MPS, i] - K[WIND_NORTH, i], T[T_EAST_MPS, i] - K[WIND_EAST, i])
+        wanted = collision_course_at(to_along * t_n - to_lateral * t_e, to_along * t_e + to_lateral * t_n,
+                                     speed_u * t_n, speed_u * t_e, airspeed, 0.0, 0.0)
+        heading_errors_at(wanted, wrap(heading - wanted), airspeed, along, E, i)
+    elif phase == RENDEZVOUS:
+        heading_errors_at(course_t + S[PLAN_HEADING, i], plan_course_error_at(heading - course_t, S, i), airspeed,
+                          along, E, i)
+    elif phase == FALL_BACK:
+        air_circle_errors_at(K, T, E, i, north_m, east_m, fall_back_radius_at(P, S, i), S[CIRCULATION, i])
+    elif phase == CIRCLING:
+        air_circle_errors_at(K, T, E, i, north_m, east_m, P[P_STANDOFF, i], S[CIRCULATION, i])
+    elif phase == REGULATED:
+        off_track = wrap(heading - course_t)
+        ratio, radius = S[SPEED_RATIO, i], P[P_TURN_RADIUS, i]
+        width = regulated.half_width_at(ratio, radius)
+        error = regulated.anticipated_error_at(regulated.gap_error_at(along, lateral, P[P_STANDOFF, i], width),
+                                               off_track, ratio, airspeed)
+        relative = regulated.relative_heading_at(error, S[GAP_INTEGRAL, i], ratio, airspeed, S[ACTIVE, i], lateral,
+                                                 width)
+        heading_errors_at(course_t + relative, regulated.course_error_at(off_track, relative), airspeed, along, E, i)
+    else:
+        offset = S[OFFSET, i]
+        if phase == WEAVE:
+            line = 0.0 if offset < CENTRE_LINE_BELOW_M else S[ACTIVE, i] * offset
+        else:
+            line = S[SIDE, i] * (offset + S[SETTLE_OFFSET, i] if phase == SETTLE_OUT else offset)
+        course_error = wrap(heading - course_t)
+        E[CROSS_TRACK, i] = lateral - line
+        E[CROSS_TRACK_RATE, i] = airspeed * math.sin(course_error)
+        E[ALONG_PATH_SPEED, i] = airspeed * math.cos(course_error)
+        E[COURSE_ERROR, i] = course_error
+        E[PATH_COURSE, i] = course_t
+        E[CURVATURE, i] = 0.0
+        E[PATH_COURSE_RATE, i] = T[T_TURN_RATE, i]
+        E[ALONG_TRACK, i] = along
+        E[ALONG_TRACK_ERROR, i] = 0.0
+        E[MOVING_PATH_RATE, i] = 0.0
+
+
+@njit
+def convoy_capture_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarray, i: int, north_m: float,
+                      east_m: float) -> None:
+    """Start capture for UAV i: the side of the track it is on; JOIN where the capture line is
+    reached behind the entry gap, or behind the target no nearer to it than
+    JOIN_DISTANCE_FRACTION·R_d (a_pred, less |u|/v_a of the way in beyond 2r; an S-turn then
+    loses the rest), else FALL_BACK; near the entry point and opening fast, the quickest safe
+    rendezvous instead (`tracking.rendezvous`: why)."""
+    course_t, _, _, along, lateral = frame_at(K, T, S, i, north_m, east_m)
+    u_n, u_e = T[T_NORTH_MPS, i] - K[WIND_NORTH, i], T[T_EAST_MPS, i] - K[WIND_EAST, i]
+    airspeed = K[AIRSPEED, i]
+    radius, standoff = P[P_TURN_RADIUS, i], P[P_STANDOFF, i]
+    offset, entry_gap = S[OFFSET, i], S[ENTRY_GAP, i]
+    ratio = min(math.hypot(u_n, u_e) / airspeed, 0.999)
+    side = 1.0 if lateral >= 0.0 else -1.0
+    off_track = wrap(K[HEADING, i] - course_t)
+    predicted = predicted_along_at(along, abs(off_track), ratio, radius)
+    predicted = predicted - ratio * max(abs(lateral - side * offset) - 2.0 * radius, 0.0)
+    lands_at = landing_lateral_at(lateral, off_track, radius, short_turn(off_track))
+    safe = math.hypot(predicted, max(min(abs(lands_at), offset), 0.0)) >= JOIN_DISTANCE_FRACTION * standoff
+    phase = float(JOIN) if (predicted <= -entry_gap) or (predicted < 0.0 and safe) else float(FALL_BACK)
+    circle = fall_back_radius_at(P, S, i)
+    p_n, p_e = north_m - T[T_NORTH, i], east_m - T[T_EAST, i]
+    rel_n, rel_e = airspeed * K[COS_HEADING, i] - u_n, airspeed * K[SIN_HEADING, i] - u_e
+    distance = maximum(math.hypot(p_n, p_e), 1e-9)
+    tangential = (p_n * rel_e - p_e * rel_n) / distance
+    on_circle = abs(distance - circle) <= radius and abs(tangential) >= 0.3 * airspeed and along > 0.0
+    S[PHASE, i] = phase
+    S[SIDE, i] = side
+    S[REFERENCE_COURSE, i] = course_t
+    S[CIRCULATION, i] = sign(tangential) if on_circle else side
+    S[PERIOD_TIME, i] = 0.0
+    opening = (p_n * rel_n + p_e * rel_e) / distance  # the range rate through the air
+    if far_behind_entry_at(P, S, i, along, lateral) or not opening > RENDEZVOUS_OPENING_FRACTION * airspeed or \
+            not ratio >= RENDEZVOUS_MIN_SPEED_RATIO:
+        return
+    speed = math.hypot(u_n, u_e)
+    entry_distance = math.hypot(entry_gap, offset)
+    keep_out = SAFE_DISTANCE_FRACTION * min(min(standoff, math.hypot(along, lateral)), entry_distance)
+    horizon = min(max(4.0 * (math.hypot(along, lateral) + entry_gap + 2.0 * math.pi * radius)
+                      / maximum(airspeed - speed, 0.05 * airspeed), 30.0), 3000.0)
+    ok, time, first_turn, _, heading, final_turn, plan_side, _ = rendezvous_plan_at(
+        along, lateral, off_track, speed, airspeed, radius, entry_gap, offset, keep_out, horizon)
+    if ok:
+        S[PHASE, i] = float(RENDEZVOUS)
+        S[SIDE, i] = plan_side
+        S[PLAN_HEADING, i] = heading
+        S[PLAN_TURN, i] = first_turn
+        S[PLAN_FINAL_TURN, i] = final_turn
+        S[PLAN_DEADLINE, i] = PLAN_OVERRUN * time + 2.0 * math.pi * radius / airspeed
+
+
+@njit
+def convoy_update_at(P: np.ndarray, S: np.ndarray, E: np.ndarray, i: int, distance_m: float, speed_ratio: float,
+                     dt_s: float, along: float, lateral: float, off_track: float, airspeed_mps: float,
+                     capture_speed_ratio: float, capture_turn_radius_m: float) -> None:
+    """Capture transitions; accumulate the period's distance; switch lines on arrival; adapt α
+    once per period (E: this step's errors). The regulated weave: flip its heading's sign across
+    the track and integrate its gap error. `speed_ratio` is ρ of the pattern's geometry (at the
+    airspeed it flies). The capture predicts where a full-rate turn onto û lands with ρ and the
+    turn radius at the airspeed flown now, `capture_speed_ratio` and `capture_turn_radius_m`: with
+    an airspeed range the UAV may still be slowing to the pattern's airspeed, and below the top
+    speed its full-rate turn is tighter than r."""
+    phase = S[PHASE, i]
+    if phase >= REGULATED:
+        standoff, radius = P[P_STANDOFF, i], P[P_TURN_RADIUS, i]
+        new_phase, active, circulation = regulated.next_phase_at(phase, S[ACTIVE, i], S[CIRCULATION, i], along,
+                                                                 lateral, off_track, S[SPEED_RATIO, i], standoff,
+                                                                 radius)
+        integral = S[GAP_INTEGRAL, i]
+        if phase == REGULATED:
+            integral = regulated.next_integral_at(integral, along, lateral, standoff, airspeed_mps, dt_s)
+        if phase == CIRCLING and new_phase == REGULATED:
+            integral = 0.0  # back from a circle the weave starts afresh, as at capture
+        S[PHASE, i] = new_phase
+        S[CIRCULATION, i] = circulation
+        S[ACTIVE, i] = regulated.next_sign_at(active, lateral)
+        S[GAP_INTEGRAL, i] = integral
+        return
+    offset = S[OFFSET, i]
+    band = min(max(P[P_SWITCH_FRACTION, i] * offset, P[P_SWITCH_MIN, i]), 0.25 * offset)
+    on_line = abs(E[CROSS_TRACK, i]) <= band and abs(E[COURSE_ERROR, i]) <= SWITCH_COURSE_RAD
+    if phase != WEAVE:
+        _capture_step_at(P, S, i, on_line, along, lateral, off_track, speed_ratio, capture_speed_ratio,
+                         capture_turn_radius_m)
+    weaving = S[PHASE, i] == WEAVE
+    integral = S[DISTANCE_INTEGRAL, i] + distance_m * dt_s
+    period_time = S[PERIOD_TIME, i] + dt_s
+    # The band stays well inside the 2q between the lines, so a switch can never re-trigger.
+    arrived = on_line and weaving
+    completes = arrived and S[ACTIVE, i] > 0
+    radius = P[P_TURN_RADIUS, i]
+    if S[OFFSET, i] < CENTRE_LINE_BELOW_M and weaving:
         # A weave narrower than CENTRE_LINE_BELOW_M is flown as the target's track itself (catching
         # up): switching between lines centimetres apart would only chatter the bank. Its periods
         # are then timed by the weave it stands for, 4rα/v.
-        straight = (state.offset_m < CENTRE_LINE_BELOW_M) & weaving
-        if np.any(straight):
-            radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), np.shape(state.alpha_rad))
-            period = 4.0 * radius * state.alpha_rad / np.maximum(errors.along_path_speed_mps, 1.0)
-            arrived = arrived & ~straight
-            completes = np.where(straight, period_time >= period, completes)
-        alpha, periods = state.alpha_rad, state.periods
-        if np.any(completes):
-            mean_distance = integral / np.maximum(period_time, 1e-9)
-            error = mean_distance - np.broadcast_to(np.asarray(self.standoff_m, dtype=float), alpha.shape)
-            adapt = completes & (periods > 0)  # the first arrival only ends the approach
-            error_sum = np.where(adapt, state.error_sum_m + error, state.error_sum_m)
-            ratio = np.broadcast_to(np.asarray(speed_ratio, dtype=float), alpha.shape)
-            radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), alpha.shape)
-            alpha = alpha.copy()
-            for i in np.flatnonzero(adapt):
-                wanted = -(self.adaptive_gain * error[i] + self.integral_gain * error_sum[i])
-                alpha[i] = chord_angle_for_gap_change(ratio[i], radius[i], wanted)
-            periods = periods + completes
-            integral = np.where(completes, 0.0, integral)
-            period_time = np.where(completes, 0.0, period_time)
-        else:
-            error_sum = state.error_sum_m
-        return replace(
-            state,
-            active=np.where(arrived, -state.active, state.active),
-            alpha_rad=alpha,
-            offset_m=line_offset(alpha, self.radius_m) + np.zeros_like(alpha),
-            distance_integral=integral,
-            period_time_s=period_time,
-            periods=periods,
-            switches=state.switches + arrived,
-            error_sum_m=error_sum,
-        )
+        period = 4.0 * radius * S[ALPHA, i] / max(E[ALONG_PATH_SPEED, i], 1.0)
+        arrived = False
+        completes = period_time >= period
+    alpha = S[ALPHA, i]
+    if completes:
+        error = integral / max(period_time, 1e-9) - P[P_STANDOFF, i]
+        if S[PERIODS, i] > 0:  # the first arrival only ends the approach
+            S[ERROR_SUM, i] = S[ERROR_SUM, i] + error
+            wanted = -(P[P_ADAPTIVE_GAIN, i] * error + P[P_INTEGRAL_GAIN, i] * S[ERROR_SUM, i])
+            alpha = chord_angle_for_gap_change_at(speed_ratio, radius, wanted)
+        S[PERIODS, i] = S[PERIODS, i] + 1.0
+        integral = 0.0
+        period_time = 0.0
+    if arrived:
+        S[ACTIVE, i] = -S[ACTIVE, i]
+        S[CONVOY_SWITCHES, i] = S[CONVOY_SWITCHES, i] + 1.0
+    S[ALPHA, i] = alpha
+    S[OFFSET, i] = radius * (1.0 - math.cos(alpha)) + 0.0
+    S[DISTANCE_INTEGRAL, i] = integral
+    S[PERIOD_TIME, i] = period_time
 
-    def _capture_step(self, state: ConvoyState, on_line: np.ndarray, along: np.ndarray, lateral: np.ndarray,
-                      off_track: np.ndarray, speed_ratio: ArrayLike, turn_speed_ratio: ArrayLike | None = None,
-                      turn_radius_m: ArrayLike | None = None) -> ConvoyState:
-        """The capture phases' transitions (class docstring); a UAV joining, or back from an
-        S-turn, begins the weave on its capture line at the entry gap, its adaptive law from scratch.
-        `turn_speed_ratio`, `turn_radius_m` (defaults ρ, r): ρ and the full-rate turn radius at the
-        airspeed flown now, for where a turn onto û lands."""
-        phase = state.phase
-        radius = np.broadcast_to(np.asarray(self.radius_m, dtype=float), along.shape)
-        ratio = np.broadcast_to(np.asarray(speed_ratio, dtype=float), along.shape)
-        turning = ratio if turn_speed_ratio is None else np.broadcast_to(np.asarray(turn_speed_ratio, dtype=float),
-                                                                        along.shape)
-        turn_radius = radius if turn_radius_m is None else np.broadcast_to(np.asarray(turn_radius_m, dtype=float),
-                                                                          along.shape)
-        plan_turn = state.plan_turn
-        rendezvous = phase == RENDEZVOUS
-        if np.any(rendezvous):
-            # The first turn ends on the planned heading; the straight ends where the final turn
-            # (the planned direction, at the full rate) lands on the capture line: the
-            # path-following law then flies that turn onto the line (JOIN).
-            remaining = np.mod(plan_turn * (state.plan_heading_rad - off_track), TWO_PI)
-            aligned = (plan_turn == 0.0) | (remaining <= PLAN_ALIGNED_RAD) | (remaining >= TWO_PI - PLAN_ALIGNED_RAD)
-            plan_turn = np.where(rendezvous & aligned, 0.0, plan_turn)
-            landing = landing_lateral(lateral, off_track, radius, state.plan_final_turn)
-            to_go = state.side * state.offset_m - landing
-            reached = aligned & ((to_go * np.sign(np.sin(off_track)) <= 0.0) | (np.abs(to_go) <= 1.0))
-            overrun = state.period_time_s > state.plan_deadline_s
-            phase = np.where(rendezvous & (reached | overrun), float(JOIN), phase)
-        predicted = predicted_along(along, np.abs(off_track), turning, turn_radius)
-        # Where the turn onto û lands sideways; hand over when that is near a capture line (on
-        # whichever side), at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer
-        # the target than SAFE_DISTANCE_FRACTION·R_d — or once the UAV is r behind the entry gap anyway.
-        lands_at = landing_lateral(lateral, off_track, turn_radius)
-        landing_side = np.where(lands_at >= 0.0, 1.0, -1.0)
-        standoff = np.broadcast_to(np.asarray(self.standoff_m, dtype=float), along.shape)
-        near_line = (np.abs(lands_at - landing_side * state.offset_m) <= 0.5 * radius) & \
-            (np.hypot(predicted, lands_at) >= SAFE_DISTANCE_FRACTION * standoff)
-        landing = -state.entry_gap_m + LANDING_MARGIN_FRACTION * radius
-        handover = (phase == FALL_BACK) & (((predicted <= landing) & near_line) | (along <= -state.entry_gap_m - radius))
-        phase = np.where(handover, float(JOIN), phase)
-        phase = np.where((phase == JOIN) & (along > 0.0), float(FALL_BACK), phase)
-        phase = np.where((state.phase == SETTLE_OUT) & on_line, float(SETTLE_IN), phase)
-        # `on_line` refers to the line flown this step: only a UAV that was on its capture line judges.
-        judged = ((state.phase == JOIN) & (phase == JOIN) | (state.phase == SETTLE_IN)) & on_line
-        excess = state.entry_gap_m + along  # > 0: ahead of the entry gap
-        tolerance = SETTLE_TOLERANCE_FRACTION * radius
-        regulate = regulated.fits(ratio, radius, standoff) if self.pattern == "regulated" else \
-            np.zeros(along.shape, dtype=bool)
-        # The regulated weave takes any gap from the entry gap (less the tolerance) on, and needs
-        # no exact arrival (a lagging roll can keep a UAV from ever meeting the thesis's sub-metre
-        # band): near its capture line and nearly parallel to it is enough.
-        near_capture_line = (np.abs(lateral - state.side * state.offset_m)
-                             <= np.maximum(NEAR_LINE_FRACTION * state.offset_m, NEAR_LINE_MIN_M)) \
-            & (np.abs(off_track) <= NEAR_LINE_COURSE_RAD)
-        # Near the line geometrically, not merely "on" what is flown: far behind, JOIN flies a
-        # collision course onto the entry point, whose along-track gap is the entry gap itself.
-        handed = (state.phase == JOIN) & (phase == JOIN) & regulate & near_capture_line & (excess >= -tolerance)
-        begin = (judged & ~regulate & (np.abs(excess) <= tolerance)) | handed
-        settle = judged & ~regulate & (excess > tolerance)
-        phase = np.where(judged & (excess < -tolerance), float(JOIN), phase)
-        settle_offset = state.settle_offset_m
-        if np.any(settle):
-            phase = np.where(settle, float(SETTLE_OUT), phase)
-            settle_offset = settle_offset.copy()
-            for i in np.flatnonzero(settle):
-                theta = chord_angle_for_gap_change(min(max(ratio[i], 1e-3), 0.999), radius[i], excess[i])
-                settle_offset[i] = 2.0 * radius[i] * (1.0 - math.cos(theta))
-        # The capture line is on the side the UAV has come round to.
-        side = np.where(handover, np.where(near_line, landing_side, np.where(lateral >= 0.0, 1.0, -1.0)), state.side)
-        state = begin_weave(replace(state, phase=phase, settle_offset_m=settle_offset, side=side, plan_turn=plan_turn),
-                             begin, regulate)
-        if self.pattern == "regulated":
-            # A target slow enough to circle at R_d (a car slowing for a junction while the UAV is
-            # still capturing) is circled from wherever the capture has got to: the capture line
-            # runs along the target's course, which such a target can change faster than the
-            # capture follows it (measured: a random car at ρ 0.4–0.9 in wind, overflown at
-            # 0.07·R_d and then 2.45·R_d away through a thesis S-turn).
-            circle = (state.phase != WEAVE) & (state.phase < REGULATED) & regulated.can_circle(ratio, standoff, radius)
-            if np.any(circle):
-                state = replace(state, phase=np.where(circle, float(CIRCLING), state.phase),
-                                circulation=np.where(circle, regulated.circling_sense(along, lateral, off_track, ratio),
-                                                     state.circulation),
-                                gap_integral_ms=np.where(circle, 0.0, state.gap_integral_ms))
-        return state
+
+@njit
+def _capture_step_at(P: np.ndarray, S: np.ndarray, i: int, on_line: bool, along: float, lateral: float,
+                     off_track: float, speed_ratio: float, turn_speed_ratio: float, turn_radius_m: float) -> None:
+    """The capture phases' transitions (ConvoyGeometry's docstring); a UAV joining, or back from
+    an S-turn, begins the weave on its capture line at the entry gap, its adaptive law from
+    scratch. `turn_speed_ratio`, `turn_radius_m`: ρ and the full-rate turn radius at the airspeed
+    flown now, for where a turn onto û lands."""
+    was = S[PHASE, i]
+    phase = was
+    radius, standoff = P[P_TURN_RADIUS, i], P[P_STANDOFF, i]
+    offset, entry_gap, old_side = S[OFFSET, i], S[ENTRY_GAP, i], S[SIDE, i]
+    if was == RENDEZVOUS:
+        # The first turn ends on the planned heading; the straight ends where the final turn (the
+        # planned direction, at the full rate) lands on the capture line: the path-following law
+        # then flies that turn onto the line (JOIN).
+        plan_turn = S[PLAN_TURN, i]
+        remaining = mod_two_pi(plan_turn * (S[PLAN_HEADING, i] - off_track))
+        aligned = plan_turn == 0.0 or remaining <= PLAN_ALIGNED_RAD or remaining >= TWO_PI - PLAN_ALIGNED_RAD
+        if aligned:
+            S[PLAN_TURN, i] = 0.0
+        to_go = old_side * offset - landing_lateral_at(lateral, off_track, radius, S[PLAN_FINAL_TURN, i])
+        reached = aligned and (to_go * sign(math.sin(off_track)) <= 0.0 or abs(to_go) <= 1.0)
+        if reached or S[PERIOD_TIME, i] > S[PLAN_DEADLINE, i]:
+            phase = float(JOIN)
+    predicted = predicted_along_at(along, abs(off_track), turn_speed_ratio, turn_radius_m)
+    # Where the turn onto û lands sideways; hand over when that is near a capture line (on
+    # whichever side), at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer
+    # the target than SAFE_DISTANCE_FRACTION·R_d — or once the UAV is r behind the entry gap anyway.
+    lands_at = landing_lateral_at(lateral, off_track, turn_radius_m, short_turn(off_track))
+    landing_side = 1.0 if lands_at >= 0.0 else -1.0
+    near_line = abs(lands_at - landing_side * offset) <= 0.5 * radius and \
+        math.hypot(predicted, lands_at) >= SAFE_DISTANCE_FRACTION * standoff
+    handover = phase == FALL_BACK and ((predicted <= -entry_gap + LANDING_MARGIN_FRACTION * radius and near_line)
+                                       or along <= -entry_gap - radius)
+    if handover:
+        phase = float(JOIN)
+    if phase == JOIN and along > 0.0:
+        phase = float(FALL_BACK)
+    if was == SETTLE_OUT and on_line:
+        phase = float(SETTLE_IN)
+    # `on_line` refers to the line flown this step: only a UAV that was on its capture line judges.
+    judged = ((was == JOIN and phase == JOIN) or was == SETTLE_IN) and on_line
+    excess = entry_gap + along  # > 0: ahead of the entry gap
+    tolerance = SETTLE_TOLERANCE_FRACTION * radius
+    regulate = P[P_THESIS, i] == 0.0 and regulated.fits_at(speed_ratio, radius, standoff)
+    # The regulated weave takes any gap from the entry gap (less the tolerance) on, and needs no
+    # exact arrival (a lagging roll can keep a UAV from ever meeting the thesis's sub-metre band):
+    # near its capture line and nearly parallel to it is enough. Near the line geometrically, not
+    # merely "on" what is flown: far behind, JOIN flies a collision course onto the entry point,
+    # whose along-track gap is the entry gap itself.
+    near_capture_line = abs(lateral - old_side * offset) <= max(NEAR_LINE_FRACTION * offset, NEAR_LINE_MIN_M) and \
+        abs(off_track) <= NEAR_LINE_COURSE_RAD
+    handed = was == JOIN and phase == JOIN and regulate and near_capture_line and excess >= -tolerance
+    begin = (judged and not regulate and abs(excess) <= tolerance) or handed
+    settle = judged and not regulate and excess > tolerance
+    if judged and excess < -tolerance:
+        phase = float(JOIN)
+    if settle:
+        phase = float(SETTLE_OUT)
+        theta = chord_angle_for_gap_change_at(min(max(speed_ratio, 1e-3), 0.999), radius, excess)
+        S[SETTLE_OFFSET, i] = 2.0 * radius * (1.0 - math.cos(theta))
+    if handover:  # the capture line is on the side the UAV has come round to
+        S[SIDE, i] = landing_side if near_line else (1.0 if lateral >= 0.0 else -1.0)
+    S[PHASE, i] = phase
+    if begin:
+        begin_weave_at(S, i, regulate)
+    if P[P_THESIS, i] == 0.0 and S[PHASE, i] != WEAVE and S[PHASE, i] < REGULATED and \
+            regulated.can_circle_at(speed_ratio, standoff, radius):
+        # A target slow enough to circle at R_d (a car slowing for a junction while the UAV is
+        # still capturing) is circled from wherever the capture has got to: the capture line runs
+        # along the target's course, which such a target can change faster than the capture
+        # follows it (measured: a random car at ρ 0.4–0.9 in wind, overflown at 0.07·R_d and then
+        # 2.45·R_d away through a thesis S-turn).
+        S[PHASE, i] = float(CIRCLING)
+        S[CIRCULATION, i] = regulated.circling_sense_at(along, lateral, off_track, speed_ratio)
+        S[GAP_INTEGRAL, i] = 0.0
+
+
+

@@ -29,6 +29,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+from fwguide.compiled import clip, elementwise, maximum, njit
+from fwguide.numerics import interp
 
 WEAVING, CIRCLING = 6, 7
 """The regulated pattern's phases (convoy's phase codes go on from the thesis capture's 0–5)."""
@@ -65,78 +69,83 @@ target's path at an angle, the target passes beside it, and it falls in behind (
 
 _ALPHA_TABLE = np.linspace(ALPHA_MIN_RAD, ALPHA_MAX_RAD, 4001)
 _SINC_TABLE = np.sin(_ALPHA_TABLE) / _ALPHA_TABLE  # decreasing in α
+_NEGATIVE_SINC_TABLE = -_SINC_TABLE  # increasing, as np.interp needs
+SINC_MIN, SINC_MAX = float(_SINC_TABLE[-1]), float(_SINC_TABLE[0])
+CLOSING_MAX = math.sin(LATERAL_ANGLE_MAX_RAD)
+
+# Each rule below is a scalar kernel (`*_at`) that the compiled tracking step calls; the functions
+# of arrays after them run the same kernels element by element (`compiled.elementwise`).
 
 
-def chord_angle_for_ratio(ratio: np.ndarray) -> np.ndarray:
-    """α with sin α/α = ratio (vectorised; clamped to [α_min, α_max])."""
-    return np.interp(-np.asarray(ratio, dtype=float), -_SINC_TABLE, _ALPHA_TABLE)
+@njit
+def chord_angle_for_ratio_at(ratio: float) -> float:
+    """α with sin α/α = ratio, clamped to [α_min, α_max] (the table's np.interp)."""
+    return interp(-ratio, _NEGATIVE_SINC_TABLE, _ALPHA_TABLE)
 
 
-def half_width(speed_ratio: np.ndarray | float, radius_m: np.ndarray | float) -> np.ndarray:
+@njit
+def half_width_at(speed_ratio: float, radius_m: float) -> float:
     """q(ρ) = r(1 − cos α), sin α/α = ρ: the half-width of the weave that holds the gap (3.68)."""
-    return np.asarray(radius_m, dtype=float) * (1.0 - np.cos(chord_angle_for_ratio(np.asarray(speed_ratio))))
+    return radius_m * (1.0 - math.cos(chord_angle_for_ratio_at(speed_ratio)))
 
 
-def fits(speed_ratio: np.ndarray | float, radius_m: np.ndarray | float, standoff_m: np.ndarray | float) -> np.ndarray:
+@njit
+def fits_at(speed_ratio: float, radius_m: float, standoff_m: float) -> bool:
     """Whether the regulated weave has room: q(ρ) ≤ MAX_WIDTH_FRACTION·R_d. A weave nearly as wide
     as R_d passes the target at the middle of every crossing, and regulating its gap every step
     drove it ahead of the target (measured at ρ = 0.55, R_d = 1.4·r: the distance swung 0.02–2.5·R_d);
     there the thesis's weave, whose per-period α narrows it, is flown."""
-    return np.asarray(half_width(np.asarray(speed_ratio, dtype=float), radius_m) <= MAX_WIDTH_FRACTION
-                      * np.asarray(standoff_m, dtype=float))
+    return half_width_at(speed_ratio, radius_m) <= MAX_WIDTH_FRACTION * standoff_m
 
 
-def reference_gap(lateral_m: np.ndarray, standoff_m: np.ndarray | float,
-                  half_width_m: np.ndarray | float = 0.0) -> np.ndarray:
+@njit
+def reference_gap_at(lateral_m: float, standoff_m: float, half_width_m: float) -> float:
     """g_ref = √(R_d² − max(y², q²/2)), at least REFERENCE_GAP_MIN_FRACTION·R_d: on the circle of
     radius R_d behind the target, except across the middle of the weave, where the reference is
     held at the weave's mean square offset q²/2 (a weave as wide as R_d would otherwise ask for
     the gap to swing faster than turns can change it, and dive at the target mid-weave)."""
-    standoff = np.asarray(standoff_m, dtype=float)
-    floor = REFERENCE_GAP_MIN_FRACTION * standoff
-    offset2 = np.maximum(np.asarray(lateral_m, dtype=float) ** 2, 0.5 * np.asarray(half_width_m, dtype=float) ** 2)
-    return np.sqrt(np.maximum(standoff**2 - offset2, floor**2))
+    floor = REFERENCE_GAP_MIN_FRACTION * standoff_m
+    offset2 = maximum(lateral_m * lateral_m, 0.5 * (half_width_m * half_width_m))
+    return math.sqrt(maximum(standoff_m * standoff_m - offset2, floor * floor))
 
 
-def gap_error(along_m: np.ndarray, lateral_m: np.ndarray, standoff_m: np.ndarray | float,
-              half_width_m: np.ndarray | float = 0.0) -> np.ndarray:
+@njit
+def gap_error_at(along_m: float, lateral_m: float, standoff_m: float, half_width_m: float) -> float:
     """e = g − g_ref, g = −a: positive when the UAV is too far behind."""
-    return -np.asarray(along_m, dtype=float) - reference_gap(lateral_m, standoff_m, half_width_m)
+    return -along_m - reference_gap_at(lateral_m, standoff_m, half_width_m)
 
 
-def anticipated_error(error_m: np.ndarray, relative_heading_rad: np.ndarray, speed_ratio: np.ndarray,
-                      airspeed_mps: np.ndarray | float) -> np.ndarray:
+@njit
+def anticipated_error_at(error_m: float, relative_heading_rad: float, speed_ratio: float, airspeed_mps: float) -> float:
     """e + T_lead·min(ġ, 0), ġ = v_a(ρ − cos φ) the gap's rate: a UAV closing on the target starts
     its weave APPROACH_LEAD_S early (turning onto the weave's heading takes seconds, during which
     it goes on closing)."""
-    rate = np.asarray(airspeed_mps, dtype=float) * (speed_ratio - np.cos(relative_heading_rad))
-    return error_m + APPROACH_LEAD_S * np.minimum(rate, 0.0)
+    rate = airspeed_mps * (speed_ratio - math.cos(relative_heading_rad))
+    return error_m + APPROACH_LEAD_S * min(rate, 0.0)
 
 
-def commanded_ratio(error_m: np.ndarray, error_integral_ms: np.ndarray, speed_ratio: np.ndarray,
-                    airspeed_mps: np.ndarray | float) -> np.ndarray:
+@njit
+def commanded_ratio_at(error_m: float, error_integral_ms: float, speed_ratio: float, airspeed_mps: float) -> float:
     """ρ_cmd = ρ + (k_p·e + k_i·∫e)/v_a, clamped to what the arcs can do."""
-    airspeed = np.asarray(airspeed_mps, dtype=float)
-    integral = np.clip(GAP_INTEGRAL_GAIN_PER_S2 * error_integral_ms, -INTEGRAL_LIMIT_FRACTION * airspeed,
-                       INTEGRAL_LIMIT_FRACTION * airspeed)
-    wanted = speed_ratio + (GAP_GAIN_PER_S * error_m + integral) / airspeed
-    return np.clip(wanted, _SINC_TABLE[-1], _SINC_TABLE[0])
+    integral = clip(GAP_INTEGRAL_GAIN_PER_S2 * error_integral_ms, -INTEGRAL_LIMIT_FRACTION * airspeed_mps,
+                    INTEGRAL_LIMIT_FRACTION * airspeed_mps)
+    wanted = speed_ratio + (GAP_GAIN_PER_S * error_m + integral) / airspeed_mps
+    return clip(wanted, SINC_MIN, SINC_MAX)
 
 
-def relative_heading(error_m: np.ndarray, error_integral_ms: np.ndarray, speed_ratio: np.ndarray,
-                     airspeed_mps: np.ndarray | float, sign: np.ndarray, lateral_m: np.ndarray,
-                     half_width_m: np.ndarray | float) -> np.ndarray:
-    """The heading wanted relative to û: sign·α, α from `commanded_ratio`, and at least the
-    angle that closes on the track when the UAV is beyond the weave's half-width q(ρ)
-    (`half_width`)."""
-    airspeed = np.asarray(airspeed_mps, dtype=float)
-    alpha = chord_angle_for_ratio(commanded_ratio(error_m, error_integral_ms, speed_ratio, airspeed))
-    outside = np.maximum(np.abs(lateral_m) - half_width_m - LATERAL_MARGIN_M, 0.0)
-    closing = np.minimum(LATERAL_GAIN_PER_S * outside / airspeed, math.sin(LATERAL_ANGLE_MAX_RAD))
-    return sign * np.maximum(alpha, np.arcsin(closing))
+@njit
+def relative_heading_at(error_m: float, error_integral_ms: float, speed_ratio: float, airspeed_mps: float,
+                        sign: float, lateral_m: float, half_width_m: float) -> float:
+    """The heading wanted relative to û: sign·α, α from `commanded_ratio_at`, and at least the
+    angle that closes on the track when the UAV is beyond the weave's half-width q(ρ)."""
+    alpha = chord_angle_for_ratio_at(commanded_ratio_at(error_m, error_integral_ms, speed_ratio, airspeed_mps))
+    outside = max(abs(lateral_m) - half_width_m - LATERAL_MARGIN_M, 0.0)
+    closing = min(LATERAL_GAIN_PER_S * outside / airspeed_mps, CLOSING_MAX)
+    return sign * maximum(alpha, math.asin(closing))
 
 
-def course_error(relative_heading_rad: np.ndarray, wanted_rad: np.ndarray) -> np.ndarray:
+@njit
+def course_error_at(relative_heading_rad: float, wanted_rad: float) -> float:
     """heading − wanted (both relative to û, in (−π, π]). The weave's arcs turn from +α to −α
     through 0, also for α > 90° (sin α/α = ρ counts that arc), so a large error is not wrapped:
     the turn never passes through the backward direction ±π, which for α > 90° would be the
@@ -145,58 +154,131 @@ def course_error(relative_heading_rad: np.ndarray, wanted_rad: np.ndarray) -> np
     within ±HANDED_ERROR_MAX_RAD in the chosen direction: the turn is at full rate either way, and
     the Dubins law decides and latches a turn direction of its own above 90° (its time-optimal
     capture of a path), which would fight the weave's choice."""
-    error = np.asarray(relative_heading_rad, dtype=float) - wanted_rad
-    wrapped = np.angle(np.exp(1j * error))
-    chosen = np.where(np.abs(wrapped) <= SHORT_TURN_RAD, wrapped, error)
-    return np.clip(chosen, -HANDED_ERROR_MAX_RAD, HANDED_ERROR_MAX_RAD)
+    error = relative_heading_rad - wanted_rad
+    wrapped = math.atan2(math.sin(error), math.cos(error))  # np.angle(np.exp(1j·error))
+    chosen = wrapped if abs(wrapped) <= SHORT_TURN_RAD else error
+    return clip(chosen, -HANDED_ERROR_MAX_RAD, HANDED_ERROR_MAX_RAD)
 
 
-def next_sign(sign: np.ndarray, lateral_m: np.ndarray) -> np.ndarray:
+@njit
+def next_sign_at(sign: float, lateral_m: float) -> float:
     """Flip towards the other side once FLIP_HYSTERESIS_M across the track (+1: heading right of û)."""
-    sign = np.where((sign > 0) & (lateral_m >= FLIP_HYSTERESIS_M), -1.0, sign)
-    return np.where((sign < 0) & (lateral_m <= -FLIP_HYSTERESIS_M), 1.0, sign)
+    if sign > 0 and lateral_m >= FLIP_HYSTERESIS_M:
+        sign = -1.0
+    if sign < 0 and lateral_m <= -FLIP_HYSTERESIS_M:
+        sign = 1.0
+    return sign
 
 
-def next_integral(error_integral_ms: np.ndarray, along_m: np.ndarray, lateral_m: np.ndarray,
-                  standoff_m: np.ndarray | float, airspeed_mps: np.ndarray | float, dt_s: float) -> np.ndarray:
+@njit
+def next_integral_at(error_integral_ms: float, along_m: float, lateral_m: float, standoff_m: float,
+                     airspeed_mps: float, dt_s: float) -> float:
     """∫(R − R_d)·g/R dt: the distance error weighted by how the distance answers the gap
     (∂R/∂g = g/R), so the integral holds the *mean distance* at R_d where g_ref(y) alone cannot
     (a weave as wide as R_d). Held where k_i·∫ is at its limit (the weave starts at capture, so
     an approach does not wind it up)."""
-    standoff = np.asarray(standoff_m, dtype=float)
-    distance = np.maximum(np.hypot(along_m, lateral_m), 1e-9)
-    weighted = (distance - standoff) * (-np.asarray(along_m, dtype=float)) / distance
-    limit = INTEGRAL_LIMIT_FRACTION * np.asarray(airspeed_mps, dtype=float) / GAP_INTEGRAL_GAIN_PER_S2
-    return np.clip(error_integral_ms + weighted * dt_s, -limit, limit)
+    distance = maximum(math.hypot(along_m, lateral_m), 1e-9)
+    weighted = (distance - standoff_m) * (-along_m) / distance
+    limit = INTEGRAL_LIMIT_FRACTION * airspeed_mps / GAP_INTEGRAL_GAIN_PER_S2
+    return clip(error_integral_ms + weighted * dt_s, -limit, limit)
 
 
-def can_circle(speed_ratio: np.ndarray | float, standoff_m: np.ndarray | float,
-               radius_m: np.ndarray | float) -> np.ndarray:
+@njit
+def can_circle_at(speed_ratio: float, standoff_m: float, radius_m: float) -> bool:
     """Whether the target is slow enough to be circled at R_d: R_d ≥ r(1 + ρ + CIRCLE_ENTRY_MARGIN)²
     (loiter's feasibility, 3.56, with a margin for the estimate)."""
-    over = np.asarray(standoff_m, dtype=float) / np.asarray(radius_m, dtype=float)
-    return np.asarray(over >= (1.0 + np.asarray(speed_ratio, dtype=float) + CIRCLE_ENTRY_MARGIN) ** 2)
+    widened = 1.0 + speed_ratio + CIRCLE_ENTRY_MARGIN
+    return standoff_m / radius_m >= widened * widened
 
 
-def circling_sense(along_m: np.ndarray, lateral_m: np.ndarray, off_track_rad: np.ndarray,
-                   speed_ratio: np.ndarray | float) -> np.ndarray:
+@njit
+def circling_sense_at(along_m: float, lateral_m: float, off_track_rad: float, speed_ratio: float) -> float:
     """The way the UAV is going round the target now, in the air mass: +1 (clockwise) when its
     angular rate about the target (relative velocity v_a(cos φ − ρ, sin φ)) is positive."""
-    rate = along_m * np.sin(off_track_rad) - lateral_m * (np.cos(off_track_rad) - speed_ratio)
-    return np.where(rate >= 0.0, 1.0, -1.0)
+    rate = along_m * math.sin(off_track_rad) - lateral_m * (math.cos(off_track_rad) - speed_ratio)
+    return 1.0 if rate >= 0.0 else -1.0
 
 
-def next_phase(phase: np.ndarray, active: np.ndarray, circulation: np.ndarray, along_m: np.ndarray,
-               lateral_m: np.ndarray, off_track_rad: np.ndarray, speed_ratio: np.ndarray,
-               standoff_m: np.ndarray | float, radius_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+@njit
+def next_phase_at(phase: float, active: float, circulation: float, along_m: float, lateral_m: float,
+                  off_track_rad: float, speed_ratio: float, standoff_m: float,
+                  radius_m: float) -> tuple[float, float, float]:
     """(phase, heading sign, circulation) after this step's transitions between WEAVING and
     CIRCLING: a target slow enough to circle at R_d (R_d ≥ r(1 + ρ + CIRCLE_ENTRY_MARGIN)²) is
     circled, the way the UAV is going round it now; back to the weave, heading for the track, once
     R_d < r(1 + ρ)²."""
-    over = np.asarray(standoff_m, dtype=float) / np.asarray(radius_m, dtype=float)
-    to_circle = (phase == WEAVING) & can_circle(speed_ratio, standoff_m, radius_m)
-    to_weave = (phase == CIRCLING) & (over < (1.0 + speed_ratio) ** 2)
-    sense = circling_sense(along_m, lateral_m, off_track_rad, speed_ratio)
-    new_phase = np.where(to_circle, float(CIRCLING), np.where(to_weave, float(WEAVING), phase))
-    return new_phase, np.where(to_weave, np.where(lateral_m >= 0.0, -1.0, 1.0), active), \
-        np.where(to_circle, sense, circulation)
+    widened = 1.0 + speed_ratio
+    if phase == WEAVING and can_circle_at(speed_ratio, standoff_m, radius_m):
+        return float(CIRCLING), active, circling_sense_at(along_m, lateral_m, off_track_rad, speed_ratio)
+    if phase == CIRCLING and standoff_m / radius_m < widened * widened:
+        return float(WEAVING), (-1.0 if lateral_m >= 0.0 else 1.0), circulation
+    return phase, active, circulation
+
+
+def chord_angle_for_ratio(ratio: ArrayLike) -> np.ndarray:
+    """`chord_angle_for_ratio_at` of each value."""
+    return np.asarray(elementwise(chord_angle_for_ratio_at, ratio))
+
+
+def half_width(speed_ratio: ArrayLike, radius_m: ArrayLike) -> np.ndarray:
+    """`half_width_at` of each value."""
+    return np.asarray(elementwise(half_width_at, speed_ratio, radius_m))
+
+
+def fits(speed_ratio: ArrayLike, radius_m: ArrayLike, standoff_m: ArrayLike) -> np.ndarray:
+    """`fits_at` of each value."""
+    return np.asarray(elementwise(fits_at, speed_ratio, radius_m, standoff_m))
+
+
+def reference_gap(lateral_m: ArrayLike, standoff_m: ArrayLike, half_width_m: ArrayLike = 0.0) -> np.ndarray:
+    """`reference_gap_at` of each value."""
+    return np.asarray(elementwise(reference_gap_at, lateral_m, standoff_m, half_width_m))
+
+
+def anticipated_error(error_m: ArrayLike, relative_heading_rad: ArrayLike, speed_ratio: ArrayLike,
+                      airspeed_mps: ArrayLike) -> np.ndarray:
+    """`anticipated_error_at` of each value."""
+    return np.asarray(elementwise(anticipated_error_at, error_m, relative_heading_rad, speed_ratio, airspeed_mps))
+
+
+def commanded_ratio(error_m: ArrayLike, error_integral_ms: ArrayLike, speed_ratio: ArrayLike,
+                    airspeed_mps: ArrayLike) -> np.ndarray:
+    """`commanded_ratio_at` of each value."""
+    return np.asarray(elementwise(commanded_ratio_at, error_m, error_integral_ms, speed_ratio, airspeed_mps))
+
+
+def course_error(relative_heading_rad: ArrayLike, wanted_rad: ArrayLike) -> np.ndarray:
+    """`course_error_at` of each value."""
+    return np.asarray(elementwise(course_error_at, relative_heading_rad, wanted_rad))
+
+
+def next_sign(sign: ArrayLike, lateral_m: ArrayLike) -> np.ndarray:
+    """`next_sign_at` of each value."""
+    return np.asarray(elementwise(next_sign_at, sign, lateral_m))
+
+
+def next_integral(error_integral_ms: ArrayLike, along_m: ArrayLike, lateral_m: ArrayLike, standoff_m: ArrayLike,
+                  airspeed_mps: ArrayLike, dt_s: float) -> np.ndarray:
+    """`next_integral_at` of each value."""
+    return np.asarray(elementwise(next_integral_at, error_integral_ms, along_m, lateral_m, standoff_m, airspeed_mps,
+                                  dt_s))
+
+
+def can_circle(speed_ratio: ArrayLike, standoff_m: ArrayLike, radius_m: ArrayLike) -> np.ndarray:
+    """`can_circle_at` of each value."""
+    return np.asarray(elementwise(can_circle_at, speed_ratio, standoff_m, radius_m))
+
+
+def circling_sense(along_m: ArrayLike, lateral_m: ArrayLike, off_track_rad: ArrayLike,
+                   speed_ratio: ArrayLike) -> np.ndarray:
+    """`circling_sense_at` of each value."""
+    return np.asarray(elementwise(circling_sense_at, along_m, lateral_m, off_track_rad, speed_ratio))
+
+
+def next_phase(phase: ArrayLike, active: ArrayLike, circulation: ArrayLike, along_m: ArrayLike, lateral_m: ArrayLike,
+               off_track_rad: ArrayLike, speed_ratio: ArrayLike, standoff_m: ArrayLike,
+               radius_m: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`next_phase_at` of each value."""
+    new_phase, sign, sense = elementwise(next_phase_at, phase, active, circulation, along_m, lateral_m, off_track_rad,
+                                         speed_ratio, standoff_m, radius_m)
+    return np.asarray(new_phase), np.asarray(sign), np.asarray(sense)

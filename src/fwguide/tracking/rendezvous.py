@@ -30,11 +30,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike
+
+from fwguide.compiled import njit
+from fwguide.paths.dubins import mod_two_pi
 
 TWO_PI = 2.0 * math.pi
-FIRST_TURNS = np.array([1.0, -1.0, 1.0, -1.0])
-FINAL_TURNS = np.array([1.0, -1.0, -1.0, 1.0])
+FIRST_TURNS = (1.0, -1.0, 1.0, -1.0)
+FINAL_TURNS = (1.0, -1.0, -1.0, 1.0)
 """The four CSC types, in order: RSR, LSL, RSL, LSR."""
 GRID_POINTS = 320
 BEHIND_TURN_RADII = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0)
@@ -42,129 +44,143 @@ BEHIND_TURN_RADII = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0)
 the UAV closes on the line at v_a − U): the room behind lets a UAV beside or ahead of the target
 keep its distance where the entry point itself cannot be reached safely."""
 KEEP_OUT_SAMPLES = 64
+_GRID = np.linspace(0.0, 1.0, GRID_POINTS) ** 2
+"""Plan times as shares of the horizon: a grid dense near zero."""
+_KEEP_OUT_FRACTIONS = np.linspace(0.0, 1.0, KEEP_OUT_SAMPLES)
 
 
-def _normal(heading: np.ndarray | float) -> tuple[np.ndarray | float, np.ndarray | float]:
-    return -np.sin(heading), np.cos(heading)
-
-
-def csc_paths(x0: ArrayLike, y0: ArrayLike, heading0: ArrayLike, x1: ArrayLike, y1: ArrayLike, heading1: ArrayLike,
-              radius_m: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(length, first turn θ₁, straight heading ψ, straight length ℓ, final turn θ₂) of the four
-    CSC paths (last axis: RSR, LSL, RSL, LSR) from pose 0 to pose 1; inputs broadcast together.
-    An opposite-direction type whose circles are nearer than 2r has length inf."""
-    x0, y0, heading0, x1, y1, heading1, radius = (np.asarray(v, dtype=float)[..., None]
-                                                  for v in (x0, y0, heading0, x1, y1, heading1, radius_m))
-    n0x, n0y = _normal(heading0)
-    n1x, n1y = _normal(heading1)
-    c1x, c1y = x0 + FIRST_TURNS * radius * n0x, y0 + FIRST_TURNS * radius * n0y
-    c2x, c2y = x1 + FINAL_TURNS * radius * n1x, y1 + FINAL_TURNS * radius * n1y
+@njit
+def csc_path_at(x0: float, y0: float, heading0: float, x1: float, y1: float, heading1: float, radius_m: float,
+                first_turn: float, final_turn: float) -> tuple[float, float, float, float, float]:
+    """(length, first turn θ₁, straight heading ψ, straight length ℓ, final turn θ₂) of the CSC path
+    with turns `first_turn`, `final_turn` (±1) from pose 0 to pose 1. An opposite-direction type
+    whose circles are nearer than 2r has length inf."""
+    c1x = x0 + first_turn * radius_m * -math.sin(heading0)
+    c1y = y0 + first_turn * radius_m * math.cos(heading0)
+    c2x = x1 + final_turn * radius_m * -math.sin(heading1)
+    c2y = y1 + final_turn * radius_m * math.cos(heading1)
     dx, dy = c2x - c1x, c2y - c1y
-    centres = np.hypot(dx, dy)
-    bearing = np.arctan2(dy, dx)
-    same = FIRST_TURNS == FINAL_TURNS
-    inner = centres * centres - 4.0 * radius * radius
-    straight = np.where(same, centres, np.sqrt(np.maximum(inner, 0.0)))
-    heading = np.where(same, bearing, bearing + np.arctan2(2.0 * FIRST_TURNS * radius, straight))
-    first = np.mod(FIRST_TURNS * (heading - heading0), TWO_PI)
-    final = np.mod(FINAL_TURNS * (heading1 - heading), TWO_PI)
-    length = radius * (first + final) + straight
-    length = np.where(same | (inner >= 0.0), length, np.inf)
+    centres = math.hypot(dx, dy)
+    bearing = math.atan2(dy, dx)
+    same = first_turn == final_turn
+    inner = centres * centres - 4.0 * radius_m * radius_m
+    straight = centres if same else math.sqrt(max(inner, 0.0))
+    heading = bearing if same else bearing + math.atan2(2.0 * first_turn * radius_m, straight)
+    first = mod_two_pi(first_turn * (heading - heading0))
+    final = mod_two_pi(final_turn * (heading1 - heading))
+    length = radius_m * (first + final) + straight
+    if not (same or inner >= 0.0):
+        length = math.inf
     return length, first, heading, straight, final
 
 
-def csc_position(x0: np.ndarray | float, y0: np.ndarray | float, heading0: np.ndarray | float,
-                 first_turn: np.ndarray | float, first_rad: np.ndarray | float, heading_rad: np.ndarray | float,
-                 straight_m: np.ndarray | float, final_turn: np.ndarray | float, radius_m: np.ndarray | float,
-                 arc_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-    """Where a CSC path (from `csc_paths`) is after `arc_m` of its length (broadcast)."""
-    n0x, n0y = _normal(heading0)
-    c1x, c1y = x0 + first_turn * radius_m * n0x, y0 + first_turn * radius_m * n0y
-    turn1 = np.minimum(arc_m, radius_m * first_rad)
+@njit
+def csc_position_at(x0: float, y0: float, heading0: float, first_turn: float, first_rad: float, heading_rad: float,
+                    straight_m: float, final_turn: float, radius_m: float, arc_m: float) -> tuple[float, float]:
+    """Where a CSC path (from `csc_path_at`) is after `arc_m` of its length."""
+    c1x = x0 + first_turn * radius_m * -math.sin(heading0)
+    c1y = y0 + first_turn * radius_m * math.cos(heading0)
+    turn1 = min(arc_m, radius_m * first_rad)
     h1 = heading0 + first_turn * turn1 / radius_m
-    n1x, n1y = _normal(h1)
-    px, py = c1x - first_turn * radius_m * n1x, c1y - first_turn * radius_m * n1y
-    run = np.clip(arc_m - radius_m * first_rad, 0.0, straight_m)
-    px, py = px + run * np.cos(heading_rad), py + run * np.sin(heading_rad)
-    nsx, nsy = _normal(heading_rad)
-    c2x, c2y = px + final_turn * radius_m * nsx, py + final_turn * radius_m * nsy
-    turn2 = np.maximum(arc_m - radius_m * first_rad - straight_m, 0.0)
-    h2 = heading_rad + final_turn * turn2 / radius_m
-    n2x, n2y = _normal(h2)
-    on_final = turn2 > 0.0
-    return (np.where(on_final, c2x - final_turn * radius_m * n2x, px),
-            np.where(on_final, c2y - final_turn * radius_m * n2y, py))
+    px = c1x - first_turn * radius_m * -math.sin(h1)
+    py = c1y - first_turn * radius_m * math.cos(h1)
+    run = min(max(arc_m - radius_m * first_rad, 0.0), straight_m)
+    px, py = px + run * math.cos(heading_rad), py + run * math.sin(heading_rad)
+    turn2 = max(arc_m - radius_m * first_rad - straight_m, 0.0)
+    if turn2 > 0.0:
+        c2x = px + final_turn * radius_m * -math.sin(heading_rad)
+        c2y = py + final_turn * radius_m * math.cos(heading_rad)
+        h2 = heading_rad + final_turn * turn2 / radius_m
+        return c2x - final_turn * radius_m * -math.sin(h2), c2y - final_turn * radius_m * math.cos(h2)
+    return px, py
 
 
-def rendezvous_plans(along_m: ArrayLike, lateral_m: ArrayLike, heading_rad: ArrayLike, target_speed_mps: ArrayLike,
-                     airspeed_mps: ArrayLike, radius_m: ArrayLike, entry_gap_m: ArrayLike, line_offset_m: ArrayLike,
-                     keep_out_m: ArrayLike, horizon_s: ArrayLike) -> dict[str, np.ndarray]:
-    """The quickest safe CSC rendezvous with the entry point on either capture line, per UAV (N,).
+@njit
+def _closest_approach(along_m: float, lateral_m: float, heading_rad: float, first_turn: float, first_rad: float,
+                      psi: float, straight: float, final_turn: float, radius_m: float, length: float, speed: float,
+                      airspeed: float) -> float:
+    """The nearest the path comes to the target (moving at U along x), over KEEP_OUT_SAMPLES points."""
+    extent = length if math.isfinite(length) else 0.0
+    closest = math.inf
+    for j in range(KEEP_OUT_SAMPLES):
+        arc = extent * _KEEP_OUT_FRACTIONS[j]
+        px, py = csc_position_at(along_m, lateral_m, heading_rad, first_turn, first_rad, psi, straight, final_turn,
+                                 radius_m, arc)
+        distance = math.hypot(px - speed * (arc / airspeed), py)
+        if distance != distance:
+            return math.nan
+        closest = min(closest, distance)
+    return closest
 
-    Inputs (N,) in the frame of the module docstring: the UAV's along-track and lateral position
+
+@njit
+def rendezvous_plan_at(along_m: float, lateral_m: float, heading_rad: float, target_speed_mps: float,
+                       airspeed_mps: float, radius_m: float, entry_gap_m: float, line_offset_m: float,
+                       keep_out_m: float, horizon_s: float) -> tuple[bool, float, float, float, float, float, float,
+                                                                     float]:
+    """The quickest safe CSC rendezvous with the entry point on either capture line, for one UAV.
+
+    Inputs in the frame of the module docstring: the UAV's along-track and lateral position
     relative to the target, its heading relative to û, U, v_a, r, g_e, q, the keep-out distance
-    the whole path must keep from the target, and the longest plan considered. Returns a dict of
-    (N,) arrays: `ok` (a plan exists), `time_s` (T to the meeting point plus the closing from
-    there, Δ/(v_a − U)), `first_turn` (±1), `first_rad`, `heading_rad` (ψ, relative to û),
-    `final_turn` (±1), `side` (±1, the capture line), `behind_m` (Δ, the meeting point behind
-    the entry point)."""
-    along, lateral, heading = (np.asarray(v, dtype=float) for v in (along_m, lateral_m, heading_rad))
-    count = along.shape[0]
-    shape = (count,)
-    speed, airspeed, radius, gap, offset, keep_out, horizon = (
-        np.broadcast_to(np.asarray(v, dtype=float), shape) for v in
-        (target_speed_mps, airspeed_mps, radius_m, entry_gap_m, line_offset_m, keep_out_m, horizon_s))
-    # Plan times on a grid dense near zero, per UAV: (N, K).
-    times = horizon[:, None] * np.linspace(0.0, 1.0, GRID_POINTS)[None, :] ** 2
-    best = {"ok": np.zeros(count, dtype=bool), "time_s": np.full(count, np.inf), "first_turn": np.ones(count),
-            "first_rad": np.zeros(count), "heading_rad": np.zeros(count), "final_turn": np.ones(count),
-            "side": np.ones(count), "behind_m": np.zeros(count)}
-    closing = np.maximum(airspeed - speed, 1e-3)
-    for side, behind_r in ((s, b) for s in (1.0, -1.0) for b in BEHIND_TURN_RADII):
-        behind = behind_r * radius
-        meet = gap + behind
-        goal_x = -meet[:, None] + speed[:, None] * times
-        goal_y = np.broadcast_to(side * offset[:, None], times.shape)
-        length, first_grid, _, _, final_grid = csc_paths(along[:, None], lateral[:, None], heading[:, None], goal_x,
-                                                        goal_y, 0.0, radius[:, None])
-        slack = airspeed[:, None, None] * times[..., None] - length  # (N, K, 4): ≥ 0 once reachable
-        before, after = slack[:, :-1], slack[:, 1:]
-        # A root is where the slack crosses zero continuously: a turn wrapping through 2π, or an
-        # opposite-direction type appearing, jumps the length by up to 2πr and is no meeting.
-        continuous = np.isfinite(before) & (np.abs(np.diff(first_grid, axis=1)) < math.pi) & \
-            (np.abs(np.diff(final_grid, axis=1)) < math.pi)
-        crossing = continuous & (before < 0.0) & (after >= 0.0)
-        found = crossing.any(axis=1)  # (N, 4)
-        interval = crossing.argmax(axis=1)
-        rows = np.arange(count)
-        for kind in range(4):
-            k = interval[:, kind]
-            # Rows without a root may hold ±inf slack: replaced first, so nothing invalid is computed.
-            s_low = np.where(found[:, kind], before[rows, k, kind], -1.0)
-            s_high = np.where(found[:, kind], after[rows, k, kind], 0.0)
-            t_low, t_high = times[rows, k], times[rows, k + 1]
-            weight = np.where(found[:, kind], -s_low / (s_high - s_low), 0.0)
-            there = slack[:, 0, kind] >= 0.0  # already at the meeting point
-            plan_time = np.where(there, 0.0, np.where(found[:, kind], t_low + weight * (t_high - t_low), np.inf))
-            valid = there | found[:, kind]
-            length, first, psi, straight, final = (v[..., kind] for v in csc_paths(
-                along, lateral, heading, -meet + speed * np.where(valid, plan_time, 0.0), side * offset, 0.0, radius))
-            arrival = airspeed * np.where(valid, plan_time, 0.0)
-            valid = valid & (np.abs(arrival - length) <= np.maximum(2.0, 0.02 * arrival))
-            valid = valid & np.isfinite(length) & (final <= math.pi)
-            # The path must keep its distance: sample it against the target moving at U along x.
-            fraction = np.linspace(0.0, 1.0, KEEP_OUT_SAMPLES)[None, :]
-            arc = np.where(np.isfinite(length), length, 0.0)[:, None] * fraction
-            px, py = csc_position(along[:, None], lateral[:, None], heading[:, None], FIRST_TURNS[kind],
-                                  first[:, None], psi[:, None], straight[:, None], FINAL_TURNS[kind], radius[:, None],
-                                  arc)
-            elapsed = arc / airspeed[:, None]
-            closest = np.min(np.hypot(px - speed[:, None] * elapsed, py), axis=1)
-            valid = valid & (closest >= keep_out)
-            total = plan_time + behind / closing
-            better = valid & (total < best["time_s"])
-            for key, value in (("ok", True), ("time_s", total), ("first_turn", FIRST_TURNS[kind]),
-                               ("first_rad", first), ("heading_rad", psi), ("final_turn", FINAL_TURNS[kind]),
-                               ("side", side), ("behind_m", behind)):
-                best[key] = np.where(better, value, best[key])
-    return best
+    the whole path must keep from the target, and the longest plan considered. Returns (ok: a plan
+    exists, time_s: T to the meeting point plus the closing from there, Δ/(v_a − U), first_turn
+    ±1, first_rad, heading_rad ψ relative to û, final_turn ±1, side ±1 (the capture line),
+    behind_m Δ (the meeting point behind the entry point))."""
+    speed, airspeed, radius = target_speed_mps, airspeed_mps, radius_m
+    best_ok, best_time, best_first_turn, best_first = False, math.inf, 1.0, 0.0
+    best_heading, best_final_turn, best_side, best_behind = 0.0, 1.0, 1.0, 0.0
+    closing = max(airspeed - speed, 1e-3)
+    slack = np.empty((GRID_POINTS, 4))
+    first_grid = np.empty((GRID_POINTS, 4))
+    final_grid = np.empty((GRID_POINTS, 4))
+    for side in (1.0, -1.0):
+        for behind_r in BEHIND_TURN_RADII:
+            behind = behind_r * radius
+            meet = entry_gap_m + behind
+            for k in range(GRID_POINTS):
+                time = horizon_s * _GRID[k]
+                for kind in range(4):
+                    length, first, _, _, final = csc_path_at(along_m, lateral_m, heading_rad, -meet + speed * time,
+                                                             side * line_offset_m, 0.0, radius, FIRST_TURNS[kind],
+                                                             FINAL_TURNS[kind])
+                    slack[k, kind] = airspeed * time - length
+                    first_grid[k, kind] = first
+                    final_grid[k, kind] = final
+            for kind in range(4):
+                # A root is where the slack crosses zero continuously: a turn wrapping through 2π, or
+                # an opposite-direction type appearing, jumps the length by up to 2πr and is no meeting.
+                found = False
+                interval = 0
+                for k in range(GRID_POINTS - 1):
+                    before, after = slack[k, kind], slack[k + 1, kind]
+                    if math.isfinite(before) and abs(first_grid[k + 1, kind] - first_grid[k, kind]) < math.pi and \
+                            abs(final_grid[k + 1, kind] - final_grid[k, kind]) < math.pi and before < 0.0 and \
+                            after >= 0.0:
+                        found, interval = True, k
+                        break
+                there = slack[0, kind] >= 0.0  # already at the meeting point
+                if there:
+                    plan_time = 0.0
+                elif found:
+                    s_low, s_high = slack[interval, kind], slack[interval + 1, kind]
+                    t_low, t_high = horizon_s * _GRID[interval], horizon_s * _GRID[interval + 1]
+                    plan_time = t_low + (-s_low / (s_high - s_low)) * (t_high - t_low)
+                else:
+                    continue
+                length, first, psi, straight, final = csc_path_at(along_m, lateral_m, heading_rad,
+                                                                  -meet + speed * plan_time, side * line_offset_m, 0.0,
+                                                                  radius, FIRST_TURNS[kind], FINAL_TURNS[kind])
+                arrival = airspeed * plan_time
+                if not (abs(arrival - length) <= max(2.0, 0.02 * arrival)) or not math.isfinite(length) or \
+                        not final <= math.pi:
+                    continue
+                # The path must keep its distance: sample it against the target moving at U along x.
+                closest = _closest_approach(along_m, lateral_m, heading_rad, FIRST_TURNS[kind], first, psi, straight,
+                                            FINAL_TURNS[kind], radius, length, speed, airspeed)
+                if not closest >= keep_out_m:
+                    continue
+                total = plan_time + behind / closing
+                if total < best_time:
+                    best_ok, best_time, best_first_turn, best_first = True, total, FIRST_TURNS[kind], first
+                    best_heading, best_final_turn, best_side, best_behind = psi, FINAL_TURNS[kind], side, behind
+    return best_ok, best_time, best_first_turn, best_first, best_heading, best_final_turn, best_side, best_behind

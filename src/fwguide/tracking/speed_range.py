@@ -25,9 +25,12 @@ Convoy flies v* = clip(|u|/CONVOY_SPEED_RATIO, v_min, v_max): where the target i
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import clip, elementwise, njit
 from fwguide.frames import GRAVITY_MPS2
 
 LOITER_SPEED_RATIO = 0.9
@@ -37,19 +40,35 @@ CONVOY_SPEED_RATIO = 0.95
 """Convoy flies |u|/0.95: a weave of sin α/α = 0.95 (α = 31°) holds the gap."""
 
 
-def pattern_airspeed(target_speed_mps: ArrayLike, min_airspeed_mps: float, max_airspeed_mps: float,
-                     speed_ratio: float) -> np.ndarray:
+@njit
+def pattern_airspeed_at(target_speed_mps: float, min_airspeed_mps: float, max_airspeed_mps: float,
+                        speed_ratio: float) -> float:
     """v* = clip(|u|/ratio, v_min, v_max): the airspeed a pattern flies for a target at |u|
     through the air."""
-    return np.clip(np.asarray(target_speed_mps, dtype=float) / speed_ratio, min_airspeed_mps, max_airspeed_mps)
+    return clip(target_speed_mps / speed_ratio, min_airspeed_mps, max_airspeed_mps)
+
+
+@njit
+def loiter_feasible_with_range_at(target_speed_mps: float, standoff_m: float, bank_limit_rad: float,
+                                  min_airspeed_mps: float, max_airspeed_mps: float,
+                                  gravity_mps2: float = GRAVITY_MPS2) -> bool:
+    """|u| < v* and R ≥ (v* + |u|)²/(g·tan φ_max), v* the loiter airspeed (`pattern_airspeed_at`);
+    for |u| < v_min exactly the condition of the module docstring."""
+    flown = pattern_airspeed_at(target_speed_mps, min_airspeed_mps, max_airspeed_mps, LOITER_SPEED_RATIO)
+    reach = flown + target_speed_mps
+    return target_speed_mps < flown and standoff_m * (gravity_mps2 * math.tan(bank_limit_rad)) >= reach * reach
+
+
+def pattern_airspeed(target_speed_mps: ArrayLike, min_airspeed_mps: float, max_airspeed_mps: float,
+                     speed_ratio: float) -> np.ndarray:
+    """`pattern_airspeed_at` of each speed."""
+    return np.asarray(elementwise(pattern_airspeed_at, target_speed_mps, min_airspeed_mps, max_airspeed_mps,
+                                  speed_ratio))
 
 
 def loiter_feasible_with_range(target_speed_mps: ArrayLike, standoff_m: ArrayLike, bank_limit_rad: float,
                                min_airspeed_mps: float, max_airspeed_mps: float,
                                gravity_mps2: float = GRAVITY_MPS2) -> np.ndarray:
-    """|u| < v* and R ≥ (v* + |u|)²/(g·tan φ_max), v* the loiter airspeed (`pattern_airspeed`);
-    for |u| < v_min exactly the condition of the module docstring."""
-    speed = np.asarray(target_speed_mps, dtype=float)
-    flown = pattern_airspeed(speed, min_airspeed_mps, max_airspeed_mps, LOITER_SPEED_RATIO)
-    capability = gravity_mps2 * np.tan(bank_limit_rad)
-    return np.asarray((speed < flown) & (np.asarray(standoff_m, dtype=float) * capability >= (flown + speed) ** 2))
+    """`loiter_feasible_with_range_at` of each speed and standoff."""
+    return np.asarray(elementwise(loiter_feasible_with_range_at, target_speed_mps, standoff_m, bank_limit_rad,
+                                  min_airspeed_mps, max_airspeed_mps, gravity_mps2))

@@ -202,6 +202,13 @@ def ideal_weave_distance(speed_ratio: float, standoff_over_r: float,
     return np.hypot(gap, lateral)
 
 
+@njit
+def weave_key(value: float) -> float:
+    """`value` rounded to 1e-4 as np.round rounds (rint(x·10⁴)/10⁴): the ideal weave is looked up
+    (and cached) by its rounded inputs."""
+    return np.rint(value * 10000.0) / 10000.0
+
+
 @functools.lru_cache(maxsize=4096)
 def _cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
     chord_angle_exact(speed_ratio)  # its ValueError for ρ outside (0, 1)
@@ -212,11 +219,10 @@ def _cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, 
 def weave_entry_gap(speed_ratio: float, standoff_over_r: float) -> float:
     """g_e/r: the along-track gap behind the target at a line arrival of the ideal weave whose
     mean distance is R_d — where convoy capture hands over to the weave."""
-    return _cached_summary(round(float(speed_ratio), 4), round(float(standoff_over_r), 4))[0]
+    return _cached_summary(weave_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[0]
 
 
 def predicted_convoy_deviation(speed_ratio: float, standoff_over_r: float) -> float:
     """Largest |R − mean R|/R_d of the ideal weave: the error convoy mode should be expected to
-    have (Table 1's measure). Inputs are rounded to 1e-4 and the answer cached (auto mode asks
-    every step)."""
-    return _cached_summary(round(float(speed_ratio), 4), round(float(standoff_over_r), 4))[1]
+    have (Table 1's measure). Inputs are rounded to 1e-4 (`weave_key`) and the answer cached."""
+    return _cached_summary(weave_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[1]
