@@ -23,6 +23,7 @@ radius a_max/ω_max²) until it points at the next waypoint, and brakes to a sto
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -31,6 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import njit
 from fwguide.frames import wrap_angle
 from fwguide.messages import TargetState
 
@@ -71,30 +73,58 @@ class TargetTrack:
         columns = np.array(rows, dtype=float).reshape(-1, 7).T
         return cls(*columns)
 
+    @functools.cached_property
+    def segment_block(self) -> np.ndarray:
+        """The segments as rows (start, north, east, course, speed, turn rate, acceleration) × K."""
+        return np.ascontiguousarray(np.stack([self.start_s, self.north_m, self.east_m, self.course_rad, self.speed_mps,
+                                              self.turn_rate_rps, self.acceleration_mps2]).astype(float))
+
     def state(self, time_s: ArrayLike) -> TargetState:
-        t = np.atleast_1d(np.asarray(time_s, dtype=float))
-        k = np.clip(np.searchsorted(self.start_s, t, side="right") - 1, 0, self.start_s.size - 1)
-        tau = t - self.start_s[k]
-        course0, speed0, rate = self.course_rad[k], self.speed_mps[k], self.turn_rate_rps[k]
-        dn, de, course, speed = _advance(course0, speed0, rate, self.acceleration_mps2[k], tau)
-        return TargetState(self.north_m[k] + dn, self.east_m[k] + de, speed * np.cos(course),
-                           speed * np.sin(course), rate)
+        t = np.ascontiguousarray(np.atleast_1d(np.asarray(time_s, dtype=float)))
+        out = np.empty((5, t.size))
+        _track_states(self.segment_block, t, out)
+        return TargetState(*(out[row].reshape(t.shape) for row in range(5)))
 
 
-def _advance(course0: ArrayLike, speed0: ArrayLike, rate: ArrayLike, acceleration: ArrayLike,
-             tau: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+@njit
+def track_state_at(segments: np.ndarray, time_s: float) -> tuple[float, float, float, float, float]:
+    """(north, east, north_mps, east_mps, turn rate) of a TargetTrack (`segment_block`) at t: the
+    segment started last by then (the first before its start), advanced by `advance_at`."""
+    count = segments.shape[1]
+    k = 0
+    while k + 1 < count and segments[0, k + 1] <= time_s:
+        k += 1
+    dn, de, course, speed = advance_at(segments[3, k], segments[4, k], segments[5, k], segments[6, k],
+                                       time_s - segments[0, k])
+    return (segments[1, k] + dn, segments[2, k] + de, speed * math.cos(course), speed * math.sin(course),
+            segments[5, k])
+
+
+@njit
+def _track_states(segments: np.ndarray, times: np.ndarray, out: np.ndarray) -> None:
+    for j in range(times.size):
+        out[0, j], out[1, j], out[2, j], out[3, j], out[4, j] = track_state_at(segments, times[j])
+
+
+@njit
+def advance_at(course0: float, speed0: float, rate: float, acceleration: float,
+               tau: float) -> tuple[float, float, float, float]:
     """Displacement (north, east), course and speed after τ: an arc at constant speed and turn
     rate, or a straight line at constant acceleration."""
-    course0, speed0, rate, acceleration, tau = np.broadcast_arrays(
-        *(np.asarray(x, dtype=float) for x in (course0, speed0, rate, acceleration, tau)))
     course = course0 + rate * tau
     speed = speed0 + acceleration * tau
-    turning = np.abs(rate * tau) > 1e-9
-    safe = np.where(turning, rate, 1.0)
+    if abs(rate * tau) > 1e-9:
+        return (speed0 * (math.sin(course) - math.sin(course0)) / rate,
+                speed0 * (math.cos(course0) - math.cos(course)) / rate, course, speed)
     length = speed0 * tau + 0.5 * acceleration * tau * tau
-    dn = np.where(turning, speed0 * (np.sin(course) - np.sin(course0)) / safe, length * np.cos(course0))
-    de = np.where(turning, speed0 * (np.cos(course0) - np.cos(course)) / safe, length * np.sin(course0))
-    return dn, de, course, speed
+    return length * math.cos(course0), length * math.sin(course0), course, speed
+
+
+def _advance(course0: float, speed0: float, rate: float, acceleration: float,
+             tau: float) -> tuple[float, float, float, float]:
+    """`advance_at` of Python floats (the segment builders')."""
+    dn, de, course, speed = advance_at(float(course0), float(speed0), float(rate), float(acceleration), float(tau))
+    return float(dn), float(de), float(course), float(speed)
 
 
 CAR_TURN_RATE_MAX_DPS = 25.0
@@ -355,16 +385,46 @@ class ConstantVelocityTargets:
         return cls(np.asarray(north_m, dtype=float), np.asarray(east_m, dtype=float), speed * np.cos(course),
                    speed * np.sin(course), speed, course)
 
-    def state(self, time_s: float) -> TargetState:
-        t = float(time_s)
-        zero = np.zeros_like(np.asarray(self.north_m, dtype=float))
+    @functools.cached_property
+    def target_block(self) -> np.ndarray:
+        """Rows (north, east, north_mps, east_mps, speed, course) per target; speed and course NaN
+        where the batch was given velocities (`constant_velocity_at`)."""
+        count = np.broadcast_shapes(*(np.shape(v) for v in (self.north_m, self.east_m, self.north_mps,
+                                                              self.east_mps)))
+        size = int(np.prod(count)) if count else 1
+        block = np.full((6, size), np.nan)
+        for row, value in enumerate((self.north_m, self.east_m, self.north_mps, self.east_mps)):
+            block[row] = np.ravel(np.broadcast_to(np.asarray(value, dtype=float), count))
         if self.speed_mps is not None and self.course_rad is not None:
-            length = self.speed_mps * t + 0.0  # TargetTrack's straight segment: v·τ + a·τ²/2, a = 0
-            return TargetState(self.north_m + length * np.cos(self.course_rad),
-                               self.east_m + length * np.sin(self.course_rad), self.north_mps + zero,
-                               self.east_mps + zero, zero)
-        return TargetState(self.north_m + self.north_mps * t, self.east_m + self.east_mps * t,
-                           self.north_mps + zero, self.east_mps + zero, zero)
+            block[4] = np.ravel(np.broadcast_to(np.asarray(self.speed_mps, dtype=float), count))
+            block[5] = np.ravel(np.broadcast_to(np.asarray(self.course_rad, dtype=float), count))
+        return block
+
+    def state(self, time_s: float) -> TargetState:
+        block = self.target_block
+        out = np.empty((5, block.shape[1]))
+        _constant_velocity_states(block, float(time_s), out)
+        shape = np.shape(self.north_m)
+        return TargetState(*(out[row].reshape(shape) if shape else out[row] for row in range(5)))
+
+
+@njit
+def constant_velocity_at(block: np.ndarray, i: int, time_s: float) -> tuple[float, float, float, float, float]:
+    """Target i of a ConstantVelocityTargets `target_block` at t: with a speed and course the
+    position is n₀ + (v·t)·cos χ, e₀ + (v·t)·sin χ, as each target's own `constant_velocity` track
+    computes it (a batch of scenarios flies the numbers each would); else n₀ + v_n·t, e₀ + v_e·t."""
+    if block[4, i] == block[4, i]:
+        length = block[4, i] * time_s + 0.0  # TargetTrack's straight segment: v·τ + a·τ²/2, a = 0
+        north, east = block[0, i] + length * math.cos(block[5, i]), block[1, i] + length * math.sin(block[5, i])
+    else:
+        north, east = block[0, i] + block[2, i] * time_s, block[1, i] + block[3, i] * time_s
+    return north, east, block[2, i] + 0.0, block[3, i] + 0.0, 0.0
+
+
+@njit
+def _constant_velocity_states(block: np.ndarray, time_s: float, out: np.ndarray) -> None:
+    for i in range(block.shape[1]):
+        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i] = constant_velocity_at(block, i, time_s)
 
 
 def velocity_through_air(target: TargetState, kinematics: Kinematics) -> tuple[np.ndarray, np.ndarray]:

@@ -24,7 +24,7 @@ from fwguide.paths.line import LinePath
 from fwguide.paths.orbit import OrbitPath
 from fwguide.paths.route import RoutePath
 from fwguide.plants.kinematic import KinematicPlant
-from fwguide.sim import loop
+from fwguide.sim import loop, tracking_loop
 from fwguide.sim.heap import reserve_heap
 from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator
 from fwguide.sim.route_record import RouteRecord
@@ -212,6 +212,20 @@ def simulate(
         result = metrics.result()
         result["path_progress_m"] = progress.total
         return SimulationResult(Trace(times, buffers) if record else None, result, cast(StateT, final), steps)
+    if compiled and session is not None and tracking_loop.supports(plant, path, law, noisy):
+        # The whole tracking run in one compiled call (sim/tracking_loop.py), of the same kernels.
+        from fwguide.tracking.provider import TrackingProvider, TrackingSession
+
+        final, recorded, provider_trace = tracking_loop.run(cast(KinematicPlant, plant), cast(TrackingProvider, path),
+                                                      cast(TrackingSession, session), law, initial_state, steps, dt_s,
+                                                      record_every, samples)
+        for row, name in enumerate(loop.LOOP_TRACE):
+            buffers[name] = recorded[row]
+        for row, name in enumerate(tracking_loop.TRACKING_TRACE):
+            buffers[name] = provider_trace[row]
+        times[:] = np.asarray(record_steps[:samples], dtype=float) * dt_s
+        return SimulationResult(Trace(times, buffers) if record else None, session.metrics(), cast(StateT, final),
+                                steps, provider_state=session.final_state)
     airspeed_cmd: np.ndarray | None = None
     k = 0
     while k <= steps:

@@ -87,10 +87,10 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
     """Steps 0 … `steps` of every UAV, as `sim.engine.simulate` runs them: the errors, the law,
     the metrics and (every `record_every` steps, and at the last) the trace at each step, then the
     plant step (not after the last). `state`, `memory`, `sums` and `progress` move on in place.
-    An empty trace (0 samples) records nothing. `kernel` ≥ 0: every UAV flies that law kernel (a
-    compile-time constant: the loop is compiled for it alone, on first use); −1: UAV i flies
-    `kernels[i]` (a LawSet)."""
-    numba.literally(kernel)
+    An empty trace (0 samples) records nothing. `kernel` ≥ 0: every UAV flies that law kernel;
+    −1: UAV i flies `kernels[i]` (a LawSet). The id is a run-time value, not a literal: with
+    `numba.literally` numba ran its front end again at every call (40 ms, measured), for no
+    measurable gain in the loop."""
     count = state.shape[1]
     errors = np.empty((len(ERROR_ROWS), count))
     kinematics = np.empty((len(KINEMATIC_ROWS), count))

@@ -14,66 +14,93 @@ has lasted a period the capture time is its start and the sums are already those
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import njit
+
+METER_FIELDS = ("standoff_m", "low_m", "high_m", "period_s", "convoy", "start_distance_m", "run_start_s", "captured",
+                "min_before_m", "run_min_m", "count", "sum_m", "low_seen_m", "high_seen_m", "beyond")
+"""The meter's rows per UAV: its band and period (set at the start), then what it has seen (the
+current run in the band: its start, its smallest distance; the sums kept from its first sample)."""
+(STANDOFF, LOW, HIGH, PERIOD, CONVOY, START_DISTANCE, RUN_START, CAPTURED, MIN_BEFORE, RUN_MIN, COUNT, SUM, LOW_SEEN,
+ HIGH_SEEN, BEYOND) = range(len(METER_FIELDS))
+
+
+@njit
+def meter_update_at(meter: np.ndarray, i: int, time_s: float, distance_m: float, ahead: bool) -> None:
+    """UAV i's meter after a sample of the distance R (`ahead`: the UAV is ahead of the target)."""
+    inside = meter[LOW, i] <= distance_m <= meter[HIGH, i] and not (meter[CONVOY, i] != 0.0 and ahead)
+    free = meter[CAPTURED, i] == 0.0
+    if free and not inside:  # the run in the band is broken: start over
+        meter[MIN_BEFORE, i] = min(min(meter[MIN_BEFORE, i], meter[RUN_MIN, i]), distance_m)
+        meter[COUNT, i] = meter[SUM, i] = meter[BEYOND, i] = 0.0
+        meter[RUN_START, i] = math.nan
+        meter[RUN_MIN, i] = math.inf
+        meter[LOW_SEEN, i] = math.inf
+        meter[HIGH_SEEN, i] = -math.inf
+    if free and inside:
+        if meter[RUN_START, i] != meter[RUN_START, i]:
+            meter[RUN_START, i] = time_s
+        meter[RUN_MIN, i] = min(meter[RUN_MIN, i], distance_m)
+    if not free or inside:
+        meter[COUNT, i] = meter[COUNT, i] + 1.0
+        meter[SUM, i] = meter[SUM, i] + distance_m
+        meter[LOW_SEEN, i] = min(meter[LOW_SEEN, i], distance_m)
+        meter[HIGH_SEEN, i] = max(meter[HIGH_SEEN, i], distance_m)
+        if distance_m > 2.0 * meter[STANDOFF, i]:
+            meter[BEYOND, i] = meter[BEYOND, i] + 1.0
+    if free and inside and time_s - meter[RUN_START, i] >= meter[PERIOD, i]:
+        meter[CAPTURED, i] = 1.0
+
+
+@njit
+def _meter_updates(meter: np.ndarray, time_s: float, distance_m: np.ndarray, ahead: np.ndarray) -> None:
+    for i in range(meter.shape[1]):
+        meter_update_at(meter, i, time_s, distance_m[i], ahead[i])
+
 
 class CaptureMeter:
+    """The capture metrics of N UAVs (module docstring), over a (METER_FIELDS, N) block."""
+
     def __init__(self, standoff_m: ArrayLike, band_fraction: np.ndarray | float, period_s: ArrayLike, convoy: ArrayLike,
                  start_distance_m: ArrayLike) -> None:
-        self.standoff = np.asarray(standoff_m, dtype=float) + np.zeros_like(band_fraction, dtype=float)
-        self.low = self.standoff * (1.0 - band_fraction)
-        self.high = self.standoff * (1.0 + band_fraction)
-        self.period = np.asarray(period_s, dtype=float)
-        self.convoy = np.asarray(convoy, dtype=bool)
-        self.start_distance = np.asarray(start_distance_m, dtype=float)
-        count = self.low.shape[0]
-        self.run_start = np.full(count, np.nan)
-        self.captured = np.zeros(count, dtype=bool)
-        self.min_before = np.full(count, np.inf)
-        self.run_min = np.full(count, np.inf)
-        self.count = np.zeros(count)
-        self.sum = np.zeros(count)
-        self.low_seen = np.full(count, np.inf)
-        self.high_seen = np.full(count, -np.inf)
-        self.beyond = np.zeros(count)
+        standoff = np.asarray(standoff_m, dtype=float) + np.zeros_like(band_fraction, dtype=float)
+        count = standoff.shape[0]
+        self.block = np.zeros((len(METER_FIELDS), count))
+        self.block[STANDOFF] = standoff
+        self.block[LOW] = standoff * (1.0 - band_fraction)
+        self.block[HIGH] = standoff * (1.0 + band_fraction)
+        self.block[PERIOD] = period_s
+        self.block[CONVOY] = np.asarray(convoy, dtype=bool)
+        self.block[START_DISTANCE] = start_distance_m
+        self.block[RUN_START] = np.nan
+        self.block[[MIN_BEFORE, RUN_MIN, LOW_SEEN]] = np.inf
+        self.block[HIGH_SEEN] = -np.inf
 
     def update(self, time_s: float, distance_m: np.ndarray, ahead: np.ndarray) -> None:
-        inside = (distance_m >= self.low) & (distance_m <= self.high) & ~(self.convoy & ahead)
-        free = ~self.captured
-        broken = free & ~inside
-        if np.any(broken):
-            self.min_before = np.where(broken, np.minimum(np.minimum(self.min_before, self.run_min), distance_m),
-                                       self.min_before)
-            for name in ("count", "sum", "beyond"):
-                setattr(self, name, np.where(broken, 0.0, getattr(self, name)))
-            self.run_start = np.where(broken, np.nan, self.run_start)
-            self.run_min = np.where(broken, np.inf, self.run_min)
-            self.low_seen = np.where(broken, np.inf, self.low_seen)
-            self.high_seen = np.where(broken, -np.inf, self.high_seen)
-        keep = self.captured | inside
-        self.run_start = np.where(free & inside & np.isnan(self.run_start), time_s, self.run_start)
-        self.run_min = np.where(free & inside, np.minimum(self.run_min, distance_m), self.run_min)
-        self.count = self.count + keep
-        self.sum = self.sum + np.where(keep, distance_m, 0.0)
-        self.low_seen = np.where(keep, np.minimum(self.low_seen, distance_m), self.low_seen)
-        self.high_seen = np.where(keep, np.maximum(self.high_seen, distance_m), self.high_seen)
-        self.beyond = self.beyond + (keep & (distance_m > 2.0 * self.standoff))
-        self.captured = self.captured | (free & inside & (time_s - self.run_start >= self.period))
+        count = self.block.shape[1]
+        _meter_updates(self.block, float(time_s),
+                       np.ascontiguousarray(np.broadcast_to(np.asarray(distance_m, dtype=float), (count,))),
+                       np.ascontiguousarray(np.broadcast_to(np.asarray(ahead, dtype=bool), (count,))))
 
     def metrics(self) -> dict[str, np.ndarray]:
-        captured = self.captured
-        count = np.maximum(self.count, 1.0)
-        mean = self.sum / count
-        smallest = np.where(captured, self.min_before, np.minimum(self.min_before, self.run_min))
+        b = self.block
+        captured = b[CAPTURED] != 0.0
+        standoff = b[STANDOFF]
+        count = np.maximum(b[COUNT], 1.0)
+        mean = b[SUM] / count
+        smallest = np.where(captured, b[MIN_BEFORE], np.minimum(b[MIN_BEFORE], b[RUN_MIN]))
         undershoot = np.where(np.isfinite(smallest),
-                              (np.minimum(self.standoff, self.start_distance) - smallest) / self.standoff, 0.0)
+                              (np.minimum(standoff, b[START_DISTANCE]) - smallest) / standoff, 0.0)
         nan = np.full(captured.shape, np.nan)
         return {
-            "capture_time_s": np.where(captured, self.run_start, nan),
+            "capture_time_s": np.where(captured, b[RUN_START], nan),
             "capture_undershoot_fraction": np.maximum(undershoot, 0.0),
-            "lost_time_fraction": np.where(captured, self.beyond / count, nan),
-            "mean_distance_error_fraction_after_capture": np.where(captured, (mean - self.standoff) / self.standoff, nan),
+            "lost_time_fraction": np.where(captured, b[BEYOND] / count, nan),
+            "mean_distance_error_fraction_after_capture": np.where(captured, (mean - standoff) / standoff, nan),
             "max_distance_deviation_fraction_after_capture": np.where(
-                captured, np.maximum(self.high_seen - mean, mean - self.low_seen) / self.standoff, nan),
+                captured, np.maximum(b[HIGH_SEEN] - mean, mean - b[LOW_SEEN]) / standoff, nan),
         }

@@ -91,7 +91,7 @@ class ConvoyGeometry:
       the excess, 4r(ρθ − sin θ) (3.70); then the arrival is judged again.
     - FALL_BACK, when joining would reach the capture line nearer than JOIN_DISTANCE_FRACTION·R_d
       to the target (the UAV beside or ahead of it): the loiter field on the circle through the
-      entry point (`_fall_back_errors`), backwards on the UAV's side, so the target overtakes at a
+      entry point (`fall_back_radius_at`), backwards on the UAV's side, so the target overtakes at a
       safe distance; JOIN once a full-rate turn onto û would land within 0.5·r of a capture line,
       at most LANDING_MARGIN_FRACTION·r ahead of the entry gap and no nearer than
       SAFE_DISTANCE_FRACTION·R_d to the target (or once the UAV is r behind the entry gap).

@@ -22,6 +22,7 @@ a camera). Distances always use the truth.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -33,10 +34,12 @@ from fwguide.messages import PathErrors
 from fwguide.messages import Kinematics, UAVState
 from fwguide.messages import TargetState
 from fwguide.targets import ConstantVelocityTargets, TargetTrack, velocity_through_air
-from fwguide.tracking.capture_metrics import CaptureMeter
-from fwguide.tracking.convoy_state import CIRCLING, JOIN
+from fwguide.compiled import njit
+from fwguide.tracking.capture_metrics import CaptureMeter, meter_update_at
+from fwguide.tracking.convoy_state import CIRCLING, JOIN, MODE, P_FASTEST, P_STANDOFF, PHASE, PROVISIONAL
 from fwguide.tracking.modes import ControllerState, TrackingController, air_frame_kinematics
 from fwguide.tracking.sight_metrics import SightMeter
+from fwguide.tracking.step import flies_convoy, on_pattern
 
 if TYPE_CHECKING:
     from fwguide.tracking.camera_loop import CameraInTheLoop
@@ -47,6 +50,64 @@ TRACKING_TRACE = ("target_north_m", "target_east_m", "estimate_north_m", "estima
 SIGHT_METRICS = ("target_in_view_fraction", "target_in_view_fraction_after_capture", "reacquisition_time_s",
                  "reacquisitions_missed")
 """The camera's metrics (`sight_metrics`), NaN without a camera."""
+
+
+SETTLED_FIELDS = ("sum_m", "sum_error2_m2", "min_m", "max_m")
+"""A session's sums of the distance R over the settled part of the run (its last half)."""
+SETTLED_SUM, SETTLED_ERROR2, SETTLED_MIN, SETTLED_MAX = range(len(SETTLED_FIELDS))
+
+
+@njit
+def pattern_flags_at(P: np.ndarray, S: np.ndarray, i: int, seen_north_mps: float, seen_east_mps: float,
+                     wind_north_mps: float, wind_east_mps: float, own_weave: bool) -> tuple[bool, bool]:
+    """(convoying, on the pattern's turns) of UAV i after its controller step, for the target's
+    velocity as seen: the pattern's turns are the weave's (and, for a law without a weave law of
+    its own, joining the capture line too: its geometry assumes the pattern's full-rate turn;
+    measured at ρ = 0.3, R_d = 1.6·r: flown by smc-linear, vector-field, nlgl or plos themselves,
+    5 of 8 starts never captured, cycling between fall-back and join; handed over, all 8 captured)."""
+    slower = math.hypot(seen_north_mps - wind_north_mps, seen_east_mps - wind_east_mps) < P[P_FASTEST, i]
+    convoying = flies_convoy(S[MODE, i], S[PROVISIONAL, i], slower)
+    weaving = convoying and on_pattern(S[PHASE, i])
+    if not own_weave:
+        weaving = weaving or (convoying and S[PHASE, i] == JOIN)
+    return convoying, weaving
+
+
+@njit
+def session_update_at(P: np.ndarray, S: np.ndarray, meter: np.ndarray, settled: np.ndarray, i: int,
+                      time_s: float, is_settled: bool, north_m: float, east_m: float, target_north_m: float,
+                      target_east_m: float, target_north_mps: float, target_east_mps: float, wind_north_mps: float,
+                      wind_east_mps: float) -> float:
+    """The distance R of UAV i to the target (the truth), fed to the capture meter (ahead of the
+    target does not count against a convoy capture that is circling it) and, once `is_settled`,
+    to the settled sums."""
+    offset_n, offset_e = north_m - target_north_m, east_m - target_east_m
+    distance = math.hypot(offset_n, offset_e)
+    ahead = offset_n * (target_north_mps - wind_north_mps) + offset_e * (target_east_mps - wind_east_mps) > 0.0 \
+        and S[PHASE, i] != CIRCLING
+    meter_update_at(meter, i, time_s, distance, ahead)
+    if is_settled:
+        error = distance - P[P_STANDOFF, i]
+        settled[SETTLED_SUM, i] = settled[SETTLED_SUM, i] + distance
+        settled[SETTLED_ERROR2, i] = settled[SETTLED_ERROR2, i] + error * error
+        settled[SETTLED_MIN, i] = min(settled[SETTLED_MIN, i], distance)
+        settled[SETTLED_MAX, i] = max(settled[SETTLED_MAX, i], distance)
+    return distance
+
+
+@njit
+def _session_updates(P: np.ndarray, S: np.ndarray, meter: np.ndarray, settled: np.ndarray, time_s: float,
+                     is_settled: bool, north_m: np.ndarray, east_m: np.ndarray, truth: np.ndarray, seen: np.ndarray,
+                     wind: np.ndarray, seen_wind: np.ndarray, own_weave: bool, flags: np.ndarray,
+                     distance: np.ndarray) -> None:
+    """`pattern_flags_at` and `session_update_at` of every UAV: flags (2, N) convoying and
+    weaving; truth and seen (2 + 2, N) target positions and velocities; wind and seen_wind (2, N)."""
+    for i in range(S.shape[1]):
+        convoying, weaving = pattern_flags_at(P, S, i, seen[2, i], seen[3, i], seen_wind[0, i], seen_wind[1, i],
+                                              own_weave)
+        flags[0, i], flags[1, i] = convoying, weaving
+        distance[i] = session_update_at(P, S, meter, settled, i, time_s, is_settled, north_m[i], east_m[i],
+                                        truth[0, i], truth[1, i], truth[2, i], truth[3, i], wind[0, i], wind[1, i])
 
 
 @dataclass(frozen=True)
@@ -109,10 +170,8 @@ class TrackingSession:
         self.sight = SightMeter(steps, count, dt_s, sensor.hidden_intervals_s) if sensor is not None else None
         self.settle_step = steps // 2
         self.settled = 0
-        self.sum_r = np.zeros(count)
-        self.r_min = np.full(count, np.inf)
-        self.r_max = np.full(count, -np.inf)
-        self.sum_err2 = np.zeros(count)
+        self.sums = np.zeros((len(SETTLED_FIELDS), count))
+        self.sums[SETTLED_MIN], self.sums[SETTLED_MAX] = np.inf, -np.inf
         self._trace: dict[str, np.ndarray] = {}
 
     def step(self, k: int, time_s: float, state: UAVState, kinematics: Kinematics, seen_north_m: np.ndarray,
@@ -136,30 +195,20 @@ class TrackingSession:
             visible = searching = np.full(count, np.nan)
         errors, control = controller.step(self.control, seen_north_m, seen_east_m, seen_kinematics, seen, dt_s)
         self.control = control
-        convoying = controller.convoying(control, seen, seen_kinematics)
+        settled = k >= self.settle_step
+        self.settled += settled
+        flags, distance = np.empty((2, count), dtype=bool), np.empty(count)
+        _session_updates(controller.parameter_block(count), control.block, self.meter.block, self.sums, float(time_s),
+                         settled, _column(state.north_m, count), _column(state.east_m, count),
+                         _rows(count, truth.north_m, truth.east_m, truth.north_mps, truth.east_mps),
+                         _rows(count, seen.north_m, seen.east_m, seen.north_mps, seen.east_mps),
+                         _rows(count, kinematics.wind_north_mps, kinematics.wind_east_mps),
+                         _rows(count, seen_kinematics.wind_north_mps, seen_kinematics.wind_east_mps), self.own_weave,
+                         flags, distance)
+        convoying, weaving = flags
         law_kinematics = seen_kinematics
         if np.any(convoying) and not seen_kinematics.still_air:
             law_kinematics = air_frame_kinematics(seen_kinematics, convoying)  # convoy errors are in the air mass
-        weaving = controller.weaving(control, seen, seen_kinematics)
-        if not self.own_weave:
-            # The capture line's geometry (where a turn onto it lands, the entry gap it meets)
-            # assumes the pattern's full-rate turn too: a law without a weave law of its own
-            # hands joining it to the pattern's arcs as well (measured at ρ = 0.3, R_d = 1.6·r:
-            # flown by smc-linear, vector-field, nlgl or plos themselves, 5 of 8 starts never
-            # captured, cycling between fall-back and join; handed over, all 8 captured).
-            weaving = weaving | (convoying & (control.convoy.phase == JOIN))
-        offset_n, offset_e = state.north_m - truth.north_m, state.east_m - truth.east_m
-        distance = np.hypot(offset_n, offset_e)
-        u_n, u_e = velocity_through_air(truth, kinematics)
-        # Ahead of the target does not count against a convoy capture that is circling it.
-        ahead = (offset_n * u_n + offset_e * u_e > 0.0) & (control.convoy.phase != CIRCLING)
-        self.meter.update(time_s, distance, ahead)
-        if k >= self.settle_step:
-            self.settled += 1
-            self.sum_r += distance
-            self.sum_err2 += (distance - controller.standoff_m) ** 2
-            self.r_min = np.minimum(self.r_min, distance)
-            self.r_max = np.maximum(self.r_max, distance)
         self._trace = {"target_north_m": truth.north_m, "target_east_m": truth.east_m,
                        "estimate_north_m": seen.north_m, "estimate_east_m": seen.east_m, "distance_m": distance,
                        "mode": control.mode, "convoy_phase": np.where(convoying, control.convoy.phase, np.nan),
@@ -177,16 +226,17 @@ class TrackingSession:
 
     def metrics(self) -> dict[str, np.ndarray]:
         """The run's metrics (the module docstring lists them)."""
-        count = self.sum_r.shape[0]
+        count = self.sums.shape[1]
         standoff = self.provider.controller.standoff_m
-        mean = self.sum_r / self.settled
+        mean = self.sums[SETTLED_SUM] / self.settled
         capture = self.meter.metrics()
         plan, control = self.plan, self.control
         return {
             "mean_distance_m": mean,
             "mean_distance_error_fraction": (mean - standoff) / standoff,
-            "max_distance_deviation_fraction": np.maximum(self.r_max - mean, mean - self.r_min) / standoff,
-            "distance_rms_error_m": np.sqrt(self.sum_err2 / self.settled),
+            "max_distance_deviation_fraction": np.maximum(self.sums[SETTLED_MAX] - mean,
+                                                          mean - self.sums[SETTLED_MIN]) / standoff,
+            "distance_rms_error_m": np.sqrt(self.sums[SETTLED_ERROR2] / self.settled),
             "mode_switches": control.switches.astype(float),
             "mode_code": control.mode.astype(float),
             **capture,
@@ -197,3 +247,14 @@ class TrackingSession:
             "capture_band_fraction": plan["band_fraction"],
             "recaptures": control.recaptures.astype(float),
         }
+
+
+def _column(values: np.ndarray | float, count: int) -> np.ndarray:
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (count,)))
+
+
+def _rows(count: int, *values: np.ndarray | float) -> np.ndarray:
+    block = np.empty((len(values), count))
+    for row, value in enumerate(values):
+        block[row] = value
+    return block

@@ -15,7 +15,7 @@ Why: where U is close to v_a (e.g. ρ = 0.7 against a 0.2·v_a wind: U = 0.9·v_
 UAV drops behind costs v_a/(v_a − U) = 10 s of catch-up, and every sideways metre flown on the way
 costs U·(1 − cos)… of gap; the loiter-field fall-back and the line-following join spend both
 freely (measured: 172 s from 1.5·R_d beside, heading away). A plan is flown only when it keeps
-its distance to the target (`rendezvous_plans`' keep-out), which the path-following phases
+its distance to the target (`rendezvous_plan_at`'s keep-out), which the path-following phases
 otherwise guarantee.
 
 CSC geometry, with n(φ) = (−sin φ, cos φ) (right of the heading) and turn direction d (+1 right):

@@ -1,0 +1,181 @@
+"""The engine's compiled loop for tracking: a whole run of a tracking mode in one numba call.
+
+Each step of each UAV composes the kernels each layer defines once, as the NumPy engine loop
+(`sim.engine.simulate`) and the provider's session (`tracking.provider.TrackingSession.step`) call
+them: the plant's kinematics (`plants.kinematic.kinematics_at`), the target (`targets.track_state_at`
+or `constant_velocity_at`), the controller's step (`tracking.step.controller_step_at`), the
+session's flags, capture meter and settled sums (`tracking.provider.pattern_flags_at`,
+`session_update_at`), the law or its weave law (`guidance.dispatch.law_command`, in the air mass
+for a convoying UAV), the trace, and the plant step (`plants.kinematic.step_at`). UAVs are
+independent: blocks of them run on every core (`prange`).
+
+`simulate` uses it for a tracking provider on the kinematic plant without turbulence, navigation
+noise or camera, a target track or a batch of constant-velocity targets, and laws with kernels.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numba
+import numpy as np
+
+from fwguide.compiled import (AIRSPEED, COS_HEADING, ERROR_ROWS, GROUND_EAST, GROUND_NORTH, KINEMATIC_ROWS,
+                              SIN_HEADING, STILL_AIR, WIND_EAST, WIND_NORTH, njit_parallel)
+from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, memory_block
+from fwguide.guidance.dispatch import kernel_id, law_command
+from fwguide.guidance.law_set import LawSet
+from fwguide.messages import UAVState
+from fwguide.plants.kinematic import EAST, NORTH, KinematicPlant, kinematics_at, step_at
+from fwguide.sim.loop import BLOCK, LOOP_TRACE, record_at
+from fwguide.targets import ConstantVelocityTargets, TargetTrack, constant_velocity_at, track_state_at
+from fwguide.tracking.convoy_state import AIRSPEED_COMMAND, MODE, PHASE, T_EAST, T_EAST_MPS, T_NORTH, T_NORTH_MPS, \
+    T_TURN_RATE, TARGET_FIELDS, ControllerState
+from fwguide.tracking.provider import TRACKING_TRACE, pattern_flags_at, session_update_at
+from fwguide.tracking.step import controller_step_at
+
+if TYPE_CHECKING:
+    from fwguide.tracking.provider import TrackingProvider, TrackingSession
+
+TRACK, BATCH = 0, 1
+"""Target kinds: one TargetTrack for every UAV (its segment block), or a batch of constant-velocity
+targets, one per UAV (its target block)."""
+
+
+@njit_parallel
+def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, weave_kernel: int,
+                 weave_parameters: np.ndarray, weave_memory: np.ndarray, fresh_weave_memory: np.ndarray,
+                 shared_memory: bool, own_weave: bool, target_kind: int, target: np.ndarray, controller: np.ndarray,
+                 control: np.ndarray, meter: np.ndarray, settled: np.ndarray, settle_step: int,
+                 plant_parameters: np.ndarray, plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray,
+                 steps: int, dt_s: float, record_every: int, trace: np.ndarray, provider_trace: np.ndarray) -> None:
+    """Steps 0 … `steps` of every UAV, as the NumPy engine loop runs a TrackingProvider: the
+    target, the controller's step, the session's updates, the law (the weave law on the pattern's
+    turns, its memory `memory` itself when `shared_memory`, else its own, fresh each time a UAV
+    comes back to the turns), the trace (every `record_every` steps and at the last) and the plant
+    step (not after the last). `state`, the memories, `control`, `meter` and `settled` move on in
+    place."""
+    count = state.shape[1]
+    errors = np.empty((len(ERROR_ROWS), count))
+    kinematics = np.empty((len(KINEMATIC_ROWS), count))
+    law_kinematics = np.empty((len(KINEMATIC_ROWS), count))
+    seen = np.empty((len(TARGET_FIELDS), count))
+    north_now = np.empty(count)
+    east_now = np.empty(count)
+    samples = trace.shape[1]
+    for b in numba.prange((count + BLOCK - 1) // BLOCK):
+        lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
+        was_weaving = np.zeros(hi - lo, dtype=np.bool_)
+        previous_time = 0.0  # the controller's clock: dt added once per step, as ControllerState.time_s
+        for k in range(steps + 1):
+            time_s = k * dt_s
+            last = k == steps
+            sample = -1
+            if samples > 0:
+                if k % record_every == 0:
+                    sample = k // record_every
+                elif last:
+                    sample = samples - 1
+            for i in range(lo, hi):
+                kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
+                if target_kind == TRACK:
+                    t_n, t_e, t_vn, t_ve, t_rate = track_state_at(target, time_s)
+                else:
+                    t_n, t_e, t_vn, t_ve, t_rate = constant_velocity_at(target, i, time_s)
+                seen[T_NORTH, i], seen[T_EAST, i], seen[T_NORTH_MPS, i] = t_n, t_e, t_vn
+                seen[T_EAST_MPS, i], seen[T_TURN_RATE, i] = t_ve, t_rate
+                north, east = state[NORTH, i], state[EAST, i]
+                north_now[i], east_now[i] = north, east
+                controller_step_at(controller, kinematics, seen, control, errors, i, north, east, dt_s, previous_time)
+                wind_n, wind_e = kinematics[WIND_NORTH, i], kinematics[WIND_EAST, i]
+                convoying, weaving = pattern_flags_at(controller, control, i, t_vn, t_ve, wind_n, wind_e, own_weave)
+                distance = session_update_at(controller, control, meter, settled, i, time_s, k >= settle_step, north,
+                                             east, t_n, t_e, t_vn, t_ve, wind_n, wind_e)
+                for row in range(len(KINEMATIC_ROWS)):
+                    law_kinematics[row, i] = kinematics[row, i]
+                if convoying and kinematics[STILL_AIR, i] == 0.0:  # convoy's errors are in the air mass
+                    airspeed = kinematics[AIRSPEED, i]
+                    law_kinematics[GROUND_NORTH, i] = airspeed * kinematics[COS_HEADING, i]
+                    law_kinematics[GROUND_EAST, i] = airspeed * kinematics[SIN_HEADING, i]
+                    law_kinematics[WIND_NORTH, i] = 0.0
+                    law_kinematics[WIND_EAST, i] = 0.0
+                if weaving:
+                    if not shared_memory and not was_weaving[i - lo]:
+                        for row in range(MEMORY_ROWS):
+                            weave_memory[row, i] = fresh_weave_memory[row, i]
+                    own = memory if shared_memory else weave_memory
+                    bank_cmd = law_command(weave_kernel, weave_parameters, own, errors, law_kinematics, i, dt_s)[0]
+                else:
+                    bank_cmd = law_command(kernel, law_parameters, memory, errors, law_kinematics, i, dt_s)[0]
+                was_weaving[i - lo] = weaving
+                if sample >= 0:
+                    record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
+                    provider_trace[0, sample, i] = t_n
+                    provider_trace[1, sample, i] = t_e
+                    provider_trace[2, sample, i] = t_n
+                    provider_trace[3, sample, i] = t_e
+                    provider_trace[4, sample, i] = distance
+                    provider_trace[5, sample, i] = control[MODE, i]
+                    provider_trace[6, sample, i] = control[PHASE, i] if convoying else math.nan
+                if not last:
+                    step_at(plant_parameters, plant_scalars, state, i, bank_cmd, control[AIRSPEED_COMMAND, i], 0.0,
+                            0.0, dt_s)
+            previous_time = previous_time + dt_s
+
+
+def supports(plant: object, provider: object, law: GuidanceLaw, noisy: bool) -> bool:
+    """Whether `fly_tracking` runs this combination: a TrackingProvider without a camera after a
+    TargetTrack or constant-velocity targets, on the kinematic plant without turbulence or
+    navigation noise, whose airspeed is commanded by the controller's range alone, with a law
+    that has a kernel (not a set of them) and a weave law that has one."""
+    from fwguide.tracking.provider import TrackingProvider
+
+    if noisy or type(plant) is not KinematicPlant or plant.turbulence is not None:
+        return False
+    if not isinstance(provider, TrackingProvider) or provider.sensor is not None:
+        return False
+    if not isinstance(provider.target, (TargetTrack, ConstantVelocityTargets)):
+        return False
+    if plant.variable_airspeed != (provider.controller.speed_range is not None):
+        return False
+    return not isinstance(law, LawSet) and compiled_law(law)
+
+
+def run(plant: KinematicPlant, provider: TrackingProvider, session: TrackingSession, law: GuidanceLaw,
+        initial_state: UAVState, steps: int, dt_s: float, record_every: int,
+        samples: int) -> tuple[UAVState, np.ndarray, np.ndarray]:
+    """Fly a run through `fly_tracking`: (final state, trace (LOOP_TRACE, samples, N), provider
+    trace (TRACKING_TRACE, samples, N)). The session (fresh from `provider.begin`) holds the run's
+    controller state, capture meter and settled sums afterwards, as the NumPy loop leaves them."""
+    count = initial_state.count
+    weave_law = session.weave_law
+    if not compiled_law(weave_law):
+        raise TypeError(f"the weave law {type(weave_law).__name__} has no kernel")
+    shared = isinstance(weave_law, type(law))
+    memory = memory_block(law.initial_memory(count), law.memory_rows, count)
+    weave_memory = memory if shared else memory_block(weave_law.initial_memory(count), weave_law.memory_rows, count)
+    fresh = weave_memory.copy()
+    if isinstance(provider.target, TargetTrack):
+        kind, target = TRACK, provider.target.segment_block
+    else:
+        kind, target = BATCH, provider.target.target_block
+        if target.shape[1] != count:
+            raise ValueError(f"{target.shape[1]} targets for {count} UAVs")
+    controller = provider.controller.parameter_block(count)
+    control = session.control.block.copy()
+    state = plant.state_block(initial_state)
+    altitude = np.ascontiguousarray(np.broadcast_to(np.asarray(initial_state.altitude_m, dtype=float), (count,)))
+    trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
+    provider_trace = np.full((len(TRACKING_TRACE), samples, count), np.nan)
+    fly_tracking(kernel_id(law), law.parameter_block(count), memory, kernel_id(weave_law),
+                 weave_law.parameter_block(count), weave_memory, fresh, shared, session.own_weave, kind, target,
+                 controller, control, session.meter.block, session.sums, int(session.settle_step),
+                 plant.parameter_block(count), plant.scalar_parameters, state, altitude, int(steps), float(dt_s),
+                 int(record_every), trace, provider_trace)
+    time_s = session.control.time_s
+    for _ in range(steps + 1):
+        time_s += dt_s
+    session.control = ControllerState(control, time_s)
+    session.settled = max(0, steps + 1 - session.settle_step)
+    return plant.state_of(state, initial_state.altitude_m, None), trace, provider_trace
