@@ -30,7 +30,7 @@ from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_
 from fwguide.tracking.choice import APPROACH, CONVOY, LOITER
 from fwguide.tracking.convoy import ConvoyGeometry
 from fwguide.tracking.convoy_state import (AUTO, CANDIDATE, CANDIDATE_TIME, CONVOY_ONLY, LOITER_ONLY, MODE,
-                                           OUTSIDE_BAND, PARAMETER_FIELDS, PROVISIONAL, RECAPTURES, SPEED_ESTIMATE,
+                                           OUTSIDE_BAND, P_STANDOFF, PARAMETER_FIELDS, PROVISIONAL, RECAPTURES, SPEED_ESTIMATE,
                                            STATE_FIELDS, SWITCHES, TARGET_FIELDS, ControllerState, ConvoyState)
 from fwguide.tracking.loiter import relative_period_s
 from fwguide.tracking.step import controller_start, controller_steps, flies_convoy, mode_choices, on_pattern, \
@@ -156,11 +156,17 @@ class TrackingController:
         return out.reshape(speed.shape)
 
     def _choices(self, speed_mps: ArrayLike, decide: bool) -> np.ndarray:
-        speed = np.atleast_1d(np.asarray(speed_mps, dtype=float))
-        scratch = np.full((len(STATE_FIELDS), speed.size), np.nan)  # no ideal weave remembered yet
-        out = np.empty(speed.size)
-        mode_choices(self.parameter_block(speed.size), scratch, np.ascontiguousarray(speed.ravel()), decide, out)
-        return out.reshape(np.shape(speed_mps))
+        shape = np.broadcast_shapes(np.shape(speed_mps), np.shape(self.standoff_m))
+        speed = np.broadcast_to(np.asarray(speed_mps, dtype=float), shape).ravel()
+        parameters = self.parameter_block(speed.size)
+        # One ideal weave per distinct (speed, R_d): a batch repeats them for every start.
+        _, first, inverse = np.unique(np.stack([speed, parameters[P_STANDOFF]], axis=1), axis=0, return_index=True,
+                                      return_inverse=True)
+        scratch = np.full((len(STATE_FIELDS), first.size), np.nan)  # no ideal weave remembered yet
+        out = np.empty(first.size)
+        mode_choices(np.ascontiguousarray(parameters[:, first]), scratch, np.ascontiguousarray(speed[first]), decide,
+                     out)
+        return out[inverse.ravel()].reshape(shape)
 
     def mode_choice(self, speed_mps: ArrayLike) -> np.ndarray:
         """`choose_modes` for a target at |u| through the air (LOITER, CONVOY or NONE), with the
