@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT ?= results/demo
 
-.PHONY: demo test docs bench bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture bench-manoeuvres bench-airspeed bench-laws bench-missions bench-flight-logs reproduce clean
+.PHONY: demo test docs bench bench-tracking bench-sweep bench-pathfollow bench-geolocation bench-jsbsim bench-capture bench-manoeuvres bench-airspeed bench-laws bench-missions bench-flight-logs reproduce clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,9 @@ docs: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/engine.py --out docs/results/engine.md
+
+bench-tracking: $(STAMP)
+	$(BIN)/python benchmarks/tracking_engine.py --out docs/results/tracking_engine.md
 
 bench-sweep: $(STAMP)
 	$(BIN)/python benchmarks/sweep.py --out docs/results/sweep.md
