@@ -1,5 +1,6 @@
 """Engine throughput: agent-steps per second of `simulate` for every law at N = 1 and N = 10 000
-on a line, and at N = 10 000 on an orbit, against the same plant and law written for one UAV in
+on a line, and at N = 10 000 on an orbit and on a curve in the Serret–Frenet frame (a
+lemniscate, 350 m), against the same plant and law written for one UAV in
 plain Python (floats and `math`), measured side by side in this one run.
 
     python benchmarks/engine.py [--seconds S] [--out FILE.md]
@@ -22,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from fwguide.guidance import LAWS, VectorFieldLaw
-from fwguide.paths import LinePath, OrbitPath
+from fwguide.paths import LinePath, OrbitPath, shapes
+from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant
 from fwguide.sim import simulate
 
@@ -116,7 +118,9 @@ def main(argv=None) -> int:
         return 1
     scalar = scalar_rate(args.seconds)
     print(f"scalar loop (vector field, plain Python): {scalar:.4g} agent-steps/s")
-    header = f"{'law':<14} {'N=1 line':>12} {'×':>7} {'N=1e4 line':>12} {'×':>7} {'N=1e4 orbit':>12} {'×':>7}"
+    header = (f"{'law':<14} {'N=1 line':>12} {'×':>7} {'N=1e4 line':>12} {'×':>7} {'N=1e4 orbit':>12} {'×':>7} "
+              f"{'N=1e4 curve SF':>14} {'×':>7}")
+    curve = SerretFrenetFrame(shapes.lemniscate(0.0, 0.0, 350.0))
     print(header)
     rows, figures = [], {}
     for name in sorted(n for n in LAWS if n != "smc-dubins-weave"):
@@ -125,14 +129,17 @@ def main(argv=None) -> int:
         one = engine_rate(1, args.seconds, rng, law)
         many = engine_rate(10_000, args.seconds, rng, law)
         orbit = engine_rate(10_000, args.seconds, rng, law, OrbitPath(0.0, 0.0, 300.0, 1))
-        figures[name] = {"n1_line": round(one), "n10000_line": round(many), "n10000_orbit": round(orbit)}
+        frame = engine_rate(10_000, args.seconds, rng, law, curve)
+        figures[name] = {"n1_line": round(one), "n10000_line": round(many), "n10000_orbit": round(orbit),
+                         "n10000_curve_serret_frenet": round(frame)}
         print(f"{name:<14} {one:12.4g} {one / scalar:7.1f} {many:12.4g} {many / scalar:7.1f} {orbit:12.4g} "
-              f"{orbit / scalar:7.1f}")
+              f"{orbit / scalar:7.1f} {frame:14.4g} {frame / scalar:7.1f}")
         rows.append(f"| {name} | {one:.3g} | {one / scalar:.1f} | {many:.3g} | {many / scalar:.1f} | {orbit:.3g} | "
-                    f"{orbit / scalar:.1f} |")
+                    f"{orbit / scalar:.1f} | {frame:.3g} | {frame / scalar:.1f} |")
     if args.out:
-        table = ["| law | N = 1, line | × scalar | N = 10 000, line | × scalar | N = 10 000, orbit | × scalar |",
-                 "|---|---|---|---|---|---|---|", *rows,
+        table = ["| law | N = 1, line | × scalar | N = 10 000, line | × scalar | N = 10 000, orbit | × scalar | "
+                 "N = 10 000, curve (Serret–Frenet) | × scalar |",
+                 "|---|---|---|---|---|---|---|---|---|", *rows,
                  f"\nScalar loop (one UAV, plain Python `math`, vector field on a line): {scalar:.3g} agent-steps/s. "
                  f"`python benchmarks/engine.py --seconds {args.seconds:g} --out {args.out}`, 2 cores."]
         out = Path(args.out)

@@ -50,6 +50,34 @@ def test_the_loop_flies_every_law_as_the_numpy_engine(name, path):
     _same(simulate(plant, path, law, state, **kwargs), simulate(plant, path, law, state, compiled=False, **kwargs))
 
 
+@pytest.mark.parametrize("name", PATH_LAWS)
+@pytest.mark.parametrize("curve", ["lemniscate", "open-waypoints"])
+@pytest.mark.parametrize("frame", ["serret-frenet", "projection"])
+def test_the_loop_flies_every_law_on_a_curve_in_either_frame(name, curve, frame):
+    """A sampled curve (closed, or open with its straight extensions) in the Serret–Frenet frame
+    (the virtual point's arc length moves on in the loop as in the NumPy engine) or by projection;
+    the reference point and along-track error are traced."""
+    from fwguide.paths import shapes
+    from fwguide.paths.error_frames import SerretFrenetFrame
+
+    path = shapes.lemniscate(40.0, -30.0, 350.0) if curve == "lemniscate" else \
+        shapes.waypoints(0.0, 0.0, [[0.0, 0.0], [500.0, 0.0], [500.0, 450.0]], 80.0)
+    frame = SerretFrenetFrame(path, 0.8, start_offset_m=25.0) if frame == "serret-frenet" else path
+    plant = KinematicPlant(np.array([18.0, 22.0, 25.0, 20.0]), math.radians(35.0), roll_time_constant_s=0.3,
+                           wind_north_mps=3.0, wind_east_mps=-2.0)
+    north, east, heading = _starts(4, 7)
+    state = plant.initial_state(north, east, heading)
+    law = LAWS[name]()
+    assert loop.supports(plant, frame, law, False)
+    kwargs = dict(duration_s=60.0, dt_s=0.05, record_every=3)
+    compiled, stepped = simulate(plant, frame, law, state, **kwargs), simulate(plant, frame, law, state, compiled=False,
+                                                                            **kwargs)
+    _same(compiled, stepped)
+    for field in ("reference_north_m", "reference_east_m", "along_track_error_m"):
+        np.testing.assert_allclose(compiled.trace[field], stepped.trace[field], rtol=1e-8, atol=1e-8, err_msg=field)
+        assert np.isfinite(compiled.trace[field]).all()
+
+
 def test_a_law_set_and_an_airspeed_range_fly_as_the_numpy_engine():
     plant = KinematicPlant(20.0, math.radians(30.0), roll_time_constant_s=0.5, wind_north_mps=21.0,
                            min_airspeed_mps=15.0, max_airspeed_mps=28.0, airspeed_time_constant_s=2.0)

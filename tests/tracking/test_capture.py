@@ -271,6 +271,33 @@ def test_singular_starts_give_finite_commands():
             assert finite(result.metrics["capture_time_bound_s"][np.isfinite(result.metrics["capture_time_bound_s"])])
 
 
+@pytest.mark.parametrize("air_speed_ratio, standoff_m", [(0.999975, 150.0), (2.5e-5, 40.0)],
+                         ids=["just-below-1", "just-above-0"])
+def test_auto_decides_where_the_speed_ratio_rounds_to_the_ends_of_the_weaves_domain(air_speed_ratio, standoff_m):
+    """The ideal weave is looked up by ρ rounded to 1e-4; ρ in [0.99995, 1) or (0, 5e-5) rounded
+    to 1 or 0, where there is no weave, and auto mode stopped with a ValueError (a differential
+    fuzz found it on a random target in wind, 147 s into the run). They look up 0.9999 and 1e-4:
+    convoy just below 1; just above 0 neither mode (a large deviation), so auto convoys at the
+    larger error, as it does wherever neither meets it; the run and its metrics complete."""
+    from fwguide.experiments.runs.track import fly_tracking
+    from fwguide.scenario import scenario_from_mapping
+    from fwguide.tracking.weave import predicted_convoy_deviation
+
+    from fwguide.tracking.choice import CONVOY, NONE, choose_mode
+
+    assert math.isfinite(predicted_convoy_deviation(air_speed_ratio, standoff_m / R))
+    assert choose_mode(air_speed_ratio, standoff_m / R, 0.2)[0] == (CONVOY if air_speed_ratio > 0.5 else NONE)
+    wind_north = 12.0 - air_speed_ratio * 20.0  # the target's 12 m/s through this wind: |u| = ρ·v_a
+    run = fly_tracking(scenario_from_mapping({
+        "simulation": {"duration_s": 30.0, "dt_s": 0.05},
+        "uav": {"airspeed_mps": 20.0, "bank_limit_deg": 30.0, "north_m": -300.0, "east_m": 100.0, "heading_deg": 0.0},
+        "wind": {"north_mps": wind_north},
+        "target": {"motion": "constant-velocity", "speed_mps": 12.0, "course_deg": 0.0},
+        "tracking": {"mode": "auto", "standoff_m": standoff_m}}))
+    assert finite(run.result.column("bank_cmd_rad"))
+    assert run.metrics["mode"] == "convoy", run.metrics["mode"]
+
+
 def test_c10_and_c11_weigh_the_runs_from_other_starts():
     from fwguide.experiments.thesis.claims_tracking import verdict_c10, verdict_c11
     from fwguide.experiments.thesis.table1 import Table1Cell

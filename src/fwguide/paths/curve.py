@@ -13,18 +13,20 @@ Shapes are given analytically in a parameter θ with first and second derivative
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit
 from fwguide.messages import PathErrors
-from fwguide.paths.base import errors_in_frame
+from fwguide.numerics import interp
+from fwguide.paths.base import errors_from_block, errors_in_frame, errors_in_frame_at, uav_columns
 
 SAMPLE_SPACING_M = 0.5
 EXTENSION_M = 5000.0
-PROJECTION_CHUNK = 4096
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,42 +84,32 @@ class SampledCurve:
             return self.arc_m[0] + np.mod(np.asarray(arc_m) - self.arc_m[0], self.length_m)
         return np.asarray(arc_m, dtype=float)
 
+    @functools.cached_property
+    def kernel_table(self) -> np.ndarray:
+        """The projection table as rows (arc, north, east, course, curvature) × M, for `curve_at`."""
+        return np.ascontiguousarray(np.stack(self._table).astype(float))
+
+    @functools.cached_property
+    def kernel_parameters(self) -> np.ndarray:
+        """(closed, first arc, length) of `curve_at`."""
+        return np.array([1.0 if self.closed else 0.0, float(self.arc_m[0]), self.length_m])
+
     def at(self, arc_m: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(north, east, course, curvature) at arc lengths s (N,)."""
-        s = self.wrap_arc(arc_m)
-        arc, north, east, course, curvature = self._table
-        if not self.closed:
-            lo, hi = arc[0], arc[-1]
-            over, under = np.maximum(s - hi, 0.0), np.maximum(lo - s, 0.0)
-            inside = np.clip(s, lo, hi)
-        else:
-            inside = s
-        n = np.interp(inside, arc, north)
-        e = np.interp(inside, arc, east)
-        chi = np.interp(inside, arc, course)
-        kappa = np.interp(inside, arc, curvature)
-        if not self.closed:
-            n = n + over * np.cos(course[-1]) - under * np.cos(course[0])
-            e = e + over * np.sin(course[-1]) - under * np.sin(course[0])
-        return n, e, chi, kappa
+        """(north, east, course, curvature) at arc lengths s (N,) (`curve_at` of each)."""
+        s = np.asarray(arc_m, dtype=float)
+        flat = np.ascontiguousarray(np.atleast_1d(s).ravel())
+        out = np.empty((4, flat.size))
+        _curve_points(self.kernel_table, self.kernel_parameters, flat, out)
+        return out[0].reshape(s.shape), out[1].reshape(s.shape), out[2].reshape(s.shape), out[3].reshape(s.shape)
 
     def nearest_arc(self, north_m: ArrayLike, east_m: ArrayLike) -> np.ndarray:
-        """Arc length of the nearest table sample to each position (the global projection)."""
-        arc, north, east, _, _ = self._table
-        north_m, east_m = np.atleast_1d(north_m), np.atleast_1d(east_m)
-        best = np.empty(north_m.shape)
-        for start in range(0, north.size, PROJECTION_CHUNK):
-            stop = start + PROJECTION_CHUNK
-            d2 = (north[None, start:stop] - north_m[:, None]) ** 2 + (east[None, start:stop] - east_m[:, None]) ** 2
-            i = np.argmin(d2, axis=1)
-            value = d2[np.arange(i.size), i]
-            if start == 0:
-                best_d2, best = value, arc[start + i]
-            else:
-                better = value < best_d2
-                best = np.where(better, arc[start + i], best)
-                best_d2 = np.where(better, value, best_d2)
-        return best
+        """Arc length of the nearest table sample to each position (the global projection;
+        `nearest_arc_at` of each, the first sample on a tie)."""
+        north, east = np.broadcast_arrays(np.atleast_1d(np.asarray(north_m, dtype=float)),
+                                          np.atleast_1d(np.asarray(east_m, dtype=float)))
+        out = np.empty(north.size)
+        _nearest_arcs(self.kernel_table, np.ascontiguousarray(north.ravel()), np.ascontiguousarray(east.ravel()), out)
+        return out.reshape(north.shape)
 
     def errors_at(self, arc_m: ArrayLike, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
                   ground_east_mps: np.ndarray) -> PathErrors:
@@ -126,15 +118,89 @@ class SampledCurve:
     def errors(self, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
                ground_east_mps: np.ndarray) -> PathErrors:
         """The projection frame: errors at the nearest point, refined on the osculating circle
-        (Δs = x/(1 − κ·y), exact for an arc)."""
-        arc = self.nearest_arc(north_m, east_m)
-        first = self.errors_at(arc, north_m, east_m, ground_north_mps, ground_east_mps)
-        step = first.along_track_error_m / np.maximum(1.0 - first.curvature_1pm * first.cross_track_m, 0.1)
-        refined = arc + np.clip(step, -2.0 * SAMPLE_SPACING_M, 2.0 * SAMPLE_SPACING_M)
-        return self.errors_at(refined, north_m, east_m, ground_north_mps, ground_east_mps)
+        (Δs = x/(1 − κ·y), exact for an arc) (`curve_errors_at` per UAV)."""
+        shape, columns = uav_columns(north_m, east_m, ground_north_mps, ground_east_mps)
+        block = np.empty((len(ERROR_ROWS), columns.shape[1]))
+        reference = np.empty((2, columns.shape[1]))
+        _curve_errors(self.kernel_table, self.kernel_parameters, columns, block, reference)
+        errors = errors_from_block(block, shape, moving_path_rate_rps=0.0)
+        return replace(errors, reference_north_m=reference[0].reshape(shape),
+                       reference_east_m=reference[1].reshape(shape))
 
     def sample(self, north_m: ArrayLike | None = None, east_m: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         return self.north, self.east
+
+
+@njit
+def curve_at(table: np.ndarray, parameters: np.ndarray, arc_m: float) -> tuple[float, float, float, float]:
+    """(north, east, course, curvature) of a SampledCurve (`kernel_table`, `kernel_parameters`) at
+    arc length s: wrapped on a closed curve, interpolated in the table (np.interp's numbers),
+    continued straight beyond an open curve's extended ends."""
+    closed, first, length = parameters[0] != 0.0, parameters[1], parameters[2]
+    arc, north, east, course, curvature = table[0], table[1], table[2], table[3], table[4]
+    s = first + (arc_m - first) % length if closed else arc_m  # numba's % is Python's (and np.mod's)
+    last = arc.shape[0] - 1
+    inside = s if closed else min(max(s, arc[0]), arc[last])
+    n = interp(inside, arc, north)
+    e = interp(inside, arc, east)
+    chi = interp(inside, arc, course)
+    kappa = interp(inside, arc, curvature)
+    if not closed:
+        over, under = max(s - arc[last], 0.0), max(arc[0] - s, 0.0)
+        n = n + over * math.cos(course[last]) - under * math.cos(course[0])
+        e = e + over * math.sin(course[last]) - under * math.sin(course[0])
+    return n, e, chi, kappa
+
+
+@njit
+def _curve_points(table: np.ndarray, parameters: np.ndarray, arc_m: np.ndarray, out: np.ndarray) -> None:
+    for j in range(arc_m.size):
+        out[0, j], out[1, j], out[2, j], out[3, j] = curve_at(table, parameters, arc_m[j])
+
+
+@njit
+def nearest_arc_at(table: np.ndarray, north_m: float, east_m: float) -> float:
+    """The arc length of the table sample nearest to (north, east): a scan of every sample."""
+    best, best_d2 = table[0, 0], math.inf
+    for j in range(table.shape[1]):
+        dn, de = table[1, j] - north_m, table[2, j] - east_m
+        d2 = dn * dn + de * de
+        if d2 < best_d2:
+            best, best_d2 = table[0, j], d2
+    return best
+
+
+@njit
+def _nearest_arcs(table: np.ndarray, north_m: np.ndarray, east_m: np.ndarray, out: np.ndarray) -> None:
+    """`nearest_arc_at` of each position (one thread: the projection frame calls it every step,
+    where a parallel launch costs more than it saves)."""
+    for i in range(out.size):
+        out[i] = nearest_arc_at(table, north_m[i], east_m[i])
+
+
+@njit
+def curve_errors_at(table: np.ndarray, parameters: np.ndarray, north_m: float, east_m: float,
+                    ground_north_mps: float, ground_east_mps: float, errors: np.ndarray,
+                    i: int) -> tuple[float, float]:
+    """Column i of an ERROR_ROWS block: the projection frame's errors (`SampledCurve.errors`),
+    and its reference point (north, east)."""
+    arc = nearest_arc_at(table, north_m, east_m)
+    n, e, chi, kappa = curve_at(table, parameters, arc)
+    errors_in_frame_at(arc, n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, math.nan, errors, i)
+    step = errors[ALONG_TRACK_ERROR, i] / maximum(1.0 - errors[CURVATURE, i] * errors[CROSS_TRACK, i], 0.1)
+    refined = arc + min(max(step, -2.0 * SAMPLE_SPACING_M), 2.0 * SAMPLE_SPACING_M)
+    n, e, chi, kappa = curve_at(table, parameters, refined)
+    errors_in_frame_at(refined, n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, math.nan, errors,
+                       i)
+    return n, e
+
+
+@njit
+def _curve_errors(table: np.ndarray, parameters: np.ndarray, columns: np.ndarray, errors: np.ndarray,
+                  reference: np.ndarray) -> None:
+    for i in range(columns.shape[1]):
+        reference[0, i], reference[1, i] = curve_errors_at(table, parameters, columns[0, i], columns[1, i],
+                                                           columns[2, i], columns[3, i], errors, i)
 
 
 def sampled(theta: np.ndarray, n: np.ndarray, e: np.ndarray, dn: np.ndarray, de: np.ndarray, ddn: np.ndarray,

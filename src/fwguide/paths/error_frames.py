@@ -21,14 +21,17 @@ close to itself (a lemniscate's crossing) cannot make it jump.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK_ERROR, CROSS_TRACK, ERROR_ROWS, elementwise, maximum,
+                              njit)
 from fwguide.messages import PathErrors
-from fwguide.paths.base import errors_in_frame
+from fwguide.paths.base import errors_from_block, errors_in_frame_at, uav_columns
 from fwguide.paths.line import LinePath
 
 if TYPE_CHECKING:
@@ -68,16 +71,51 @@ class SerretFrenetFrame:
 
     def point_speed(self, along_speed_mps: np.ndarray, along_error_m: np.ndarray | float, cross_track_m: np.ndarray,
                     curvature: np.ndarray | float, ground_speed_mps: np.ndarray) -> np.ndarray:
-        scale = np.maximum(1.0 - curvature * cross_track_m, 0.1)
-        return np.clip((along_speed_mps + self.gain_per_s * along_error_m) / scale, 0.0, 2.0 * ground_speed_mps + 1.0)
+        """ṡ of the virtual points (`point_speed_at` of each)."""
+        return np.asarray(elementwise(point_speed_at, along_speed_mps, along_error_m, cross_track_m, curvature,
+                                      ground_speed_mps, self.gain_per_s))
 
     def frame_errors(self, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
                      ground_east_mps: np.ndarray, arc_m: np.ndarray) -> tuple[PathErrors, np.ndarray]:
-        """Errors at the virtual points and their next arc lengths' rates ṡ."""
-        reference = self.path.at(arc_m)
-        still = errors_in_frame(arc_m, reference, north_m, east_m, ground_north_mps, ground_east_mps, 0.0)
-        speed = np.sqrt(ground_north_mps * ground_north_mps + ground_east_mps * ground_east_mps)
-        rate = self.point_speed(still.along_path_speed_mps, still.along_track_error_m, still.cross_track_m,
-                                still.curvature_1pm, speed)
-        moving = errors_in_frame(arc_m, reference, north_m, east_m, ground_north_mps, ground_east_mps, rate)
-        return moving, rate
+        """Errors at the virtual points and their next arc lengths' rates ṡ (`frame_errors_at`
+        per UAV)."""
+        n, e, chi, kappa = self.path.at(arc_m)
+        shape, columns = uav_columns(arc_m, n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps,
+                                     self.gain_per_s)
+        block = np.empty((len(ERROR_ROWS), columns.shape[1]))
+        rate = np.empty(columns.shape[1])
+        _frame_errors(columns, block, rate)
+        errors = errors_from_block(block, shape, moving_path_rate_rps=0.0)
+        return replace(errors, reference_north_m=np.broadcast_to(np.asarray(n, dtype=float), shape),
+                       reference_east_m=np.broadcast_to(np.asarray(e, dtype=float), shape)), rate.reshape(shape)
+
+
+@njit
+def point_speed_at(along_speed_mps: float, along_error_m: float, cross_track_m: float, curvature: float,
+                   ground_speed_mps: float, gain_per_s: float) -> float:
+    """ṡ = sat((v_g·cos χ_e + k·x_s)/max(1 − κ·y_s, 0.1), 0, 2·v_g + 1 m/s) (module docstring)."""
+    scale = maximum(1.0 - curvature * cross_track_m, 0.1)
+    return min(max((along_speed_mps + gain_per_s * along_error_m) / scale, 0.0), 2.0 * ground_speed_mps + 1.0)
+
+
+@njit
+def frame_errors_at(arc_m: float, north: float, east: float, course: float, curvature: float, north_m: float,
+                    east_m: float, ground_north_mps: float, ground_east_mps: float, gain_per_s: float,
+                    errors: np.ndarray, i: int) -> float:
+    """Column i of an ERROR_ROWS block: the errors at the virtual point (north, east, χ_p, κ) at
+    arc length s, moving at its ṡ, which is returned."""
+    errors_in_frame_at(arc_m, north, east, course, curvature, north_m, east_m, ground_north_mps, ground_east_mps, 0.0,
+                       errors, i)
+    speed = math.sqrt(ground_north_mps * ground_north_mps + ground_east_mps * ground_east_mps)
+    rate = point_speed_at(errors[ALONG_PATH_SPEED, i], errors[ALONG_TRACK_ERROR, i], errors[CROSS_TRACK, i], curvature,
+                          speed, gain_per_s)
+    errors_in_frame_at(arc_m, north, east, course, curvature, north_m, east_m, ground_north_mps, ground_east_mps, rate,
+                       errors, i)
+    return rate
+
+
+@njit
+def _frame_errors(columns: np.ndarray, errors: np.ndarray, rate: np.ndarray) -> None:
+    for i in range(columns.shape[1]):
+        c = columns[:, i]
+        rate[i] = frame_errors_at(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], errors, i)

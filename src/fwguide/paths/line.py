@@ -5,7 +5,6 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -26,6 +25,7 @@ from fwguide.compiled import (
     njit,
 )
 from fwguide.messages import PathErrors
+from fwguide.paths.base import errors_from_block, uav_columns
 
 
 @njit
@@ -54,21 +54,6 @@ def line_errors(path: np.ndarray, north_m: np.ndarray, east_m: np.ndarray, groun
                 ground_east_mps: np.ndarray, errors: np.ndarray) -> None:
     for i in range(north_m.size):
         line_errors_at(path, north_m[i], east_m[i], ground_north_mps[i], ground_east_mps[i], errors, i)
-
-
-def uav_columns(*values: ArrayLike) -> tuple[tuple[int, ...], np.ndarray]:
-    """(the shape the values broadcast to, a (len(values), N) float64 block of them flattened): the
-    rows a kernel loop takes, one column per UAV; its results reshape to that shape."""
-    shape = np.broadcast_shapes(*(np.shape(v) for v in values))
-    arrays = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float)) for v in values))
-    return shape, np.stack([a.ravel() for a in arrays])
-
-
-def errors_from_block(block: np.ndarray, shape: tuple[int, ...], **constant: float) -> PathErrors:
-    """PathErrors of an ERROR_ROWS block, shaped as the positions were; `constant` fields kept as floats."""
-    fields: dict[str, Any] = {name: (constant[name] if name in constant else block[row].reshape(shape))
-                              for row, name in enumerate(ERROR_ROWS)}
-    return PathErrors(**fields)
 
 
 @dataclass(frozen=True)

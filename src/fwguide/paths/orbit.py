@@ -25,7 +25,7 @@ from fwguide.compiled import (
     njit,
 )
 from fwguide.messages import PathErrors
-from fwguide.paths.line import errors_from_block, uav_columns
+from fwguide.paths.base import errors_from_block, uav_columns
 
 CENTRE_FLOOR_FRACTION = 1e-3
 """Within this fraction of R from the centre the projection is undefined (THESIS §3); the UAV is

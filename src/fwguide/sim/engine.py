@@ -202,12 +202,15 @@ def simulate(
     route = route_of(path)
     route_record = RouteRecord(route, count, reach_band_m) if route is not None else None
     sample = 0
-    if compiled and not providing and not moving_frame and loop.supports(plant, path, law, noisy):
+    if compiled and not providing and loop.supports(plant, path, law, noisy):
         # The whole run in one compiled call (sim/loop.py), of the same kernels as the steps below.
-        final, recorded = loop.run(cast(KinematicPlant, plant), cast(LinePath | OrbitPath, path), law, initial_state,
-                                steps, dt_s, metrics, progress, record_every, samples)
+        final, recorded, frame_recorded = loop.run(cast(KinematicPlant, plant), cast(LinePath | OrbitPath, path), law,
+                                                   initial_state, steps, dt_s, metrics, progress, record_every,
+                                                   samples)
         for row, name in enumerate(loop.LOOP_TRACE):
             buffers[name] = recorded[row]
+        for row, name in enumerate(loop.FRAME_TRACE):
+            buffers[name] = frame_recorded[row]
         times[:] = np.asarray(record_steps[:samples], dtype=float) * dt_s
         result = metrics.result()
         result["path_progress_m"] = progress.total

@@ -24,6 +24,7 @@ import numpy as np
 from fwguide.compiled import (
     AIRSPEED,
     ALONG_TRACK,
+    ALONG_TRACK_ERROR,
     COURSE_ERROR,
     CROSS_TRACK,
     ERROR_ROWS,
@@ -37,14 +38,20 @@ from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, ground
 from fwguide.guidance.dispatch import kernel_id, law_command
 from fwguide.guidance.law_set import LawSet
 from fwguide.messages import UAVState
+from fwguide.paths.curve import SampledCurve, curve_at, curve_errors_at
+from fwguide.paths.error_frames import SerretFrenetFrame, frame_errors_at
 from fwguide.paths.line import LinePath, line_errors_at
 from fwguide.paths.orbit import OrbitPath, orbit_errors_at
 from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, step_at
 from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator, is_steady, metrics_update_at, \
     progress_update_at
 
-LINE, ORBIT = 0, 1
-"""The path kinds of `path_errors_at`."""
+LINE, ORBIT, CURVE_FRAME, CURVE = 0, 1, 2, 3
+"""The path kinds of `path_errors_at`: a line or orbit by projection, a SampledCurve in the
+Serret–Frenet frame (its virtual point's arc length is each UAV's frame memory), a SampledCurve
+by projection."""
+FRAME_TRACE = ("reference_north_m", "reference_east_m", "along_track_error_m")
+"""The trace rows a moving frame adds (its reference point, and the along-track error to it)."""
 LOOP_TRACE = ("north_m", "east_m", "heading_rad", "course_rad", "bank_rad", "bank_cmd_rad", "cross_track_m",
               "course_error_rad", "ground_speed_mps", "airspeed_mps", "altitude_m")
 """The trace rows the loop records (the reference point's fields stay NaN: a projection has none)."""
@@ -53,13 +60,25 @@ BLOCK = 32
 
 
 @njit
-def path_errors_at(kind: int, path: np.ndarray, north_m: float, east_m: float, ground_north_mps: float,
-                   ground_east_mps: float, errors: np.ndarray, i: int) -> None:
-    """Column i of the errors block on the path of `kind` (LINE, ORBIT) with parameters `path`."""
+def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: float, east_m: float,
+                   ground_north_mps: float, ground_east_mps: float, arc: np.ndarray, errors: np.ndarray,
+                   i: int) -> tuple[float, float, float]:
+    """Column i of the errors block on the path of `kind` with parameters `path` (a curve: its
+    table too, and `path` = its kernel parameters and the frame's gain): (the frame's point speed
+    ṡ, its reference north and east; 0 and NaN for a projection)."""
     if kind == LINE:
         line_errors_at(path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
-    else:
+    elif kind == ORBIT:
         orbit_errors_at(path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
+    elif kind == CURVE:
+        n, e = curve_errors_at(table, path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
+        return 0.0, n, e
+    else:
+        n, e, chi, kappa = curve_at(table, path, arc[i])
+        rate = frame_errors_at(arc[i], n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, path[3],
+                               errors, i)
+        return rate, n, e
+    return 0.0, math.nan, math.nan
 
 
 @njit
@@ -81,12 +100,14 @@ def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinemat
 
 @njit_parallel
 def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path_kind: int, path: np.ndarray,
-        plant_parameters: np.ndarray, plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray,
-        sums: np.ndarray, progress: np.ndarray, period_m: float, reach_band_m: float, steady_start_s: float,
-        steps: int, dt_s: float, record_every: int, trace: np.ndarray) -> None:
+        table: np.ndarray, arc: np.ndarray, plant_parameters: np.ndarray, plant_scalars: np.ndarray, state: np.ndarray,
+        altitude_m: np.ndarray, sums: np.ndarray, progress: np.ndarray, period_m: float, reach_band_m: float,
+        steady_start_s: float, steps: int, dt_s: float, record_every: int, trace: np.ndarray,
+        frame_trace: np.ndarray) -> None:
     """Steps 0 … `steps` of every UAV, as `sim.engine.simulate` runs them: the errors, the law,
     the metrics and (every `record_every` steps, and at the last) the trace at each step, then the
-    plant step (not after the last). `state`, `memory`, `sums` and `progress` move on in place.
+    plant step (not after the last; a frame's point moves on by ṡ·dt with it). `state`, `memory`,
+    `sums`, `progress` and the frame memory `arc` move on in place.
     An empty trace (0 samples) records nothing. `kernel` ≥ 0: every UAV flies that law kernel;
     −1: UAV i flies `kernels[i]` (a LawSet). The id is a run-time value, not a literal: with
     `numba.literally` numba ran its front end again at every call (40 ms, measured), for no
@@ -109,8 +130,11 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
                     sample = samples - 1
             for i in range(lo, hi):
                 kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
-                path_errors_at(path_kind, path, state[NORTH, i], state[EAST, i], kinematics[GROUND_NORTH, i],
-                               kinematics[GROUND_EAST, i], errors, i)
+                rate, reference_n, reference_e = path_errors_at(
+                    path_kind, path, table, state[NORTH, i], state[EAST, i], kinematics[GROUND_NORTH, i],
+                    kinematics[GROUND_EAST, i], arc, errors, i)
+                if path_kind == CURVE_FRAME:
+                    arc[i] = errors[ALONG_TRACK, i]  # the memory goes on from where the frame put its point
                 law = kernel if kernel >= 0 else kernels[i]
                 bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, errors, kinematics, i, dt_s)
                 progress_update_at(progress, i, errors[ALONG_TRACK, i], first, period_m)
@@ -118,8 +142,14 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
                                   last, steady, reach_band_m)
                 if sample >= 0:
                     record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
+                    if path_kind >= CURVE_FRAME:
+                        frame_trace[0, sample, i] = reference_n
+                        frame_trace[1, sample, i] = reference_e
+                        frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
                 if not last:
                     step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, 0.0, 0.0, dt_s)
+                    if path_kind == CURVE_FRAME:
+                        arc[i] = arc[i] + rate * dt_s
 
 
 def limit_threads(count: int) -> None:
@@ -129,20 +159,23 @@ def limit_threads(count: int) -> None:
 
 
 def supports(plant: object, path: object, law: GuidanceLaw, noisy: bool) -> bool:
-    """Whether `fly` runs this combination: a projected line or orbit on the kinematic plant
-    without turbulence, no navigation noise, a law with a kernel (or a set of them)."""
+    """Whether `fly` runs this combination: a projected line, orbit or sampled curve, or a sampled
+    curve in the Serret–Frenet frame, on the kinematic plant without turbulence, no navigation noise, a law
+    with a kernel (or a set of them)."""
     if noisy or type(plant) is not KinematicPlant or plant.turbulence is not None:
         return False
-    if type(path) not in (LinePath, OrbitPath):
+    curve_frame = type(path) is SerretFrenetFrame and type(path.path) is SampledCurve
+    if type(path) not in (LinePath, OrbitPath, SampledCurve) and not curve_frame:
         return False
     return law.compiled if isinstance(law, LawSet) else compiled_law(law)
 
 
-def run(plant: KinematicPlant, path: LinePath | OrbitPath, law: GuidanceLaw, initial_state: UAVState, steps: int,
-        dt_s: float, metrics: MetricsAccumulator, progress: ProgressAccumulator, record_every: int,
-        samples: int) -> tuple[UAVState, np.ndarray]:
-    """Fly a run through `fly`: (final state, trace (LOOP_TRACE, samples, N)). `metrics` and
-    `progress` (fresh) hold the run's sums afterwards, as the NumPy loop leaves them."""
+def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame, law: GuidanceLaw, initial_state: UAVState,
+        steps: int, dt_s: float, metrics: MetricsAccumulator, progress: ProgressAccumulator, record_every: int,
+        samples: int) -> tuple[UAVState, np.ndarray, np.ndarray]:
+    """Fly a run through `fly`: (final state, trace (LOOP_TRACE, samples, N), frame trace
+    (FRAME_TRACE, samples, N), NaN without a frame). `metrics` and `progress` (fresh) hold the
+    run's sums afterwards, as the NumPy loop leaves them."""
     count = initial_state.count
     if isinstance(law, LawSet):
         kernels, kernel = law.kernel_ids, -1
@@ -152,15 +185,26 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath, law: GuidanceLaw, ini
         kernels = np.full(count, kernel, dtype=np.int64)
         memory = memory_block(law.initial_memory(count), law.memory_rows, count)
     assert memory.shape == (MEMORY_ROWS, count)
-    kind = LINE if isinstance(path, LinePath) else ORBIT
+    table, arc = np.zeros((5, 1)), np.zeros(count)
+    if isinstance(path, SerretFrenetFrame):
+        curve = path.path
+        assert isinstance(curve, SampledCurve)  # supports(): a curve in the frame
+        kind, parameters, table = CURVE_FRAME, np.append(curve.kernel_parameters, path.gain_per_s), curve.kernel_table
+        arc = np.array(np.broadcast_to(path.initial_frame_memory(initial_state), (count,)), dtype=float)  # a copy it moves
+    elif isinstance(path, SampledCurve):
+        kind, parameters, table = CURVE, path.kernel_parameters, path.kernel_table
+    else:
+        kind, parameters = (LINE if isinstance(path, LinePath) else ORBIT), path.kernel_parameters
     state = plant.state_block(initial_state)
     altitude = np.ascontiguousarray(np.broadcast_to(np.asarray(initial_state.altitude_m, dtype=float), (count,)))
     progress.block = np.zeros((2, count))
     trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
-    fly(kernel, kernels, law.parameter_block(count), memory, kind, path.kernel_parameters, plant.parameter_block(count),
+    frame_trace = np.full((len(FRAME_TRACE), samples, count), np.nan)
+    fly(kernel, kernels, law.parameter_block(count), memory, kind, parameters, table, arc, plant.parameter_block(count),
         plant.scalar_parameters, state, altitude, metrics.sums, progress.block, float(path.period_m or 0.0),
-        float(metrics.reach_band_m), float(metrics.steady_start_s), int(steps), float(dt_s), int(record_every), trace)
+        float(metrics.reach_band_m), float(metrics.steady_start_s), int(steps), float(dt_s), int(record_every), trace,
+        frame_trace)
     metrics.steady_samples = int(np.count_nonzero(is_steady(np.arange(steps + 1) * dt_s, metrics.steady_start_s, dt_s)))
     metrics.steps = steps + 1
     metrics.final_time_s = steps * dt_s
-    return plant.state_of(state, initial_state.altitude_m, None), trace
+    return plant.state_of(state, initial_state.altitude_m, None), trace, frame_trace

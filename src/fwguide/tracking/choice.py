@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.compiled import elementwise, njit
 from fwguide.tracking.loiter import feasible_exact
-from fwguide.tracking.weave import predicted_convoy_deviation, weave_key
+from fwguide.tracking.weave import predicted_convoy_deviation, ratio_key, weave_key
 
 NONE, LOITER, CONVOY, APPROACH = 0, 1, 2, 3
 """Mode codes (auto's APPROACH: before its first choice)."""
@@ -65,10 +65,10 @@ def choose_modes(speed_ratio: ArrayLike, standoff_over_r: ArrayLike,
     candidates = (ratio > 0.0) & (ratio < 1.0) & ~loiter
     deviation = np.full(ratio.shape, np.inf)
     if np.any(candidates):
-        pairs = sorted({(weave_key(rho), weave_key(c)) for rho, c in zip(ratio[candidates].tolist(),
+        pairs = sorted({(ratio_key(rho), weave_key(c)) for rho, c in zip(ratio[candidates].tolist(),
                                                                           over[candidates].tolist())})
         values = {pair: predicted_convoy_deviation(*pair) for pair in pairs}
-        deviation[candidates] = [values[(weave_key(rho), weave_key(c))] for rho, c in
+        deviation[candidates] = [values[(ratio_key(rho), weave_key(c))] for rho, c in
                                  zip(ratio[candidates].tolist(), over[candidates].tolist())]
     return np.asarray(elementwise(mode_for_at, loiter, ratio, deviation, allowed_error_fraction))
 

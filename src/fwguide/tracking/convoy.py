@@ -41,7 +41,8 @@ from fwguide.tracking.intercept import collision_course_at
 from fwguide.tracking.loiter import loiter_errors_at
 from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plan_at
 from fwguide.tracking.turns import heading_errors_at, landing_lateral_at, predicted_along_at, short_turn
-from fwguide.tracking.weave import chord_angle_at, chord_angle_for_gap_change_at, ideal_weave_summary, weave_key
+from fwguide.tracking.weave import (chord_angle_at, chord_angle_for_gap_change_at, ideal_weave_summary, ratio_key,
+                                   weave_key)
 
 SWITCH_COURSE_RAD = math.radians(5.0)
 CENTRE_LINE_BELOW_M = 2.0
@@ -122,10 +123,10 @@ def weave_summary_at(S: np.ndarray, i: int, speed_ratio: float, standoff_over_r:
     """(g_e/r, predicted deviation) of the ideal weave (`weave.weave_entry_gap`,
     `weave.predicted_convoy_deviation`: the same rounded inputs), remembered per UAV for the last
     inputs."""
-    ratio_key, standoff_key = weave_key(speed_ratio), weave_key(standoff_over_r)
-    if S[KEY_RATIO, i] != ratio_key or S[KEY_STANDOFF, i] != standoff_key:
-        S[KEY_ENTRY_GAP, i], S[KEY_DEVIATION, i] = ideal_weave_summary(ratio_key, standoff_key)
-        S[KEY_RATIO, i], S[KEY_STANDOFF, i] = ratio_key, standoff_key
+    speed_key, standoff_key = ratio_key(speed_ratio), weave_key(standoff_over_r)
+    if S[KEY_RATIO, i] != speed_key or S[KEY_STANDOFF, i] != standoff_key:
+        S[KEY_ENTRY_GAP, i], S[KEY_DEVIATION, i] = ideal_weave_summary(speed_key, standoff_key)
+        S[KEY_RATIO, i], S[KEY_STANDOFF, i] = speed_key, standoff_key
     return S[KEY_ENTRY_GAP, i], S[KEY_DEVIATION, i]
 
 

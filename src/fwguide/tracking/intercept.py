@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from fwguide.compiled import maximum, njit
-from fwguide.paths.line import uav_columns
+from fwguide.paths.base import uav_columns
 
 
 @njit

@@ -33,7 +33,7 @@ from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK, ALONG_TRACK_ERROR, 
                               maximum, njit, sign, wrap)
 from fwguide.messages import PathErrors
 from fwguide.messages import TargetState
-from fwguide.paths.line import errors_from_block, uav_columns
+from fwguide.paths.base import errors_from_block, uav_columns
 from fwguide.tracking.intercept import collision_course_at
 
 CENTRE_FLOOR_FRACTION = 1e-3

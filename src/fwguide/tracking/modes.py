@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 from fwguide.compiled import ERROR_ROWS, block_of, kinematics_block, njit
 from fwguide.frames import min_turn_radius
 from fwguide.messages import Kinematics, PathErrors, TargetState
-from fwguide.paths.line import errors_from_block
+from fwguide.paths.base import errors_from_block
 from fwguide.targets import velocity_through_air
 from fwguide.tracking import regulated
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s

@@ -22,7 +22,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import njit
+from fwguide.compiled import maximum, njit
 from fwguide.numerics import (BRENT_CONTINUE, BRENT_RTOL, BRENT_XTOL, array_sum, brent_begin, brent_next, brent_point,
                               brent_root)
 
@@ -179,7 +179,7 @@ def ideal_weave_summary(speed_ratio: float, standoff_over_r: float) -> tuple[flo
     ideal_weave_into(speed_ratio, standoff_over_r, gap, lateral, distance)
     largest = 0.0
     for i in range(IDEAL_WEAVE_SAMPLES):
-        largest = max(largest, abs(distance[i] - standoff_over_r))
+        largest = maximum(abs(distance[i] - standoff_over_r), largest)  # NaN-propagating: no weave, no zero
     return gap[0], largest / standoff_over_r
 
 
@@ -209,6 +209,14 @@ def weave_key(value: float) -> float:
     return np.rint(value * 10000.0) / 10000.0
 
 
+@njit
+def ratio_key(speed_ratio: float) -> float:
+    """ρ's key (`weave_key`), kept inside the weave's domain 0 < ρ < 1: ρ in (0, 5e-5) looks up
+    1e-4, ρ in [0.99995, 1) 0.9999 (rounded to 0 or 1 they had no weave: auto mode used to stop
+    there with a ValueError, found by a differential fuzz on a random target)."""
+    return min(max(weave_key(speed_ratio), 1e-4), 0.9999)
+
+
 @functools.lru_cache(maxsize=4096)
 def _cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
     chord_angle_exact(speed_ratio)  # its ValueError for ρ outside (0, 1)
@@ -219,10 +227,10 @@ def _cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, 
 def weave_entry_gap(speed_ratio: float, standoff_over_r: float) -> float:
     """g_e/r: the along-track gap behind the target at a line arrival of the ideal weave whose
     mean distance is R_d — where convoy capture hands over to the weave."""
-    return _cached_summary(weave_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[0]
+    return _cached_summary(ratio_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[0]
 
 
 def predicted_convoy_deviation(speed_ratio: float, standoff_over_r: float) -> float:
     """Largest |R − mean R|/R_d of the ideal weave: the error convoy mode should be expected to
-    have (Table 1's measure). Inputs are rounded to 1e-4 (`weave_key`) and the answer cached."""
-    return _cached_summary(weave_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[1]
+    have (Table 1's measure). Inputs are rounded to 1e-4 (`ratio_key`, `weave_key`) and the answer cached."""
+    return _cached_summary(ratio_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[1]
