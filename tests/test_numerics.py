@@ -63,3 +63,5 @@ def test_array_sum_is_numpys_pairwise_sum(n):
     rng = np.random.default_rng(n)
     values = rng.normal(size=n) * 10.0 ** rng.uniform(-8, 8, size=n)
     assert numerics.array_sum(values) == np.sum(values)
+    zeros = np.full(n, -0.0)  # NumPy adds onto +0.0
+    assert math.copysign(1.0, numerics.array_sum(zeros)) == math.copysign(1.0, float(np.sum(zeros)))

@@ -74,7 +74,7 @@ def njit_parallel(function: _F) -> _F:
 
 @njit
 def sign(x: float) -> float:
-    """sgn x, with sgn 0 = 0 (NaN stays NaN... as 0: a kernel never feeds one)."""
+    """sgn x, with sgn 0 = 0 and 0 for NaN (np.sign gives NaN; no kernel feeds one)."""
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
@@ -82,6 +82,12 @@ def sign(x: float) -> float:
 def maximum(a: float, b: float) -> float:
     """np.maximum of two floats: NaN if either is (Python's max would drop a NaN second argument)."""
     return a if (a != a or a >= b) else b
+
+
+@njit
+def minimum(a: float, b: float) -> float:
+    """np.minimum of two floats: NaN if either is (Python's min would drop a NaN second argument)."""
+    return a if (a != a or a <= b) else b
 
 
 @njit
@@ -183,10 +189,11 @@ def elementwise(kernel: Callable[..., Any], *values: Any) -> Any:
     arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in values))
     shape = arrays[0].shape
     results = [kernel(*row) for row in zip(*(a.ravel().tolist() for a in arrays))]
+    if not results:  # nothing to map: the kernel's arity from one call on NaN
+        probe = kernel(*([math.nan] * len(values)))
+        return tuple(np.empty(shape) for _ in probe) if isinstance(probe, tuple) else np.empty(shape)
     if not shape:
         return results[0]
-    if results and isinstance(results[0], tuple):
+    if isinstance(results[0], tuple):
         return tuple(np.array(column).reshape(shape) for column in zip(*results))
-    if not results:
-        return np.empty(shape)
     return np.array(results).reshape(shape)

@@ -188,7 +188,7 @@ def array_sum(values: np.ndarray) -> float:
     be cached by numba, so the recursion runs on an explicit stack."""
     n = values.shape[0]
     if n <= 128:
-        return _block_sum(values, 0, n)
+        return _block_sum(values, 0, n) + 0.0  # NumPy adds onto 0.0: a sum of −0.0 is +0.0
     depth = 64
     starts = np.empty(depth, dtype=np.int64)
     counts = np.empty(depth, dtype=np.int64)
@@ -218,4 +218,4 @@ def array_sum(values: np.ndarray) -> float:
             stage[k] = 2
             starts[top], counts[top], stage[top] = starts[k] + half, count - half, 0
         top += 1
-    return value
+    return value + 0.0

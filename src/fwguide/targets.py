@@ -67,7 +67,7 @@ class TargetTrack:
                                  f"({acceleration!r} m/s²); split it")
             rows.append((t, n, e, course, speed, rate, acceleration))
             dn, de, _, _ = _advance(course, speed, rate, acceleration, duration)
-            n, e, t = n + float(dn), e + float(de), t + duration  # dn, de are 0-d arrays
+            n, e, t = n + dn, e + de, t + duration
         if rows and rows[-1][6] != 0.0:
             raise ValueError("the last segment lasts forever and must not accelerate")
         columns = np.array(rows, dtype=float).reshape(-1, 7).T
@@ -76,6 +76,8 @@ class TargetTrack:
     @functools.cached_property
     def segment_block(self) -> np.ndarray:
         """The segments as rows (start, north, east, course, speed, turn rate, acceleration) × K."""
+        if self.start_s.size == 0:
+            raise ValueError("a target track needs at least one segment")
         return np.ascontiguousarray(np.stack([self.start_s, self.north_m, self.east_m, self.course_rad, self.speed_mps,
                                               self.turn_rate_rps, self.acceleration_mps2]).astype(float))
 

@@ -20,16 +20,6 @@ from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK, ALONG_TRACK_ERROR, 
 from fwguide.messages import PathErrors
 
 
-ERROR_FIELDS = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "course_error_rad", "path_course_rad",
-                "curvature_1pm", "path_course_rate_rps", "along_track_m", "along_track_error_m", "moving_path_rate_rps")
-
-
-def select_errors(mask: np.ndarray, a: PathErrors, b: PathErrors) -> PathErrors:
-    """PathErrors taking a's values where `mask` (N,), else b's (e.g. UAVs of one batch flying
-    different patterns). Reference points are dropped."""
-    return PathErrors(**{name: np.where(mask, getattr(a, name), getattr(b, name)) for name in ERROR_FIELDS})
-
-
 def uav_columns(*values: ArrayLike) -> tuple[tuple[int, ...], np.ndarray]:
     """(the shape the values broadcast to, a (len(values), N) float64 block of them flattened): the
     rows a kernel loop takes, one column per UAV; its results reshape to that shape."""

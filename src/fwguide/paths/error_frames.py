@@ -28,8 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK_ERROR, CROSS_TRACK, ERROR_ROWS, elementwise, maximum,
-                              njit)
+from fwguide.compiled import ALONG_PATH_SPEED, ALONG_TRACK_ERROR, CROSS_TRACK, ERROR_ROWS, maximum, njit
 from fwguide.messages import PathErrors
 from fwguide.paths.base import errors_from_block, errors_in_frame_at, uav_columns
 from fwguide.paths.line import LinePath
@@ -68,12 +67,6 @@ class SerretFrenetFrame:
 
     def initial_frame_memory(self, state: UAVState) -> np.ndarray:
         return np.array(self.path.nearest_arc(state.north_m, state.east_m), dtype=float) + self.start_offset_m
-
-    def point_speed(self, along_speed_mps: np.ndarray, along_error_m: np.ndarray | float, cross_track_m: np.ndarray,
-                    curvature: np.ndarray | float, ground_speed_mps: np.ndarray) -> np.ndarray:
-        """ṡ of the virtual points (`point_speed_at` of each)."""
-        return np.asarray(elementwise(point_speed_at, along_speed_mps, along_error_m, cross_track_m, curvature,
-                                      ground_speed_mps, self.gain_per_s))
 
     def frame_errors(self, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
                      ground_east_mps: np.ndarray, arc_m: np.ndarray) -> tuple[PathErrors, np.ndarray]:

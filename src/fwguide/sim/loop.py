@@ -10,8 +10,9 @@ either way. UAVs are independent: blocks of them run on every core (`prange`), a
 block the UAVs step together (step-major), so the CPU overlaps one UAV's long chain of dependent
 operations with the others'.
 
-`simulate` uses it for a projected line or orbit on the kinematic plant without turbulence or
-navigation noise, for every law (a `LawSet` too); everything else runs the NumPy engine loop.
+`simulate` uses it for a projected line, orbit or sampled curve, or a sampled curve in the
+Serret–Frenet frame, on the kinematic plant without turbulence or navigation noise, for every
+law (a `LawSet` too); everything else runs the NumPy engine loop.
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ FRAME_TRACE = ("reference_north_m", "reference_east_m", "along_track_error_m")
 """The trace rows a moving frame adds (its reference point, and the along-track error to it)."""
 LOOP_TRACE = ("north_m", "east_m", "heading_rad", "course_rad", "bank_rad", "bank_cmd_rad", "cross_track_m",
               "course_error_rad", "ground_speed_mps", "airspeed_mps", "altitude_m")
-"""The trace rows the loop records (the reference point's fields stay NaN: a projection has none)."""
+"""The trace rows the loop records (a curve's reference point and along-track error: FRAME_TRACE)."""
 BLOCK = 32
 """UAVs stepped together in one thread."""
 

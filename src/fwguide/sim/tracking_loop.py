@@ -38,6 +38,9 @@ from fwguide.tracking.step import controller_step_at
 if TYPE_CHECKING:
     from fwguide.tracking.provider import TrackingProvider, TrackingSession
 
+(TARGET_NORTH, TARGET_EAST, ESTIMATE_NORTH, ESTIMATE_EAST, DISTANCE, TRACE_MODE,
+ TRACE_PHASE) = (TRACKING_TRACE.index(name) for name in ("target_north_m", "target_east_m", "estimate_north_m",
+                                                          "estimate_east_m", "distance_m", "mode", "convoy_phase"))
 TRACK, BATCH = 0, 1
 """Target kinds: one TargetTrack for every UAV (its segment block), or a batch of constant-velocity
 targets, one per UAV (its target block)."""
@@ -111,13 +114,13 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                 was_weaving[i - lo] = weaving
                 if sample >= 0:
                     record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
-                    provider_trace[0, sample, i] = t_n
-                    provider_trace[1, sample, i] = t_e
-                    provider_trace[2, sample, i] = t_n
-                    provider_trace[3, sample, i] = t_e
-                    provider_trace[4, sample, i] = distance
-                    provider_trace[5, sample, i] = control[MODE, i]
-                    provider_trace[6, sample, i] = control[PHASE, i] if convoying else math.nan
+                    provider_trace[TARGET_NORTH, sample, i] = t_n
+                    provider_trace[TARGET_EAST, sample, i] = t_e
+                    provider_trace[ESTIMATE_NORTH, sample, i] = t_n  # no camera: the estimate is the truth
+                    provider_trace[ESTIMATE_EAST, sample, i] = t_e
+                    provider_trace[DISTANCE, sample, i] = distance
+                    provider_trace[TRACE_MODE, sample, i] = control[MODE, i]
+                    provider_trace[TRACE_PHASE, sample, i] = control[PHASE, i] if convoying else math.nan
                 if not last:
                     step_at(plant_parameters, plant_scalars, state, i, bank_cmd, control[AIRSPEED_COMMAND, i], 0.0,
                             0.0, dt_s)
@@ -149,6 +152,8 @@ def run(plant: KinematicPlant, provider: TrackingProvider, session: TrackingSess
     trace (TRACKING_TRACE, samples, N)). The session (fresh from `provider.begin`) holds the run's
     controller state, capture meter and settled sums afterwards, as the NumPy loop leaves them."""
     count = initial_state.count
+    if session.control.time_s != 0.0:
+        raise ValueError("the compiled tracking loop flies a session from its start (provider.begin)")
     weave_law = session.weave_law
     if not compiled_law(weave_law):
         raise TypeError(f"the weave law {type(weave_law).__name__} has no kernel")
@@ -173,7 +178,7 @@ def run(plant: KinematicPlant, provider: TrackingProvider, session: TrackingSess
                  controller, control, session.meter.block, session.sums, int(session.settle_step),
                  plant.parameter_block(count), plant.scalar_parameters, state, altitude, int(steps), float(dt_s),
                  int(record_every), trace, provider_trace)
-    time_s = session.control.time_s
+    time_s = 0.0
     for _ in range(steps + 1):
         time_s += dt_s
     session.control = ControllerState(control, time_s)

@@ -42,13 +42,20 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import elementwise, maximum, njit
+
 PREDICTED_DEVIATION_FACTOR = 1.5
 
 
-def capture_band_fraction(allowed_error_fraction: ArrayLike, predicted_deviation: ArrayLike) -> np.ndarray | float:
+@njit
+def capture_band_at(allowed_error_fraction: float, predicted_deviation: float) -> float:
     """b = max(allowed, 1.5 × predicted deviation): the capture band is R_d·(1 ± b)."""
-    return np.maximum(np.asarray(allowed_error_fraction, dtype=float),
-                      PREDICTED_DEVIATION_FACTOR * np.asarray(predicted_deviation, dtype=float))
+    return maximum(allowed_error_fraction, PREDICTED_DEVIATION_FACTOR * predicted_deviation)
+
+
+def capture_band_fraction(allowed_error_fraction: ArrayLike, predicted_deviation: ArrayLike) -> np.ndarray | float:
+    """`capture_band_at` of each value."""
+    return elementwise(capture_band_at, allowed_error_fraction, predicted_deviation)
 
 
 def _angle_between(a_n: float, a_e: float, b_n: float, b_e: float) -> float:

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import njit
+from fwguide.compiled import maximum, minimum, njit
 
 METER_FIELDS = ("standoff_m", "low_m", "high_m", "period_s", "convoy", "start_distance_m", "run_start_s", "captured",
                 "min_before_m", "run_min_m", "count", "sum_m", "low_seen_m", "high_seen_m", "beyond")
@@ -35,7 +35,7 @@ def meter_update_at(meter: np.ndarray, i: int, time_s: float, distance_m: float,
     inside = meter[LOW, i] <= distance_m <= meter[HIGH, i] and not (meter[CONVOY, i] != 0.0 and ahead)
     free = meter[CAPTURED, i] == 0.0
     if free and not inside:  # the run in the band is broken: start over
-        meter[MIN_BEFORE, i] = min(min(meter[MIN_BEFORE, i], meter[RUN_MIN, i]), distance_m)
+        meter[MIN_BEFORE, i] = minimum(minimum(meter[MIN_BEFORE, i], meter[RUN_MIN, i]), distance_m)
         meter[COUNT, i] = meter[SUM, i] = meter[BEYOND, i] = 0.0
         meter[RUN_START, i] = math.nan
         meter[RUN_MIN, i] = math.inf
@@ -44,12 +44,12 @@ def meter_update_at(meter: np.ndarray, i: int, time_s: float, distance_m: float,
     if free and inside:
         if meter[RUN_START, i] != meter[RUN_START, i]:
             meter[RUN_START, i] = time_s
-        meter[RUN_MIN, i] = min(meter[RUN_MIN, i], distance_m)
+        meter[RUN_MIN, i] = minimum(meter[RUN_MIN, i], distance_m)
     if not free or inside:
         meter[COUNT, i] = meter[COUNT, i] + 1.0
         meter[SUM, i] = meter[SUM, i] + distance_m
-        meter[LOW_SEEN, i] = min(meter[LOW_SEEN, i], distance_m)
-        meter[HIGH_SEEN, i] = max(meter[HIGH_SEEN, i], distance_m)
+        meter[LOW_SEEN, i] = minimum(meter[LOW_SEEN, i], distance_m)
+        meter[HIGH_SEEN, i] = maximum(meter[HIGH_SEEN, i], distance_m)
         if distance_m > 2.0 * meter[STANDOFF, i]:
             meter[BEYOND, i] = meter[BEYOND, i] + 1.0
     if free and inside and time_s - meter[RUN_START, i] >= meter[PERIOD, i]:

@@ -6,7 +6,7 @@ period, entry gap and predicted deviation) is `tracking.weave`; here: flying it 
 Adaptive law (3.76)–(3.88), sign derived. dΔL/dα = 4r(ρ − cos α) > 0 at the root (tan α > α), so a
 UAV too far behind (ΔR > 0) needs a smaller α (a straighter weave advances faster). The thesis
 asks the next period's gap change to cancel the measured error, ΔL(α_{i+1}) = −ΔR_i (3.76); taken
-absolutely (solved exactly for α_{i+1} by brentq, its linearisation around α_i being (3.80)–(3.82):
+absolutely (solved exactly for α_{i+1} by Brent's method, its linearisation around α_i being (3.80)–(3.82):
 Δα_i = −ΔR_i/(4r(ρ − cos α_i))) this is a proportional law on the gap. Applied as an increment
 to α_i it would integrate and oscillate (measured: the gap swings 70–320 m for R_d = 141 m). Used
 here: ΔL(α_{i+1}) = −(g·ΔR_i + g_I·ΣΔR) with g = 0.5 and a small integral g_I = 0.1 that absorbs a
@@ -25,7 +25,7 @@ import numpy as np
 
 from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK, ALONG_TRACK_ERROR, AIRSPEED, COS_HEADING, COURSE_ERROR,
                               CROSS_TRACK, CROSS_TRACK_RATE, CURVATURE, HEADING, MOVING_PATH_RATE, PATH_COURSE,
-                              PATH_COURSE_RATE, SIN_HEADING, WIND_EAST, WIND_NORTH, angle_of, maximum, njit, sign, wrap)
+                              PATH_COURSE_RATE, SIN_HEADING, WIND_EAST, WIND_NORTH, maximum, njit, sign, wrap)
 from fwguide.paths.dubins import mod_two_pi
 from fwguide.tracking import regulated
 from fwguide.tracking.convoy_state import (ACTIVE, ALPHA, CIRCLING, CIRCULATION, CONVOY_SWITCHES, COURSE,
@@ -41,8 +41,8 @@ from fwguide.tracking.intercept import collision_course_at
 from fwguide.tracking.loiter import loiter_errors_at
 from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plan_at
 from fwguide.tracking.turns import heading_errors_at, landing_lateral_at, predicted_along_at, short_turn
-from fwguide.tracking.weave import (chord_angle_at, chord_angle_for_gap_change_at, ideal_weave_summary, ratio_key,
-                                   weave_key)
+from fwguide.tracking.weave import (chord_angle_at, chord_angle_for_gap_change_at, ideal_weave_summary, line_offset_at,
+                                   ratio_key, weave_key, weave_period_at)
 
 SWITCH_COURSE_RAD = math.radians(5.0)
 CENTRE_LINE_BELOW_M = 2.0
@@ -139,7 +139,7 @@ def weave_geometry_at(P: np.ndarray, S: np.ndarray, i: int, speed_ratio: float) 
     alpha = chord_angle_at(ratio)
     entry, deviation = weave_summary_at(S, i, ratio, standoff / radius)
     S[ALPHA, i] = alpha
-    S[OFFSET, i] = radius * (1.0 - math.cos(alpha))
+    S[OFFSET, i] = line_offset_at(alpha, radius)
     S[ENTRY_GAP, i] = entry * radius
     S[PREDICTED_DEVIATION, i] = deviation
     S[SPEED_RATIO, i] = ratio
@@ -344,7 +344,7 @@ def convoy_update_at(P: np.ndarray, S: np.ndarray, E: np.ndarray, i: int, distan
         # A weave narrower than CENTRE_LINE_BELOW_M is flown as the target's track itself (catching
         # up): switching between lines centimetres apart would only chatter the bank. Its periods
         # are then timed by the weave it stands for, 4rα/v.
-        period = 4.0 * radius * S[ALPHA, i] / max(E[ALONG_PATH_SPEED, i], 1.0)
+        period = weave_period_at(S[ALPHA, i], radius, max(E[ALONG_PATH_SPEED, i], 1.0))
         arrived = False
         completes = period_time >= period
     alpha = S[ALPHA, i]
@@ -361,7 +361,7 @@ def convoy_update_at(P: np.ndarray, S: np.ndarray, E: np.ndarray, i: int, distan
         S[ACTIVE, i] = -S[ACTIVE, i]
         S[CONVOY_SWITCHES, i] = S[CONVOY_SWITCHES, i] + 1.0
     S[ALPHA, i] = alpha
-    S[OFFSET, i] = radius * (1.0 - math.cos(alpha)) + 0.0
+    S[OFFSET, i] = line_offset_at(alpha, radius) + 0.0
     S[DISTANCE_INTEGRAL, i] = integral
     S[PERIOD_TIME, i] = period_time
 

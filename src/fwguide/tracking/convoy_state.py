@@ -2,7 +2,7 @@
 phases, and the transitions of that state that need nothing else (beginning the weave; a
 rendezvous' course error).
 
-The compiled step (`tracking.step`) reads and writes one (STATE_ROWS, N) block per step; the
+The compiled step (`tracking.step`) reads and writes one (len(STATE_FIELDS), N) block per step; the
 classes here are views of it for the provider and the run's metrics (`ControllerState.mode` is
 the block's row, not a copy). Optional values are NaN rows: no smoothed velocity yet, no decision
 estimate, no airspeed command (the plant's cruise), no loiter direction (the controller's own)."""
@@ -118,7 +118,7 @@ class ConvoyState:
 
 
 class ControllerState:
-    """The controller's state for N UAVs: a (STATE_ROWS, N) block and the time flown. Its fields
+    """The controller's state for N UAVs: a (len(STATE_FIELDS), N) block and the time flown. Its fields
     (CONTROLLER_FIELDS) are the block's rows; `convoy` views the convoy's."""
 
     def __init__(self, block: np.ndarray, time_s: float) -> None:

@@ -29,20 +29,15 @@ from fwguide.tracking import regulated
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.choice import APPROACH, CONVOY, LOITER
 from fwguide.tracking.convoy import ConvoyGeometry
-from fwguide.tracking.convoy_state import (AUTO, CANDIDATE, CANDIDATE_TIME, CONVOY_ONLY, LOITER_ONLY, MODE,
-                                           OUTSIDE_BAND, P_STANDOFF, PARAMETER_FIELDS, PROVISIONAL, RECAPTURES, SPEED_ESTIMATE,
+from fwguide.tracking.convoy_state import (AUTO, CANDIDATE, CANDIDATE_TIME, CONVOY_ONLY, KEY_DEVIATION, KEY_ENTRY_GAP,
+                                           KEY_RATIO, KEY_STANDOFF, LOITER_ONLY, MODE,
+                                           OUTSIDE_BAND, P_STANDOFF, P_TURN_RADIUS, PARAMETER_FIELDS, PROVISIONAL, RECAPTURES, SPEED_ESTIMATE,
                                            STATE_FIELDS, SWITCHES, TARGET_FIELDS, ControllerState, ConvoyState)
 from fwguide.tracking.loiter import relative_period_s
-from fwguide.tracking.step import controller_start, controller_steps, flies_convoy, mode_choices, on_pattern, \
-    pattern_airspeeds
-from fwguide.tracking.weave import predicted_convoy_deviation, weave_period_s
+from fwguide.tracking.step import controller_start, controller_steps, mode_choices, pattern_airspeeds
+from fwguide.tracking.weave import cached_summary, predicted_convoy_deviation, ratio_key, weave_key, weave_period_s
 
-__all__ = ["ControllerState", "ConvoyState", "TrackingController", "air_frame_kinematics", "air_relative_speed"]
-
-
-def air_relative_speed(seen: TargetState, kinematics: Kinematics) -> np.ndarray:
-    """|v_t − w|: the target's speed through the air, which sets ρ for both patterns."""
-    return np.hypot(*velocity_through_air(seen, kinematics))
+__all__ = ["ControllerState", "ConvoyState", "TrackingController", "air_frame_kinematics"]
 
 
 def air_frame_kinematics(kinematics: Kinematics, mask: np.ndarray) -> Kinematics:
@@ -55,14 +50,6 @@ def air_frame_kinematics(kinematics: Kinematics, mask: np.ndarray) -> Kinematics
         ground_east_mps=np.where(mask, airspeed * kinematics.sin_heading, kinematics.ground_east_mps),
         wind_north_mps=np.where(mask, 0.0, kinematics.wind_north_mps),
         wind_east_mps=np.where(mask, 0.0, kinematics.wind_east_mps))
-
-
-@njit
-def _convoy_flags(mode: np.ndarray, provisional: np.ndarray, slower: np.ndarray, phase: np.ndarray,
-                  weave_only: bool, out: np.ndarray) -> None:
-    """`flies_convoy` of each UAV (with `weave_only`: and on the pattern itself, `on_pattern`)."""
-    for i in range(out.shape[0]):
-        out[i] = flies_convoy(mode[i], provisional[i], slower[i]) and (not weave_only or on_pattern(phase[i]))
 
 
 @dataclass(frozen=True)
@@ -169,7 +156,7 @@ class TrackingController:
         return out[inverse.ravel()].reshape(shape)
 
     def mode_choice(self, speed_mps: ArrayLike) -> np.ndarray:
-        """`choose_modes` for a target at |u| through the air (LOITER, CONVOY or NONE), with the
+        """The mode choice (`tracking.choice`) for a target at |u| through the air (LOITER, CONVOY or NONE), with the
         airspeed range where one is set: loiter's exact condition with the range, convoy's ratio
         at the airspeed its pattern flies (`step.mode_choice_at`)."""
         return self._choices(speed_mps, decide=False)
@@ -187,7 +174,16 @@ class TrackingController:
         block[MODE] = block[CANDIDATE] = block[PROVISIONAL] = float(fixed)
         block[SPEED_ESTIMATE] = speed if self.mode != "auto" else 0.0
         course = np.ascontiguousarray(np.broadcast_to(np.asarray(target_course_rad, dtype=float), (count,)))
-        controller_start(self.parameter_block(count), block, np.clip(speed / self.airspeed_mps, 1e-3, 0.999), course)
+        parameters = self.parameter_block(count)
+        ratio = np.clip(speed / self.airspeed_mps, 1e-3, 0.999)
+        # Each UAV remembers the ideal weave it last looked up; a batch shares a few (one per
+        # distinct ρ and R_d/r), so they come from the package's cache, not one solve per UAV.
+        keys = [(ratio_key(rho), weave_key(over)) for rho, over in
+                zip(ratio.tolist(), (parameters[P_STANDOFF] / parameters[P_TURN_RADIUS]).tolist())]
+        summaries = {key: cached_summary(*key) for key in set(keys)}
+        block[KEY_RATIO], block[KEY_STANDOFF] = np.array(keys).T
+        block[KEY_ENTRY_GAP], block[KEY_DEVIATION] = np.array([summaries[key] for key in keys]).T
+        controller_start(parameters, block, ratio, course)
         return ControllerState(block, 0.0)
 
     def capture_plan(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics,
@@ -234,22 +230,6 @@ class TrackingController:
                                       target_n, target_e, self._fastest_mps, bound_radius, standoff, band,
                                       wind_north_mps=wind_n, wind_east_mps=wind_e, convoy=convoy)
         return {"convoy": convoy, "band_fraction": band, "period_s": period, "bound_s": bound}
-
-    def convoying(self, state: ControllerState, seen: TargetState, kinematics: Kinematics) -> np.ndarray:
-        """UAVs flying convoy mode now (its capture or its weave)."""
-        return self._flags(state, seen, kinematics, weave_only=False)
-
-    def weaving(self, state: ControllerState, seen: TargetState, kinematics: Kinematics) -> np.ndarray:
-        """UAVs on the weave itself, which the full-domain Dubins surface flies."""
-        return self._flags(state, seen, kinematics, weave_only=True)
-
-    def _flags(self, state: ControllerState, seen: TargetState, kinematics: Kinematics, weave_only: bool) -> np.ndarray:
-        count = state.block.shape[1]
-        slower = np.ascontiguousarray(np.broadcast_to(air_relative_speed(seen, kinematics) < self._fastest_mps,
-                                                      (count,)))
-        out = np.empty(count, dtype=bool)
-        _convoy_flags(state.mode, state.provisional, slower, state.convoy.phase, weave_only, out)
-        return out
 
     def step(self, state: ControllerState, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics,
              seen: TargetState, dt_s: float) -> tuple[PathErrors, ControllerState]:

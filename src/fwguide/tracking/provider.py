@@ -34,7 +34,7 @@ from fwguide.messages import PathErrors
 from fwguide.messages import Kinematics, UAVState
 from fwguide.messages import TargetState
 from fwguide.targets import ConstantVelocityTargets, TargetTrack, velocity_through_air
-from fwguide.compiled import njit
+from fwguide.compiled import maximum, minimum, njit
 from fwguide.tracking.capture_metrics import CaptureMeter, meter_update_at
 from fwguide.tracking.convoy_state import CIRCLING, JOIN, MODE, P_FASTEST, P_STANDOFF, PHASE, PROVISIONAL
 from fwguide.tracking.modes import ControllerState, TrackingController, air_frame_kinematics
@@ -90,8 +90,8 @@ def session_update_at(P: np.ndarray, S: np.ndarray, meter: np.ndarray, settled: 
         error = distance - P[P_STANDOFF, i]
         settled[SETTLED_SUM, i] = settled[SETTLED_SUM, i] + distance
         settled[SETTLED_ERROR2, i] = settled[SETTLED_ERROR2, i] + error * error
-        settled[SETTLED_MIN, i] = min(settled[SETTLED_MIN, i], distance)
-        settled[SETTLED_MAX, i] = max(settled[SETTLED_MAX, i], distance)
+        settled[SETTLED_MIN, i] = minimum(settled[SETTLED_MIN, i], distance)
+        settled[SETTLED_MAX, i] = maximum(settled[SETTLED_MAX, i], distance)
     return distance
 
 

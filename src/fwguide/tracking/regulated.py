@@ -220,11 +220,6 @@ def chord_angle_for_ratio(ratio: ArrayLike) -> np.ndarray:
     return np.asarray(elementwise(chord_angle_for_ratio_at, ratio))
 
 
-def half_width(speed_ratio: ArrayLike, radius_m: ArrayLike) -> np.ndarray:
-    """`half_width_at` of each value."""
-    return np.asarray(elementwise(half_width_at, speed_ratio, radius_m))
-
-
 def fits(speed_ratio: ArrayLike, radius_m: ArrayLike, standoff_m: ArrayLike) -> np.ndarray:
     """`fits_at` of each value."""
     return np.asarray(elementwise(fits_at, speed_ratio, radius_m, standoff_m))

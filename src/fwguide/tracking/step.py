@@ -1,7 +1,7 @@
 """One step of the tracking controller (`tracking.modes.TrackingController`) for one UAV, compiled:
 the speed estimates, auto's choice and re-choice, loiter's circle, convoy's capture, guard, weave
-and update, and the airspeed command. `controller_steps` runs it over N UAVs; the controller's
-`step` and the engine call that.
+and update, and the airspeed command. `controller_steps` runs it over N UAVs for the controller's
+`step`; the compiled tracking loop (`sim.tracking_loop`) calls `controller_step_at` itself.
 
 Blocks, column i per UAV: P the controller's parameters (convoy_state.PARAMETER_FIELDS), K the
 kinematics the controller flies on (compiled.KINEMATIC_ROWS), T the target as seen
@@ -15,10 +15,10 @@ import math
 
 import numpy as np
 
-from fwguide.compiled import (AIRSPEED, BANK_LIMIT, GRAVITY, GROUND_EAST, GROUND_NORTH, HEADING, WIND_EAST, WIND_NORTH,
-                              maximum, njit, wrap)
+from fwguide.compiled import (AIRSPEED, GRAVITY, GROUND_EAST, GROUND_NORTH, HEADING, TAN_BANK_LIMIT, WIND_EAST,
+                              WIND_NORTH, maximum, njit, wrap)
 from fwguide.tracking import regulated
-from fwguide.tracking.capture import PREDICTED_DEVIATION_FACTOR
+from fwguide.tracking.capture import capture_band_at
 from fwguide.tracking.choice import APPROACH, CONVOY, LOITER, NONE, loiter_feasible_at, mode_for_at
 from fwguide.tracking.convoy import (INTERCEPT_BEYOND_TURN_RADII, convoy_capture_at, convoy_errors_at,
                                      convoy_start_at, convoy_update_at, frame_at, weave_geometry_at, weave_summary_at)
@@ -32,6 +32,7 @@ from fwguide.tracking.convoy_state import (ALPHA, AUTO, CANDIDATE, CANDIDATE_TIM
                                            SPEED_ESTIMATE, SPEED_RATIO, SWITCHES, T_EAST, T_EAST_MPS, T_NORTH,
                                            T_NORTH_MPS, T_TURN_RATE, WEAVE)
 from fwguide.tracking.loiter import loiter_errors_at
+from fwguide.tracking.weave import weave_period_at
 from fwguide.tracking.speed_range import (CONVOY_SPEED_RATIO, LOITER_SPEED_RATIO, loiter_feasible_with_range_at,
                                           pattern_airspeed_at)
 
@@ -153,13 +154,13 @@ def guard_at(P: np.ndarray, S: np.ndarray, i: int, distance: float, along: float
     course); weaving also when out of its band for longer than a weave period or beyond
     FAR_LOST_FRACTION·R_d."""
     phase, standoff, radius = S[PHASE, i], P[P_STANDOFF, i], P[P_TURN_RADIUS, i]
-    band = maximum(P[P_ALLOWED, i], PREDICTED_DEVIATION_FACTOR * S[PREDICTED_DEVIATION, i])
+    band = capture_band_at(P[P_ALLOWED, i], S[PREDICTED_DEVIATION, i])
     # Lost means well outside the capture band: a weave disturbed by gusts is better kept than
     # recaptured (measured in light Dryden turbulence: recapturing at b lost the target).
     out = abs(distance - standoff) > maximum(GUARD_BAND_FACTOR * band, GUARD_BAND_MIN) * standoff
     weaving = phase == WEAVE
     clock = S[OUTSIDE_BAND, i] + dt_s if weaving and out else 0.0
-    period = 4.0 * radius * S[ALPHA, i] / airspeed_mps  # the weave as flown now
+    period = weave_period_at(S[ALPHA, i], radius, airspeed_mps)  # the weave as flown now
     # Ahead means clearly ahead: where R_d is small against the weave's width (e.g. ρ = 0.3,
     # R_d = 1.2·r) the ideal weave itself comes alongside the target.
     ahead = along > AHEAD_MARGIN_TURN_RADII * radius
@@ -306,7 +307,7 @@ def controller_step_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarra
         capture_ratio, capture_radius = ratio, radius
         if has_range(P, i):
             capture_ratio = min(max(estimate / airspeed, 1e-3), 0.999)
-            capture_radius = min(radius, airspeed * airspeed / (K[GRAVITY, i] * math.tan(K[BANK_LIMIT, i])))
+            capture_radius = min(radius, airspeed * airspeed / (K[GRAVITY, i] * K[TAN_BANK_LIMIT, i]))  # r_min (1.19)
         convoy_update_at(P, S, E, i, distance, ratio, dt_s, along, lateral, off_track, airspeed, capture_ratio,
                          capture_radius)
     if has_range(P, i):

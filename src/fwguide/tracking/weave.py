@@ -22,7 +22,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import maximum, njit
+from fwguide.compiled import elementwise, maximum, njit
 from fwguide.numerics import (BRENT_CONTINUE, BRENT_RTOL, BRENT_XTOL, array_sum, brent_begin, brent_next, brent_point,
                               brent_root)
 
@@ -68,16 +68,15 @@ def chord_angle_start(speed_ratio: float) -> float:
     return math.sqrt(6.0 * (1.0 - speed_ratio))
 
 
-def gap_change(alpha_rad: np.ndarray | float, speed_ratio: np.ndarray | float,
-               radius_m: np.ndarray | float) -> np.ndarray | float:
-    """ΔL = 4r(α·ρ − sin α): how much the gap to the target grows over one period (3.70)."""
-    return 4.0 * radius_m * (alpha_rad * speed_ratio - np.sin(alpha_rad))
-
-
 @njit
 def gap_change_at(alpha_rad: float, speed_ratio: float, radius_m: float) -> float:
-    """`gap_change` of one weave."""
+    """ΔL = 4r(α·ρ − sin α): how much the gap to the target grows over one period (3.70)."""
     return 4.0 * radius_m * (alpha_rad * speed_ratio - math.sin(alpha_rad))
+
+
+def gap_change(alpha_rad: ArrayLike, speed_ratio: ArrayLike, radius_m: ArrayLike) -> np.ndarray | float:
+    """`gap_change_at` of each value."""
+    return elementwise(gap_change_at, alpha_rad, speed_ratio, radius_m)
 
 
 @njit
@@ -98,22 +97,29 @@ def chord_angle_for_gap_change_at(speed_ratio: float, radius_m: float, wanted_m:
     return brent_root(state, status)
 
 
-def chord_angle_for_gap_change(speed_ratio: float, radius_m: float, wanted_m: float) -> float:
-    """α whose period changes the gap by `wanted_m` (clamped to what [α_min, α_max] can do)."""
-    return float(chord_angle_for_gap_change_at(float(speed_ratio), float(radius_m), float(wanted_m)))
-
-
-def line_offset(alpha_rad: np.ndarray | float, radius_m: np.ndarray | float) -> np.ndarray | float:
+@njit
+def line_offset_at(alpha_rad: float, radius_m: float) -> float:
     """q = r(1 − cos α), THESIS (3.68) (its Taylor form r·α²/2 is (3.86))."""
-    return radius_m * (1.0 - np.cos(alpha_rad))
+    return radius_m * (1.0 - math.cos(alpha_rad))
+
+
+def line_offset(alpha_rad: ArrayLike, radius_m: ArrayLike) -> np.ndarray | float:
+    """`line_offset_at` of each value."""
+    return elementwise(line_offset_at, alpha_rad, radius_m)
+
+
+@njit
+def weave_period_at(alpha_rad: float, radius_m: float, speed_mps: float) -> float:
+    """One period of the weave of chord angle α flown at `speed_mps`: four arcs, 4rα/v (3.66)."""
+    return 4.0 * radius_m * alpha_rad / speed_mps
 
 
 def weave_period_s(speed_ratio: ArrayLike, radius_m: ArrayLike, airspeed_mps: ArrayLike) -> np.ndarray | float:
     """One full cycle of the ideal weave (four arcs of the exact α): 4rα/v_a (3.66)."""
     ratio = np.atleast_1d(np.asarray(speed_ratio, dtype=float))
     alpha = np.array([chord_angle_exact(min(max(rho, 1e-3), 0.999)) for rho in ratio])
-    period = 4.0 * np.asarray(radius_m, dtype=float) * alpha / np.asarray(airspeed_mps, dtype=float)
-    return period if np.ndim(speed_ratio) else float(period[0])
+    period = np.asarray(elementwise(weave_period_at, alpha, radius_m, airspeed_mps))
+    return period if np.ndim(speed_ratio) else float(np.ravel(period)[0])
 
 
 @njit
@@ -183,25 +189,6 @@ def ideal_weave_summary(speed_ratio: float, standoff_over_r: float) -> tuple[flo
     return gap[0], largest / standoff_over_r
 
 
-def _ideal_weave(speed_ratio: float, standoff_over_r: float,
-                 samples: int = IDEAL_WEAVE_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
-    """(along-track gap/r, lateral/r) over one period of the ideal weave (four arcs of the exact
-    α, radius r, the target straight at ρ·v_a), the gap shifted so the mean distance is R_d,
-    starting at an arrival on a line."""
-    chord_angle_exact(speed_ratio)  # its ValueError for ρ outside (0, 1)
-    gap, lateral, distance = np.empty(samples), np.empty(samples), np.empty(samples)
-    ideal_weave_into(float(speed_ratio), float(standoff_over_r), gap, lateral, distance)
-    return gap, lateral
-
-
-def ideal_weave_distance(speed_ratio: float, standoff_over_r: float,
-                         samples: int = IDEAL_WEAVE_SAMPLES) -> np.ndarray:
-    """Distance/r over one period of the ideal weave, its mean set to R_d: the model behind the
-    predictions."""
-    gap, lateral = _ideal_weave(speed_ratio, standoff_over_r, samples)
-    return np.hypot(gap, lateral)
-
-
 @njit
 def weave_key(value: float) -> float:
     """`value` rounded to 1e-4 as np.round rounds (rint(x·10⁴)/10⁴): the ideal weave is looked up
@@ -218,7 +205,8 @@ def ratio_key(speed_ratio: float) -> float:
 
 
 @functools.lru_cache(maxsize=4096)
-def _cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
+def cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
+    """`ideal_weave_summary` of keys (`ratio_key`, `weave_key`), cached for the process."""
     chord_angle_exact(speed_ratio)  # its ValueError for ρ outside (0, 1)
     entry, deviation = ideal_weave_summary(speed_ratio, standoff_over_r)
     return float(entry), float(deviation)
@@ -227,10 +215,10 @@ def _cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, 
 def weave_entry_gap(speed_ratio: float, standoff_over_r: float) -> float:
     """g_e/r: the along-track gap behind the target at a line arrival of the ideal weave whose
     mean distance is R_d — where convoy capture hands over to the weave."""
-    return _cached_summary(ratio_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[0]
+    return cached_summary(ratio_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[0]
 
 
 def predicted_convoy_deviation(speed_ratio: float, standoff_over_r: float) -> float:
     """Largest |R − mean R|/R_d of the ideal weave: the error convoy mode should be expected to
     have (Table 1's measure). Inputs are rounded to 1e-4 (`ratio_key`, `weave_key`) and the answer cached."""
-    return _cached_summary(ratio_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[1]
+    return cached_summary(ratio_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[1]
