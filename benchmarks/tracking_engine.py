@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -27,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from fwguide.build import FlightSetup, build_setup
-from fwguide.experiments.thesis.capture_grid import WINDS, cells_for, grid_starts
+from fwguide.experiments.thesis.capture_grid import batch_columns, cells_for, grid_starts
 from fwguide.experiments.thesis.reference_tracking import AIRSPEED_MPS, BANK_LIMIT_RAD, reference_radius_m
 from fwguide.guidance.smc import DubinsSMC
 from fwguide.plants import KinematicPlant
@@ -63,15 +62,7 @@ def grid_batch(count: int) -> FlightSetup:
     starts = grid_starts((1.5, 4.0, 12.0, 25.0), tuple(range(0, 360, 45)))
     rows = [(cell, start) for cell in cells for start in starts][:count]
     r = reference_radius_m()
-    rho = np.array([c.speed_ratio for c, _ in rows])
-    standoff = np.array([c.standoff_over_r for c, _ in rows]) * r
-    wind_n = np.array([WINDS[c.wind][0] for c, _ in rows]) * AIRSPEED_MPS
-    wind_e = np.array([WINDS[c.wind][1] for c, _ in rows]) * AIRSPEED_MPS
-    distance = np.array([s[0] for _, s in rows]) * standoff
-    bearing = np.array([s[1] for _, s in rows])
-    north, east = distance * np.cos(bearing), distance * np.sin(bearing)
-    towards = np.arctan2(-east, -north)
-    heading = np.where(np.array([s[2] == "towards" for _, s in rows]), towards, towards + math.pi)
+    rho, standoff, wind_n, wind_e, _, north, east, heading = batch_columns(rows)
     plant = KinematicPlant(AIRSPEED_MPS, BANK_LIMIT_RAD, wind_north_mps=wind_n, wind_east_mps=wind_e)
     target = ConstantVelocityTargets(np.zeros(len(rows)), np.zeros(len(rows)), rho * AIRSPEED_MPS, np.zeros(len(rows)))
     controller = TrackingController("auto", standoff, r, AIRSPEED_MPS, allowed_error_fraction=0.2)

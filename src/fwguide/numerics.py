@@ -123,26 +123,36 @@ def brent_root(state: BrentState, status: int) -> float:
 
 
 @njit
-def interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:
-    """np.interp(x, xp, fp) for one x and increasing xp, as NumPy computes it (its end values
-    outside, the slope form inside, the exact sample on a knot)."""
+def interp_index(x: float, xp: np.ndarray) -> int:
+    """np.interp's interval for x in increasing xp: −1 left of xp[0] (or NaN), n right of its
+    end, n − 1 on its last knot, else j with xp[j] ≤ x < xp[j + 1]. One search serves every
+    table on the same xp (`interp_at`)."""
     n = xp.shape[0]
-    if x != x:
-        return x
-    if x < xp[0]:
-        return fp[0]
+    if x != x or x < xp[0]:
+        return -1
     if x > xp[n - 1]:
-        return fp[n - 1]
+        return n
+    if x == xp[n - 1]:
+        return n - 1
     low, high = 0, n - 1
-    while high - low > 1:  # xp[low] <= x < xp[high], or x == xp[n - 1]
+    while high - low > 1:  # xp[low] <= x < xp[high]
         middle = (low + high) // 2
         if xp[middle] <= x:
             low = middle
         else:
             high = middle
-    j = n - 1 if x == xp[n - 1] else low
-    if j == n - 1 or xp[j] == x:
-        return fp[j]
+    return low
+
+
+@njit
+def interp_at(x: float, xp: np.ndarray, fp: np.ndarray, j: int) -> float:
+    """np.interp(x, xp, fp) given x's interval j (`interp_index`): its end values outside, the
+    slope form inside, the exact sample on a knot."""
+    n = xp.shape[0]
+    if j < 0:
+        return x if x != x else fp[0]
+    if j >= n - 1 or xp[j] == x:
+        return fp[n - 1] if j >= n else fp[j]
     slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
     value = slope * (x - xp[j]) + fp[j]
     if value != value:
@@ -150,6 +160,12 @@ def interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:
         if value != value and fp[j] == fp[j + 1]:
             value = fp[j]
     return value
+
+
+@njit
+def interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:
+    """np.interp(x, xp, fp) for one x and increasing xp, as NumPy computes it."""
+    return interp_at(x, xp, fp, interp_index(x, xp))
 
 
 @njit

@@ -38,9 +38,10 @@ def errors_from_block(block: np.ndarray, shape: tuple[int, ...], **constant: flo
 @njit
 def errors_in_frame_at(arc_m: float, north: float, east: float, course: float, curvature: float, north_m: float,
                        east_m: float, ground_north_mps: float, ground_east_mps: float, point_speed_mps: float,
-                       errors: np.ndarray, i: int) -> None:
+                       errors: np.ndarray, i: int) -> float:
     """Column i of an ERROR_ROWS block: `errors_in_frame` of one UAV at the reference point
-    (north, east, χ_p, κ) at arc length `arc_m`; `point_speed_mps` NaN for a projection."""
+    (north, east, χ_p, κ) at arc length `arc_m`; `point_speed_mps` NaN for a projection. Returns
+    ẏ before the frame's own turning, v_g·sin χ_e (a moving frame's rate is that less κ·ṡ·x)."""
     sin_p, cos_p = math.sin(course), math.cos(course)
     dn, de = north_m - north, east_m - east
     along_error = dn * cos_p + de * sin_p
@@ -48,6 +49,7 @@ def errors_in_frame_at(arc_m: float, north: float, east: float, course: float, c
     cross_rate = ground_east_mps * cos_p - ground_north_mps * sin_p
     along_speed = ground_north_mps * cos_p + ground_east_mps * sin_p
     course_error = angle_of(cross_rate, along_speed)
+    still_rate = cross_rate
     if point_speed_mps != point_speed_mps:
         path_rate = curvature * along_speed / maximum(1.0 - curvature * cross, 0.05)
     else:
@@ -63,6 +65,7 @@ def errors_in_frame_at(arc_m: float, north: float, east: float, course: float, c
     errors[ALONG_TRACK, i] = arc_m + 0.0 * cross
     errors[ALONG_TRACK_ERROR, i] = along_error
     errors[MOVING_PATH_RATE, i] = 0.0
+    return still_rate
 
 
 @njit

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit
 from fwguide.messages import PathErrors
-from fwguide.numerics import interp
+from fwguide.numerics import interp_at, interp_index
 from fwguide.paths.base import errors_from_block, errors_in_frame, errors_in_frame_at, uav_columns
 
 SAMPLE_SPACING_M = 0.5
@@ -141,10 +141,11 @@ def curve_at(table: np.ndarray, parameters: np.ndarray, arc_m: float) -> tuple[f
     s = first + (arc_m - first) % length if closed else arc_m  # numba's % is Python's (and np.mod's)
     last = arc.shape[0] - 1
     inside = s if closed else min(max(s, arc[0]), arc[last])
-    n = interp(inside, arc, north)
-    e = interp(inside, arc, east)
-    chi = interp(inside, arc, course)
-    kappa = interp(inside, arc, curvature)
+    j = interp_index(inside, arc)  # one search for the four columns
+    n = interp_at(inside, arc, north, j)
+    e = interp_at(inside, arc, east, j)
+    chi = interp_at(inside, arc, course, j)
+    kappa = interp_at(inside, arc, curvature, j)
     if not closed:
         over, under = max(s - arc[last], 0.0), max(arc[0] - s, 0.0)
         n = n + over * math.cos(course[last]) - under * math.cos(course[0])

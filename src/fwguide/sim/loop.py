@@ -83,6 +83,17 @@ def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: floa
 
 
 @njit
+def sample_index(k: int, steps: int, record_every: int, samples: int) -> int:
+    """The trace sample step k records: every `record_every` steps and the last; −1 for none."""
+    if samples > 0:
+        if k % record_every == 0:
+            return k // record_every
+        if k == steps:
+            return samples - 1
+    return -1
+
+
+@njit
 def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinematics: np.ndarray, errors: np.ndarray,
               bank_cmd_rad: float, altitude_m: float) -> None:
     """Sample `sample` of UAV i in the (LOOP_TRACE, T, N) trace."""
@@ -123,12 +134,7 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
             time_s = k * dt_s
             first, last = k == 0, k == steps
             steady = time_s >= steady_start_s - 1e-9 * dt_s
-            sample = -1
-            if samples > 0:
-                if k % record_every == 0:
-                    sample = k // record_every
-                elif last:
-                    sample = samples - 1
+            sample = sample_index(k, steps, record_every, samples)
             for i in range(lo, hi):
                 kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
                 rate, reference_n, reference_e = path_errors_at(

@@ -28,7 +28,7 @@ from fwguide.guidance.dispatch import kernel_id, law_command
 from fwguide.guidance.law_set import LawSet
 from fwguide.messages import UAVState
 from fwguide.plants.kinematic import EAST, NORTH, KinematicPlant, kinematics_at, step_at
-from fwguide.sim.loop import BLOCK, LOOP_TRACE, record_at
+from fwguide.sim.loop import BLOCK, LOOP_TRACE, record_at, sample_index
 from fwguide.targets import ConstantVelocityTargets, TargetTrack, constant_velocity_at, track_state_at
 from fwguide.tracking.convoy_state import AIRSPEED_COMMAND, MODE, PHASE, T_EAST, T_EAST_MPS, T_NORTH, T_NORTH_MPS, \
     T_TURN_RATE, TARGET_FIELDS, ControllerState
@@ -74,12 +74,7 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
         for k in range(steps + 1):
             time_s = k * dt_s
             last = k == steps
-            sample = -1
-            if samples > 0:
-                if k % record_every == 0:
-                    sample = k // record_every
-                elif last:
-                    sample = samples - 1
+            sample = sample_index(k, steps, record_every, samples)
             for i in range(lo, hi):
                 kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
                 if target_kind == TRACK:

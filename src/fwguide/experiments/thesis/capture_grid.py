@@ -122,6 +122,23 @@ def geometric_minimum_undershoot(start_north_m: ArrayLike, start_east_m: ArrayLi
     return np.maximum((np.minimum(standoff_m, start) - best) / standoff_m, 0.0)
 
 
+def batch_columns(rows: Sequence[tuple[Cell, tuple[float, float, str]]]) -> tuple[np.ndarray, ...]:
+    """(ρ, R_d, wind north, wind east, start distance, UAV north, east, heading) of (cell, start) runs: the
+    target at the origin moving north, the UAV at its start's distance·R_d and bearing, heading
+    towards or away from the target."""
+    r = reference_radius_m()
+    rho = np.array([c.speed_ratio for c, _ in rows])
+    standoff = np.array([c.standoff_over_r for c, _ in rows]) * r
+    wind_n = np.array([WINDS[c.wind][0] for c, _ in rows]) * AIRSPEED_MPS
+    wind_e = np.array([WINDS[c.wind][1] for c, _ in rows]) * AIRSPEED_MPS
+    distance = np.array([s[0] for _, s in rows]) * standoff
+    bearing = np.array([s[1] for _, s in rows])
+    north, east = distance * np.cos(bearing), distance * np.sin(bearing)
+    towards = np.arctan2(-east, -north)
+    heading = np.where(np.array([s[2] == "towards" for _, s in rows]), towards, towards + math.pi)
+    return rho, standoff, wind_n, wind_e, distance, north, east, heading
+
+
 def fly_mode(cells: list[Cell], starts: Sequence[tuple[float, float, str]], dt_s: float = 0.05,
              extra_s: float = EXTRA_S, airspeed_range_fraction: tuple[float, float] | None = None,
              airspeed_time_constant_s: float = 0.0) -> list[dict]:
@@ -136,15 +153,7 @@ def fly_mode(cells: list[Cell], starts: Sequence[tuple[float, float, str]], dt_s
     mode = modes.pop()
     r = reference_radius_m()
     rows = [(cell, start) for cell in cells for start in starts]
-    rho = np.array([c.speed_ratio for c, _ in rows])
-    standoff = np.array([c.standoff_over_r for c, _ in rows]) * r
-    wind_n = np.array([WINDS[c.wind][0] for c, _ in rows]) * AIRSPEED_MPS
-    wind_e = np.array([WINDS[c.wind][1] for c, _ in rows]) * AIRSPEED_MPS
-    distance = np.array([s[0] for _, s in rows]) * standoff
-    bearing = np.array([s[1] for _, s in rows])
-    north, east = distance * np.cos(bearing), distance * np.sin(bearing)
-    towards = np.arctan2(-east, -north)
-    heading = np.where(np.array([s[2] == "towards" for _, s in rows]), towards, towards + math.pi)
+    rho, standoff, wind_n, wind_e, distance, north, east, heading = batch_columns(rows)
     count = len(rows)
     low, high = (None, None) if airspeed_range_fraction is None else \
         (airspeed_range_fraction[0] * AIRSPEED_MPS, airspeed_range_fraction[1] * AIRSPEED_MPS)
