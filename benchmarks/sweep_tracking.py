@@ -33,6 +33,9 @@ def main() -> int:
     spec = parse_sweep({"base": BASE, "grid": {"target.speed_mps": [8.0, 14.0], "tracking.standoff_m": [110.0, 160.0]},
                         "random": {"count": max(1, args.runs // 4), "seed": 3,
                                    "uav.east_m": {"uniform": [-300.0, 300.0]}}}, "benchmark")
+    # Load the compiled kernels once (numba's first load in a process costs ≈ 0.5 s) before timing either way.
+    sweep.run_chunk(spec.to_dict(), 0, 2)
+    sweep._fly_single(scenario_from_mapping(spec.scenario_mapping(spec.parameters(0, 1)[0])))
     start = time.perf_counter()
     batched = sweep.run_chunk(spec.to_dict(), 0, spec.runs).to_pylist()
     batched_s = time.perf_counter() - start
