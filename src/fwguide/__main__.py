@@ -2,4 +2,5 @@
 
 from fwguide.cli import main
 
-main()
+if __name__ == "__main__":  # a worker process started by spawn or forkserver imports this module too
+    main()

@@ -22,6 +22,7 @@ and keeps its phase with the adaptive law, so the weave is the non-winding candi
 from __future__ import annotations
 
 import math
+import multiprocessing
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -162,7 +163,9 @@ def better_cells(grid: Sequence[tuple[float, float]], weave_deviation: Sequence[
     loiter, loiter_error, loiter_fraction = adapted_loiter(ratios, standoffs, duration_s)
     tasks = [(rho, c, restarts) for rho, c in zip(ratios, standoffs) if restarts > 0 and winding_worth_trying(rho, c)]
     if workers > 1 and len(tasks) > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # Forkserver, not fork: numba terminates a forked child of a process that has run a
+        # parallel kernel (GNU OpenMP) once the child launches one itself.
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver")) as pool:
             flown = dict(zip([t[:2] for t in tasks], pool.map(_fly_best_winding, tasks)))
     else:
         flown = {t[:2]: _fly_best_winding(t) for t in tasks}
