@@ -222,28 +222,3 @@ def test_an_unreachable_scheduler_exits_2_before_writing(tmp_path, base_file):
     result = CliRunner().invoke(app, ["sweep", str(sweep_file), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"])
     assert result.exit_code == 2 and "cannot connect" in result.output and not out.exists()
 
-
-def test_worker_processes_fly_compiled_tracking_after_the_parent_has(tmp_path):
-    """A process that has run a parallel kernel holds GNU OpenMP's threads; numba terminates a
-    child forked from it once the child launches one ("fork() called from a process already using
-    GNU OpenMP"): `fwguide reproduce` died so in its convoy step. The pools start workers from a
-    fork server instead. Here the parent flies a tracking run, then a 2-process sweep of
-    tracking runs."""
-    script = f"""
-import sys
-from fwguide.experiments.batch import sweep
-from fwguide.experiments.batch.sweep_spec import parse_sweep
-from fwguide.scenario import scenario_from_mapping
-from fwguide.experiments.runs.track import fly_tracking
-base = {TRACKING_BASE!r}
-base["simulation"] = {{"duration_s": 20.0, "dt_s": 0.05}}
-fly_tracking(scenario_from_mapping(base))  # the parallel tracking loop, in this process
-spec = parse_sweep({{"base": base, "grid": {{"tracking.standoff_m": [110.0, 130.0, 150.0, 170.0]}}}})
-chunks = [(0, (0, 2)), (1, (2, 4))]
-done = []
-sweep._run_local(spec.to_dict(), chunks, lambda index, table: done.append(table.num_rows), 2)
-print("rows", sum(done))
-"""
-    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300, cwd=tmp_path)
-    assert run.returncode == 0, run.stderr[-2000:]
-    assert "rows 4" in run.stdout

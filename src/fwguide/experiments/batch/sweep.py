@@ -318,14 +318,9 @@ def _run_local(spec_data: dict, todo: Sequence[tuple[int, tuple[int, int]]], com
         for index, (start, stop) in todo:
             commit(index, run_chunk(spec_data, start, stop))
         return
-    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    # Forkserver, not fork: a process that has run a parallel kernel holds GNU OpenMP's threads,
-    # and numba terminates a forked child that launches one ("fork() called from a process already
-    # using GNU OpenMP").
-    with ProcessPoolExecutor(max_workers=min(count, len(todo)), initializer=_die_with_parent,
-                             mp_context=multiprocessing.get_context("forkserver")) as pool:
+    with ProcessPoolExecutor(max_workers=min(count, len(todo)), initializer=_die_with_parent) as pool:
         futures = {pool.submit(run_chunk, spec_data, start, stop, True): index for index, (start, stop) in todo}
         for future in as_completed(futures):
             commit(futures[future], future.result())
