@@ -161,6 +161,11 @@ the laws use is the air velocity (v_g² = v_a²) — not the same as a UAV whose
 ground velocity may still carry gusts or navigation errors."""
 
 
+def column(values: Any, count: int, dtype: type = float) -> np.ndarray:
+    """`values` (a scalar or (N,)) as the contiguous (N,) array a kernel loop takes."""
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=dtype), (count,)))
+
+
 def block_of(message: object, rows: tuple[str, ...], count: int | None = None) -> np.ndarray:
     """The (len(rows), N) float64 block of a message's fields (N: the first array's length, or `count`)."""
     values = [getattr(message, name) for name in rows]
@@ -191,7 +196,9 @@ def elementwise(kernel: Callable[..., Any], *values: Any) -> Any:
     results = [kernel(*row) for row in zip(*(a.ravel().tolist() for a in arrays))]
     if not results:  # nothing to map: the kernel's arity from one call on NaN
         probe = kernel(*([math.nan] * len(values)))
-        return tuple(np.empty(shape) for _ in probe) if isinstance(probe, tuple) else np.empty(shape)
+        if isinstance(probe, tuple):
+            return tuple(np.empty(shape, dtype=np.asarray(value).dtype) for value in probe)
+        return np.empty(shape, dtype=np.asarray(probe).dtype)
     if not shape:
         return results[0]
     if isinstance(results[0], tuple):

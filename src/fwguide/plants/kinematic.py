@@ -40,6 +40,7 @@ from fwguide.compiled import (
     TAN_BANK_LIMIT,
     WIND_EAST,
     WIND_NORTH,
+    column,
     njit,
     sin_cos,
     sinc_half,
@@ -346,8 +347,8 @@ class KinematicPlant:
         block = self.state_block(state)
         gust_north, gust_east = self._gust(state)
         commands = np.full(count, math.nan) if airspeed_cmd_mps is None else \
-            np.ascontiguousarray(np.broadcast_to(np.asarray(airspeed_cmd_mps, dtype=float), (count,)))
-        bank = np.ascontiguousarray(np.broadcast_to(np.asarray(bank_cmd_rad, dtype=float), (count,)))
+            column(airspeed_cmd_mps, count)
+        bank = column(bank_cmd_rad, count)
         step_all(self.parameter_block(count), self.scalar_parameters, block, bank, commands, gust_north, gust_east,
                  float(dt_s))
         gust = state.gust

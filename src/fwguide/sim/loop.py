@@ -32,6 +32,7 @@ from fwguide.compiled import (
     GROUND_EAST,
     GROUND_NORTH,
     KINEMATIC_ROWS,
+    column,
     njit,
     njit_parallel,
 )
@@ -203,7 +204,7 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
     else:
         kind, parameters = (LINE if isinstance(path, LinePath) else ORBIT), path.kernel_parameters
     state = plant.state_block(initial_state)
-    altitude = np.ascontiguousarray(np.broadcast_to(np.asarray(initial_state.altitude_m, dtype=float), (count,)))
+    altitude = column(initial_state.altitude_m, count)
     progress.block = np.zeros((2, count))
     trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
     frame_trace = np.full((len(FRAME_TRACE), samples, count), np.nan)

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import maximum, njit
+from fwguide.compiled import column, maximum, njit
 
 METRIC_NAMES = (
     "reach_time_s",
@@ -111,12 +111,8 @@ class MetricsAccumulator:
     def update(self, time_s: float, cross_track_m: np.ndarray, bank_rad: np.ndarray, bank_cmd_rad: np.ndarray,
                last: bool = False) -> None:
         count = self.sums.shape[1]
-
-        def column(values: np.ndarray) -> np.ndarray:
-            return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (count,)))
-
         steady = bool(is_steady(time_s, self.steady_start_s, self.dt_s))
-        metrics_update(self.sums, float(time_s), column(cross_track_m), column(bank_rad), column(bank_cmd_rad),
+        metrics_update(self.sums, float(time_s), column(cross_track_m, count), column(bank_rad, count), column(bank_cmd_rad, count),
                        self.steps == 0, last, steady, float(self.reach_band_m))
         self.steady_samples += int(steady)
         self.steps += 1

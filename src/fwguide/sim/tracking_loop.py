@@ -21,8 +21,7 @@ from typing import TYPE_CHECKING
 import numba
 import numpy as np
 
-from fwguide.compiled import (AIRSPEED, COS_HEADING, ERROR_ROWS, GROUND_EAST, GROUND_NORTH, KINEMATIC_ROWS,
-                              SIN_HEADING, STILL_AIR, WIND_EAST, WIND_NORTH, njit_parallel)
+from fwguide.compiled import ERROR_ROWS, KINEMATIC_ROWS, WIND_EAST, WIND_NORTH, column, njit_parallel
 from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, memory_block
 from fwguide.guidance.dispatch import kernel_id, law_command
 from fwguide.guidance.law_set import LawSet
@@ -32,7 +31,7 @@ from fwguide.sim.loop import BLOCK, LOOP_TRACE, record_at, sample_index
 from fwguide.targets import ConstantVelocityTargets, TargetTrack, constant_velocity_at, track_state_at
 from fwguide.tracking.convoy_state import AIRSPEED_COMMAND, MODE, PHASE, T_EAST, T_EAST_MPS, T_NORTH, T_NORTH_MPS, \
     T_TURN_RATE, TARGET_FIELDS, ControllerState
-from fwguide.tracking.provider import TRACKING_TRACE, pattern_flags_at, session_update_at
+from fwguide.tracking.provider import TRACKING_TRACE, pattern_flags_at, session_update_at, to_air_mass_at
 from fwguide.tracking.step import controller_step_at
 
 if TYPE_CHECKING:
@@ -92,12 +91,8 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                                              east, t_n, t_e, t_vn, t_ve, wind_n, wind_e)
                 for row in range(len(KINEMATIC_ROWS)):
                     law_kinematics[row, i] = kinematics[row, i]
-                if convoying and kinematics[STILL_AIR, i] == 0.0:  # convoy's errors are in the air mass
-                    airspeed = kinematics[AIRSPEED, i]
-                    law_kinematics[GROUND_NORTH, i] = airspeed * kinematics[COS_HEADING, i]
-                    law_kinematics[GROUND_EAST, i] = airspeed * kinematics[SIN_HEADING, i]
-                    law_kinematics[WIND_NORTH, i] = 0.0
-                    law_kinematics[WIND_EAST, i] = 0.0
+                if convoying:  # convoy's errors are in the air mass
+                    to_air_mass_at(law_kinematics, i)
                 if weaving:
                     if not shared_memory and not was_weaving[i - lo]:
                         for row in range(MEMORY_ROWS):
@@ -165,7 +160,7 @@ def run(plant: KinematicPlant, provider: TrackingProvider, session: TrackingSess
     controller = provider.controller.parameter_block(count)
     control = session.control.block.copy()
     state = plant.state_block(initial_state)
-    altitude = np.ascontiguousarray(np.broadcast_to(np.asarray(initial_state.altitude_m, dtype=float), (count,)))
+    altitude = column(initial_state.altitude_m, count)
     trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
     provider_trace = np.full((len(TRACKING_TRACE), samples, count), np.nan)
     fly_tracking(kernel_id(law), law.parameter_block(count), memory, kernel_id(weave_law),

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import maximum, minimum, njit
+from fwguide.compiled import column, maximum, minimum, njit
 
 METER_FIELDS = ("standoff_m", "low_m", "high_m", "period_s", "convoy", "start_distance_m", "run_start_s", "captured",
                 "min_before_m", "run_min_m", "count", "sum_m", "low_seen_m", "high_seen_m", "beyond")
@@ -82,9 +82,7 @@ class CaptureMeter:
 
     def update(self, time_s: float, distance_m: np.ndarray, ahead: np.ndarray) -> None:
         count = self.block.shape[1]
-        _meter_updates(self.block, float(time_s),
-                       np.ascontiguousarray(np.broadcast_to(np.asarray(distance_m, dtype=float), (count,))),
-                       np.ascontiguousarray(np.broadcast_to(np.asarray(ahead, dtype=bool), (count,))))
+        _meter_updates(self.block, float(time_s), column(distance_m, count), column(ahead, count, bool))
 
     def metrics(self) -> dict[str, np.ndarray]:
         b = self.block

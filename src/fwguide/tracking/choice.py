@@ -36,13 +36,6 @@ def choose_mode(speed_ratio: float, standoff_over_r: float, allowed_error_fracti
 
 
 @njit
-def loiter_feasible_at(speed_ratio: float, standoff_over_r: float) -> bool:
-    """`loiter.feasible_exact` in units of v_a and r: ρ < 1 and R_d/r ≥ (1 + ρ)²."""
-    widened = 1.0 + speed_ratio
-    return speed_ratio < 1.0 and standoff_over_r >= 1.0 * (widened * widened)
-
-
-@njit
 def mode_for_at(loiter_feasible: bool, speed_ratio: float, deviation: float, allowed_error_fraction: float) -> float:
     """LOITER where the circle is flyable; else CONVOY for a slower target (0 < ρ < 1) whose
     predicted deviation is within the allowed error; else NONE."""

@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK, ALONG_TRACK_ERROR, COURSE_ERROR, CROSS_TRACK,
                               CROSS_TRACK_RATE, CURVATURE, ERROR_ROWS, MOVING_PATH_RATE, PATH_COURSE, PATH_COURSE_RATE,
-                              maximum, njit, sign, wrap)
+                              elementwise, maximum, njit, sign, wrap)
 from fwguide.messages import PathErrors
 from fwguide.messages import TargetState
 from fwguide.paths.base import errors_from_block, uav_columns
@@ -47,11 +47,18 @@ def feasible_thesis(target_speed_mps: ArrayLike, airspeed_mps: ArrayLike, radius
     return (v_t <= v_u * (radius_m - turn_radius_m) / turn_radius_m) & (v_u > v_t)
 
 
+@njit
+def feasible_exact_at(target_speed_mps: float, airspeed_mps: float, radius_m: float, turn_radius_m: float) -> bool:
+    """ρ < 1 and R ≥ r·(1 + ρ)², ρ = (target speed relative to the air)/airspeed."""
+    rho = target_speed_mps / airspeed_mps
+    widened = 1.0 + rho
+    return rho < 1.0 and radius_m >= turn_radius_m * (widened * widened)
+
+
 def feasible_exact(target_speed_mps: ArrayLike, airspeed_mps: ArrayLike, radius_m: ArrayLike,
                    turn_radius_m: ArrayLike) -> np.ndarray | np.bool_:
-    """ρ < 1 and R ≥ r·(1 + ρ)², ρ = (target speed relative to the air)/airspeed."""
-    rho = np.asarray(target_speed_mps, dtype=float) / np.asarray(airspeed_mps, dtype=float)
-    return (rho < 1.0) & (np.asarray(radius_m) >= np.asarray(turn_radius_m) * (1.0 + rho) ** 2)
+    """`feasible_exact_at` of each value."""
+    return np.asarray(elementwise(feasible_exact_at, target_speed_mps, airspeed_mps, radius_m, turn_radius_m))
 
 
 def required_turn_rate_ratio(rho: ArrayLike, radius_over_r: ArrayLike, bearing_rad: ArrayLike) -> np.ndarray | float:

@@ -14,17 +14,16 @@ Capture and the guard: `TrackingController` (docs/tracking.md, "Capture and the 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import ERROR_ROWS, block_of, kinematics_block, njit
+from fwguide.compiled import ERROR_ROWS, block_of, column, kinematics_block
 from fwguide.frames import min_turn_radius
 from fwguide.messages import Kinematics, PathErrors, TargetState
 from fwguide.paths.base import errors_from_block
-from fwguide.targets import velocity_through_air
 from fwguide.tracking import regulated
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.choice import APPROACH, CONVOY, LOITER
@@ -37,19 +36,7 @@ from fwguide.tracking.loiter import relative_period_s
 from fwguide.tracking.step import controller_start, controller_steps, mode_choices, pattern_airspeeds
 from fwguide.tracking.weave import cached_summary, predicted_convoy_deviation, ratio_key, weave_key, weave_period_s
 
-__all__ = ["ControllerState", "ConvoyState", "TrackingController", "air_frame_kinematics"]
-
-
-def air_frame_kinematics(kinematics: Kinematics, mask: np.ndarray) -> Kinematics:
-    """The kinematics of the UAVs in `mask` as seen from the air mass (ground velocity = air
-    velocity, no wind), for the convoy, whose errors are in that frame."""
-    airspeed = kinematics.airspeed_mps
-    return replace(
-        kinematics,
-        ground_north_mps=np.where(mask, airspeed * kinematics.cos_heading, kinematics.ground_north_mps),
-        ground_east_mps=np.where(mask, airspeed * kinematics.sin_heading, kinematics.ground_east_mps),
-        wind_north_mps=np.where(mask, 0.0, kinematics.wind_north_mps),
-        wind_east_mps=np.where(mask, 0.0, kinematics.wind_east_mps))
+__all__ = ["ControllerState", "ConvoyState", "TrackingController"]
 
 
 @dataclass(frozen=True)
@@ -173,7 +160,7 @@ class TrackingController:
         block[[CANDIDATE_TIME, SWITCHES, OUTSIDE_BAND, RECAPTURES]] = 0.0
         block[MODE] = block[CANDIDATE] = block[PROVISIONAL] = float(fixed)
         block[SPEED_ESTIMATE] = speed if self.mode != "auto" else 0.0
-        course = np.ascontiguousarray(np.broadcast_to(np.asarray(target_course_rad, dtype=float), (count,)))
+        course = column(target_course_rad, count)
         parameters = self.parameter_block(count)
         ratio = np.clip(speed / self.airspeed_mps, 1e-3, 0.999)
         # Each UAV remembers the ideal weave it last looked up; a batch shares a few (one per
@@ -240,7 +227,5 @@ class TrackingController:
         errors = np.empty((len(ERROR_ROWS), count))
         controller_steps(self.parameter_block(count), kinematics_block(kinematics, count),
                          block_of(seen, TARGET_FIELDS, count), block, errors,
-                         np.ascontiguousarray(np.broadcast_to(np.asarray(north_m, dtype=float), (count,))),
-                         np.ascontiguousarray(np.broadcast_to(np.asarray(east_m, dtype=float), (count,))),
-                         float(dt_s), float(state.time_s))
+                         column(north_m, count), column(east_m, count), float(dt_s), float(state.time_s))
         return errors_from_block(errors, (count,)), ControllerState(block, state.time_s + dt_s)

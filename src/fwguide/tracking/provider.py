@@ -23,7 +23,7 @@ a camera). Distances always use the truth.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -34,10 +34,11 @@ from fwguide.messages import PathErrors
 from fwguide.messages import Kinematics, UAVState
 from fwguide.messages import TargetState
 from fwguide.targets import ConstantVelocityTargets, TargetTrack, velocity_through_air
-from fwguide.compiled import maximum, minimum, njit
+from fwguide.compiled import (AIRSPEED, COS_HEADING, GROUND_EAST, GROUND_NORTH, SIN_HEADING, STILL_AIR, WIND_EAST,
+                              WIND_NORTH, block_of, column, kinematics_block, maximum, minimum, njit)
 from fwguide.tracking.capture_metrics import CaptureMeter, meter_update_at
 from fwguide.tracking.convoy_state import CIRCLING, JOIN, MODE, P_FASTEST, P_STANDOFF, PHASE, PROVISIONAL
-from fwguide.tracking.modes import ControllerState, TrackingController, air_frame_kinematics
+from fwguide.tracking.modes import ControllerState, TrackingController
 from fwguide.tracking.sight_metrics import SightMeter
 from fwguide.tracking.step import flies_convoy, on_pattern
 
@@ -52,9 +53,41 @@ SIGHT_METRICS = ("target_in_view_fraction", "target_in_view_fraction_after_captu
 """The camera's metrics (`sight_metrics`), NaN without a camera."""
 
 
+TARGET_POSITION_VELOCITY = ("north_m", "east_m", "north_mps", "east_mps")
+WIND_FIELDS = ("wind_north_mps", "wind_east_mps")
+"""The rows of a TargetState and of Kinematics the session's updates read."""
 SETTLED_FIELDS = ("sum_m", "sum_error2_m2", "min_m", "max_m")
 """A session's sums of the distance R over the settled part of the run (its last half)."""
 SETTLED_SUM, SETTLED_ERROR2, SETTLED_MIN, SETTLED_MAX = range(len(SETTLED_FIELDS))
+
+
+@njit
+def to_air_mass_at(kinematics: np.ndarray, i: int) -> None:
+    """Column i of a KINEMATIC_ROWS block as seen from the air mass (ground velocity = air
+    velocity, no wind), for the convoy, whose errors are in that frame; unchanged in still air
+    (where they already are)."""
+    if kinematics[STILL_AIR, i] == 0.0:
+        airspeed = kinematics[AIRSPEED, i]
+        kinematics[GROUND_NORTH, i] = airspeed * kinematics[COS_HEADING, i]
+        kinematics[GROUND_EAST, i] = airspeed * kinematics[SIN_HEADING, i]
+        kinematics[WIND_NORTH, i] = 0.0
+        kinematics[WIND_EAST, i] = 0.0
+
+
+@njit
+def _to_air_mass(kinematics: np.ndarray, mask: np.ndarray) -> None:
+    for i in range(mask.size):
+        if mask[i]:
+            to_air_mass_at(kinematics, i)
+
+
+def in_air_mass(kinematics: Kinematics, mask: np.ndarray) -> Kinematics:
+    """The kinematics of the UAVs in `mask` as seen from the air mass (`to_air_mass_at`)."""
+    count = mask.size
+    block = kinematics_block(kinematics, count)
+    _to_air_mass(block, column(mask, count, bool))
+    return replace(kinematics, ground_north_mps=block[GROUND_NORTH], ground_east_mps=block[GROUND_EAST],
+                   wind_north_mps=block[WIND_NORTH], wind_east_mps=block[WIND_EAST])
 
 
 @njit
@@ -199,16 +232,14 @@ class TrackingSession:
         self.settled += settled
         flags, distance = np.empty((2, count), dtype=bool), np.empty(count)
         _session_updates(controller.parameter_block(count), control.block, self.meter.block, self.sums, float(time_s),
-                         settled, _column(state.north_m, count), _column(state.east_m, count),
-                         _rows(count, truth.north_m, truth.east_m, truth.north_mps, truth.east_mps),
-                         _rows(count, seen.north_m, seen.east_m, seen.north_mps, seen.east_mps),
-                         _rows(count, kinematics.wind_north_mps, kinematics.wind_east_mps),
-                         _rows(count, seen_kinematics.wind_north_mps, seen_kinematics.wind_east_mps), self.own_weave,
-                         flags, distance)
+                         settled, column(state.north_m, count), column(state.east_m, count),
+                         block_of(truth, TARGET_POSITION_VELOCITY, count), block_of(seen, TARGET_POSITION_VELOCITY, count),
+                         block_of(kinematics, WIND_FIELDS, count), block_of(seen_kinematics, WIND_FIELDS, count),
+                         self.own_weave, flags, distance)
         convoying, weaving = flags
         law_kinematics = seen_kinematics
         if np.any(convoying) and not seen_kinematics.still_air:
-            law_kinematics = air_frame_kinematics(seen_kinematics, convoying)  # convoy errors are in the air mass
+            law_kinematics = in_air_mass(seen_kinematics, convoying)  # convoy errors are in the air mass
         self._trace = {"target_north_m": truth.north_m, "target_east_m": truth.east_m,
                        "estimate_north_m": seen.north_m, "estimate_east_m": seen.east_m, "distance_m": distance,
                        "mode": control.mode, "convoy_phase": np.where(convoying, control.convoy.phase, np.nan),
@@ -248,13 +279,3 @@ class TrackingSession:
             "recaptures": control.recaptures.astype(float),
         }
 
-
-def _column(values: np.ndarray | float, count: int) -> np.ndarray:
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (count,)))
-
-
-def _rows(count: int, *values: np.ndarray | float) -> np.ndarray:
-    block = np.empty((len(values), count))
-    for row, value in enumerate(values):
-        block[row] = value
-    return block

@@ -19,7 +19,7 @@ from fwguide.compiled import (AIRSPEED, GRAVITY, GROUND_EAST, GROUND_NORTH, HEAD
                               WIND_NORTH, maximum, njit, wrap)
 from fwguide.tracking import regulated
 from fwguide.tracking.capture import capture_band_at
-from fwguide.tracking.choice import APPROACH, CONVOY, LOITER, NONE, loiter_feasible_at, mode_for_at
+from fwguide.tracking.choice import APPROACH, CONVOY, LOITER, NONE, mode_for_at
 from fwguide.tracking.convoy import (INTERCEPT_BEYOND_TURN_RADII, convoy_capture_at, convoy_errors_at,
                                      convoy_start_at, convoy_update_at, frame_at, weave_geometry_at, weave_summary_at)
 from fwguide.tracking.convoy_state import (ALPHA, AUTO, CANDIDATE, CANDIDATE_TIME, CIRCLING, CIRCULATION,
@@ -31,7 +31,7 @@ from fwguide.tracking.convoy_state import (ALPHA, AUTO, CANDIDATE, CANDIDATE_TIM
                                            RENDEZVOUS, SETTLE_IN, SETTLE_OUT, SIDE, SMOOTHED_EAST, SMOOTHED_NORTH,
                                            SPEED_ESTIMATE, SPEED_RATIO, SWITCHES, T_EAST, T_EAST_MPS, T_NORTH,
                                            T_NORTH_MPS, T_TURN_RATE, WEAVE)
-from fwguide.tracking.loiter import loiter_errors_at
+from fwguide.tracking.loiter import feasible_exact_at, loiter_errors_at
 from fwguide.tracking.weave import weave_period_at
 from fwguide.tracking.speed_range import (CONVOY_SPEED_RATIO, LOITER_SPEED_RATIO, loiter_feasible_with_range_at,
                                           pattern_airspeed_at)
@@ -111,7 +111,7 @@ def mode_choice_at(P: np.ndarray, S: np.ndarray, i: int, speed_mps: float) -> fl
         ratio = speed_mps / pattern_airspeed_for(P, i, speed_mps, True)
     else:
         ratio = speed_mps / P[P_AIRSPEED, i]
-        loiter = loiter_feasible_at(ratio, over)
+        loiter = feasible_exact_at(ratio, 1.0, over, 1.0)
     deviation = math.inf
     if 0.0 < ratio < 1.0 and not loiter:
         deviation = weave_summary_at(S, i, ratio, over)[1]
