@@ -5,9 +5,9 @@ of 2000 tracking runs, through the compiled tracking loop and through the NumPy 
     python benchmarks/tracking_engine.py [--out FILE.md]
 
 - One UAV: examples/track_convoy_capture.toml's hard start (8·R_d ahead of a 15 m/s car, heading
-  away), convoy mode, 900 s at dt 0.05 s; without the camera (the compiled loop) and with it (the
-  camera pipeline runs in the NumPy loop: 120 s of it, to keep the benchmark short). Floors:
-  ≥ 5e5 steps/s without the camera, ≥ 1e5 with it.
+  away), convoy mode, 900 s at dt 0.05 s; without the camera and with it (gimbal, projection,
+  noise, flat-ground fix and its covariance, Kalman filter: the NumPy loop flies 120 s of it, to
+  keep the benchmark short). Floors: ≥ 5e5 steps/s without the camera, ≥ 1e5 with it.
 - 2000 runs: auto mode on the capture grid (`experiments.thesis.capture_grid`: ρ, R_d/r, wind and
   64 starts per cell; the first 2000 of its 2112 runs), 900 s at dt 0.05 s each, as one batch
   (the compiled loop spreads its UAVs over both cores). The NumPy loop flies the same batch for
@@ -80,12 +80,15 @@ def main(argv: list[str] | None = None) -> int:
     compiled_s = min(timed(plain, True, DURATION_S) for _ in range(3))
     numpy_s = timed(plain, False, DURATION_S)
     camera = one_uav(camera=True)
+    timed(camera, True, 10.0)
+    camera_s = min(timed(camera, True, DURATION_S) for _ in range(3))
+    camera_rate = steps / camera_s
     camera_duration = 120.0
-    camera_s = timed(camera, True, camera_duration)
-    camera_rate = (camera_duration / DT_S + 1) / camera_s
+    camera_numpy_rate = (camera_duration / DT_S + 1) / timed(camera, False, camera_duration)
     print(f"one UAV, convoy with capture, {DURATION_S:g} s: compiled {steps / compiled_s:.3g} steps/s, NumPy loop "
-          f"{steps / numpy_s:.3g} steps/s ({numpy_s / compiled_s:.0f}×); with the camera (NumPy loop) "
-          f"{camera_rate:.3g} steps/s", flush=True)
+          f"{steps / numpy_s:.3g} steps/s ({numpy_s / compiled_s:.0f}×); with the camera: compiled "
+          f"{camera_rate:.3g} steps/s, NumPy loop {camera_numpy_rate:.3g} ({camera_rate / camera_numpy_rate:.0f}×)",
+          flush=True)
     batch = grid_batch(RUNS)
     batch_s = timed(batch, True, DURATION_S)
     short = 30.0
@@ -93,17 +96,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{RUNS} runs × {DURATION_S:g} s: compiled {batch_s:.1f} s, NumPy loop ≈ {numpy_batch_s:.0f} s "
           f"(30 s flown, scaled; {numpy_batch_s / batch_s:.0f}×)", flush=True)
     figures = {"one_uav_steps_per_s": steps / compiled_s, "one_uav_numpy_steps_per_s": steps / numpy_s,
-               "camera_steps_per_s": camera_rate, "runs_2000_s": batch_s, "runs_2000_numpy_s": numpy_batch_s}
+               "camera_steps_per_s": camera_rate, "camera_numpy_steps_per_s": camera_numpy_rate, "runs_2000_s": batch_s, "runs_2000_numpy_s": numpy_batch_s}
     if args.out:
         table = [
             "| measure | compiled loop | NumPy loop | × | floor |", "|---|---|---|---|---|",
             f"| one UAV, convoy with capture, no camera [steps/s] | {steps / compiled_s:.3g} | {steps / numpy_s:.3g} | "
             f"{numpy_s / compiled_s:.0f} | ≥ 5e5 |",
-            f"| one UAV, with the camera [steps/s] | – | {camera_rate:.3g} | – | ≥ 1e5 |",
+            f"| one UAV, with the camera [steps/s] | {camera_rate:.3g} | {camera_numpy_rate:.3g} | "
+            f"{camera_rate / camera_numpy_rate:.0f} | ≥ 1e5 |",
             f"| {RUNS} runs × {DURATION_S:g} s on the capture grid [s] | {batch_s:.1f} | ≈ {numpy_batch_s:.0f} | "
             f"{numpy_batch_s / batch_s:.0f} | ≤ 120 |",
-            f"\n`python benchmarks/tracking_engine.py --out {args.out}`, 2 cores. The camera pipeline is not compiled "
-            "yet: a run with a camera flies the NumPy loop."]
+            f"\n`python benchmarks/tracking_engine.py --out {args.out}`, 2 cores. The NumPy loop runs the same "
+            "kernels, one call per step (`simulate(..., compiled=False)`); with the camera it flies 120 s."]
         out = Path(args.out)
         temporary = out.with_name(out.name + ".tmp")
         temporary.write_text("\n".join(table) + "\n", encoding="utf-8")

@@ -88,8 +88,7 @@ def test_the_gimbal_searches_a_spiral_when_the_estimate_is_too_uncertain():
     sensor = _sensor(cue_sigma_m=150.0, cue_speed_sigma_mps=0.0)
     rng = np.random.default_rng(0)
     sensed = sensor.initial(1, target.state(0.0), rng)
-    sensed = type(sensed)(sensed.pan_rad, sensed.tilt_rad, sensed.x + np.array([[250.0, 0, 0, 0, 0, 0]]), sensed.p,
-                          sensed.started)
+    sensed = sensed.moved(north_m=250.0)
     found_at, radii = None, []
     for k in range(1200):
         time_s = 0.05 * k

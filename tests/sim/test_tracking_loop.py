@@ -2,14 +2,15 @@
 bit: both run the same kernels (the target, the controller's step, the session's updates, the law
 or its weave law, the plant), one call per run or one call per kernel and step. Cases: every
 mode, both convoy patterns, an airspeed range, turning and stopping targets, a law with and one
-without a weave law of its own, and a batch of constant-velocity targets in different winds."""
+without a weave law of its own, a batch of constant-velocity targets in different winds, and the
+camera in the loop (its noise drawn between stretches of steps, an occlusion, a batch)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from fwguide.build import build_batch, build_setup
+from fwguide.build import FlightSetup, build_batch, build_setup
 from fwguide.scenario import scenario_from_mapping
 from fwguide.sim import simulate, tracking_loop
 
@@ -80,9 +81,34 @@ def test_a_batch_of_constant_velocity_targets_in_different_winds_matches_too():
     _identical(*_both(setup))
 
 
-def test_a_camera_turbulence_or_navigation_noise_keeps_the_numpy_loop():
-    camera = dict(CASES["auto-vector-field"], camera={"focal_px": 800.0, "width_px": 1280, "height_px": 720})
-    setup = build_setup(scenario_from_mapping(camera))
-    assert not tracking_loop.supports(setup.plant, setup.path, setup.law, False)
+CAMERA = {"focal_px": 800.0, "width_px": 1280, "height_px": 720}
+
+
+@pytest.mark.parametrize("case", ["auto-vector-field", "convoy-thesis-l1", "loiter-random-npfg"])
+def test_the_camera_in_the_compiled_loop_gives_the_numpy_loops_numbers(case, monkeypatch):
+    # Stretches of 7 steps: the camera's normals are drawn between them, as the NumPy loop draws
+    # them step by step; an occlusion and a cue 60 m off bring in the search and reacquisition.
+    monkeypatch.setattr(tracking_loop, "NORMALS_PER_STRETCH", 7 * 11)
+    mapping = dict(CASES[case], camera=dict(CAMERA, pixel_sigma_px=3.0))
+    mapping["target"] = dict(mapping["target"], hidden_intervals_s=[[40.0, 55.0]], cue_sigma_m=60.0)
+    setup = build_setup(scenario_from_mapping(mapping))
+    assert tracking_loop.supports(setup.plant, setup.path, setup.law, False)
+    compiled, stepped = _both(setup)
+    _identical(compiled, stepped)
+    visible = compiled.trace.fields["target_visible"]
+    assert 0.2 < np.mean(visible) < 1.0 and np.isfinite(compiled.trace.fields["bank_cmd_rad"]).all()
+    assert np.isfinite(compiled.metrics["reacquisition_time_s"]).all()
+
+
+def test_three_uavs_with_cameras_after_one_target_match_too():
+    one = build_setup(scenario_from_mapping(dict(CASES["auto-vector-field"], camera=CAMERA)))
+    starts = one.plant.initial_state(np.array([900.0, -600.0, 0.0]), np.array([0.0, 0.0, 500.0]),
+                                     np.radians([0.0, 90.0, 270.0]), np.full(3, 100.0))
+    setup = FlightSetup.of(one.plant, one.path, one.law, starts, duration_s=one.duration_s, dt_s=one.dt_s)
+    assert tracking_loop.supports(setup.plant, setup.path, setup.law, False)
+    _identical(*_both(setup))
+
+
+def test_turbulence_or_navigation_noise_keeps_the_numpy_loop():
     plain = build_setup(scenario_from_mapping(CASES["auto-vector-field"]))
     assert not tracking_loop.supports(plain.plant, plain.path, plain.law, True)  # navigation noise

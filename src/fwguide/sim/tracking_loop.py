@@ -9,8 +9,11 @@ session's flags, capture meter and settled sums (`tracking.provider.pattern_flag
 for a convoying UAV), the trace, and the plant step (`plants.kinematic.step_at`). UAVs are
 independent: blocks of them run on every core (`prange`).
 
-`simulate` uses it for a tracking provider on the kinematic plant without turbulence, navigation
-noise or camera, a target track or a batch of constant-velocity targets, and laws with kernels.
+`simulate` uses it for a tracking provider, with or without its camera, on the kinematic plant
+without turbulence or navigation noise, a target track or a batch of constant-velocity targets, and
+laws with kernels. With a camera, each UAV's step begins with the camera's (`tracking.camera_loop.
+camera_step_at`) and the controller flies on its estimate; the run is flown in stretches of steps,
+between which the camera's normals are drawn from its stream, in the NumPy loop's order.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from typing import TYPE_CHECKING
 import numba
 import numpy as np
 
-from fwguide.compiled import ERROR_ROWS, KINEMATIC_ROWS, WIND_EAST, WIND_NORTH, column, njit_parallel
+from fwguide.compiled import BANK, ERROR_ROWS, HEADING, KINEMATIC_ROWS, WIND_EAST, WIND_NORTH, column, njit_parallel
 from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, memory_block
 from fwguide.guidance.dispatch import kernel_id, law_command
 from fwguide.guidance.law_set import LawSet
@@ -32,14 +35,19 @@ from fwguide.targets import ConstantVelocityTargets, TargetTrack, constant_veloc
 from fwguide.tracking.convoy_state import AIRSPEED_COMMAND, MODE, PHASE, T_EAST, T_EAST_MPS, T_NORTH, T_NORTH_MPS, \
     T_TURN_RATE, TARGET_FIELDS, ControllerState
 from fwguide.tracking.provider import TRACKING_TRACE, pattern_flags_at, session_update_at, to_air_mass_at
+from fwguide.tracking.camera_loop import SensorState, camera_step_at, hidden_at, step_normals
+from fwguide.tracking.sight_metrics import reacquired_at
 from fwguide.tracking.step import controller_step_at
 
 if TYPE_CHECKING:
     from fwguide.tracking.provider import TrackingProvider, TrackingSession
 
-(TARGET_NORTH, TARGET_EAST, ESTIMATE_NORTH, ESTIMATE_EAST, DISTANCE, TRACE_MODE,
- TRACE_PHASE) = (TRACKING_TRACE.index(name) for name in ("target_north_m", "target_east_m", "estimate_north_m",
-                                                          "estimate_east_m", "distance_m", "mode", "convoy_phase"))
+(TARGET_NORTH, TARGET_EAST, ESTIMATE_NORTH, ESTIMATE_EAST, DISTANCE, TRACE_MODE, TRACE_PHASE, VISIBLE,
+ SEARCHING) = (TRACKING_TRACE.index(name) for name in ("target_north_m", "target_east_m", "estimate_north_m",
+                                                       "estimate_east_m", "distance_m", "mode", "convoy_phase",
+                                                       "target_visible", "searching"))
+NORMALS_PER_STRETCH = 1 << 20
+"""The camera's normals are drawn at most this many at a time (8 MB): a stretch of steps."""
 TRACK, BATCH = 0, 1
 """Target kinds: one TargetTrack for every UAV (its segment block), or a batch of constant-velocity
 targets, one per UAV (its target block)."""
@@ -48,16 +56,22 @@ targets, one per UAV (its target block)."""
 @njit_parallel
 def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, weave_kernel: int,
                  weave_parameters: np.ndarray, weave_memory: np.ndarray, fresh_weave_memory: np.ndarray,
-                 shared_memory: bool, own_weave: bool, target_kind: int, target: np.ndarray, controller: np.ndarray,
-                 control: np.ndarray, meter: np.ndarray, settled: np.ndarray, settle_step: int,
-                 plant_parameters: np.ndarray, plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray,
-                 steps: int, dt_s: float, record_every: int, trace: np.ndarray, provider_trace: np.ndarray) -> None:
-    """Steps 0 … `steps` of every UAV, as the NumPy engine loop runs a TrackingProvider: the
-    target, the controller's step, the session's updates, the law (the weave law on the pattern's
-    turns, its memory `memory` itself when `shared_memory`, else its own, fresh each time a UAV
-    comes back to the turns), the trace (every `record_every` steps and at the last) and the plant
-    step (not after the last). `state`, the memories, `control`, `meter` and `settled` move on in
-    place."""
+                 shared_memory: bool, own_weave: bool, was_weaving: np.ndarray, target_kind: int, target: np.ndarray,
+                 controller: np.ndarray, control: np.ndarray, meter: np.ndarray, settled: np.ndarray,
+                 settle_step: int, has_camera: bool, camera: np.ndarray, sensor: np.ndarray, normals: np.ndarray,
+                 hidden_starts: np.ndarray, hidden_ends: np.ndarray, sight_visible: np.ndarray,
+                 sight_reacquired: np.ndarray, sight_hidden: np.ndarray, plant_parameters: np.ndarray,
+                 plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray, first_step: int, end_step: int,
+                 clock_s: float, steps: int, dt_s: float, record_every: int, trace: np.ndarray,
+                 provider_trace: np.ndarray) -> None:
+    """Steps `first_step` … `end_step` − 1 of a run of steps 0 … `steps` of every UAV, as the NumPy
+    engine loop runs a TrackingProvider: the target, the camera's step (`has_camera`: the sensor
+    block `sensor`, this stretch's `normals` (one row per step), the sight meter's records), the
+    controller's step on what the UAV knows, the session's updates, the law (the weave law on the
+    pattern's turns, its memory `memory` itself when `shared_memory`, else its own, fresh each time
+    a UAV comes back to the turns), the trace (every `record_every` steps and at the last) and the
+    plant step (not after the last). `clock_s` is the controller's clock at `first_step`. `state`,
+    the memories, `was_weaving`, `control`, `sensor`, `meter` and `settled` move on in place."""
     count = state.shape[1]
     errors = np.empty((len(ERROR_ROWS), count))
     kinematics = np.empty((len(KINEMATIC_ROWS), count))
@@ -68,25 +82,39 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
     samples = trace.shape[1]
     for b in numba.prange((count + BLOCK - 1) // BLOCK):
         lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
-        was_weaving = np.zeros(hi - lo, dtype=np.bool_)
-        previous_time = 0.0  # the controller's clock: dt added once per step, as ControllerState.time_s
-        for k in range(steps + 1):
+        previous_time = clock_s  # the controller's clock: dt added once per step, as ControllerState.time_s
+        for k in range(first_step, end_step):
             time_s = k * dt_s
             last = k == steps
             sample = sample_index(k, steps, record_every, samples)
+            hidden = has_camera and hidden_at(hidden_starts, hidden_ends, time_s)
+            if has_camera and lo == 0:
+                sight_hidden[k] = hidden
             for i in range(lo, hi):
                 kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
                 if target_kind == TRACK:
                     t_n, t_e, t_vn, t_ve, t_rate = track_state_at(target, time_s)
                 else:
                     t_n, t_e, t_vn, t_ve, t_rate = constant_velocity_at(target, i, time_s)
-                seen[T_NORTH, i], seen[T_EAST, i], seen[T_NORTH_MPS, i] = t_n, t_e, t_vn
-                seen[T_EAST_MPS, i], seen[T_TURN_RATE, i] = t_ve, t_rate
                 north, east = state[NORTH, i], state[EAST, i]
+                visible = searching = math.nan
+                if has_camera:
+                    s_n, s_e, s_vn, s_ve, in_view, fixed, looking = camera_step_at(
+                        camera, sensor, i, normals[k - first_step], north, east, altitude_m[i], kinematics[BANK, i],
+                        kinematics[HEADING, i], t_n, t_e, time_s, dt_s, hidden)
+                    sight_visible[k, i] = in_view
+                    sight_reacquired[k, i] = reacquired_at(fixed, math.hypot(s_n - t_n, s_e - t_e))
+                    visible, searching = 1.0 if in_view else 0.0, 1.0 if looking else 0.0
+                    seen[T_NORTH, i], seen[T_EAST, i], seen[T_NORTH_MPS, i] = s_n, s_e, s_vn
+                    seen[T_EAST_MPS, i], seen[T_TURN_RATE, i] = s_ve, 0.0
+                else:
+                    seen[T_NORTH, i], seen[T_EAST, i], seen[T_NORTH_MPS, i] = t_n, t_e, t_vn
+                    seen[T_EAST_MPS, i], seen[T_TURN_RATE, i] = t_ve, t_rate
                 north_now[i], east_now[i] = north, east
                 controller_step_at(controller, kinematics, seen, control, errors, i, north, east, dt_s, previous_time)
                 wind_n, wind_e = kinematics[WIND_NORTH, i], kinematics[WIND_EAST, i]
-                convoying, weaving = pattern_flags_at(controller, control, i, t_vn, t_ve, wind_n, wind_e, own_weave)
+                convoying, weaving = pattern_flags_at(controller, control, i, seen[T_NORTH_MPS, i],
+                                                      seen[T_EAST_MPS, i], wind_n, wind_e, own_weave)
                 distance = session_update_at(controller, control, meter, settled, i, time_s, k >= settle_step, north,
                                              east, t_n, t_e, t_vn, t_ve, wind_n, wind_e)
                 for row in range(len(KINEMATIC_ROWS)):
@@ -94,20 +122,22 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                 if convoying:  # convoy's errors are in the air mass
                     to_air_mass_at(law_kinematics, i)
                 if weaving:
-                    if not shared_memory and not was_weaving[i - lo]:
+                    if not shared_memory and not was_weaving[i]:
                         for row in range(MEMORY_ROWS):
                             weave_memory[row, i] = fresh_weave_memory[row, i]
                     own = memory if shared_memory else weave_memory
                     bank_cmd = law_command(weave_kernel, weave_parameters, own, errors, law_kinematics, i, dt_s)[0]
                 else:
                     bank_cmd = law_command(kernel, law_parameters, memory, errors, law_kinematics, i, dt_s)[0]
-                was_weaving[i - lo] = weaving
+                was_weaving[i] = weaving
                 if sample >= 0:
                     record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
                     provider_trace[TARGET_NORTH, sample, i] = t_n
                     provider_trace[TARGET_EAST, sample, i] = t_e
-                    provider_trace[ESTIMATE_NORTH, sample, i] = t_n  # no camera: the estimate is the truth
-                    provider_trace[ESTIMATE_EAST, sample, i] = t_e
+                    provider_trace[ESTIMATE_NORTH, sample, i] = seen[T_NORTH, i]
+                    provider_trace[ESTIMATE_EAST, sample, i] = seen[T_EAST, i]
+                    provider_trace[VISIBLE, sample, i] = visible
+                    provider_trace[SEARCHING, sample, i] = searching
                     provider_trace[DISTANCE, sample, i] = distance
                     provider_trace[TRACE_MODE, sample, i] = control[MODE, i]
                     provider_trace[TRACE_PHASE, sample, i] = control[PHASE, i] if convoying else math.nan
@@ -118,7 +148,7 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
 
 
 def supports(plant: object, provider: object, law: GuidanceLaw, noisy: bool) -> bool:
-    """Whether `fly_tracking` runs this combination: a TrackingProvider without a camera after a
+    """Whether `fly_tracking` runs this combination: a TrackingProvider (with or without its camera) after a
     TargetTrack or constant-velocity targets, on the kinematic plant without turbulence or
     navigation noise, whose airspeed is commanded by the controller's range alone, with a law
     that has a kernel (not a set of them) and a weave law that has one."""
@@ -126,7 +156,7 @@ def supports(plant: object, provider: object, law: GuidanceLaw, noisy: bool) -> 
 
     if noisy or type(plant) is not KinematicPlant or plant.turbulence is not None:
         return False
-    if not isinstance(provider, TrackingProvider) or provider.sensor is not None:
+    if not isinstance(provider, TrackingProvider):
         return False
     if not isinstance(provider.target, (TargetTrack, ConstantVelocityTargets)):
         return False
@@ -163,14 +193,40 @@ def run(plant: KinematicPlant, provider: TrackingProvider, session: TrackingSess
     altitude = column(initial_state.altitude_m, count)
     trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
     provider_trace = np.full((len(TRACKING_TRACE), samples, count), np.nan)
-    fly_tracking(kernel_id(law), law.parameter_block(count), memory, kernel_id(weave_law),
-                 weave_law.parameter_block(count), weave_memory, fresh, shared, session.own_weave, kind, target,
-                 controller, control, session.meter.block, session.sums, int(session.settle_step),
-                 plant.parameter_block(count), plant.scalar_parameters, state, altitude, int(steps), float(dt_s),
-                 int(record_every), trace, provider_trace)
-    time_s = 0.0
-    for _ in range(steps + 1):
-        time_s += dt_s
-    session.control = ControllerState(control, time_s)
+    sensor, sight = provider.sensor, session.sight
+    was_weaving = np.zeros(count, dtype=np.bool_)
+    if sensor is not None:
+        assert session.sensor_state is not None and sight is not None
+        camera, sensor_block = sensor.parameters, session.sensor_state.block.copy()
+        starts, ends = sensor.hidden_starts, sensor.hidden_ends
+        visible, reacquired, hidden = sight.visible, sight.reacquired, sight.hidden
+        # The camera's normals, drawn from its stream stretch by stretch as the NumPy loop draws
+        # them step by step (the same numbers), at most NORMALS_PER_STRETCH at a time.
+        stretch = max(1, NORMALS_PER_STRETCH // step_normals(count))
+    else:
+        camera, sensor_block = np.empty(0), np.empty((0, count))
+        starts = ends = np.empty(0)
+        visible = reacquired = np.empty((0, count), dtype=np.bool_)
+        hidden = np.empty(0, dtype=np.bool_)
+        stretch = steps + 1
+    no_normals = np.empty((0, step_normals(count)))
+    parameters, weave_parameters = law.parameter_block(count), weave_law.parameter_block(count)
+    plant_parameters = plant.parameter_block(count)
+    first, clock = 0, 0.0
+    while first <= steps:
+        end = min(first + stretch, steps + 1)
+        normals = session.rng.standard_normal((end - first, step_normals(count))) if sensor is not None \
+            else no_normals
+        fly_tracking(kernel_id(law), parameters, memory, kernel_id(weave_law), weave_parameters, weave_memory, fresh,
+                     shared, session.own_weave, was_weaving, kind, target, controller, control, session.meter.block,
+                     session.sums, int(session.settle_step), sensor is not None, camera, sensor_block, normals, starts,
+                     ends, visible, reacquired, hidden, plant_parameters, plant.scalar_parameters, state, altitude,
+                     first, end, clock, int(steps), float(dt_s), int(record_every), trace, provider_trace)
+        for _ in range(first, end):
+            clock += dt_s
+        first = end
+    session.control = ControllerState(control, clock)
     session.settled = max(0, steps + 1 - session.settle_step)
+    if sensor is not None:
+        session.sensor_state = SensorState(sensor_block)
     return plant.state_of(state, initial_state.altitude_m, None), trace, provider_trace

@@ -13,8 +13,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from fwguide.compiled import column, njit
+
 REACQUIRED_WITHIN_M = 10.0
 """A fix counts as reacquiring when the filtered estimate is this close to the truth."""
+
+
+@njit
+def reacquired_at(fixed: bool, estimate_error_m: float) -> bool:
+    """Whether a step reacquires the target: a fix with the estimate within REACQUIRED_WITHIN_M."""
+    return fixed and estimate_error_m <= REACQUIRED_WITHIN_M
+
+
+@njit
+def _reacquired(fixed: np.ndarray, estimate_error_m: np.ndarray, out: np.ndarray) -> None:
+    for i in range(out.size):
+        out[i] = reacquired_at(fixed[i], estimate_error_m[i])
 
 
 class SightMeter:
@@ -29,7 +43,8 @@ class SightMeter:
 
     def update(self, step: int, visible: np.ndarray, fixed: np.ndarray, hidden: bool, estimate_error_m: np.ndarray) -> None:
         self.visible[step] = visible
-        self.reacquired[step] = fixed & (estimate_error_m <= REACQUIRED_WITHIN_M)
+        count = self.reacquired.shape[1]
+        _reacquired(column(fixed, count, bool), column(estimate_error_m, count), self.reacquired[step])
         self.hidden[step] = hidden
 
     def metrics(self, capture_time_s: np.ndarray) -> dict[str, np.ndarray]:
