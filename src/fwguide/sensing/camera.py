@@ -14,7 +14,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import njit
 from fwguide.rotations import GIMBAL_FRAMES, apply, apply_transpose, camera_to_ned
+from fwguide.sensing.pointing import project_camera_at
 
 
 @dataclass(frozen=True)
@@ -54,14 +56,13 @@ class PinholeCamera:
         return math.atan(max(self.principal_v, self.height_px - self.principal_v) / self.focal_px)
 
     def project_camera(self, points_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(u, v, in_view) for (N, 3) points in camera axes; u = v = NaN behind the camera."""
-        x, y, z = points_camera[:, 0], points_camera[:, 1], points_camera[:, 2]
-        in_front = x > 0.0
-        safe_x = np.where(in_front, x, 1.0)
-        u = np.where(in_front, self.principal_u + self.focal_px * y / safe_x, np.nan)
-        v = np.where(in_front, self.principal_v + self.focal_px * z / safe_x, np.nan)
-        with np.errstate(invalid="ignore"):
-            in_view = in_front & (u >= 0.0) & (u <= self.width_px) & (v >= 0.0) & (v <= self.height_px)
+        """(u, v, in_view) for (N, 3) points in camera axes; u = v = NaN behind the camera
+        (`pointing.project_camera_at` over N)."""
+        points = np.ascontiguousarray(np.asarray(points_camera, dtype=float).reshape(-1, 3))
+        count = points.shape[0]
+        u, v, in_view = np.empty(count), np.empty(count), np.empty(count, dtype=bool)
+        _project_camera(self.focal_px, self.principal_u, self.principal_v, float(self.width_px),
+                        float(self.height_px), points, u, v, in_view)
         return u, v, in_view
 
     def ray_camera(self, pixel_u: ArrayLike, pixel_v: ArrayLike) -> np.ndarray:
@@ -70,6 +71,14 @@ class PinholeCamera:
         eta = np.asarray(pixel_v, dtype=float) - self.principal_v
         rays = np.stack([np.full_like(eps, self.focal_px), eps, eta], axis=-1)
         return rays / np.linalg.norm(rays, axis=-1, keepdims=True)
+
+
+@njit
+def _project_camera(focal_px: float, principal_u: float, principal_v: float, width_px: float, height_px: float,
+                    points: np.ndarray, u: np.ndarray, v: np.ndarray, in_view: np.ndarray) -> None:
+    for i in range(u.size):
+        u[i], v[i], in_view[i] = project_camera_at(focal_px, principal_u, principal_v, width_px, height_px,
+                                                   points[i, 0], points[i, 1], points[i, 2])
 
 
 @dataclass(frozen=True)

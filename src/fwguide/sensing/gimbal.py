@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.frames import wrap_angle
-from fwguide.rotations import apply_transpose, body_to_ned
+from fwguide.compiled import column, njit
 from fwguide.sensing.camera import CameraAttitude, PinholeCamera, project
+from fwguide.sensing.pointing import gimbal_step_at, ideal_angles_at
 
 
 @dataclass(frozen=True)
@@ -53,47 +53,49 @@ class Gimbal:
     def full_circle_pan(self) -> bool:
         return self.pan_max_rad - self.pan_min_rad >= 2.0 * math.pi - 1e-12
 
+    @property
+    def limits(self) -> tuple[float, float, float, float, float]:
+        """(pan min, pan max, tilt min, tilt max, rate limit), as `pointing.gimbal_step_at` takes them."""
+        return self.pan_min_rad, self.pan_max_rad, self.tilt_min_rad, self.tilt_max_rad, self.rate_limit_rps
+
     def ideal_angles(self, roll_rad: ArrayLike, pitch_rad: ArrayLike, yaw_rad: ArrayLike, line_of_sight_ned: ArrayLike,
                      current_pan_rad: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-        """(pan, tilt) that put p_T on the optical axis, unlimited; pan held when straight below."""
-        body = apply_transpose(body_to_ned(roll_rad, pitch_rad, yaw_rad), np.asarray(line_of_sight_ned, dtype=float))
-        horizontal = np.hypot(body[:, 0], body[:, 1])
-        scale = np.linalg.norm(body, axis=1)
-        below = horizontal <= 1e-9 * np.maximum(scale, 1e-300)
-        pan = np.where(below, current_pan_rad, np.arctan2(body[:, 1], body[:, 0]))
-        tilt = np.arctan2(-body[:, 2], horizontal)
+        """(pan, tilt) that put p_T on the optical axis, unlimited; pan held when straight below
+        (`pointing.ideal_angles_at` over N)."""
+        los = np.asarray(line_of_sight_ned, dtype=float).reshape(-1, 3)
+        count = los.shape[0]
+        pan, tilt = np.empty(count), np.empty(count)
+        _ideal_angles(column(roll_rad, count), column(pitch_rad, count), column(yaw_rad, count),
+                      np.ascontiguousarray(los), column(current_pan_rad, count), pan, tilt)
         return pan, tilt
 
     def step(self, camera: PinholeCamera, roll_rad: ArrayLike, pitch_rad: ArrayLike, yaw_rad: ArrayLike,
              line_of_sight_ned: np.ndarray, pan_rad: ArrayLike, tilt_rad: ArrayLike, dt_s: float) -> GimbalPointing:
-        """Move from (pan, tilt) towards the target within the limits during dt_s."""
-        pan_rad = np.asarray(pan_rad, dtype=float)
-        tilt_rad = np.asarray(tilt_rad, dtype=float)
-        pan_goal, tilt_goal = self.ideal_angles(roll_rad, pitch_rad, yaw_rad, line_of_sight_ned, pan_rad)
-        if self.full_circle_pan:
-            pan_delta = wrap_angle(pan_goal - pan_rad)
-            pan_reachable = pan_goal
-        else:
-            pan_reachable = np.clip(pan_goal, self.pan_min_rad, self.pan_max_rad)
-            pan_delta = pan_reachable - pan_rad
-        tilt_reachable = np.clip(tilt_goal, self.tilt_min_rad, self.tilt_max_rad)
-        max_move = self.rate_limit_rps * dt_s
-        pan_move = np.clip(pan_delta, -max_move, max_move)
-        tilt_move = np.clip(tilt_reachable - tilt_rad, -max_move, max_move)
-        new_pan = pan_rad + pan_move
-        if self.full_circle_pan:
-            new_pan = wrap_angle(new_pan)
-        new_tilt = tilt_rad + tilt_move
-        limited = (
-            (np.abs(wrap_angle(pan_reachable - pan_goal)) > 1e-12)
-            | (tilt_reachable != tilt_goal)
-            | (np.abs(pan_move) < np.abs(pan_delta))
-            | (np.abs(tilt_move) < np.abs(tilt_reachable - tilt_rad))
-        )
-        roll, pitch, yaw, pan, tilt = np.broadcast_arrays(roll_rad, pitch_rad, yaw_rad, new_pan, new_tilt)
-        attitude = CameraAttitude(roll, pitch, yaw, pan, tilt)
-        _, _, in_view = project(camera, attitude, line_of_sight_ned)
+        """Move from (pan, tilt) towards the target within the limits during dt_s (`pointing.gimbal_step_at` over N)."""
+        los = np.ascontiguousarray(np.asarray(line_of_sight_ned, dtype=float).reshape(-1, 3))
+        count = los.shape[0]
+        roll, pitch, yaw = column(roll_rad, count), column(pitch_rad, count), column(yaw_rad, count)
+        new_pan, new_tilt, limited = np.empty(count), np.empty(count), np.empty(count, dtype=bool)
+        _gimbal_steps(self.limits, roll, pitch, yaw, los, column(pan_rad, count), column(tilt_rad, count),
+                      float(dt_s), new_pan, new_tilt, limited)
+        attitude = CameraAttitude(roll, pitch, yaw, new_pan, new_tilt)
+        _, _, in_view = project(camera, attitude, los)
         axis = attitude.camera_to_ned()[:, :, 0]
-        los = np.asarray(line_of_sight_ned, dtype=float)
         error = np.arctan2(np.linalg.norm(np.cross(axis, los), axis=1), np.einsum("ni,ni->n", axis, los))
         return GimbalPointing(new_pan, new_tilt, limited, error, in_view)
+
+
+@njit
+def _ideal_angles(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray, los: np.ndarray, current_pan: np.ndarray,
+                  pan: np.ndarray, tilt: np.ndarray) -> None:
+    for i in range(pan.size):
+        pan[i], tilt[i] = ideal_angles_at(roll[i], pitch[i], yaw[i], los[i, 0], los[i, 1], los[i, 2], current_pan[i])
+
+
+@njit
+def _gimbal_steps(limits: tuple[float, float, float, float, float], roll: np.ndarray, pitch: np.ndarray,
+                  yaw: np.ndarray, los: np.ndarray, pan: np.ndarray, tilt: np.ndarray, dt_s: float,
+                  new_pan: np.ndarray, new_tilt: np.ndarray, limited: np.ndarray) -> None:
+    for i in range(pan.size):
+        new_pan[i], new_tilt[i], limited[i] = gimbal_step_at(limits, roll[i], pitch[i], yaw[i], los[i, 0], los[i, 1],
+                                                             los[i, 2], pan[i], tilt[i], dt_s)
