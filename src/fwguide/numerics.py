@@ -145,6 +145,19 @@ def interp_index(x: float, xp: np.ndarray) -> int:
 
 
 @njit
+def interp_index_near(x: float, xp: np.ndarray, hint: int) -> int:
+    """`interp_index`, looked for first in interval `hint` and the next (where a point that moves
+    less than a sample per call was last): the same answer, since inside the table an x lies in
+    one interval only, without the binary search's log₂ n unpredictable branches."""
+    last = xp.shape[0] - 1
+    if 0 <= hint < last and xp[hint] <= x < xp[hint + 1]:
+        return hint
+    if 0 <= hint + 1 < last and xp[hint + 1] <= x < xp[hint + 2]:
+        return hint + 1
+    return interp_index(x, xp)
+
+
+@njit
 def interp_at(x: float, xp: np.ndarray, fp: np.ndarray, j: int) -> float:
     """np.interp(x, xp, fp) given x's interval j (`interp_index`): its end values outside, the
     slope form inside, the exact sample on a knot."""

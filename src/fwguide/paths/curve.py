@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit
 from fwguide.messages import PathErrors
-from fwguide.numerics import interp_at, interp_index
+from fwguide.numerics import interp_at, interp_index, interp_index_near
 from fwguide.paths.base import errors_from_block, errors_in_frame, errors_in_frame_at, uav_columns
 
 SAMPLE_SPACING_M = 0.5
@@ -132,16 +132,18 @@ class SampledCurve:
 
 
 @njit
-def curve_at(table: np.ndarray, parameters: np.ndarray, arc_m: float) -> tuple[float, float, float, float]:
-    """(north, east, course, curvature) of a SampledCurve (`kernel_table`, `kernel_parameters`) at
-    arc length s: wrapped on a closed curve, interpolated in the table (np.interp's numbers),
+def curve_at_near(table: np.ndarray, parameters: np.ndarray, arc_m: float,
+                  hint: int) -> tuple[float, float, float, float, int]:
+    """(north, east, course, curvature, interval) of a SampledCurve (`kernel_table`,
+    `kernel_parameters`) at arc length s: wrapped on a closed curve, interpolated in the table
+    (np.interp's numbers; its interval looked for first at `hint`, `numerics.interp_index_near`),
     continued straight beyond an open curve's extended ends."""
     closed, first, length = parameters[0] != 0.0, parameters[1], parameters[2]
     arc, north, east, course, curvature = table[0], table[1], table[2], table[3], table[4]
     s = first + (arc_m - first) % length if closed else arc_m  # numba's % is Python's (and np.mod's)
     last = arc.shape[0] - 1
     inside = s if closed else min(max(s, arc[0]), arc[last])
-    j = interp_index(inside, arc)  # one search for the four columns
+    j = interp_index_near(inside, arc, hint)  # one search for the four columns
     n = interp_at(inside, arc, north, j)
     e = interp_at(inside, arc, east, j)
     chi = interp_at(inside, arc, course, j)
@@ -150,6 +152,13 @@ def curve_at(table: np.ndarray, parameters: np.ndarray, arc_m: float) -> tuple[f
         over, under = max(s - arc[last], 0.0), max(arc[0] - s, 0.0)
         n = n + over * math.cos(course[last]) - under * math.cos(course[0])
         e = e + over * math.sin(course[last]) - under * math.sin(course[0])
+    return n, e, chi, kappa, j
+
+
+@njit
+def curve_at(table: np.ndarray, parameters: np.ndarray, arc_m: float) -> tuple[float, float, float, float]:
+    """(north, east, course, curvature) at arc length s (`curve_at_near` with no hint)."""
+    n, e, chi, kappa, _ = curve_at_near(table, parameters, arc_m, -2)
     return n, e, chi, kappa
 
 

@@ -40,7 +40,7 @@ from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, ground
 from fwguide.guidance.dispatch import kernel_id, law_command
 from fwguide.guidance.law_set import LawSet
 from fwguide.messages import UAVState
-from fwguide.paths.curve import SampledCurve, curve_at, curve_errors_at
+from fwguide.paths.curve import SampledCurve, curve_at_near, curve_errors_at
 from fwguide.paths.error_frames import SerretFrenetFrame, frame_errors_at
 from fwguide.paths.line import LinePath, line_errors_at
 from fwguide.paths.orbit import OrbitPath, orbit_errors_at
@@ -63,11 +63,13 @@ BLOCK = 32
 
 @njit
 def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: float, east_m: float,
-                   ground_north_mps: float, ground_east_mps: float, arc: np.ndarray, errors: np.ndarray,
-                   i: int) -> tuple[float, float, float]:
+                   ground_north_mps: float, ground_east_mps: float, arc: np.ndarray, interval: np.ndarray,
+                   errors: np.ndarray, i: int) -> tuple[float, float, float]:
     """Column i of the errors block on the path of `kind` with parameters `path` (a curve: its
     table too, and `path` = its kernel parameters and the frame's gain): (the frame's point speed
-    ṡ, its reference north and east; 0 and NaN for a projection)."""
+    ṡ, its reference north and east; 0 and NaN for a projection). In the frame, `interval[i]` is
+    the table interval UAV i's point was last in, where the lookup starts (the point moves less
+    than a sample per step)."""
     if kind == LINE:
         line_errors_at(path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
     elif kind == ORBIT:
@@ -76,7 +78,7 @@ def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: floa
         n, e = curve_errors_at(table, path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
         return 0.0, n, e
     else:
-        n, e, chi, kappa = curve_at(table, path, arc[i])
+        n, e, chi, kappa, interval[i] = curve_at_near(table, path, arc[i], interval[i])
         rate = frame_errors_at(arc[i], n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, path[3],
                                errors, i)
         return rate, n, e
@@ -129,6 +131,7 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
     errors = np.empty((len(ERROR_ROWS), count))
     kinematics = np.empty((len(KINEMATIC_ROWS), count))
     samples = trace.shape[1]
+    interval = np.full(count, -2, dtype=np.int64)  # no table interval yet
     for b in numba.prange((count + BLOCK - 1) // BLOCK):
         lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
         for k in range(steps + 1):
@@ -140,7 +143,7 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
                 kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
                 rate, reference_n, reference_e = path_errors_at(
                     path_kind, path, table, state[NORTH, i], state[EAST, i], kinematics[GROUND_NORTH, i],
-                    kinematics[GROUND_EAST, i], arc, errors, i)
+                    kinematics[GROUND_EAST, i], arc, interval, errors, i)
                 if path_kind == CURVE_FRAME:
                     arc[i] = errors[ALONG_TRACK, i]  # the memory goes on from where the frame put its point
                 law = kernel if kernel >= 0 else kernels[i]
