@@ -45,7 +45,7 @@ def test_the_loop_flies_every_law_as_the_numpy_engine(name, path):
     north, east, heading = _starts(6, 3)
     state = plant.initial_state(north, east, heading)
     law = LAWS[name]()
-    assert loop.supports(plant, path, law, False)
+    assert loop.supports(plant, path, law)
     kwargs = dict(duration_s=40.0, dt_s=0.05, record_every=7)
     _same(simulate(plant, path, law, state, **kwargs), simulate(plant, path, law, state, compiled=False, **kwargs))
 
@@ -68,7 +68,7 @@ def test_the_loop_flies_every_law_on_a_curve_in_either_frame(name, curve, frame)
     north, east, heading = _starts(4, 7)
     state = plant.initial_state(north, east, heading)
     law = LAWS[name]()
-    assert loop.supports(plant, frame, law, False)
+    assert loop.supports(plant, frame, law)
     kwargs = dict(duration_s=60.0, dt_s=0.05, record_every=3)
     compiled, stepped = simulate(plant, frame, law, state, **kwargs), simulate(plant, frame, law, state, compiled=False,
                                                                             **kwargs)
@@ -92,12 +92,36 @@ def test_a_law_set_and_an_airspeed_range_fly_as_the_numpy_engine():
     assert not np.allclose(compiled.trace["airspeed_mps"][:, 0], 20.0)  # NPFG's airspeed reference was flown
 
 
-def test_what_the_loop_does_not_cover_stays_on_numpy():
+@pytest.mark.parametrize("name", ["smc-dubins", "l1", "npfg", "vector-field"])
+@pytest.mark.parametrize("shape", ["line", "orbit", "serret-frenet"])
+def test_gusts_and_navigation_noise_fly_in_the_loop_as_in_the_numpy_engine(name, shape, monkeypatch):
+    """Dryden gusts on the plant and Gauss–Markov navigation errors on what the law sees (and the
+    frame's point moves on), each from its own stream: the loop draws their normals between
+    stretches of steps (7 here) in the NumPy engine's order."""
+    from fwguide.paths import shapes
+    from fwguide.paths.error_frames import SerretFrenetFrame
+    from fwguide.sensing.navigation import NavigationNoise
+    from fwguide.sim import noise
     from fwguide.turbulence import DrydenTurbulence
 
-    law = LAWS["smc-dubins"]()
-    assert not loop.supports(KinematicPlant(20.0, 0.5, turbulence=DrydenTurbulence("moderate", 100.0, 20.0)), LinePath(0, 0, 0), law, False)
-    assert not loop.supports(KinematicPlant(20.0, 0.5), LinePath(0, 0, 0), law, True)
+    monkeypatch.setattr(noise, "NORMALS_PER_STRETCH", 3 * 4 * 7)
+    path = {"line": LinePath(30.0, -20.0, 0.7), "orbit": OrbitPath(50.0, 80.0, 250.0, -1),
+            "serret-frenet": SerretFrenetFrame(shapes.lemniscate(40.0, -30.0, 350.0), 0.8)}[shape]
+    plant = KinematicPlant(20.0, math.radians(35.0), roll_time_constant_s=0.3, wind_east_mps=-2.0,
+                           turbulence=DrydenTurbulence("moderate", 100.0, 20.0))
+    north, east, heading = _starts(4, 11)
+    state = plant.initial_state(north, east, heading, rng=np.random.default_rng(2))
+    navigation = NavigationNoise(3.0, math.radians(2.0), 5.0)
+    law = LAWS[name]()
+    assert loop.supports(plant, path, law)
+    kwargs = dict(duration_s=40.0, dt_s=0.05, record_every=2, navigation=navigation, seed=4)
+    compiled = simulate(plant, path, law, state, **kwargs)
+    stepped = simulate(plant, path, law, state, compiled=False, **kwargs)
+    _same(compiled, stepped)
+    np.testing.assert_allclose(compiled.final_state.gust, stepped.final_state.gust, rtol=1e-12, atol=1e-12)
+    quiet = simulate(plant, path, law, state, duration_s=40.0, dt_s=0.05, record_every=2, seed=4)
+    assert not np.allclose(quiet.trace["bank_cmd_rad"], compiled.trace["bank_cmd_rad"])  # the noise was flown
+    assert np.isfinite(compiled.trace["bank_cmd_rad"]).all()
 
 
 def test_a_state_given_a_new_heading_flies_that_heading():
@@ -143,13 +167,13 @@ def test_a_law_of_ones_own_flies_its_numpy_code_alone_and_in_a_law_set():
     state = plant.initial_state(np.array([0.0, 0.0]), np.array([150.0, -150.0]), np.array([0.5, -0.5]))
     path = LinePath(0.0, 0.0, 0.0)
     for law in (TurnTowards(), Halved()):
-        assert not loop.supports(plant, path, law, False)
+        assert not loop.supports(plant, path, law)
         result = simulate(plant, path, law, state, duration_s=60.0, dt_s=0.05)
         assert np.all(np.abs(result.metrics["rms_cross_track_m"]) < 5.0)
     assert np.max(np.abs(simulate(plant, path, Halved(), state, duration_s=5.0, dt_s=0.05).trace["bank_cmd_rad"])) \
         <= 0.5 * math.radians(30.0) + 1e-12
     mixed = LawSet((TurnTowards(), VectorFieldLaw()), np.array([0, 1]))
-    assert not loop.supports(plant, path, mixed, False)
+    assert not loop.supports(plant, path, mixed)
     together = simulate(plant, path, mixed, state, duration_s=30.0, dt_s=0.05)
     alone = simulate(plant, path, VectorFieldLaw(), state, duration_s=30.0, dt_s=0.05)
     assert together.metrics["rms_cross_track_m"][1] == pytest.approx(alone.metrics["rms_cross_track_m"][1], rel=1e-9)

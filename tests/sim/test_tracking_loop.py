@@ -12,7 +12,7 @@ import pytest
 
 from fwguide.build import FlightSetup, build_batch, build_setup
 from fwguide.scenario import scenario_from_mapping
-from fwguide.sim import simulate, tracking_loop
+from fwguide.sim import noise, simulate, tracking_loop
 
 
 def _scenario(mode: str, target: dict, law: str = "smc-dubins", pattern: str = "regulated", wind_east: float = 0.0,
@@ -65,7 +65,7 @@ def _identical(compiled, stepped) -> None:
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_the_compiled_tracking_loop_gives_the_numpy_loops_numbers(case):
     setup = build_setup(scenario_from_mapping(CASES[case]))
-    assert tracking_loop.supports(setup.plant, setup.path, setup.law, False)
+    assert tracking_loop.supports(setup.plant, setup.path, setup.law)
     compiled, stepped = _both(setup)
     _identical(compiled, stepped)
     assert np.isfinite(compiled.trace.fields["bank_cmd_rad"]).all()
@@ -77,7 +77,7 @@ def test_a_batch_of_constant_velocity_targets_in_different_winds_matches_too():
                  for speed, wind, start in [(11.0, 0.0, (-600.0, 0.0, 0.0)), (15.0, 4.0, (400.0, 300.0, 180.0)),
                                             (13.0, -3.0, (0.0, 500.0, 270.0)), (9.0, 2.0, (1200.0, 0.0, 0.0))]]
     setup = build_batch(scenarios)
-    assert tracking_loop.supports(setup.plant, setup.path, setup.law, False)
+    assert tracking_loop.supports(setup.plant, setup.path, setup.law)
     _identical(*_both(setup))
 
 
@@ -88,11 +88,11 @@ CAMERA = {"focal_px": 800.0, "width_px": 1280, "height_px": 720}
 def test_the_camera_in_the_compiled_loop_gives_the_numpy_loops_numbers(case, monkeypatch):
     # Stretches of 7 steps: the camera's normals are drawn between them, as the NumPy loop draws
     # them step by step; an occlusion and a cue 60 m off bring in the search and reacquisition.
-    monkeypatch.setattr(tracking_loop, "NORMALS_PER_STRETCH", 7 * 11)
+    monkeypatch.setattr(noise, "NORMALS_PER_STRETCH", 7 * 11)
     mapping = dict(CASES[case], camera=dict(CAMERA, pixel_sigma_px=3.0))
     mapping["target"] = dict(mapping["target"], hidden_intervals_s=[[40.0, 55.0]], cue_sigma_m=60.0)
     setup = build_setup(scenario_from_mapping(mapping))
-    assert tracking_loop.supports(setup.plant, setup.path, setup.law, False)
+    assert tracking_loop.supports(setup.plant, setup.path, setup.law)
     compiled, stepped = _both(setup)
     _identical(compiled, stepped)
     visible = compiled.trace.fields["target_visible"]
@@ -105,10 +105,23 @@ def test_three_uavs_with_cameras_after_one_target_match_too():
     starts = one.plant.initial_state(np.array([900.0, -600.0, 0.0]), np.array([0.0, 0.0, 500.0]),
                                      np.radians([0.0, 90.0, 270.0]), np.full(3, 100.0))
     setup = FlightSetup.of(one.plant, one.path, one.law, starts, duration_s=one.duration_s, dt_s=one.dt_s)
-    assert tracking_loop.supports(setup.plant, setup.path, setup.law, False)
+    assert tracking_loop.supports(setup.plant, setup.path, setup.law)
     _identical(*_both(setup))
 
 
-def test_turbulence_or_navigation_noise_keeps_the_numpy_loop():
-    plain = build_setup(scenario_from_mapping(CASES["auto-vector-field"]))
-    assert not tracking_loop.supports(plain.plant, plain.path, plain.law, True)  # navigation noise
+def test_gusts_navigation_noise_and_the_camera_together_match_too(monkeypatch):
+    monkeypatch.setattr(noise, "NORMALS_PER_STRETCH", 5 * 11)
+    mapping = dict(CASES["convoy-regulated-route"], camera=CAMERA,
+                   navigation={"position_sigma_m": 3.0, "course_sigma_deg": 2.0, "correlation_time_s": 4.0})
+    mapping["wind"] = dict(mapping["wind"], turbulence="light")
+    setup = build_setup(scenario_from_mapping(mapping))
+    assert setup.navigation is not None and setup.plant.turbulence is not None
+    assert tracking_loop.supports(setup.plant, setup.path, setup.law)
+
+    def fly(compiled: bool):
+        return simulate(setup.plant, setup.path, setup.law, setup.initial_state, duration_s=setup.duration_s,
+                        dt_s=setup.dt_s, seed=setup.seed, navigation=setup.navigation, compiled=compiled)
+
+    compiled, stepped = fly(True), fly(False)
+    _identical(compiled, stepped)
+    np.testing.assert_array_equal(compiled.final_state.gust, stepped.final_state.gust)

@@ -47,9 +47,8 @@ from fwguide.compiled import (
     wrap,
 )
 from fwguide.frames import GRAVITY_MPS2, min_turn_radius, wrap_angle
-from fwguide.frames import sin_cos as sin_cos_of_arrays
 from fwguide.messages import Kinematics, UAVState
-from fwguide.turbulence import DrydenTurbulence
+from fwguide.turbulence import GUST_FIELDS, DrydenTurbulence, gust_ned_all
 
 STATE_ROWS = ("north_m", "east_m", "heading_rad", "bank_rad", "airspeed_mps", "sin_heading", "cos_heading",
               "tan_bank", "carried_steps")
@@ -253,11 +252,11 @@ class KinematicPlant:
         return self.state_of(self.state_block(UAVState(north, east, wrap_angle(heading), bank, altitude, gust, airspeed)),
                              altitude, gust)
 
-    def gust_ned(self, state: UAVState, sin_heading: np.ndarray, cos_heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(north, east) gust velocity of each UAV, from its body-axis gust and heading."""
-        assert self.turbulence is not None and state.gust is not None, "gusts need a plant with turbulence"
-        u, v = self.turbulence.gust_body(state.gust)
-        return u * cos_heading - v * sin_heading, u * sin_heading + v * cos_heading
+    def gust_parameters(self, dt_s: float) -> np.ndarray:
+        """The gust kernels' numbers for steps of dt_s (`turbulence.GUST_FIELDS`; zeros without turbulence)."""
+        if self.turbulence is None:
+            return np.zeros(len(GUST_FIELDS))
+        return self.turbulence.parameters(float(dt_s))
 
     def parameter_block(self, count: int) -> np.ndarray:
         """The per-UAV parameters (CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST,
@@ -314,8 +313,11 @@ class KinematicPlant:
         """(north, east) gust velocity of each UAV (zeros without turbulence)."""
         if state.gust is None:
             return np.zeros(state.count), np.zeros(state.count)
-        sin_heading, cos_heading = sin_cos_of_arrays(state.heading_rad)
-        return self.gust_ned(state, sin_heading, cos_heading)
+        assert self.turbulence is not None, "gusts need a plant with turbulence"
+        north, east = np.empty(state.count), np.empty(state.count)
+        gust_ned_all(self.gust_parameters(1.0), np.ascontiguousarray(state.gust, dtype=float),
+                     column(state.heading_rad, state.count), north, east)
+        return north, east
 
     def kinematics(self, state: UAVState) -> Kinematics:
         """What the laws know (`kinematics_at` over the UAVs): the plant's airspeed, bank limit and

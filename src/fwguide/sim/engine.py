@@ -27,6 +27,7 @@ from fwguide.plants.kinematic import KinematicPlant
 from fwguide.sim import loop, tracking_loop
 from fwguide.sim.heap import reserve_heap
 from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator
+from fwguide.sim.noise import RunNoise
 from fwguide.sim.route_record import RouteRecord
 
 if TYPE_CHECKING:
@@ -161,8 +162,8 @@ def simulate(
     derived from `seed`. With `navigation` (a NavigationNoise) the law (and a provider) sees noisy
     positions and course; metrics use the truth. A provider's run returns its own metrics (and the
     plant's), its trace fields beside TRACE_FIELDS, and its final state as `provider_state`.
-    With `compiled` (the default) a run the compiled loop covers (`sim.loop.supports`) is flown in
-    one call of it; False steps it here, one NumPy call per kernel and step (the same kernels).
+    With `compiled` (the default) a run the compiled loops cover (`sim.loop.supports`,
+    `sim.tracking_loop.supports`) is flown in calls of them; False steps it here, one NumPy call per kernel and step (the same kernels).
     """
     if record_every < 1:
         raise ValueError(f"record_every must be ≥ 1, got {record_every}")
@@ -202,11 +203,17 @@ def simulate(
     route = route_of(path)
     route_record = RouteRecord(route, count, reach_band_m) if route is not None else None
     sample = 0
-    if compiled and not providing and loop.supports(plant, path, law, noisy):
-        # The whole run in one compiled call (sim/loop.py), of the same kernels as the steps below.
+    run_noise = None
+    if compiled and type(plant) is KinematicPlant:
+        kinematic = cast(KinematicPlant, plant)
+        run_noise = RunNoise.of(count, dt_s, initial_state.gust if kinematic.turbulence is not None else None,
+                                kinematic.gust_parameters(dt_s), plant_rng, navigation if noisy else None, nav_errors,
+                                navigation_rng)
+    if run_noise is not None and not providing and loop.supports(plant, path, law):
+        # The whole run in compiled calls (sim/loop.py), of the same kernels as the steps below.
         final, recorded, frame_recorded = loop.run(cast(KinematicPlant, plant), cast(LinePath | OrbitPath, path), law,
                                                    initial_state, steps, dt_s, metrics, progress, record_every,
-                                                   samples)
+                                                   samples, run_noise)
         for row, name in enumerate(loop.LOOP_TRACE):
             buffers[name] = recorded[row]
         for row, name in enumerate(loop.FRAME_TRACE):
@@ -215,13 +222,13 @@ def simulate(
         result = metrics.result()
         result["path_progress_m"] = progress.total
         return SimulationResult(Trace(times, buffers) if record else None, result, cast(StateT, final), steps)
-    if compiled and session is not None and tracking_loop.supports(plant, path, law, noisy):
-        # The whole tracking run in one compiled call (sim/tracking_loop.py), of the same kernels.
+    if run_noise is not None and session is not None and tracking_loop.supports(plant, path, law):
+        # The whole tracking run in compiled calls (sim/tracking_loop.py), of the same kernels.
         from fwguide.tracking.provider import TrackingProvider, TrackingSession
 
         final, recorded, provider_trace = tracking_loop.run(cast(KinematicPlant, plant), cast(TrackingProvider, path),
                                                       cast(TrackingSession, session), law, initial_state, steps, dt_s,
-                                                      record_every, samples)
+                                                      record_every, samples, run_noise)
         for row, name in enumerate(loop.LOOP_TRACE):
             buffers[name] = recorded[row]
         for row, name in enumerate(tracking_loop.TRACKING_TRACE):

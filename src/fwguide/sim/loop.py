@@ -11,8 +11,9 @@ block the UAVs step together (step-major), so the CPU overlaps one UAV's long ch
 operations with the others'.
 
 `simulate` uses it for a projected line, orbit or sampled curve, or a sampled curve in the
-Serret–Frenet frame, on the kinematic plant without turbulence or navigation noise, for every
-law (a `LawSet` too); everything else runs the NumPy engine loop.
+Serret–Frenet frame, on the kinematic plant (Dryden gusts and navigation noise included: their
+normals are drawn between stretches of steps, `sim.noise`), for every law (a `LawSet` too);
+everything else runs the NumPy engine loop.
 """
 
 from __future__ import annotations
@@ -45,6 +46,9 @@ from fwguide.paths.error_frames import SerretFrenetFrame, frame_errors_at
 from fwguide.paths.line import LinePath, line_errors_at
 from fwguide.paths.orbit import OrbitPath, orbit_errors_at
 from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, step_at
+from fwguide.sensing.navigation import navigation_step_at
+from fwguide.sim.noise import RunNoise, observed_at
+from fwguide.turbulence import gust_ned_at, gust_step_at
 from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator, is_steady, metrics_update_at, \
     progress_update_at
 
@@ -115,39 +119,66 @@ def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinemat
 
 @njit_parallel
 def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path_kind: int, path: np.ndarray,
-        table: np.ndarray, arc: np.ndarray, plant_parameters: np.ndarray, plant_scalars: np.ndarray, state: np.ndarray,
-        altitude_m: np.ndarray, sums: np.ndarray, progress: np.ndarray, period_m: float, reach_band_m: float,
-        steady_start_s: float, steps: int, dt_s: float, record_every: int, trace: np.ndarray,
-        frame_trace: np.ndarray) -> None:
-    """Steps 0 … `steps` of every UAV, as `sim.engine.simulate` runs them: the errors, the law,
-    the metrics and (every `record_every` steps, and at the last) the trace at each step, then the
-    plant step (not after the last; a frame's point moves on by ṡ·dt with it). `state`, `memory`,
-    `sums`, `progress` and the frame memory `arc` move on in place.
+        table: np.ndarray, arc: np.ndarray, interval: np.ndarray, plant_parameters: np.ndarray,
+        plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray, gust_parameters: np.ndarray,
+        gust: np.ndarray, plant_normals: np.ndarray, navigation_parameters: np.ndarray, navigation: np.ndarray,
+        navigation_normals: np.ndarray, sums: np.ndarray, progress: np.ndarray, period_m: float, reach_band_m: float,
+        steady_start_s: float, first_step: int, end_step: int, steps: int, dt_s: float, record_every: int,
+        trace: np.ndarray, frame_trace: np.ndarray) -> None:
+    """Steps `first_step` … `end_step` − 1 of a run of steps 0 … `steps` of every UAV, as
+    `sim.engine.simulate` runs them: the gust (a non-empty `gust` block) in the kinematics, the
+    errors, the law on what the navigation solution reports (a non-empty `navigation` block: the
+    errors again from the reported position and velocity, and the errors' step), the metrics and
+    (every `record_every` steps, and at the last) the trace at each step, then the plant step (not
+    after the last; a frame's point moves on by ṡ·dt with it) and the gust filters' step. The
+    normals are this stretch's, one row per step (`sim.noise.RunNoise.draw`). `state`, `memory`,
+    `sums`, `progress`, the frame memory `arc` and its table `interval`, `gust` and `navigation`
+    move on in place.
     An empty trace (0 samples) records nothing. `kernel` ≥ 0: every UAV flies that law kernel;
     −1: UAV i flies `kernels[i]` (a LawSet). The id is a run-time value, not a literal: with
     `numba.literally` numba ran its front end again at every call (40 ms, measured), for no
     measurable gain in the loop."""
     count = state.shape[1]
     errors = np.empty((len(ERROR_ROWS), count))
+    law_errors = np.empty((len(ERROR_ROWS), count))
     kinematics = np.empty((len(KINEMATIC_ROWS), count))
+    law_kinematics = np.empty((len(KINEMATIC_ROWS), count))
     samples = trace.shape[1]
-    interval = np.full(count, -2, dtype=np.int64)  # no table interval yet
+    has_gust, noisy = gust.shape[1] > 0, navigation.shape[1] > 0
     for b in numba.prange((count + BLOCK - 1) // BLOCK):
         lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
-        for k in range(steps + 1):
+        for k in range(first_step, end_step):
             time_s = k * dt_s
             first, last = k == 0, k == steps
             steady = time_s >= steady_start_s - 1e-9 * dt_s
             sample = sample_index(k, steps, record_every, samples)
+            row = k - first_step
             for i in range(lo, hi):
-                kinematics_at(plant_parameters, plant_scalars, state, i, 0.0, 0.0, kinematics)
+                north, east = state[NORTH, i], state[EAST, i]
+                gust_n = gust_e = 0.0
+                if has_gust:
+                    gust_n, gust_e = gust_ned_at(gust_parameters, gust, i, state[STATE_HEADING, i])
+                kinematics_at(plant_parameters, plant_scalars, state, i, gust_n, gust_e, kinematics)
                 rate, reference_n, reference_e = path_errors_at(
-                    path_kind, path, table, state[NORTH, i], state[EAST, i], kinematics[GROUND_NORTH, i],
-                    kinematics[GROUND_EAST, i], arc, interval, errors, i)
-                if path_kind == CURVE_FRAME:
-                    arc[i] = errors[ALONG_TRACK, i]  # the memory goes on from where the frame put its point
-                law = kernel if kernel >= 0 else kernels[i]
-                bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, errors, kinematics, i, dt_s)
+                    path_kind, path, table, north, east, kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i],
+                    arc, interval, errors, i)
+                if noisy:
+                    seen_n, seen_e = observed_at(kinematics, law_kinematics, navigation, i, north, east)
+                    # The frame's point moves on what the UAV knows.
+                    rate = path_errors_at(path_kind, path, table, seen_n, seen_e, law_kinematics[GROUND_NORTH, i],
+                                          law_kinematics[GROUND_EAST, i], arc, interval, law_errors, i)[0]
+                    navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
+                                       navigation_normals[row, count + i], navigation_normals[row, 2 * count + i])
+                    if path_kind == CURVE_FRAME:
+                        arc[i] = law_errors[ALONG_TRACK, i]  # the memory goes on from where the frame put its point
+                    law = kernel if kernel >= 0 else kernels[i]
+                    bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, law_errors, law_kinematics, i,
+                                                         dt_s)
+                else:
+                    if path_kind == CURVE_FRAME:
+                        arc[i] = errors[ALONG_TRACK, i]
+                    law = kernel if kernel >= 0 else kernels[i]
+                    bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, errors, kinematics, i, dt_s)
                 progress_update_at(progress, i, errors[ALONG_TRACK, i], first, period_m)
                 metrics_update_at(sums, i, time_s, errors[CROSS_TRACK, i], state[STATE_BANK, i], bank_cmd, first,
                                   last, steady, reach_band_m)
@@ -158,7 +189,10 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
                         frame_trace[1, sample, i] = reference_e
                         frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
                 if not last:
-                    step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, 0.0, 0.0, dt_s)
+                    step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s)
+                    if has_gust:
+                        gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
+                                     plant_normals[row, 2 * count + i])
                     if path_kind == CURVE_FRAME:
                         arc[i] = arc[i] + rate * dt_s
 
@@ -169,11 +203,11 @@ def limit_threads(count: int) -> None:
     numba.set_num_threads(max(1, min(int(count), available)))
 
 
-def supports(plant: object, path: object, law: GuidanceLaw, noisy: bool) -> bool:
+def supports(plant: object, path: object, law: GuidanceLaw) -> bool:
     """Whether `fly` runs this combination: a projected line, orbit or sampled curve, or a sampled
-    curve in the Serret–Frenet frame, on the kinematic plant without turbulence, no navigation noise, a law
-    with a kernel (or a set of them)."""
-    if noisy or type(plant) is not KinematicPlant or plant.turbulence is not None:
+    curve in the Serret–Frenet frame, on the kinematic plant (turbulence and navigation noise
+    included), a law with a kernel (or a set of them)."""
+    if type(plant) is not KinematicPlant:
         return False
     curve_frame = type(path) is SerretFrenetFrame and type(path.path) is SampledCurve
     if type(path) not in (LinePath, OrbitPath, SampledCurve) and not curve_frame:
@@ -181,12 +215,12 @@ def supports(plant: object, path: object, law: GuidanceLaw, noisy: bool) -> bool
     return law.compiled if isinstance(law, LawSet) else compiled_law(law)
 
 
-def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame, law: GuidanceLaw, initial_state: UAVState,
-        steps: int, dt_s: float, metrics: MetricsAccumulator, progress: ProgressAccumulator, record_every: int,
-        samples: int) -> tuple[UAVState, np.ndarray, np.ndarray]:
-    """Fly a run through `fly`: (final state, trace (LOOP_TRACE, samples, N), frame trace
-    (FRAME_TRACE, samples, N), NaN without a frame). `metrics` and `progress` (fresh) hold the
-    run's sums afterwards, as the NumPy loop leaves them."""
+def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame, law: GuidanceLaw,
+        initial_state: UAVState, steps: int, dt_s: float, metrics: MetricsAccumulator, progress: ProgressAccumulator,
+        record_every: int, samples: int, noise: RunNoise) -> tuple[UAVState, np.ndarray, np.ndarray]:
+    """Fly a run through `fly`, stretch by stretch (`noise` draws between them): (final state,
+    trace (LOOP_TRACE, samples, N), frame trace (FRAME_TRACE, samples, N), NaN without a frame).
+    `metrics` and `progress` (fresh) hold the run's sums afterwards, as the NumPy loop leaves them."""
     count = initial_state.count
     if isinstance(law, LawSet):
         kernels, kernel = law.kernel_ids, -1
@@ -206,16 +240,26 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
         kind, parameters, table = CURVE, path.kernel_parameters, path.kernel_table
     else:
         kind, parameters = (LINE if isinstance(path, LinePath) else ORBIT), path.kernel_parameters
+    interval = np.full(count, -2, dtype=np.int64)  # no table interval yet
     state = plant.state_block(initial_state)
     altitude = column(initial_state.altitude_m, count)
     progress.block = np.zeros((2, count))
     trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
     frame_trace = np.full((len(FRAME_TRACE), samples, count), np.nan)
-    fly(kernel, kernels, law.parameter_block(count), memory, kind, parameters, table, arc, plant.parameter_block(count),
-        plant.scalar_parameters, state, altitude, metrics.sums, progress.block, float(path.period_m or 0.0),
-        float(metrics.reach_band_m), float(metrics.steady_start_s), int(steps), float(dt_s), int(record_every), trace,
-        frame_trace)
+    law_parameters, plant_parameters = law.parameter_block(count), plant.parameter_block(count)
+    stretch = noise.stretch(count, steps)
+    first = 0
+    while first <= steps:
+        end = min(first + stretch, steps + 1)
+        plant_normals, navigation_normals = noise.draw(first, end, steps, count)
+        fly(kernel, kernels, law_parameters, memory, kind, parameters, table, arc, interval, plant_parameters,
+            plant.scalar_parameters, state, altitude, noise.gust_parameters, noise.gust, plant_normals,
+            noise.navigation_parameters, noise.navigation, navigation_normals, metrics.sums, progress.block,
+            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s), first, end,
+            int(steps), float(dt_s), int(record_every), trace, frame_trace)
+        first = end
     metrics.steady_samples = int(np.count_nonzero(is_steady(np.arange(steps + 1) * dt_s, metrics.steady_start_s, dt_s)))
     metrics.steps = steps + 1
     metrics.final_time_s = steps * dt_s
-    return plant.state_of(state, initial_state.altitude_m, None), trace, frame_trace
+    gust = noise.gust if noise.has_gust else None
+    return plant.state_of(state, initial_state.altitude_m, gust), trace, frame_trace
