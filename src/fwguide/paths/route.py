@@ -14,23 +14,120 @@ and is re-projected every step.
 
 A `RoutePath` is also the path of a Serret–Frenet frame (`at`, `nearest_arc`, `period_m`). Its
 `pieces` locate the route's legs, turns and loiters for the legs record (`sim.route_record`).
+
+The windowed search, the errors and the airspeed schedule of one UAV are kernels
+(`window_nearest_at`, `route_errors_at`, `scheduled_airspeed_at`) of the curve's table and
+`kernel_parameters`; the NumPy methods run them over N, and the compiled loop flies them.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fwguide.compiled import ERROR_ROWS, column, maximum, njit
+from fwguide.compiled import ALONG_PATH_SPEED, ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE
 from fwguide.messages import PathErrors, UAVState
-from fwguide.paths.base import errors_in_frame
-from fwguide.paths.curve import SAMPLE_SPACING_M, SampledCurve
+from fwguide.paths.base import errors_from_block, errors_in_frame_at
+from fwguide.paths.curve import SAMPLE_SPACING_M, SampledCurve, curve_at
 from fwguide.paths.route_plan import Route, RoutePiece
 
 MAX_WINDOW_SAMPLES = 4000
 MAX_START_SEARCH_STEPS = 100_000
+ROUTE_PARAMETERS = ("closed", "first_arc_m", "length_m", "window_samples", "spacing_m")
+"""`RoutePath.kernel_parameters`: the curve's (closed, first arc, length) as `curve_at` takes them,
+the window's half width in samples and the table's largest sample spacing."""
+
+
+@njit
+def window_nearest_at(table: np.ndarray, parameters: np.ndarray, north_m: float, east_m: float,
+                      arc_m: float) -> float:
+    """The arc length of the nearest table sample within the window about `arc_m` (unwrapped on a
+    loop: within one window of `arc_m`); the first of equals, and the first NaN distance if any
+    (np.argmin's)."""
+    table_arc, table_north, table_east = table[0], table[1], table[2]
+    closed, period, half = parameters[0] != 0.0, parameters[2], int(parameters[3])
+    size = table_arc.shape[0]
+    if closed:
+        base = table_arc[0] + (arc_m - table_arc[0]) % period  # numba's % is Python's (np.mod's)
+        shift = arc_m - base  # whole periods
+        # the table's last sample repeats its first: index on the size − 1 distinct ones
+        centre = min(max(np.searchsorted(table_arc, base), 0), size - 2)
+    else:
+        base, shift = arc_m, 0.0
+        centre = min(max(np.searchsorted(table_arc, arc_m), 0), size - 1)
+    best_arc, best_d2 = math.nan, math.inf
+    for offset in range(-half, half + 1):
+        raw = centre + offset
+        if closed:
+            index, laps = raw % (size - 1), raw // (size - 1)
+            arc = table_arc[index] + laps * period + shift
+        else:
+            index = min(max(raw, 0), size - 1)
+            arc = table_arc[index]
+        dn, de = table_north[index] - north_m, table_east[index] - east_m
+        d2 = dn * dn + de * de
+        if d2 != d2:
+            return arc
+        if d2 < best_d2 or best_arc != best_arc:
+            best_arc, best_d2 = arc, d2
+    return best_arc
+
+
+@njit
+def route_errors_at(table: np.ndarray, parameters: np.ndarray, north_m: float, east_m: float,
+                    ground_north_mps: float, ground_east_mps: float, arc_m: float, errors: np.ndarray,
+                    i: int) -> tuple[float, float, float]:
+    """Column i of an ERROR_ROWS block: the projection errors at the windowed nearest point about
+    `arc_m`, refined on the osculating circle (within two samples), as `RoutePath.frame_errors`;
+    returns (the projection's rate ṡ, the reference point's north and east)."""
+    arc = window_nearest_at(table, parameters, north_m, east_m, arc_m)
+    n, e, chi, kappa = curve_at(table, parameters, arc)
+    errors_in_frame_at(arc, n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, math.nan, errors, i)
+    step = errors[ALONG_TRACK_ERROR, i] / maximum(1.0 - errors[CURVATURE, i] * errors[CROSS_TRACK, i], 0.1)
+    spacing = parameters[4]
+    refined = arc + min(max(step, -2.0 * spacing), 2.0 * spacing)
+    n, e, chi, kappa = curve_at(table, parameters, refined)
+    errors_in_frame_at(refined, n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, math.nan, errors,
+                       i)
+    rate = errors[ALONG_PATH_SPEED, i] / maximum(1.0 - errors[CURVATURE, i] * errors[CROSS_TRACK, i], 0.05)
+    return rate, n, e
+
+
+@njit
+def scheduled_airspeed_at(schedule: np.ndarray, parameters: np.ndarray, along_track_m: float) -> float:
+    """The airspeed a schedule (2, M: start arcs, airspeeds) sets at arc length s (folded onto the
+    route's one pass); NaN without one (the cruise, or the law's)."""
+    if schedule.shape[1] == 0:
+        return math.nan
+    first, length = parameters[1], parameters[2]
+    position = first + (along_track_m - first) % length if parameters[0] != 0.0 else along_track_m
+    index = np.searchsorted(schedule[0], position, side="right") - 1
+    return schedule[1, max(index, 0)]
+
+
+@njit
+def _window_nearest(table: np.ndarray, parameters: np.ndarray, north: np.ndarray, east: np.ndarray, arc: np.ndarray,
+                    out: np.ndarray) -> None:
+    for i in range(out.size):
+        out[i] = window_nearest_at(table, parameters, north[i], east[i], arc[i])
+
+
+@njit
+def _route_errors(table: np.ndarray, parameters: np.ndarray, columns: np.ndarray, errors: np.ndarray,
+                  out: np.ndarray) -> None:
+    for i in range(columns.shape[1]):
+        out[0, i], out[1, i], out[2, i] = route_errors_at(table, parameters, columns[0, i], columns[1, i],
+                                                          columns[2, i], columns[3, i], columns[4, i], errors, i)
+
+
+@njit
+def _scheduled(schedule: np.ndarray, parameters: np.ndarray, along: np.ndarray, out: np.ndarray) -> None:
+    for i in range(out.size):
+        out[i] = scheduled_airspeed_at(schedule, parameters, along[i])
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,29 +181,26 @@ class RoutePath:
     def sample(self, north_m: ArrayLike | None = None, east_m: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         return self.curve.sample(north_m, east_m)
 
+    @property
+    def kernel_parameters(self) -> np.ndarray:
+        """ROUTE_PARAMETERS of the kernels."""
+        offsets, _, spacing = self._index
+        return np.append(self.curve.kernel_parameters, [float(offsets[-1]), float(spacing)])
+
+    @property
+    def schedule_block(self) -> np.ndarray:
+        """The airspeed schedule as (2, M) rows of start arcs and airspeeds (M = 0 without one)."""
+        return np.array([[a for a, _ in self.airspeed_schedule], [v for _, v in self.airspeed_schedule]],
+                        dtype=float).reshape(2, len(self.airspeed_schedule))
+
     def _window_nearest(self, north_m: np.ndarray, east_m: np.ndarray, arc_m: np.ndarray) -> np.ndarray:
-        """The arc length of the nearest table sample within the window about `arc_m` (unwrapped
-        on a loop: the answer is within one window of `arc_m`)."""
-        table_arc, table_north, table_east = self.curve._table[:3]
-        offsets = self._index[0]
-        size = table_arc.size
-        if self.curve.closed:
-            period = self.curve.length_m
-            base = table_arc[0] + np.mod(arc_m - table_arc[0], period)
-            shift = arc_m - base  # whole periods
-            # the table's last sample repeats its first: index on the size − 1 distinct ones
-            centre = np.clip(np.searchsorted(table_arc, base), 0, size - 2)
-            raw = centre[:, None] + offsets[None, :]
-            index = np.mod(raw, size - 1)
-            laps = np.floor_divide(raw, size - 1)
-            arcs = table_arc[index] + laps * period + shift[:, None]
-        else:
-            centre = np.clip(np.searchsorted(table_arc, arc_m), 0, size - 1)
-            index = np.clip(centre[:, None] + offsets[None, :], 0, size - 1)
-            arcs = table_arc[index]
-        d2 = (table_north[index] - north_m[:, None]) ** 2 + (table_east[index] - east_m[:, None]) ** 2
-        best = np.argmin(d2, axis=1)
-        return arcs[np.arange(best.size), best]
+        """The arc length of the nearest table sample within the window about `arc_m`
+        (`window_nearest_at` of each)."""
+        count = north_m.size
+        out = np.empty(count)
+        _window_nearest(self.curve.kernel_table, self.kernel_parameters, column(north_m, count),
+                        column(east_m, count), column(arc_m, count), out)
+        return out
 
     def nearest_arc(self, north_m: ArrayLike, east_m: ArrayLike) -> np.ndarray:
         """Where a UAV starts on the route: the nearest point reached from the route's start by
@@ -128,17 +222,17 @@ class RoutePath:
     def frame_errors(self, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
                      ground_east_mps: np.ndarray, arc_m: np.ndarray) -> tuple[PathErrors, np.ndarray]:
         """Projection errors at the windowed nearest point (refined on the osculating circle, as
-        `SampledCurve.errors`) and the projection's rate ṡ."""
-        north, east = np.atleast_1d(north_m), np.atleast_1d(east_m)
-        arc = self._window_nearest(north, east, np.atleast_1d(np.asarray(arc_m, dtype=float)))
-        first = errors_in_frame(arc, self.curve.at(arc), north, east, ground_north_mps, ground_east_mps)
-        step = first.along_track_error_m / np.maximum(1.0 - first.curvature_1pm * first.cross_track_m, 0.1)
-        # within two samples of the table point (samples are wider than 0.5 m on very long routes)
-        spacing = self._index[2]
-        refined = arc + np.clip(step, -2.0 * spacing, 2.0 * spacing)
-        errors = errors_in_frame(refined, self.curve.at(refined), north, east, ground_north_mps, ground_east_mps)
-        rate = errors.along_path_speed_mps / np.maximum(1.0 - errors.curvature_1pm * errors.cross_track_m, 0.05)
-        return errors, rate
+        `SampledCurve.errors`) and the projection's rate ṡ (`route_errors_at` of each)."""
+        shape = np.broadcast_shapes(np.shape(np.atleast_1d(north_m)), np.shape(np.atleast_1d(arc_m)))
+        arrays = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float)) for v in
+                                       (north_m, east_m, ground_north_mps, ground_east_mps, arc_m)))
+        columns = np.stack([a.ravel() for a in arrays])
+        block = np.empty((len(ERROR_ROWS), columns.shape[1]))
+        out = np.empty((3, columns.shape[1]))
+        _route_errors(self.curve.kernel_table, self.kernel_parameters, columns, block, out)
+        errors = replace(errors_from_block(block, shape, moving_path_rate_rps=0.0),
+                         reference_north_m=out[1].reshape(shape), reference_east_m=out[2].reshape(shape))
+        return errors, out[0].reshape(shape)
 
     def errors(self, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
                ground_east_mps: np.ndarray) -> PathErrors:
@@ -150,11 +244,10 @@ class RoutePath:
         schedule's first entry is the cruise at the route's start; before it, the cruise too)."""
         if not self.airspeed_schedule:
             return None
-        starts = np.array([a for a, _ in self.airspeed_schedule])
-        speeds = np.array([v for _, v in self.airspeed_schedule])
-        position = self.piece_arc(along_track_m)
-        index = np.searchsorted(starts, position, side="right") - 1
-        return speeds[np.maximum(index, 0)]
+        along = np.atleast_1d(np.asarray(along_track_m, dtype=float))
+        out = np.empty(along.size)
+        _scheduled(self.schedule_block, self.kernel_parameters, np.ascontiguousarray(along.ravel()), out)
+        return out.reshape(along.shape)
 
     def piece_arc(self, along_track_m: ArrayLike) -> np.ndarray:
         """Arc lengths folded onto the route's one pass (a loop's laps wrap)."""

@@ -213,7 +213,7 @@ def simulate(
         # The whole run in compiled calls (sim/loop.py), of the same kernels as the steps below.
         final, recorded, frame_recorded = loop.run(cast(KinematicPlant, plant), cast(LinePath | OrbitPath, path), law,
                                                    initial_state, steps, dt_s, metrics, progress, record_every,
-                                                   samples, run_noise)
+                                                   samples, run_noise, route_record)
         for row, name in enumerate(loop.LOOP_TRACE):
             buffers[name] = recorded[row]
         for row, name in enumerate(loop.FRAME_TRACE):
@@ -221,7 +221,10 @@ def simulate(
         times[:] = np.asarray(record_steps[:samples], dtype=float) * dt_s
         result = metrics.result()
         result["path_progress_m"] = progress.total
-        return SimulationResult(Trace(times, buffers) if record else None, result, cast(StateT, final), steps)
+        if route_record is not None:
+            result.update(route_record.metrics())
+        return SimulationResult(Trace(times, buffers) if record else None, result, cast(StateT, final), steps,
+                                route_record=route_record)
     if run_noise is not None and session is not None and tracking_loop.supports(plant, path, law):
         # The whole tracking run in compiled calls (sim/tracking_loop.py), of the same kernels.
         from fwguide.tracking.provider import TrackingProvider, TrackingSession

@@ -45,17 +45,19 @@ from fwguide.paths.curve import SampledCurve, curve_at_near, curve_errors_at
 from fwguide.paths.error_frames import SerretFrenetFrame, frame_errors_at
 from fwguide.paths.line import LinePath, line_errors_at
 from fwguide.paths.orbit import OrbitPath, orbit_errors_at
+from fwguide.paths.route import RoutePath, route_errors_at, scheduled_airspeed_at
 from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, step_at
 from fwguide.sensing.navigation import navigation_step_at
 from fwguide.sim.noise import RunNoise, observed_at
+from fwguide.sim.route_record import RouteRecord, route_record_at
 from fwguide.turbulence import gust_ned_at, gust_step_at
 from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator, is_steady, metrics_update_at, \
     progress_update_at
 
-LINE, ORBIT, CURVE_FRAME, CURVE = 0, 1, 2, 3
+LINE, ORBIT, CURVE_FRAME, CURVE, ROUTE = 0, 1, 2, 3, 4
 """The path kinds of `path_errors_at`: a line or orbit by projection, a SampledCurve in the
 Serret–Frenet frame (its virtual point's arc length is each UAV's frame memory), a SampledCurve
-by projection."""
+by projection, a RoutePath (its windowed projection's arc length is the memory)."""
 FRAME_TRACE = ("reference_north_m", "reference_east_m", "along_track_error_m")
 """The trace rows a moving frame adds (its reference point, and the along-track error to it)."""
 LOOP_TRACE = ("north_m", "east_m", "heading_rad", "course_rad", "bank_rad", "bank_cmd_rad", "cross_track_m",
@@ -81,6 +83,8 @@ def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: floa
     elif kind == CURVE:
         n, e = curve_errors_at(table, path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
         return 0.0, n, e
+    elif kind == ROUTE:
+        return route_errors_at(table, path, north_m, east_m, ground_north_mps, ground_east_mps, arc[i], errors, i)
     else:
         n, e, chi, kappa, interval[i] = curve_at_near(table, path, arc[i], interval[i])
         rate = frame_errors_at(arc[i], n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, path[3],
@@ -123,17 +127,22 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
         plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray, gust_parameters: np.ndarray,
         gust: np.ndarray, plant_normals: np.ndarray, navigation_parameters: np.ndarray, navigation: np.ndarray,
         navigation_normals: np.ndarray, sums: np.ndarray, progress: np.ndarray, period_m: float, reach_band_m: float,
-        steady_start_s: float, first_step: int, end_step: int, steps: int, dt_s: float, record_every: int,
-        trace: np.ndarray, frame_trace: np.ndarray) -> None:
+        steady_start_s: float, on_route: bool, schedule: np.ndarray, record: np.ndarray, entered: np.ndarray, max_cross: np.ndarray,
+        max_course: np.ndarray, max_bank: np.ndarray, piece_starts: np.ndarray, end_arc_m: float, first_step: int,
+        end_step: int, steps: int, dt_s: float, record_every: int, trace: np.ndarray,
+        frame_trace: np.ndarray) -> None:
     """Steps `first_step` … `end_step` − 1 of a run of steps 0 … `steps` of every UAV, as
     `sim.engine.simulate` runs them: the gust (a non-empty `gust` block) in the kinematics, the
     errors, the law on what the navigation solution reports (a non-empty `navigation` block: the
     errors again from the reported position and velocity, and the errors' step), the metrics and
     (every `record_every` steps, and at the last) the trace at each step, then the plant step (not
     after the last; a frame's point moves on by ṡ·dt with it) and the gust filters' step. The
-    normals are this stretch's, one row per step (`sim.noise.RunNoise.draw`). `state`, `memory`,
-    `sums`, `progress`, the frame memory `arc` and its table `interval`, `gust` and `navigation`
-    move on in place.
+    normals are this stretch's, one row per step (`sim.noise.RunNoise.draw`). `on_route` (a route,
+    or a frame on one): its
+    airspeed `schedule` (2, M) and its record (`sim.route_record.route_record_at`: the block
+    `record`, the per-piece figures, the pieces' start arcs and the route's end). `state`, `memory`,
+    `sums`, `progress`, the frame memory `arc` and its table `interval`, `gust`, `navigation` and
+    the route's record move on in place.
     An empty trace (0 samples) records nothing. `kernel` ≥ 0: every UAV flies that law kernel;
     −1: UAV i flies `kernels[i]` (a LawSet). The id is a run-time value, not a literal: with
     `numba.literally` numba ran its front end again at every call (40 ms, measured), for no
@@ -169,16 +178,24 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
                                           law_kinematics[GROUND_EAST, i], arc, interval, law_errors, i)[0]
                     navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
                                        navigation_normals[row, count + i], navigation_normals[row, 2 * count + i])
-                    if path_kind == CURVE_FRAME:
+                    if path_kind == CURVE_FRAME or path_kind == ROUTE:
                         arc[i] = law_errors[ALONG_TRACK, i]  # the memory goes on from where the frame put its point
                     law = kernel if kernel >= 0 else kernels[i]
                     bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, law_errors, law_kinematics, i,
                                                          dt_s)
+                    along_seen = law_errors[ALONG_TRACK, i]
                 else:
-                    if path_kind == CURVE_FRAME:
+                    if path_kind == CURVE_FRAME or path_kind == ROUTE:
                         arc[i] = errors[ALONG_TRACK, i]
                     law = kernel if kernel >= 0 else kernels[i]
                     bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, errors, kinematics, i, dt_s)
+                    along_seen = errors[ALONG_TRACK, i]
+                if on_route:
+                    if schedule.shape[1] > 0:  # a mission's speed changes command the airspeed
+                        airspeed_cmd = scheduled_airspeed_at(schedule, path, along_seen)
+                    route_record_at(record, entered, max_cross, max_course, max_bank, piece_starts, path, end_arc_m,
+                                    reach_band_m, i, time_s, first, errors[ALONG_TRACK, i], errors[CROSS_TRACK, i],
+                                    errors[COURSE_ERROR, i], state[STATE_BANK, i])
                 progress_update_at(progress, i, errors[ALONG_TRACK, i], first, period_m)
                 metrics_update_at(sums, i, time_s, errors[CROSS_TRACK, i], state[STATE_BANK, i], bank_cmd, first,
                                   last, steady, reach_band_m)
@@ -193,7 +210,7 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
                     if has_gust:
                         gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
                                      plant_normals[row, 2 * count + i])
-                    if path_kind == CURVE_FRAME:
+                    if path_kind == CURVE_FRAME or path_kind == ROUTE:
                         arc[i] = arc[i] + rate * dt_s
 
 
@@ -204,23 +221,25 @@ def limit_threads(count: int) -> None:
 
 
 def supports(plant: object, path: object, law: GuidanceLaw) -> bool:
-    """Whether `fly` runs this combination: a projected line, orbit or sampled curve, or a sampled
-    curve in the Serret–Frenet frame, on the kinematic plant (turbulence and navigation noise
-    included), a law with a kernel (or a set of them)."""
+    """Whether `fly` runs this combination: a projected line, orbit, sampled curve or route
+    (waypoints, a mission), or a sampled curve or route in the Serret–Frenet frame, on the kinematic plant
+    (turbulence and navigation noise included), a law with a kernel (or a set of them)."""
     if type(plant) is not KinematicPlant:
         return False
-    curve_frame = type(path) is SerretFrenetFrame and type(path.path) is SampledCurve
-    if type(path) not in (LinePath, OrbitPath, SampledCurve) and not curve_frame:
+    curve_frame = type(path) is SerretFrenetFrame and type(path.path) in (SampledCurve, RoutePath)
+    if type(path) not in (LinePath, OrbitPath, SampledCurve, RoutePath) and not curve_frame:
         return False
     return law.compiled if isinstance(law, LawSet) else compiled_law(law)
 
 
-def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame, law: GuidanceLaw,
-        initial_state: UAVState, steps: int, dt_s: float, metrics: MetricsAccumulator, progress: ProgressAccumulator,
-        record_every: int, samples: int, noise: RunNoise) -> tuple[UAVState, np.ndarray, np.ndarray]:
+def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | SerretFrenetFrame | RoutePath,
+        law: GuidanceLaw, initial_state: UAVState, steps: int, dt_s: float, metrics: MetricsAccumulator,
+        progress: ProgressAccumulator, record_every: int, samples: int, noise: RunNoise,
+        route_record: RouteRecord | None = None) -> tuple[UAVState, np.ndarray, np.ndarray]:
     """Fly a run through `fly`, stretch by stretch (`noise` draws between them): (final state,
     trace (LOOP_TRACE, samples, N), frame trace (FRAME_TRACE, samples, N), NaN without a frame).
-    `metrics` and `progress` (fresh) hold the run's sums afterwards, as the NumPy loop leaves them."""
+    `metrics`, `progress` and a route's `route_record` (fresh) hold the run's figures afterwards,
+    as the NumPy loop leaves them."""
     count = initial_state.count
     if isinstance(law, LawSet):
         kernels, kernel = law.kernel_ids, -1
@@ -232,12 +251,16 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
     assert memory.shape == (MEMORY_ROWS, count)
     table, arc = np.zeros((5, 1)), np.zeros(count)
     if isinstance(path, SerretFrenetFrame):
-        curve = path.path
-        assert isinstance(curve, SampledCurve)  # supports(): a curve in the frame
+        inner = path.path
+        assert isinstance(inner, (SampledCurve, RoutePath))  # supports(): a curve or route in the frame
+        curve = inner.curve if isinstance(inner, RoutePath) else inner
         kind, parameters, table = CURVE_FRAME, np.append(curve.kernel_parameters, path.gain_per_s), curve.kernel_table
         arc = np.array(np.broadcast_to(path.initial_frame_memory(initial_state), (count,)), dtype=float)  # a copy it moves
     elif isinstance(path, SampledCurve):
         kind, parameters, table = CURVE, path.kernel_parameters, path.kernel_table
+    elif isinstance(path, RoutePath):
+        kind, parameters, table = ROUTE, path.kernel_parameters, path.curve.kernel_table
+        arc = np.array(np.broadcast_to(path.initial_frame_memory(initial_state), (count,)), dtype=float)
     else:
         kind, parameters = (LINE if isinstance(path, LinePath) else ORBIT), path.kernel_parameters
     interval = np.full(count, -2, dtype=np.int64)  # no table interval yet
@@ -247,6 +270,13 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
     trace = np.full((len(LOOP_TRACE), samples, count), np.nan)
     frame_trace = np.full((len(FRAME_TRACE), samples, count), np.nan)
     law_parameters, plant_parameters = law.parameter_block(count), plant.parameter_block(count)
+    if route_record is not None:
+        schedule, record = route_record.route.schedule_block, route_record
+        pieces = (record.block, record.entered, record.max_cross, record.max_course, record.max_bank, record.starts)
+        end_arc = record.end_arc_m
+    else:
+        schedule, end_arc = np.zeros((2, 0)), 0.0
+        pieces = (np.zeros((4, count)), *(np.zeros((count, 0)) for _ in range(4)), np.zeros(0))
     stretch = noise.stretch(count, steps)
     first = 0
     while first <= steps:
@@ -255,9 +285,12 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
         fly(kernel, kernels, law_parameters, memory, kind, parameters, table, arc, interval, plant_parameters,
             plant.scalar_parameters, state, altitude, noise.gust_parameters, noise.gust, plant_normals,
             noise.navigation_parameters, noise.navigation, navigation_normals, metrics.sums, progress.block,
-            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s), first, end,
-            int(steps), float(dt_s), int(record_every), trace, frame_trace)
+            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s), route_record is not None, schedule,
+            *pieces,
+            float(end_arc), first, end, int(steps), float(dt_s), int(record_every), trace, frame_trace)
         first = end
+    if route_record is not None:
+        route_record.updated = True
     metrics.steady_samples = int(np.count_nonzero(is_steady(np.arange(steps + 1) * dt_s, metrics.steady_start_s, dt_s)))
     metrics.steps = steps + 1
     metrics.final_time_s = steps * dt_s
