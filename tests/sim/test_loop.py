@@ -177,3 +177,40 @@ def test_a_law_of_ones_own_flies_its_numpy_code_alone_and_in_a_law_set():
     together = simulate(plant, path, mixed, state, duration_s=30.0, dt_s=0.05)
     alone = simulate(plant, path, VectorFieldLaw(), state, duration_s=30.0, dt_s=0.05)
     assert together.metrics["rms_cross_track_m"][1] == pytest.approx(alone.metrics["rms_cross_track_m"][1], rel=1e-9)
+
+
+@pytest.mark.parametrize("example", ["mission_survey.toml", "waypoints.toml", "waypoints.toml:projection"])
+@pytest.mark.parametrize("noisy", [False, True], ids=["quiet", "gusts-and-navigation-noise"])
+def test_routes_and_missions_fly_in_the_loop_as_in_the_numpy_engine(example, noisy):
+    """A mission (a route by its windowed projection, with DO_CHANGE_SPEED's airspeed schedule on
+    an airspeed range), and a closed route of waypoints in the Serret–Frenet frame and by its
+    projection: the loop's trace, metrics and legs record are the NumPy engine's."""
+    from pathlib import Path
+
+    from fwguide.build import build_setup
+    from fwguide.scenario import load_scenario
+    from fwguide.sensing.navigation import NavigationNoise
+    from fwguide.turbulence import DrydenTurbulence
+    from dataclasses import replace
+
+    name, _, frame = example.partition(":")
+    setup = build_setup(load_scenario(Path(__file__).parents[2] / "examples" / name))
+    path = setup.path.path if frame == "projection" else setup.path
+    plant, navigation, state = setup.plant, setup.navigation, setup.initial_state
+    if noisy:
+        plant = replace(plant, turbulence=DrydenTurbulence("light", 100.0, float(np.mean(plant.airspeed_mps))))
+        state = plant.initial_state(state.north_m, state.east_m, state.heading_rad, rng=np.random.default_rng(3))
+        navigation = NavigationNoise(2.0, math.radians(1.0), 3.0)
+    assert loop.supports(plant, path, setup.law)
+    kwargs = dict(duration_s=min(setup.duration_s, 400.0), dt_s=setup.dt_s, seed=5, navigation=navigation,
+                  record_every=3)
+    compiled = simulate(plant, path, setup.law, state, **kwargs)
+    stepped = simulate(plant, path, setup.law, state, compiled=False, **kwargs)
+    _same(compiled, stepped)
+    assert compiled.route_record is not None and stepped.route_record is not None
+    for name in ("entered", "max_cross", "max_course", "max_bank", "block"):
+        np.testing.assert_allclose(getattr(compiled.route_record, name), getattr(stepped.route_record, name),
+                                   rtol=1e-8, atol=1e-8, err_msg=name)
+    assert np.isfinite(compiled.route_record.entered).any()  # legs were flown and recorded
+    for field in ("reference_north_m", "reference_east_m"):
+        np.testing.assert_allclose(compiled.trace[field], stepped.trace[field], rtol=1e-8, atol=1e-8, err_msg=field)

@@ -39,6 +39,9 @@ CASES = {
                                                "speed_max_mps": 8.0, "turn_rate_max_dps": 20.0, "seed": 4},
                                     law="npfg", start=(300.0, -900.0, 180.0)),
     "auto-vector-field": _scenario("auto", STRAIGHT, law="vector-field", start=(900.0, 0.0, 0.0)),
+    # ρ about 1 through the air: the camera's estimate decides whether the UAV may convoy (a helper's
+    # fuzz found the compiled loop deciding it on the controller's smoothed velocity instead).
+    "auto-l1-wind": dict(_scenario("auto", STRAIGHT, law="l1"), wind={"north_mps": -8.0}),
 }
 
 
@@ -84,7 +87,7 @@ def test_a_batch_of_constant_velocity_targets_in_different_winds_matches_too():
 CAMERA = {"focal_px": 800.0, "width_px": 1280, "height_px": 720}
 
 
-@pytest.mark.parametrize("case", ["auto-vector-field", "convoy-thesis-l1", "loiter-random-npfg"])
+@pytest.mark.parametrize("case", ["auto-vector-field", "convoy-thesis-l1", "loiter-random-npfg", "auto-l1-wind"])
 def test_the_camera_in_the_compiled_loop_gives_the_numpy_loops_numbers(case, monkeypatch):
     # Stretches of 7 steps: the camera's normals are drawn between them, as the NumPy loop draws
     # them step by step; an occlusion and a cue 60 m off bring in the search and reacquisition.

@@ -132,11 +132,15 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                     seen_n, seen_e = north, east
                     for r in range(len(KINEMATIC_ROWS)):
                         law_kinematics[r, i] = kinematics[r, i]
+                # The session's flags read the target's velocity as seen, not as the controller's
+                # step leaves it in `seen` (smoothed, with a camera).
+                estimate_n, estimate_e = seen[T_NORTH, i], seen[T_EAST, i]
+                seen_vn, seen_ve = seen[T_NORTH_MPS, i], seen[T_EAST_MPS, i]
                 controller_step_at(controller, law_kinematics, seen, control, errors, i, seen_n, seen_e, dt_s,
                                    previous_time)
                 wind_n, wind_e = kinematics[WIND_NORTH, i], kinematics[WIND_EAST, i]
-                convoying, weaving = pattern_flags_at(controller, control, i, seen[T_NORTH_MPS, i],
-                                                      seen[T_EAST_MPS, i], wind_n, wind_e, own_weave)
+                convoying, weaving = pattern_flags_at(controller, control, i, seen_vn, seen_ve, wind_n, wind_e,
+                                                      own_weave)
                 distance = session_update_at(controller, control, meter, settled, i, time_s, k >= settle_step, north,
                                              east, t_n, t_e, t_vn, t_ve, wind_n, wind_e)
                 if convoying:  # convoy's errors are in the air mass
@@ -154,8 +158,8 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                     record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
                     provider_trace[TARGET_NORTH, sample, i] = t_n
                     provider_trace[TARGET_EAST, sample, i] = t_e
-                    provider_trace[ESTIMATE_NORTH, sample, i] = seen[T_NORTH, i]
-                    provider_trace[ESTIMATE_EAST, sample, i] = seen[T_EAST, i]
+                    provider_trace[ESTIMATE_NORTH, sample, i] = estimate_n
+                    provider_trace[ESTIMATE_EAST, sample, i] = estimate_e
                     provider_trace[VISIBLE, sample, i] = visible
                     provider_trace[SEARCHING, sample, i] = searching
                     provider_trace[DISTANCE, sample, i] = distance

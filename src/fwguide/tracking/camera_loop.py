@@ -186,8 +186,9 @@ def camera_step_at(C: np.ndarray, S: np.ndarray, i: int, normals: np.ndarray, no
             for axis in range(3):
                 r[4 * axis] += MEASUREMENT_FLOOR_M2
             S[R_AGE, i] = 0.0
-        position_update_at(x, p, fix_n, fix_e, fix_d, r)
-        S[STARTED, i] = 1.0
+        ok = position_update_at(x, p, fix_n, fix_e, fix_d, r)  # False: S not positive definite, no fix used
+        if ok:
+            S[STARTED, i] = 1.0
     S[PAN, i], S[TILT, i], S[PHASE, i] = pan, tilt, phase
     return x[0], x[1], x[3], x[4], visible, ok, searching
 
