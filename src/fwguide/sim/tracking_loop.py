@@ -42,6 +42,7 @@ from fwguide.tracking.provider import TRACKING_TRACE, pattern_flags_at, session_
 from fwguide.tracking.camera_loop import SensorState, camera_step_at, hidden_at, step_normals
 from fwguide.tracking.sight_metrics import reacquired_at
 from fwguide.tracking.step import controller_step_at
+from fwguide.tracking.weave import MEMO
 
 if TYPE_CHECKING:
     from fwguide.tracking.provider import TrackingProvider, TrackingSession
@@ -59,7 +60,7 @@ targets, one per UAV (its target block)."""
 def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, weave_kernel: int,
                  weave_parameters: np.ndarray, weave_memory: np.ndarray, fresh_weave_memory: np.ndarray,
                  shared_memory: bool, own_weave: bool, was_weaving: np.ndarray, target_kind: int, target: np.ndarray,
-                 controller: np.ndarray, control: np.ndarray, meter: np.ndarray, settled: np.ndarray,
+                 controller: np.ndarray, control: np.ndarray, memo: np.ndarray, meter: np.ndarray, settled: np.ndarray,
                  settle_step: int, has_camera: bool, camera: np.ndarray, sensor: np.ndarray, normals: np.ndarray,
                  hidden_starts: np.ndarray, hidden_ends: np.ndarray, sight_visible: np.ndarray,
                  sight_reacquired: np.ndarray, sight_hidden: np.ndarray, plant_parameters: np.ndarray,
@@ -90,6 +91,7 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
     samples = trace.shape[1]
     for b in numba.prange((count + BLOCK - 1) // BLOCK):
         lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
+        thread_memo = memo[numba.get_thread_id()]  # this thread's memo of ideal weaves (`weave.MEMO`)
         previous_time = clock_s  # the controller's clock: dt added once per step, as ControllerState.time_s
         for k in range(first_step, end_step):
             time_s = k * dt_s
@@ -136,8 +138,8 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                 # step leaves it in `seen` (smoothed, with a camera).
                 estimate_n, estimate_e = seen[T_NORTH, i], seen[T_EAST, i]
                 seen_vn, seen_ve = seen[T_NORTH_MPS, i], seen[T_EAST_MPS, i]
-                controller_step_at(controller, law_kinematics, seen, control, errors, i, seen_n, seen_e, dt_s,
-                                   previous_time)
+                controller_step_at(controller, law_kinematics, seen, control, thread_memo, errors, i, seen_n,
+                                   seen_e, dt_s, previous_time)
                 wind_n, wind_e = kinematics[WIND_NORTH, i], kinematics[WIND_EAST, i]
                 convoying, weaving = pattern_flags_at(controller, control, i, seen_vn, seen_ve, wind_n, wind_e,
                                                       own_weave)
@@ -244,7 +246,7 @@ def run(plant: KinematicPlant, provider: TrackingProvider, session: TrackingSess
             else no_normals
         plant_normals, navigation_normals = noise.draw(first, end, steps, count)
         fly_tracking(kernel_id(law), parameters, memory, kernel_id(weave_law), weave_parameters, weave_memory, fresh,
-                     shared, session.own_weave, was_weaving, kind, target, controller, control, session.meter.block,
+                     shared, session.own_weave, was_weaving, kind, target, controller, control, MEMO, session.meter.block,
                      session.sums, int(session.settle_step), sensor is not None, camera, sensor_block, normals, starts,
                      ends, visible, reacquired, hidden, plant_parameters, plant.scalar_parameters, state, altitude,
                      noise.gust_parameters, noise.gust, plant_normals, noise.navigation_parameters, noise.navigation,

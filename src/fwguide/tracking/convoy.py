@@ -41,7 +41,7 @@ from fwguide.tracking.intercept import collision_course_at
 from fwguide.tracking.loiter import loiter_errors_at
 from fwguide.tracking.rendezvous import TWO_PI, rendezvous_plan_at
 from fwguide.tracking.turns import heading_errors_at, landing_lateral_at, predicted_along_at, short_turn
-from fwguide.tracking.weave import (chord_angle_at, chord_angle_for_gap_change_at, ideal_weave_summary, line_offset_at,
+from fwguide.tracking.weave import (chord_angle_at, chord_angle_for_gap_change_at, line_offset_at, memo_summary_at,
                                    ratio_key, weave_key, weave_period_at)
 
 SWITCH_COURSE_RAD = math.radians(5.0)
@@ -119,25 +119,26 @@ class ConvoyGeometry:
 
 
 @njit
-def weave_summary_at(S: np.ndarray, i: int, speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
+def weave_summary_at(S: np.ndarray, W: np.ndarray, i: int, speed_ratio: float,
+                     standoff_over_r: float) -> tuple[float, float]:
     """(g_e/r, predicted deviation) of the ideal weave (`weave.weave_entry_gap`,
     `weave.predicted_convoy_deviation`: the same rounded inputs), remembered per UAV for the last
-    inputs."""
+    inputs, else looked up in the memo W (`weave.memo_summary_at`)."""
     speed_key, standoff_key = ratio_key(speed_ratio), weave_key(standoff_over_r)
     if S[KEY_RATIO, i] != speed_key or S[KEY_STANDOFF, i] != standoff_key:
-        S[KEY_ENTRY_GAP, i], S[KEY_DEVIATION, i] = ideal_weave_summary(speed_key, standoff_key)
+        S[KEY_ENTRY_GAP, i], S[KEY_DEVIATION, i] = memo_summary_at(W, speed_key, standoff_key)
         S[KEY_RATIO, i], S[KEY_STANDOFF, i] = speed_key, standoff_key
     return S[KEY_ENTRY_GAP, i], S[KEY_DEVIATION, i]
 
 
 @njit
-def weave_geometry_at(P: np.ndarray, S: np.ndarray, i: int, speed_ratio: float) -> None:
+def weave_geometry_at(P: np.ndarray, S: np.ndarray, W: np.ndarray, i: int, speed_ratio: float) -> None:
     """The weave's geometry for ρ (clipped to [0.001, 0.999]): α, q, g_e, the predicted deviation
     and the ρ they were built for."""
     ratio = min(max(speed_ratio, 1e-3), 0.999)
     radius, standoff = P[P_TURN_RADIUS, i], P[P_STANDOFF, i]
     alpha = chord_angle_at(ratio)
-    entry, deviation = weave_summary_at(S, i, ratio, standoff / radius)
+    entry, deviation = weave_summary_at(S, W, i, ratio, standoff / radius)
     S[ALPHA, i] = alpha
     S[OFFSET, i] = line_offset_at(alpha, radius)
     S[ENTRY_GAP, i] = entry * radius
@@ -146,7 +147,8 @@ def weave_geometry_at(P: np.ndarray, S: np.ndarray, i: int, speed_ratio: float) 
 
 
 @njit
-def convoy_start_at(P: np.ndarray, S: np.ndarray, i: int, speed_ratio: float, target_course_rad: float) -> None:
+def convoy_start_at(P: np.ndarray, S: np.ndarray, W: np.ndarray, i: int, speed_ratio: float,
+                    target_course_rad: float) -> None:
     """A fresh convoy state for UAV i: JOIN on the right-hand line, the weave built for ρ."""
     for row in (DISTANCE_INTEGRAL, PERIOD_TIME, PERIODS, CONVOY_SWITCHES, ERROR_SUM, SETTLE_OFFSET, PLAN_HEADING,
                 PLAN_TURN, PLAN_DEADLINE, GAP_INTEGRAL):
@@ -156,7 +158,7 @@ def convoy_start_at(P: np.ndarray, S: np.ndarray, i: int, speed_ratio: float, ta
     S[PHASE, i] = float(JOIN)
     S[COURSE, i] = target_course_rad
     S[REFERENCE_COURSE, i] = target_course_rad
-    weave_geometry_at(P, S, i, speed_ratio)
+    weave_geometry_at(P, S, W, i, speed_ratio)
 
 
 @njit

@@ -34,7 +34,7 @@ from fwguide.tracking.convoy_state import (AUTO, CANDIDATE, CANDIDATE_TIME, CONV
                                            STATE_FIELDS, SWITCHES, TARGET_FIELDS, ControllerState, ConvoyState)
 from fwguide.tracking.loiter import relative_period_s
 from fwguide.tracking.step import controller_start, controller_steps, mode_choices, pattern_airspeeds
-from fwguide.tracking.weave import cached_summary, predicted_convoy_deviation, ratio_key, weave_key, weave_period_s
+from fwguide.tracking.weave import MEMO, cached_summary, predicted_convoy_deviation, ratio_key, weave_key, weave_period_s
 
 __all__ = ["ControllerState", "ConvoyState", "TrackingController"]
 
@@ -138,8 +138,8 @@ class TrackingController:
                                       return_inverse=True)
         scratch = np.full((len(STATE_FIELDS), first.size), np.nan)  # no ideal weave remembered yet
         out = np.empty(first.size)
-        mode_choices(np.ascontiguousarray(parameters[:, first]), scratch, np.ascontiguousarray(speed[first]), decide,
-                     out)
+        mode_choices(np.ascontiguousarray(parameters[:, first]), scratch, MEMO[0], np.ascontiguousarray(speed[first]),
+                     decide, out)
         return out[inverse.ravel()].reshape(shape)
 
     def mode_choice(self, speed_mps: ArrayLike) -> np.ndarray:
@@ -170,7 +170,7 @@ class TrackingController:
         summaries = {key: cached_summary(*key) for key in set(keys)}
         block[KEY_RATIO], block[KEY_STANDOFF] = np.array(keys).T
         block[KEY_ENTRY_GAP], block[KEY_DEVIATION] = np.array([summaries[key] for key in keys]).T
-        controller_start(parameters, block, ratio, course)
+        controller_start(parameters, block, MEMO[0], ratio, course)
         return ControllerState(block, 0.0)
 
     def capture_plan(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics,
@@ -226,6 +226,6 @@ class TrackingController:
         block = state.block.copy()
         errors = np.empty((len(ERROR_ROWS), count))
         controller_steps(self.parameter_block(count), kinematics_block(kinematics, count),
-                         block_of(seen, TARGET_FIELDS, count), block, errors,
+                         block_of(seen, TARGET_FIELDS, count), block, MEMO[0], errors,
                          column(north_m, count), column(east_m, count), float(dt_s), float(state.time_s))
         return errors_from_block(errors, (count,)), ControllerState(block, state.time_s + dt_s)

@@ -100,7 +100,7 @@ def pattern_airspeed_for(P: np.ndarray, i: int, target_speed_mps: float, convoy:
 
 
 @njit
-def mode_choice_at(P: np.ndarray, S: np.ndarray, i: int, speed_mps: float) -> float:
+def mode_choice_at(P: np.ndarray, S: np.ndarray, W: np.ndarray, i: int, speed_mps: float) -> float:
     """LOITER, CONVOY or NONE for a target at |u| through the air (`tracking.choice`), with the
     airspeed range where one is set: loiter's exact condition with the range, convoy's ratio at
     the airspeed its pattern flies. The ideal weave is S's remembered one (`weave_summary_at`)."""
@@ -114,17 +114,17 @@ def mode_choice_at(P: np.ndarray, S: np.ndarray, i: int, speed_mps: float) -> fl
         loiter = feasible_exact_at(ratio, 1.0, over, 1.0)
     deviation = math.inf
     if 0.0 < ratio < 1.0 and not loiter:
-        deviation = weave_summary_at(S, i, ratio, over)[1]
+        deviation = weave_summary_at(S, W, i, ratio, over)[1]
     return mode_for_at(loiter, ratio, deviation, P[P_ALLOWED, i])
 
 
 @njit
-def decide_at(P: np.ndarray, S: np.ndarray, i: int, speed_mps: float) -> float:
+def decide_at(P: np.ndarray, S: np.ndarray, W: np.ndarray, i: int, speed_mps: float) -> float:
     """Auto's choice: the pattern it flies. Where neither mode meets the allowed error and the
     target is slower than the UAV, that is convoy (flown at the larger error; the run's warnings
     say so): "none" and "convoy" are then the same flight, and a choice hovering between them
     must not count as a switch."""
-    chosen = mode_choice_at(P, S, i, speed_mps)
+    chosen = mode_choice_at(P, S, W, i, speed_mps)
     if chosen == NONE and speed_mps > 0.0 and speed_mps < pattern_airspeed_for(P, i, speed_mps, True):
         return float(CONVOY)
     return chosen
@@ -189,10 +189,11 @@ def commanded_airspeed_at(P: np.ndarray, i: int, pattern_mps: float, distance_m:
 
 
 @njit
-def controller_step_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarray, E: np.ndarray, i: int,
-                       north_m: float, east_m: float, dt_s: float, previous_time_s: float) -> None:
+def controller_step_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarray, W: np.ndarray, E: np.ndarray,
+                       i: int, north_m: float, east_m: float, dt_s: float, previous_time_s: float) -> None:
     """UAV i's step (`TrackingController.step`): S updated, E the errors for the law. T is the
-    target as seen; with velocity smoothing its velocity is replaced by the smoothed one."""
+    target as seen; with velocity smoothing its velocity is replaced by the smoothed one. W is
+    the memo of ideal weaves (`weave.MEMO`)."""
     time_s = previous_time_s + dt_s
     auto = P[P_MODE, i] == AUTO
     window = P[P_WINDOW, i]
@@ -211,7 +212,7 @@ def controller_step_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarra
     was_mode, was_provisional = S[MODE, i], S[PROVISIONAL, i]
     mode = was_mode
     if auto and mode == APPROACH:  # the mode its running estimate points to, until the first choice
-        S[PROVISIONAL, i] = decide_at(P, S, i, speed_seen if previous_time_s == 0.0 else estimate)
+        S[PROVISIONAL, i] = decide_at(P, S, W, i, speed_seen if previous_time_s == 0.0 else estimate)
     # The running speed estimate (time constant estimate_window_s; auto: a running mean over the
     # first window) sets the patterns' geometry in every mode: a filtered velocity is noisy from
     # frame to frame, and the weave's α, q and g_e should not follow that noise.
@@ -233,7 +234,7 @@ def controller_step_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarra
             deciding = deciding + min(dt_s / (DECISION_TIME_CONSTANT_WINDOWS * window), 1.0) * (speed_seen - deciding)
         S[DECISION_ESTIMATE, i] = deciding
         if time_s >= window:
-            wanted = decide_at(P, S, i, deciding)
+            wanted = decide_at(P, S, W, i, deciding)
             if mode == APPROACH:
                 mode = wanted
             since = S[CANDIDATE_TIME, i]
@@ -281,14 +282,14 @@ def controller_step_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarra
     if convoying:
         entering = previous_time_s == 0.0 or not flies_convoy(was_mode, was_provisional, slower)
         if entering:  # start from the exact chord angle of the speed now estimated, in capture
-            convoy_start_at(P, S, i, ratio, math.atan2(u_e, u_n))
+            convoy_start_at(P, S, W, i, ratio, math.atan2(u_e, u_n))
             convoy_capture_at(P, K, T, S, i, north_m, east_m)
             S[OUTSIDE_BAND, i] = 0.0
         elif (S[PHASE, i] == JOIN or S[PHASE, i] == FALL_BACK) and abs(ratio - S[SPEED_RATIO, i]) > \
                 GEOMETRY_REFRESH_RATIO:
             # Until the weave begins, its geometry follows the speed estimate (a hand-off cue's
             # speed can be metres per second off; α, q and g_e built on it would stay wrong).
-            weave_geometry_at(P, S, i, ratio)
+            weave_geometry_at(P, S, W, i, ratio)
     if S[PHASE, i] >= REGULATED:
         # The regulated weave's feed-forward is the running speed estimate: a car braking for a
         # corner for a few seconds should not send the UAV into loops.
@@ -325,27 +326,29 @@ def controller_step_at(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarra
 
 
 @njit
-def controller_steps(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarray, E: np.ndarray, north_m: np.ndarray,
-                     east_m: np.ndarray, dt_s: float, previous_time_s: float) -> None:
+def controller_steps(P: np.ndarray, K: np.ndarray, T: np.ndarray, S: np.ndarray, W: np.ndarray, E: np.ndarray,
+                     north_m: np.ndarray, east_m: np.ndarray, dt_s: float, previous_time_s: float) -> None:
     """`controller_step_at` of every UAV (S and E in place; T's velocity smoothed in place), on one
     thread: called once per step, a parallel launch would cost more than the step (and a sweep's
     workers already have a core each)."""
     for i in range(S.shape[1]):
-        controller_step_at(P, K, T, S, E, i, north_m[i], east_m[i], dt_s, previous_time_s)
+        controller_step_at(P, K, T, S, W, E, i, north_m[i], east_m[i], dt_s, previous_time_s)
 
 
 @njit
-def controller_start(P: np.ndarray, S: np.ndarray, speed_ratio: np.ndarray, target_course_rad: np.ndarray) -> None:
+def controller_start(P: np.ndarray, S: np.ndarray, W: np.ndarray, speed_ratio: np.ndarray,
+                     target_course_rad: np.ndarray) -> None:
     """Each UAV's convoy state at the start (`TrackingController.initial`)."""
     for i in range(S.shape[1]):
-        convoy_start_at(P, S, i, speed_ratio[i], target_course_rad[i])
+        convoy_start_at(P, S, W, i, speed_ratio[i], target_course_rad[i])
 
 
 @njit
-def mode_choices(P: np.ndarray, S: np.ndarray, speed_mps: np.ndarray, decide: bool, out: np.ndarray) -> None:
+def mode_choices(P: np.ndarray, S: np.ndarray, W: np.ndarray, speed_mps: np.ndarray, decide: bool,
+                 out: np.ndarray) -> None:
     """`mode_choice_at` (or, with `decide`, `decide_at`) of each UAV for the speeds given."""
     for i in range(out.shape[0]):
-        out[i] = decide_at(P, S, i, speed_mps[i]) if decide else mode_choice_at(P, S, i, speed_mps[i])
+        out[i] = decide_at(P, S, W, i, speed_mps[i]) if decide else mode_choice_at(P, S, W, i, speed_mps[i])
 
 
 @njit

@@ -19,6 +19,7 @@ import functools
 import math
 from collections.abc import Callable
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -202,6 +203,39 @@ def ratio_key(speed_ratio: float) -> float:
     1e-4, ρ in [0.99995, 1) 0.9999 (rounded to 0 or 1 they had no weave: auto mode used to stop
     there with a ValueError, found by a differential fuzz on a random target)."""
     return min(max(weave_key(speed_ratio), 1e-4), 0.9999)
+
+
+RATIO_KEYS = 10_000
+"""ρ's keys, k = ρ·10⁴ for ρ in [1e-4, 0.9999] (`ratio_key`)."""
+
+
+def weave_memo() -> np.ndarray:
+    """An empty memo of ideal weaves: per thread of numba's pool and ρ key, (R_d/r key, g_e/r,
+    deviation), NaN keys (`memo_summary_at`)."""
+    return np.full((int(numba.config.NUMBA_NUM_THREADS), RATIO_KEYS, 3), np.nan)
+
+
+MEMO = weave_memo()
+"""The process's memo. The tracking kernels are handed one thread's part, `MEMO[t]`: the NumPy
+API's (one thread) `MEMO[0]`, the compiled loop's blocks their thread's (`numba.get_thread_id`),
+so two threads never write one entry. A sweep's runs share it."""
+
+
+@njit
+def memo_summary_at(W: np.ndarray, speed_key: float, standoff_key: float) -> tuple[float, float]:
+    """`ideal_weave_summary` of keys (`ratio_key`, `weave_key`), looked up first in W, one thread's
+    memo (RATIO_KEYS, 3) (`MEMO`). An estimate that moves between keys (a camera's, a target
+    changing speed) needs each weave once: 0.3 ms a weave, and a run with a camera in auto mode
+    needed about one per step before the memo."""
+    k = int(np.rint(speed_key * 10000.0))
+    if not 0 <= k < W.shape[0]:
+        return ideal_weave_summary(speed_key, standoff_key)
+    if W[k, 0] == standoff_key:
+        return W[k, 1], W[k, 2]
+    entry, deviation = ideal_weave_summary(speed_key, standoff_key)
+    W[k, 1], W[k, 2] = entry, deviation
+    W[k, 0] = standoff_key
+    return entry, deviation
 
 
 @functools.lru_cache(maxsize=4096)
