@@ -7,7 +7,8 @@ of 2000 tracking runs, through the compiled tracking loop and through the NumPy 
 - One UAV: examples/track_convoy_capture.toml's hard start (8·R_d ahead of a 15 m/s car, heading
   away), convoy mode, 900 s at dt 0.05 s; without the camera and with it (gimbal, projection,
   noise, flat-ground fix and its covariance, Kalman filter: the NumPy loop flies 120 s of it, to
-  keep the benchmark short). Floors: ≥ 5e5 steps/s without the camera, ≥ 1e5 with it.
+  keep the benchmark short), and the example as it is (auto mode, the camera: `make demo`'s run).
+  Floors: ≥ 5e5 steps/s without the camera, ≥ 1e5 with it.
 - 2000 runs: auto mode on the capture grid (`experiments.thesis.capture_grid`: ρ, R_d/r, wind and
   64 starts per cell; the first 2000 of its 2112 runs), 900 s at dt 0.05 s each, as one batch
   (the compiled loop spreads its UAVs over both cores). The NumPy loop flies the same batch for
@@ -49,9 +50,9 @@ def timed(setup: FlightSetup, compiled: bool, duration_s: float) -> float:
     return time.perf_counter() - start
 
 
-def one_uav(camera: bool) -> FlightSetup:
+def one_uav(camera: bool, mode: str = "convoy") -> FlightSetup:
     scenario = load_scenario(EXAMPLE)
-    tracking = scenario.tracking.model_copy(update={"mode": "convoy"})
+    tracking = scenario.tracking.model_copy(update={"mode": mode})
     scenario = scenario.model_copy(update={"tracking": tracking, **({} if camera else {"camera": None})})
     return build_setup(scenario)
 
@@ -85,10 +86,13 @@ def main(argv: list[str] | None = None) -> int:
     camera_rate = steps / camera_s
     camera_duration = 120.0
     camera_numpy_rate = (camera_duration / DT_S + 1) / timed(camera, False, camera_duration)
+    auto = one_uav(camera=True, mode="auto")  # the example as it is: `make demo`'s run
+    auto_rate = steps / min(timed(auto, True, DURATION_S) for _ in range(3))
+    auto_numpy_rate = (camera_duration / DT_S + 1) / timed(auto, False, camera_duration)
     print(f"one UAV, convoy with capture, {DURATION_S:g} s: compiled {steps / compiled_s:.3g} steps/s, NumPy loop "
           f"{steps / numpy_s:.3g} steps/s ({numpy_s / compiled_s:.0f}×); with the camera: compiled "
-          f"{camera_rate:.3g} steps/s, NumPy loop {camera_numpy_rate:.3g} ({camera_rate / camera_numpy_rate:.0f}×)",
-          flush=True)
+          f"{camera_rate:.3g} steps/s, NumPy loop {camera_numpy_rate:.3g} ({camera_rate / camera_numpy_rate:.0f}×); "
+          f"auto mode with the camera: compiled {auto_rate:.3g}, NumPy loop {auto_numpy_rate:.3g}", flush=True)
     batch = grid_batch(RUNS)
     batch_s = timed(batch, True, DURATION_S)
     short = 30.0
@@ -96,7 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{RUNS} runs × {DURATION_S:g} s: compiled {batch_s:.1f} s, NumPy loop ≈ {numpy_batch_s:.0f} s "
           f"(30 s flown, scaled; {numpy_batch_s / batch_s:.0f}×)", flush=True)
     figures = {"one_uav_steps_per_s": steps / compiled_s, "one_uav_numpy_steps_per_s": steps / numpy_s,
-               "camera_steps_per_s": camera_rate, "camera_numpy_steps_per_s": camera_numpy_rate, "runs_2000_s": batch_s, "runs_2000_numpy_s": numpy_batch_s}
+               "camera_steps_per_s": camera_rate, "camera_numpy_steps_per_s": camera_numpy_rate,
+               "auto_camera_steps_per_s": auto_rate, "auto_camera_numpy_steps_per_s": auto_numpy_rate, "runs_2000_s": batch_s, "runs_2000_numpy_s": numpy_batch_s}
     if args.out:
         table = [
             "| measure | compiled loop | NumPy loop | × | floor |", "|---|---|---|---|---|",
@@ -104,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{numpy_s / compiled_s:.0f} | ≥ 5e5 |",
             f"| one UAV, with the camera [steps/s] | {camera_rate:.3g} | {camera_numpy_rate:.3g} | "
             f"{camera_rate / camera_numpy_rate:.0f} | ≥ 1e5 |",
+            f"| one UAV, auto mode with the camera (the example as it is) [steps/s] | {auto_rate:.3g} | "
+            f"{auto_numpy_rate:.3g} | {auto_rate / auto_numpy_rate:.0f} | – |",
             f"| {RUNS} runs × {DURATION_S:g} s on the capture grid [s] | {batch_s:.1f} | ≈ {numpy_batch_s:.0f} | "
             f"{numpy_batch_s / batch_s:.0f} | ≤ 120 |",
             f"\n`python benchmarks/tracking_engine.py --out {args.out}`, 2 cores. The NumPy loop runs the same "
