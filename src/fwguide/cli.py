@@ -206,8 +206,11 @@ def compare(
             task = progress.add_task("flying", total=len(names) * len(frame_names or [None])
                                      * len(plant_names or [None]))
             try:
-                runs = run_compare(config, names, progress=lambda name: progress.advance(task), frames=frame_names,
-                                   plants=plant_names)
+                def advance(name: str) -> None:
+                    raise_if_terminated()  # a SIGTERM noted inside llvmlite stops the comparison here
+                    progress.advance(task)
+
+                runs = run_compare(config, names, progress=advance, frames=frame_names, plants=plant_names)
             except ScenarioError as exc:
                 fail(str(exc))
         assert config.path is not None  # not a tracking scenario (checked above)

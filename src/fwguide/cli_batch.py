@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from fwguide.cli_io import cannot_write, console, fail, in_place_folder
+from fwguide.cli_io import cannot_write, console, fail, in_place_folder, raise_if_terminated
 
 
 def _progress() -> Progress:
@@ -56,8 +56,12 @@ def sweep(
     try:
         with _progress() as progress:
             task = progress.add_task("sweep", total=spec.runs)
+            def advance(n: int) -> None:
+                raise_if_terminated()  # a SIGTERM noted inside llvmlite stops the sweep here
+                progress.advance(task, n)
+
             outcome = run_sweep(spec, out_dir, chunk_size=chunk_size, workers=processes, dask_workers=workers,
-                                scheduler=scheduler, progress=lambda n: progress.advance(task, n))
+                                scheduler=scheduler, progress=advance)
     except SweepError as exc:
         fail(str(exc))
     except OSError as exc:
@@ -84,6 +88,7 @@ def reproduce(
         seen: list[str] = []
 
         def advance(name: str) -> None:
+            raise_if_terminated()  # a SIGTERM noted inside llvmlite stops the reproduce here
             if seen:
                 progress.advance(task)
             seen.append(name)

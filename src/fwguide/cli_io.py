@@ -18,6 +18,7 @@ import contextlib
 import os
 import sys
 from pathlib import Path
+from types import FrameType
 from typing import TYPE_CHECKING, Any, Iterable, Iterator, NoReturn, Sequence
 
 import typer
@@ -49,10 +50,25 @@ compiler runs while it writes its cache, the exception is printed and dropped), 
 check again before they commit, and `main` before it exits 0."""
 
 
-def _terminate(signum: int, frame: object) -> None:
+def in_llvmlite(frame: FrameType | None) -> bool:
+    """Whether `frame` or a caller of it is llvmlite's: a ctypes callback of LLVM's (numba writing
+    its cache), where an exception is printed with its traceback and dropped."""
+    while frame is not None:
+        if str(frame.f_globals.get("__name__", "")).startswith("llvmlite."):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM's handler: raise Terminated where the command is; inside llvmlite, where the
+    exception would be printed and dropped (and LLVM left mid-callback: the process died of a
+    segmentation fault at exit now and then), it is only noted, and raised at the next check (a
+    write's commit, a progress step, the command's end)."""
     global _terminated
     _terminated = True
-    raise Terminated
+    if not in_llvmlite(frame):
+        raise Terminated
 
 
 def raise_if_terminated() -> None:

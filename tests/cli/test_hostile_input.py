@@ -526,6 +526,27 @@ def test_sigterm_unwinds_like_ctrl_c_and_leaves_nothing_behind(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
 
 
+def test_a_sigterm_inside_llvmlite_is_noted_not_raised(monkeypatch):
+    """Inside llvmlite (LLVM calling back into Python as numba writes its cache) the handler only
+    notes SIGTERM: raised there, the exception was printed with a traceback and dropped, and now
+    and then the process died of a segmentation fault at exit. The next check raises it."""
+    import signal
+    import sys
+
+    from fwguide import cli_io
+
+    monkeypatch.setattr(cli_io, "_terminated", False)
+    namespace = {"__name__": "llvmlite.binding.executionengine", "cli_io": cli_io, "signal": signal, "sys": sys}
+    exec("def callback():\n    cli_io._terminate(signal.SIGTERM, sys._getframe())\n", namespace)
+    namespace["callback"]()  # no exception
+    assert cli_io._terminated
+    with pytest.raises(cli_io.Terminated):
+        cli_io.raise_if_terminated()
+    monkeypatch.setattr(cli_io, "_terminated", False)
+    with pytest.raises(cli_io.Terminated):  # anywhere else it is raised at once
+        cli_io._terminate(signal.SIGTERM, sys._getframe())
+
+
 def test_a_sigterm_whose_exception_was_swallowed_still_stops_the_write(tmp_path, monkeypatch):
     """SIGTERM landing inside a ctypes callback (numba writing its cache) loses its exception:
     the write it interrupted must still not commit, and the command must still end terminated."""

@@ -93,11 +93,12 @@ def test_a_law_set_and_an_airspeed_range_fly_as_the_numpy_engine():
 
 
 @pytest.mark.parametrize("name", ["smc-dubins", "l1", "npfg", "vector-field"])
-@pytest.mark.parametrize("shape", ["line", "orbit", "serret-frenet"])
+@pytest.mark.parametrize("shape", ["line", "orbit", "serret-frenet", "line-frame", "orbit-frame"])
 def test_gusts_and_navigation_noise_fly_in_the_loop_as_in_the_numpy_engine(name, shape, monkeypatch):
     """Dryden gusts on the plant and Gauss–Markov navigation errors on what the law sees (and the
     frame's point moves on), each from its own stream: the loop draws their normals between
-    stretches of steps (7 here) in the NumPy engine's order."""
+    stretches of steps (7 here) in the NumPy engine's order. Paths: a line, an orbit, and the
+    Serret–Frenet frame on a curve, a line and an orbit."""
     from fwguide.paths import shapes
     from fwguide.paths.error_frames import SerretFrenetFrame
     from fwguide.sensing.navigation import NavigationNoise
@@ -106,7 +107,9 @@ def test_gusts_and_navigation_noise_fly_in_the_loop_as_in_the_numpy_engine(name,
 
     monkeypatch.setattr(noise, "NORMALS_PER_STRETCH", 3 * 4 * 7)
     path = {"line": LinePath(30.0, -20.0, 0.7), "orbit": OrbitPath(50.0, 80.0, 250.0, -1),
-            "serret-frenet": SerretFrenetFrame(shapes.lemniscate(40.0, -30.0, 350.0), 0.8)}[shape]
+            "serret-frenet": SerretFrenetFrame(shapes.lemniscate(40.0, -30.0, 350.0), 0.8),
+            "line-frame": SerretFrenetFrame(LinePath(30.0, -20.0, 0.7), 0.6, start_offset_m=20.0),
+            "orbit-frame": SerretFrenetFrame(OrbitPath(50.0, 80.0, 250.0, -1), 1.2)}[shape]
     plant = KinematicPlant(20.0, math.radians(35.0), roll_time_constant_s=0.3, wind_east_mps=-2.0,
                            turbulence=DrydenTurbulence("moderate", 100.0, 20.0))
     north, east, heading = _starts(4, 11)

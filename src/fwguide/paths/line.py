@@ -29,6 +29,19 @@ from fwguide.paths.base import errors_from_block, uav_columns
 
 
 @njit
+def line_at(path: np.ndarray, arc_m: float) -> tuple[float, float, float, float]:
+    """(north, east, course, curvature) of the line (`LinePath.kernel_parameters`) at arc length s
+    from its reference point."""
+    return path[0] + arc_m * path[4], path[1] + arc_m * path[3], path[2], 0.0
+
+
+@njit
+def _line_points(path: np.ndarray, arc_m: np.ndarray, out: np.ndarray) -> None:
+    for j in range(arc_m.size):
+        out[0, j], out[1, j], out[2, j], out[3, j] = line_at(path, arc_m[j])
+
+
+@njit
 def line_errors_at(path: np.ndarray, north_m: float, east_m: float, ground_north_mps: float, ground_east_mps: float,
                    errors: np.ndarray, i: int) -> None:
     """Column i of an ERROR_ROWS block: y_e = −(x − x_i) sin χ_p + (y − y_i) cos χ_p and
@@ -88,10 +101,13 @@ class LinePath:
     period_m = None
 
     def at(self, arc_m: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(north, east, course, curvature) of the point at arc length s from the reference point."""
+        """(north, east, course, curvature) of the point at arc length s from the reference point
+        (`line_at` of each)."""
         s = np.asarray(arc_m, dtype=float)
-        return (self.north_m + s * math.cos(self.course_rad), self.east_m + s * math.sin(self.course_rad),
-                np.full(s.shape, self.course_rad), np.zeros(s.shape))
+        flat = np.ascontiguousarray(np.atleast_1d(s).ravel())
+        out = np.empty((4, flat.size))
+        _line_points(self.kernel_parameters, flat, out)
+        return out[0].reshape(s.shape), out[1].reshape(s.shape), out[2].reshape(s.shape), out[3].reshape(s.shape)
 
     def nearest_arc(self, north_m: ArrayLike, east_m: ArrayLike) -> np.ndarray:
         return (np.asarray(north_m) - self.north_m) * math.cos(self.course_rad) + (np.asarray(east_m) - self.east_m) * math.sin(self.course_rad)

@@ -33,6 +33,22 @@ treated as being this far due north of the centre, so every error stays finite."
 
 
 @njit
+def orbit_at(path: np.ndarray, arc_m: float) -> tuple[float, float, float, float]:
+    """(north, east, course, curvature) of the orbit (`OrbitPath.kernel_parameters`) at arc length
+    s, measured from the circle's northern point in the direction of travel."""
+    north, east, radius, direction = path[0], path[1], path[2], path[3]
+    bearing = direction * arc_m / radius
+    return (north + radius * math.cos(bearing), east + radius * math.sin(bearing), bearing + direction * 0.5 * math.pi,
+            direction / radius)
+
+
+@njit
+def _orbit_points(path: np.ndarray, arc_m: np.ndarray, out: np.ndarray) -> None:
+    for j in range(arc_m.size):
+        out[0, j], out[1, j], out[2, j], out[3, j] = orbit_at(path, arc_m[j])
+
+
+@njit
 def orbit_errors_at(path: np.ndarray, north_m: float, east_m: float, ground_north_mps: float, ground_east_mps: float,
                     errors: np.ndarray, i: int) -> None:
     """Column i of an ERROR_ROWS block: d = |p − c|, γ = bearing c→p, χ_p = γ + λπ/2,
@@ -113,10 +129,12 @@ class OrbitPath:
 
     def at(self, arc_m: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(north, east, course, curvature) at arc length s, measured from the circle's northern
-        point in the direction of travel."""
-        bearing = self.direction * np.asarray(arc_m, dtype=float) / self.radius_m
-        return (self.north_m + self.radius_m * np.cos(bearing), self.east_m + self.radius_m * np.sin(bearing),
-                bearing + self.direction * 0.5 * math.pi, np.full(bearing.shape, self.direction / self.radius_m))
+        point in the direction of travel (`orbit_at` of each)."""
+        s = np.asarray(arc_m, dtype=float)
+        flat = np.ascontiguousarray(np.atleast_1d(s).ravel())
+        out = np.empty((4, flat.size))
+        _orbit_points(self.kernel_parameters, flat, out)
+        return out[0].reshape(s.shape), out[1].reshape(s.shape), out[2].reshape(s.shape), out[3].reshape(s.shape)
 
     def nearest_arc(self, north_m: ArrayLike, east_m: ArrayLike) -> np.ndarray:
         """Arc length of the projection (at the centre: the northern point)."""

@@ -43,8 +43,8 @@ from fwguide.guidance.law_set import LawSet
 from fwguide.messages import UAVState
 from fwguide.paths.curve import SampledCurve, curve_at_near, curve_errors_at
 from fwguide.paths.error_frames import SerretFrenetFrame, frame_errors_at
-from fwguide.paths.line import LinePath, line_errors_at
-from fwguide.paths.orbit import OrbitPath, orbit_errors_at
+from fwguide.paths.line import LinePath, line_at, line_errors_at
+from fwguide.paths.orbit import OrbitPath, orbit_at, orbit_errors_at
 from fwguide.paths.route import RoutePath, route_errors_at, scheduled_airspeed_at
 from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, step_at
 from fwguide.sensing.navigation import navigation_step_at
@@ -54,10 +54,17 @@ from fwguide.turbulence import gust_ned_at, gust_step_at
 from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator, is_steady, metrics_update_at, \
     progress_update_at
 
-LINE, ORBIT, CURVE_FRAME, CURVE, ROUTE = 0, 1, 2, 3, 4
-"""The path kinds of `path_errors_at`: a line or orbit by projection, a SampledCurve in the
-Serret–Frenet frame (its virtual point's arc length is each UAV's frame memory), a SampledCurve
-by projection, a RoutePath (its windowed projection's arc length is the memory)."""
+LINE, ORBIT, CURVE_FRAME, CURVE, ROUTE, LINE_FRAME, ORBIT_FRAME = 0, 1, 2, 3, 4, 5, 6
+"""The path kinds of `path_errors_at`: a line or orbit by projection, a SampledCurve (or a route's
+curve) in the Serret–Frenet frame (its virtual point's arc length is each UAV's frame memory), a
+SampledCurve by projection, a RoutePath (its windowed projection's arc length is the memory), a
+line or orbit in the Serret–Frenet frame."""
+
+
+@njit
+def has_memory(kind: int) -> bool:
+    """Whether the path kind keeps each UAV's arc length (a frame's point, a route's projection)."""
+    return kind == CURVE_FRAME or kind >= ROUTE
 FRAME_TRACE = ("reference_north_m", "reference_east_m", "along_track_error_m")
 """The trace rows a moving frame adds (its reference point, and the along-track error to it)."""
 LOOP_TRACE = ("north_m", "east_m", "heading_rad", "course_rad", "bank_rad", "bank_cmd_rad", "cross_track_m",
@@ -85,10 +92,15 @@ def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: floa
         return 0.0, n, e
     elif kind == ROUTE:
         return route_errors_at(table, path, north_m, east_m, ground_north_mps, ground_east_mps, arc[i], errors, i)
-    else:
-        n, e, chi, kappa, interval[i] = curve_at_near(table, path, arc[i], interval[i])
-        rate = frame_errors_at(arc[i], n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, path[3],
-                               errors, i)
+    else:  # a Serret–Frenet frame: `path` ends with its gain
+        if kind == LINE_FRAME:
+            n, e, chi, kappa = line_at(path, arc[i])
+        elif kind == ORBIT_FRAME:
+            n, e, chi, kappa = orbit_at(path, arc[i])
+        else:
+            n, e, chi, kappa, interval[i] = curve_at_near(table, path, arc[i], interval[i])
+        rate = frame_errors_at(arc[i], n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps,
+                               path[path.shape[0] - 1], errors, i)
         return rate, n, e
     return 0.0, math.nan, math.nan
 
@@ -178,14 +190,14 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
                                           law_kinematics[GROUND_EAST, i], arc, interval, law_errors, i)[0]
                     navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
                                        navigation_normals[row, count + i], navigation_normals[row, 2 * count + i])
-                    if path_kind == CURVE_FRAME or path_kind == ROUTE:
+                    if has_memory(path_kind):
                         arc[i] = law_errors[ALONG_TRACK, i]  # the memory goes on from where the frame put its point
                     law = kernel if kernel >= 0 else kernels[i]
                     bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, law_errors, law_kinematics, i,
                                                          dt_s)
                     along_seen = law_errors[ALONG_TRACK, i]
                 else:
-                    if path_kind == CURVE_FRAME or path_kind == ROUTE:
+                    if has_memory(path_kind):
                         arc[i] = errors[ALONG_TRACK, i]
                     law = kernel if kernel >= 0 else kernels[i]
                     bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, errors, kinematics, i, dt_s)
@@ -210,7 +222,7 @@ def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np
                     if has_gust:
                         gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
                                      plant_normals[row, 2 * count + i])
-                    if path_kind == CURVE_FRAME or path_kind == ROUTE:
+                    if has_memory(path_kind):
                         arc[i] = arc[i] + rate * dt_s
 
 
@@ -222,11 +234,11 @@ def limit_threads(count: int) -> None:
 
 def supports(plant: object, path: object, law: GuidanceLaw) -> bool:
     """Whether `fly` runs this combination: a projected line, orbit, sampled curve or route
-    (waypoints, a mission), or a sampled curve or route in the Serret–Frenet frame, on the kinematic plant
+    (waypoints, a mission), or any of them in the Serret–Frenet frame, on the kinematic plant
     (turbulence and navigation noise included), a law with a kernel (or a set of them)."""
     if type(plant) is not KinematicPlant:
         return False
-    curve_frame = type(path) is SerretFrenetFrame and type(path.path) in (SampledCurve, RoutePath)
+    curve_frame = type(path) is SerretFrenetFrame and type(path.path) in (SampledCurve, RoutePath, LinePath, OrbitPath)
     if type(path) not in (LinePath, OrbitPath, SampledCurve, RoutePath) and not curve_frame:
         return False
     return law.compiled if isinstance(law, LawSet) else compiled_law(law)
@@ -252,9 +264,13 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
     table, arc = np.zeros((5, 1)), np.zeros(count)
     if isinstance(path, SerretFrenetFrame):
         inner = path.path
-        assert isinstance(inner, (SampledCurve, RoutePath))  # supports(): a curve or route in the frame
-        curve = inner.curve if isinstance(inner, RoutePath) else inner
-        kind, parameters, table = CURVE_FRAME, np.append(curve.kernel_parameters, path.gain_per_s), curve.kernel_table
+        if isinstance(inner, (LinePath, OrbitPath)):
+            kind = LINE_FRAME if isinstance(inner, LinePath) else ORBIT_FRAME
+            parameters = np.append(inner.kernel_parameters, path.gain_per_s)
+        else:
+            curve = inner.curve if isinstance(inner, RoutePath) else inner
+            kind, parameters, table = CURVE_FRAME, np.append(curve.kernel_parameters, path.gain_per_s), \
+                curve.kernel_table
         arc = np.array(np.broadcast_to(path.initial_frame_memory(initial_state), (count,)), dtype=float)  # a copy it moves
     elif isinstance(path, SampledCurve):
         kind, parameters, table = CURVE, path.kernel_parameters, path.kernel_table
@@ -271,12 +287,14 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
     frame_trace = np.full((len(FRAME_TRACE), samples, count), np.nan)
     law_parameters, plant_parameters = law.parameter_block(count), plant.parameter_block(count)
     if route_record is not None:
-        schedule, record = route_record.route.schedule_block, route_record
-        pieces = (record.block, record.entered, record.max_cross, record.max_course, record.max_bank, record.starts)
-        end_arc = record.end_arc_m
+        record = route_record
+        schedule, end_arc = record.route.schedule_block, record.end_arc_m
+        record_block, entered, max_cross, max_course, max_bank, starts = (
+            record.block, record.entered, record.max_cross, record.max_course, record.max_bank, record.starts)
     else:
         schedule, end_arc = np.zeros((2, 0)), 0.0
-        pieces = (np.zeros((4, count)), *(np.zeros((count, 0)) for _ in range(4)), np.zeros(0))
+        record_block, starts = np.zeros((4, count)), np.zeros(0)
+        entered = max_cross = max_course = max_bank = np.zeros((count, 0))
     stretch = noise.stretch(count, steps)
     first = 0
     while first <= steps:
@@ -285,8 +303,8 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
         fly(kernel, kernels, law_parameters, memory, kind, parameters, table, arc, interval, plant_parameters,
             plant.scalar_parameters, state, altitude, noise.gust_parameters, noise.gust, plant_normals,
             noise.navigation_parameters, noise.navigation, navigation_normals, metrics.sums, progress.block,
-            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s), route_record is not None, schedule,
-            *pieces,
+            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s),
+            route_record is not None, schedule, record_block, entered, max_cross, max_course, max_bank, starts,
             float(end_arc), first, end, int(steps), float(dt_s), int(record_every), trace, frame_trace)
         first = end
     if route_record is not None:

@@ -102,7 +102,7 @@ def merged_intervals(intervals: tuple[tuple[float, float], ...] | list[list[floa
 def hidden_at(starts: np.ndarray, ends: np.ndarray, time_s: float) -> bool:
     """Whether an occlusion is on at `time_s` (merged, sorted intervals [t0, t1))."""
     k = np.searchsorted(starts, time_s, side="right") - 1
-    return k >= 0 and time_s < ends[k]
+    return bool(k >= 0 and time_s < ends[k])
 
 
 @njit

@@ -212,7 +212,7 @@ RATIO_KEYS = 10_000
 def weave_memo() -> np.ndarray:
     """An empty memo of ideal weaves: per thread of numba's pool and ρ key, (R_d/r key, g_e/r,
     deviation), NaN keys (`memo_summary_at`)."""
-    return np.full((int(numba.config.NUMBA_NUM_THREADS), RATIO_KEYS, 3), np.nan)
+    return np.full((int(getattr(numba.config, "NUMBA_NUM_THREADS")), RATIO_KEYS, 3), np.nan)
 
 
 MEMO = weave_memo()
