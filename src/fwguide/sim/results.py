@@ -89,8 +89,10 @@ def plot_run(result: SimulationResult, path: PlottablePath, title: str, target: 
     trace = _recorded(result)
     time_s = trace.time_s
     north, east = trace.column("north_m", 0), trace.column("east_m", 0)
-    fig = plt.figure(figsize=(11, 6.5), constrained_layout=True)
-    grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1.0])
+    fig = plt.figure(figsize=(11, 6.5))
+    # Fixed margins: the constrained layout took half of the plot's 0.5 s (`fwguide run`'s start).
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1.0], left=0.07, right=0.93, bottom=0.08, top=0.95, wspace=0.22,
+                            hspace=0.18)
     track = fig.add_subplot(grid[:, 0])
     path_north, path_east = path.sample(north, east)
     track.plot(path_east, path_north, "k--", lw=1, label="path")
