@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
 
@@ -28,13 +28,12 @@ from fwguide.scenario_tracking import ConstantVelocityConfig, build_target, dubi
 from fwguide.sensing import NavigationNoise
 from fwguide.sim.engine import Plant, SimulationResult, simulate
 from fwguide.targets import ConstantVelocityTargets
-from fwguide.tracking.modes import TrackingController
-from fwguide.tracking.provider import TrackingProvider
 from fwguide.turbulence import DrydenTurbulence
 
 if TYPE_CHECKING:
     from fwguide.plants.jsbsim_plant import JSBSimPlant
     from fwguide.tracking.camera_loop import CameraInTheLoop
+    from fwguide.tracking.provider import TrackingProvider
 
 T = TypeVar("T")
 
@@ -66,15 +65,16 @@ class FlightSetup:
 
     @property
     def tracking(self) -> TrackingProvider | None:
-        """The tracking provider of a tracking scenario, else None."""
-        return self.path if isinstance(self.path, TrackingProvider) else None
+        """The tracking provider of a tracking scenario, else None (a provider has `begin`, as the
+        engine tells them apart: a path run need not import the tracking modules)."""
+        return cast("TrackingProvider", self.path) if hasattr(self.path, "begin") else None
 
     @property
     def followed_path(self) -> LinePath | OrbitPath | SampledCurve | RoutePath | SerretFrenetFrame:
         """The path (or frame around one) of a path-following setup; ValueError for tracking."""
-        if isinstance(self.path, TrackingProvider):
+        if self.tracking is not None:
             raise ValueError("a tracking setup follows its target, not a path")
-        return self.path
+        return cast("LinePath | OrbitPath | SampledCurve | RoutePath | SerretFrenetFrame", self.path)
 
 
 def build_frame(path: LinePath | OrbitPath | SampledCurve | RoutePath,
@@ -370,6 +370,9 @@ def build_tracking(scenario: Scenario, roll_time_constant_s: float) -> TrackingP
     uav, tracking, target = scenario.uav, scenario.tracking, scenario.target
     if tracking is None or target is None:
         raise ValueError("build_tracking needs a scenario with [target] and [tracking]")
+    from fwguide.tracking.modes import TrackingController
+    from fwguide.tracking.provider import TrackingProvider
+
     controller = TrackingController(tracking.mode, tracking.standoff_m, tracking_turn_radius(scenario), uav.airspeed_mps,
                                     tracking.allowed_error_fraction, 1 if tracking.direction == "cw" else -1,
                                     tracking.estimate_window_s, convoy_pattern=tracking.convoy_pattern,

@@ -24,7 +24,7 @@ from fwguide.paths.line import LinePath
 from fwguide.paths.orbit import OrbitPath
 from fwguide.paths.route import RoutePath
 from fwguide.plants.kinematic import KinematicPlant
-from fwguide.sim import loop, tracking_loop
+from fwguide.sim import loop
 from fwguide.sim.heap import reserve_heap
 from fwguide.sim.metrics import MetricsAccumulator, ProgressAccumulator
 from fwguide.sim.noise import RunNoise
@@ -225,6 +225,8 @@ def simulate(
             result.update(route_record.metrics())
         return SimulationResult(Trace(times, buffers) if record else None, result, cast(StateT, final), steps,
                                 route_record=route_record)
+    if run_noise is not None and session is not None:
+        from fwguide.sim import tracking_loop  # here: a path run need not import tracking
     if run_noise is not None and session is not None and tracking_loop.supports(plant, path, law):
         # The whole tracking run in compiled calls (sim/tracking_loop.py), of the same kernels.
         from fwguide.tracking.provider import TrackingProvider, TrackingSession
