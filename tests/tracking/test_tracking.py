@@ -347,3 +347,37 @@ def test_auto_keeps_the_circles_sense_when_a_stopping_car_turns_convoy_into_loit
     assert distance[t >= switched[0]].max() <= 1.3 * 150.0
     control = run.result.controller_state
     assert control.loiter_direction is not None and abs(control.loiter_direction[0]) == 1.0
+
+
+def test_the_pattern_pool_runs_parallel_kernels_after_its_parent_has(tmp_path):
+    """reproduce's pattern optimisation flies in a pool after the parent has flown the convoy
+    grid (a parallel kernel): forked workers were terminated by GNU OpenMP as soon as they ran one
+    too, which stopped `fwguide reproduce`; the pool's workers start from a fork server."""
+    import subprocess
+    import sys
+    import textwrap
+
+    script = tmp_path / "pool.py"
+    script.write_text(textwrap.dedent('''
+        import numpy as np
+        from fwguide.experiments.thesis.better_convoy import pattern_pool
+        from fwguide.guidance import LAWS
+        from fwguide.paths.line import LinePath
+        from fwguide.plants.kinematic import KinematicPlant
+        from fwguide.sim import simulate
+
+        def fly(count):
+            plant = KinematicPlant(20.0, 0.5)
+            state = plant.initial_state(np.linspace(0, 100, count), np.full(count, 150.0), np.zeros(count))
+            result = simulate(plant, LinePath(0.0, 0.0, 0.0), LAWS["smc-dubins"](), state, duration_s=5.0, dt_s=0.05)
+            return float(np.abs(result.metrics["rms_cross_track_m"]).max())
+
+        if __name__ == "__main__":
+            fly(64)  # the parent runs the parallel loop first, as reproduce does
+            with pattern_pool(2) as pool:
+                print(list(pool.map(fly, [64, 64])))
+    '''))
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    values = eval(done.stdout.strip().splitlines()[-1])
+    assert len(values) == 2 and all(0.0 < v < 200.0 for v in values)

@@ -152,6 +152,14 @@ def _fly_best_winding(task: tuple[float, float, int]) -> FlownPattern | None:
     return None if optimum is None else fly_pattern(optimum, rho, c)
 
 
+def pattern_pool(workers: int) -> ProcessPoolExecutor:
+    """The worker pool of the pattern optimisation. Its workers start from a fork server, not by
+    fork: numba terminates a forked child of a process that has run a parallel kernel (GNU
+    OpenMP) once the child launches one itself ("fork() called from a process already using GNU
+    OpenMP"), which stopped `fwguide reproduce` in its convoy step."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver"))
+
+
 def better_cells(grid: Sequence[tuple[float, float]], weave_deviation: Sequence[float] | np.ndarray,
                  weave_mean_error: Sequence[float] | np.ndarray, restarts: int = 2, workers: int = 2,
                  duration_s: float = 900.0) -> list[BetterCell]:
@@ -163,9 +171,7 @@ def better_cells(grid: Sequence[tuple[float, float]], weave_deviation: Sequence[
     loiter, loiter_error, loiter_fraction = adapted_loiter(ratios, standoffs, duration_s)
     tasks = [(rho, c, restarts) for rho, c in zip(ratios, standoffs) if restarts > 0 and winding_worth_trying(rho, c)]
     if workers > 1 and len(tasks) > 1:
-        # Forkserver, not fork: numba terminates a forked child of a process that has run a
-        # parallel kernel (GNU OpenMP) once the child launches one itself.
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver")) as pool:
+        with pattern_pool(workers) as pool:
             flown = dict(zip([t[:2] for t in tasks], pool.map(_fly_best_winding, tasks)))
     else:
         flown = {t[:2]: _fly_best_winding(t) for t in tasks}
