@@ -136,8 +136,10 @@ def _plot(run: TrackingRun, title: str, target: Path) -> None:
     import matplotlib.pyplot as plt
 
     result = run.result
-    fig = plt.figure(figsize=(16, 6), constrained_layout=True)
-    grid = fig.add_gridspec(2, 3, width_ratios=[1.1, 1.0, 1.0])
+    fig = plt.figure(figsize=(16, 6))
+    # Fixed margins, as `sim.results.plot_run`: the constrained layout was a good part of the plot's time.
+    grid = fig.add_gridspec(2, 3, width_ratios=[1.1, 1.0, 1.0], left=0.05, right=0.95, bottom=0.09, top=0.93,
+                            wspace=0.22, hspace=0.2)
     track = fig.add_subplot(grid[:, 0])
     relative = fig.add_subplot(grid[:, 1])
     distance = fig.add_subplot(grid[0, 2])
