@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 from fwguide.compiled import ERROR_ROWS, column, maximum, njit
 from fwguide.compiled import ALONG_PATH_SPEED, ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE
 from fwguide.messages import PathErrors, UAVState
-from fwguide.paths.base import errors_from_block, errors_in_frame_at
+from fwguide.paths.base import errors_from_block, errors_in_frame_at, uav_columns
 from fwguide.paths.curve import SAMPLE_SPACING_M, SampledCurve, curve_at
 from fwguide.paths.route_plan import Route, RoutePiece
 
@@ -223,10 +223,8 @@ class RoutePath:
                      ground_east_mps: np.ndarray, arc_m: np.ndarray) -> tuple[PathErrors, np.ndarray]:
         """Projection errors at the windowed nearest point (refined on the osculating circle, as
         `SampledCurve.errors`) and the projection's rate ṡ (`route_errors_at` of each)."""
-        shape = np.broadcast_shapes(np.shape(np.atleast_1d(north_m)), np.shape(np.atleast_1d(arc_m)))
-        arrays = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float)) for v in
-                                       (north_m, east_m, ground_north_mps, ground_east_mps, arc_m)))
-        columns = np.stack([a.ravel() for a in arrays])
+        shape, columns = uav_columns(np.atleast_1d(north_m), np.atleast_1d(east_m), ground_north_mps, ground_east_mps,
+                                     np.atleast_1d(arc_m))
         block = np.empty((len(ERROR_ROWS), columns.shape[1]))
         out = np.empty((3, columns.shape[1]))
         _route_errors(self.curve.kernel_table, self.kernel_parameters, columns, block, out)

@@ -21,6 +21,7 @@ import numpy as np
 
 from fwguide.sensing.camera import CameraAttitude
 from fwguide.sensing.geolocation import CameraFrames, Geolocator
+from fwguide.sensing.pointing import INPUT_STEPS
 
 ANGLE_NAMES = ("roll_rad", "pitch_rad", "yaw_rad", "pan_rad", "tilt_rad")
 
@@ -85,7 +86,7 @@ class CameraNoise:
                          self.pixel_sigma_px, self.pixel_sigma_px, self.terrain_sigma_m])
 
 
-_STEPS = np.array([0.01, 0.01, 0.01, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 0.01, 0.01, 0.01])
+_STEPS = np.array(INPUT_STEPS)
 
 
 def _perturbed(geolocator: Geolocator, frames: CameraFrames, source: int, delta: float,

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.compiled import column, njit
 from fwguide.sensing.camera import CameraAttitude, PinholeCamera, project
-from fwguide.sensing.pointing import gimbal_step_at, ideal_angles_at
+from fwguide.sensing.pointing import full_circle_pan_at, gimbal_step_at, ideal_angles_at
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class Gimbal:
 
     @property
     def full_circle_pan(self) -> bool:
-        return self.pan_max_rad - self.pan_min_rad >= 2.0 * math.pi - 1e-12
+        return bool(full_circle_pan_at(self.pan_min_rad, self.pan_max_rad))
 
     @property
     def limits(self) -> tuple[float, float, float, float, float]:

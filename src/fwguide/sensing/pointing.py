@@ -20,8 +20,9 @@ Rotation = tuple[float, float, float, float, float, float, float, float, float]
 
 BELOW_TOLERANCE = 1e-9
 """Straight below: the line of sight's horizontal part under this fraction of its length holds the pan."""
-POSITION_STEP_M, ANGLE_STEP_RAD, PIXEL_STEP_PX, HEIGHT_STEP_M = 0.01, 1e-5, 0.01, 0.01
-"""Central-difference steps of the fix's Jacobian, per kind of input (`camera_noise._STEPS`)."""
+INPUT_STEPS = (0.01, 0.01, 0.01, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 0.01, 0.01, 0.01)
+"""Central-difference steps of the fix's Jacobian, per input (INPUTS order): m, rad, px, m. The
+general `camera_noise.fix_covariance` takes the same."""
 INPUTS = 11
 """The inputs of a fix's covariance: position n, e, d; roll, pitch, yaw; pan, tilt; pixel u, v; terrain height."""
 
@@ -108,6 +109,12 @@ def ideal_angles_at(roll_rad: float, pitch_rad: float, yaw_rad: float, los_n: fl
 
 
 @njit
+def full_circle_pan_at(pan_min_rad: float, pan_max_rad: float) -> bool:
+    """Whether the pan limits span the full circle (the pan then turns the short way round)."""
+    return pan_max_rad - pan_min_rad >= 2.0 * math.pi - 1e-12
+
+
+@njit
 def gimbal_step_at(limits: tuple[float, float, float, float, float], roll_rad: float, pitch_rad: float,
                    yaw_rad: float, los_n: float, los_e: float, los_d: float, pan_rad: float, tilt_rad: float,
                    dt_s: float) -> tuple[float, float, bool]:
@@ -116,7 +123,7 @@ def gimbal_step_at(limits: tuple[float, float, float, float, float], roll_rad: f
     angle limits (a full-circle pan turns the short way round), the move into ±rate·dt;
     `limited` whether a limit bound the command."""
     pan_min, pan_max, tilt_min, tilt_max, rate = limits
-    full_circle = pan_max - pan_min >= 2.0 * math.pi - 1e-12
+    full_circle = full_circle_pan_at(pan_min, pan_max)
     pan_goal, tilt_goal = ideal_angles_at(roll_rad, pitch_rad, yaw_rad, los_n, los_e, los_d, pan_rad)
     if full_circle:
         pan_delta = wrap(pan_goal - pan_rad)
@@ -191,16 +198,6 @@ def perturbed_fix_at(camera: tuple[float, float, float, float, float], pose: tup
 
 
 @njit
-def input_step(source: int) -> float:
-    """The central-difference step of input `source`."""
-    if source < 3:
-        return POSITION_STEP_M
-    if source < 8:
-        return ANGLE_STEP_RAD
-    return PIXEL_STEP_PX if source < 10 else HEIGHT_STEP_M
-
-
-@njit
 def flat_fix_covariance_at(camera: tuple[float, float, float, float, float], pose: tuple[float, float, float, float,
                            float, float, float, float, float, float], ground_height_m: float, max_range_m: float,
                            sigmas: tuple[float, float, float, float, float, float, float, float, float, float, float],
@@ -214,7 +211,7 @@ def flat_fix_covariance_at(camera: tuple[float, float, float, float, float], pos
         sigma = sigmas[source]
         if sigma == 0.0:
             continue
-        step = input_step(source)
+        step = INPUT_STEPS[source]
         ok_plus, n_plus, e_plus, d_plus = perturbed_fix_at(camera, pose, ground_height_m, max_range_m, source, step)
         ok_minus, n_minus, e_minus, d_minus = perturbed_fix_at(camera, pose, ground_height_m, max_range_m, source,
                                                                -step)

@@ -227,20 +227,21 @@ def simulate(
                                 route_record=route_record)
     if run_noise is not None and session is not None:
         from fwguide.sim import tracking_loop  # here: a path run need not import tracking
-    if run_noise is not None and session is not None and tracking_loop.supports(plant, path, law):
-        # The whole tracking run in compiled calls (sim/tracking_loop.py), of the same kernels.
-        from fwguide.tracking.provider import TrackingProvider, TrackingSession
 
-        final, recorded, provider_trace = tracking_loop.run(cast(KinematicPlant, plant), cast(TrackingProvider, path),
-                                                      cast(TrackingSession, session), law, initial_state, steps, dt_s,
-                                                      record_every, samples, run_noise)
-        for row, name in enumerate(loop.LOOP_TRACE):
-            buffers[name] = recorded[row]
-        for row, name in enumerate(tracking_loop.TRACKING_TRACE):
-            buffers[name] = provider_trace[row]
-        times[:] = np.asarray(record_steps[:samples], dtype=float) * dt_s
-        return SimulationResult(Trace(times, buffers) if record else None, session.metrics(), cast(StateT, final),
-                                steps, provider_state=session.final_state)
+        if tracking_loop.supports(plant, path, law):
+            # The whole tracking run in compiled calls (sim/tracking_loop.py), of the same kernels.
+            from fwguide.tracking.provider import TrackingProvider, TrackingSession
+
+            final, recorded, provider_trace = tracking_loop.run(
+                cast(KinematicPlant, plant), cast(TrackingProvider, path), cast(TrackingSession, session), law,
+                initial_state, steps, dt_s, record_every, samples, run_noise)
+            for row, name in enumerate(loop.LOOP_TRACE):
+                buffers[name] = recorded[row]
+            for row, name in enumerate(tracking_loop.TRACKING_TRACE):
+                buffers[name] = provider_trace[row]
+            times[:] = np.asarray(record_steps[:samples], dtype=float) * dt_s
+            return SimulationResult(Trace(times, buffers) if record else None, session.metrics(), cast(StateT, final),
+                                    steps, provider_state=session.final_state)
     airspeed_cmd: np.ndarray | None = None
     k = 0
     while k <= steps:

@@ -312,5 +312,4 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
     metrics.steady_samples = int(np.count_nonzero(is_steady(np.arange(steps + 1) * dt_s, metrics.steady_start_s, dt_s)))
     metrics.steps = steps + 1
     metrics.final_time_s = steps * dt_s
-    gust = noise.gust if noise.has_gust else None
-    return plant.state_of(state, initial_state.altitude_m, gust), trace, frame_trace
+    return plant.state_of(state, initial_state.altitude_m, noise.final_gust), trace, frame_trace

@@ -69,6 +69,11 @@ class RunNoise:
     def noisy(self) -> bool:
         return self.navigation.shape[1] > 0
 
+    @property
+    def final_gust(self) -> np.ndarray | None:
+        """The gust filters as the run left them (`UAVState.gust`), None without gusts."""
+        return self.gust if self.has_gust else None
+
     def stretch(self, count: int, steps: int, other_normals_per_step: int = 0) -> int:
         """Steps per stretch: every stream's normals for it within NORMALS_PER_STRETCH."""
         per_step = max(3 * count * self.has_gust, 3 * count * self.noisy, other_normals_per_step)

@@ -86,8 +86,6 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
     kinematics = np.empty((len(KINEMATIC_ROWS), count))
     law_kinematics = np.empty((len(KINEMATIC_ROWS), count))
     seen = np.empty((len(TARGET_FIELDS), count))
-    north_now = np.empty(count)
-    east_now = np.empty(count)
     samples = trace.shape[1]
     for b in numba.prange((count + BLOCK - 1) // BLOCK):
         lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
@@ -124,7 +122,6 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                 else:
                     seen[T_NORTH, i], seen[T_EAST, i], seen[T_NORTH_MPS, i] = t_n, t_e, t_vn
                     seen[T_EAST_MPS, i], seen[T_TURN_RATE, i] = t_ve, t_rate
-                north_now[i], east_now[i] = north, east
                 # What the UAV knows of itself (the law's kinematics, in the air mass once convoying).
                 if noisy:
                     seen_n, seen_e = observed_at(kinematics, law_kinematics, navigation, i, north, east)
@@ -258,5 +255,4 @@ def run(plant: KinematicPlant, provider: TrackingProvider, session: TrackingSess
     session.settled = max(0, steps + 1 - session.settle_step)
     if sensor is not None:
         session.sensor_state = SensorState(sensor_block)
-    return plant.state_of(state, initial_state.altitude_m, noise.gust if noise.has_gust else None), trace, \
-        provider_trace
+    return plant.state_of(state, initial_state.altitude_m, noise.final_gust), trace, provider_trace

@@ -300,8 +300,7 @@ class CameraInTheLoop:
         object.__setattr__(self, "hidden_ends", ends)
         camera, gimbal, noise = self.camera, self.gimbal, self.noise
         values = [camera.focal_px, camera.principal_u, camera.principal_v, camera.width_px, camera.height_px,
-                  gimbal.pan_min_rad, gimbal.pan_max_rad, gimbal.tilt_min_rad, gimbal.tilt_max_rad,
-                  gimbal.rate_limit_rps, self.ground_height_m, self.acceleration_psd, self.search_sigmas,
+                  *gimbal.limits, self.ground_height_m, self.acceleration_psd, self.search_sigmas,
                   self.covariance_every_s, self.max_range_m, noise.correlation_time_s, *noise.input_sigmas(),
                   *noise.attitude_bias_rad, *noise.gimbal_bias_rad]
         object.__setattr__(self, "parameters", np.array(values, dtype=float))

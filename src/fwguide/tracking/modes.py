@@ -28,13 +28,13 @@ from fwguide.tracking import regulated
 from fwguide.tracking.capture import capture_band_fraction, capture_time_bounds_s
 from fwguide.tracking.choice import APPROACH, CONVOY, LOITER
 from fwguide.tracking.convoy import ConvoyGeometry
-from fwguide.tracking.convoy_state import (AUTO, CANDIDATE, CANDIDATE_TIME, CONVOY_ONLY, KEY_DEVIATION, KEY_ENTRY_GAP,
-                                           KEY_RATIO, KEY_STANDOFF, LOITER_ONLY, MODE,
-                                           OUTSIDE_BAND, P_STANDOFF, P_TURN_RADIUS, PARAMETER_FIELDS, PROVISIONAL, RECAPTURES, SPEED_ESTIMATE,
-                                           STATE_FIELDS, SWITCHES, TARGET_FIELDS, ControllerState, ConvoyState)
+from fwguide.tracking.convoy_state import (AUTO, CANDIDATE, CANDIDATE_TIME, CONVOY_ONLY, LOITER_ONLY, MODE,
+                                           OUTSIDE_BAND, P_STANDOFF, PARAMETER_FIELDS, PROVISIONAL, RECAPTURES,
+                                           SPEED_ESTIMATE, STATE_FIELDS, SWITCHES, TARGET_FIELDS, ControllerState,
+                                           ConvoyState)
 from fwguide.tracking.loiter import relative_period_s
 from fwguide.tracking.step import controller_start, controller_steps, mode_choices, pattern_airspeeds
-from fwguide.tracking.weave import MEMO, cached_summary, predicted_convoy_deviation, ratio_key, weave_key, weave_period_s
+from fwguide.tracking.weave import MEMO, predicted_convoy_deviation, weave_period_s
 
 __all__ = ["ControllerState", "ConvoyState", "TrackingController"]
 
@@ -163,13 +163,8 @@ class TrackingController:
         course = column(target_course_rad, count)
         parameters = self.parameter_block(count)
         ratio = np.clip(speed / self.airspeed_mps, 1e-3, 0.999)
-        # Each UAV remembers the ideal weave it last looked up; a batch shares a few (one per
-        # distinct ρ and R_d/r), so they come from the package's cache, not one solve per UAV.
-        keys = [(ratio_key(rho), weave_key(over)) for rho, over in
-                zip(ratio.tolist(), (parameters[P_STANDOFF] / parameters[P_TURN_RADIUS]).tolist())]
-        summaries = {key: cached_summary(*key) for key in set(keys)}
-        block[KEY_RATIO], block[KEY_STANDOFF] = np.array(keys).T
-        block[KEY_ENTRY_GAP], block[KEY_DEVIATION] = np.array([summaries[key] for key in keys]).T
+        # Each UAV's ideal weave comes from the memo (a batch shares a few: one per distinct ρ and
+        # R_d/r), not one solve per UAV.
         controller_start(parameters, block, MEMO[0], ratio, course)
         return ControllerState(block, 0.0)
 
