@@ -97,7 +97,7 @@ def test_no_private_name_is_imported_from_another_module():
 
 
 LAYERS = (
-    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.compiled", "fwguide.files", "fwguide.frames", "fwguide.messages", "fwguide.numerics", "fwguide.wind",
+    ("geometry", ("fwguide", "fwguide.atomic", "fwguide.compiled", "fwguide.figures", "fwguide.files", "fwguide.frames", "fwguide.messages", "fwguide.numerics", "fwguide.wind",
                   "fwguide.rotations", "fwguide.turbulence", "fwguide.paths")),
     ("plants", ("fwguide.plants",)),
     ("guidance", ("fwguide.guidance",)),
@@ -107,7 +107,8 @@ LAYERS = (
     ("scenario", ("fwguide.scenario", "fwguide.missions", "fwguide.scenario_paths", "fwguide.scenario_plant", "fwguide.scenario_ranges", "fwguide.build",
                   "fwguide.scenario_tracking", "fwguide.scenarios")),
     ("experiments", ("fwguide.experiments",)),
-    ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_mission", "fwguide.cli_geolocate", "fwguide.cli_score", "fwguide.cli_io", "fwguide.__main__")),
+    ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_mission", "fwguide.cli_geolocate", "fwguide.cli_score", "fwguide.cli_io", "fwguide.console",
+             "fwguide.__main__")),
 )
 """The layers, lowest first (README's package map): a module imports only from its own layer or below."""
 

@@ -68,19 +68,25 @@ def run(
     left as it was).
     Warnings (e.g. a path tighter than the UAV can turn) go to stderr and to metrics.json.
     """
-    from fwguide.experiments.runs.single import run_to
+    from fwguide import figures
 
-    from fwguide.scenario import ScenarioError
+    figures.prepare()  # matplotlib imports in a helper process while this one loads and flies
+    try:
+        from fwguide.experiments.runs.single import run_to
+        from fwguide.scenario import ScenarioError
 
-    config = _load_for_run(scenario)
-    if config.is_tracking:
-        _run_tracking(config, scenario, out)
-        return
-    with output_folder(out, [scenario], RUN_OUTPUTS) as stage:
-        try:
-            result, written = run_to(config, stage)
-        except ScenarioError as exc:
-            fail(str(exc))
+        config = _load_for_run(scenario)
+        if config.is_tracking:
+            figures.release()
+            _run_tracking(config, scenario, out)
+            return
+        with output_folder(out, [scenario], RUN_OUTPUTS) as stage:
+            try:
+                result, written = run_to(config, stage)
+            except ScenarioError as exc:
+                fail(str(exc))
+    finally:
+        figures.release()
     table = Table(title=f"{result.metrics['law']} on {result.metrics['path_type']}", show_header=True)
     table.add_column("metric")
     table.add_column("value", justify="right")

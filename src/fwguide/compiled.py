@@ -67,6 +67,13 @@ def njit(function: _F) -> _F:
     return cast(_F, numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")(function))
 
 
+def njit_inline(function: _F) -> _F:
+    """`njit` inlined into its callers by numba (its IR, before typing): a dispatch on an id the
+    caller holds as a constant (`sim.loop.flight`) keeps only the branch taken, so only that
+    branch's kernels are compiled."""
+    return cast(_F, numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", inline="always")(function))
+
+
 def njit_parallel(function: _F) -> _F:
     """`njit` for a loop over UAVs that runs on every core (`numba.prange`)."""
     return cast(_F, numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", parallel=True)(function))

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fwguide.compiled import errors_block, kinematics_block, njit
+from fwguide.compiled import errors_block, kinematics_block, njit, njit_inline
 from fwguide.guidance.base import MEMORY_ROWS, PARAMETER_ROWS  # noqa: F401  (the blocks' shapes, re-exported)
 from fwguide.guidance.geometric import carrot_command, nonlinear_guidance_command, pursuit_line_of_sight_command
 from fwguide.guidance.l1 import l1_command
@@ -40,7 +40,7 @@ def kernel_id(law: GuidanceLaw) -> int:
                         f"allowed: {', '.join(KERNELS)}") from None
 
 
-@njit
+@njit_inline
 def law_command(kernel: int, p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, i: int,
                 dt_s: float) -> tuple[float, float]:
     """(bank command, airspeed command or NaN) of UAV i by the kernel of id `kernel` (KERNELS)."""

@@ -19,6 +19,7 @@ everything else runs the NumPy engine loop.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numba
 import numpy as np
@@ -35,6 +36,7 @@ from fwguide.compiled import (
     KINEMATIC_ROWS,
     column,
     njit,
+    njit_inline,
     njit_parallel,
 )
 from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, ground_speed_squared_at, memory_block
@@ -74,7 +76,7 @@ BLOCK = 32
 """UAVs stepped together in one thread."""
 
 
-@njit
+@njit_inline
 def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: float, east_m: float,
                    ground_north_mps: float, ground_east_mps: float, arc: np.ndarray, interval: np.ndarray,
                    errors: np.ndarray, i: int) -> tuple[float, float, float]:
@@ -133,97 +135,115 @@ def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinemat
     trace[10, sample, i] = altitude_m
 
 
-@njit_parallel
-def fly(kernel: int, kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path_kind: int, path: np.ndarray,
-        table: np.ndarray, arc: np.ndarray, interval: np.ndarray, plant_parameters: np.ndarray,
-        plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray, gust_parameters: np.ndarray,
-        gust: np.ndarray, plant_normals: np.ndarray, navigation_parameters: np.ndarray, navigation: np.ndarray,
-        navigation_normals: np.ndarray, sums: np.ndarray, progress: np.ndarray, period_m: float, reach_band_m: float,
-        steady_start_s: float, on_route: bool, schedule: np.ndarray, record: np.ndarray, entered: np.ndarray, max_cross: np.ndarray,
-        max_course: np.ndarray, max_bank: np.ndarray, piece_starts: np.ndarray, end_arc_m: float, first_step: int,
-        end_step: int, steps: int, dt_s: float, record_every: int, trace: np.ndarray,
-        frame_trace: np.ndarray) -> None:
-    """Steps `first_step` … `end_step` − 1 of a run of steps 0 … `steps` of every UAV, as
-    `sim.engine.simulate` runs them: the gust (a non-empty `gust` block) in the kinematics, the
-    errors, the law on what the navigation solution reports (a non-empty `navigation` block: the
-    errors again from the reported position and velocity, and the errors' step), the metrics and
-    (every `record_every` steps, and at the last) the trace at each step, then the plant step (not
-    after the last; a frame's point moves on by ṡ·dt with it) and the gust filters' step. The
-    normals are this stretch's, one row per step (`sim.noise.RunNoise.draw`). `on_route` (a route,
-    or a frame on one): its
-    airspeed `schedule` (2, M) and its record (`sim.route_record.route_record_at`: the block
-    `record`, the per-piece figures, the pieces' start arcs and the route's end). `state`, `memory`,
-    `sums`, `progress`, the frame memory `arc` and its table `interval`, `gust`, `navigation` and
-    the route's record move on in place.
-    An empty trace (0 samples) records nothing. `kernel` ≥ 0: every UAV flies that law kernel;
-    −1: UAV i flies `kernels[i]` (a LawSet). The id is a run-time value, not a literal: with
-    `numba.literally` numba ran its front end again at every call (40 ms, measured), for no
-    measurable gain in the loop."""
-    count = state.shape[1]
-    errors = np.empty((len(ERROR_ROWS), count))
-    law_errors = np.empty((len(ERROR_ROWS), count))
-    kinematics = np.empty((len(KINEMATIC_ROWS), count))
-    law_kinematics = np.empty((len(KINEMATIC_ROWS), count))
-    samples = trace.shape[1]
-    has_gust, noisy = gust.shape[1] > 0, navigation.shape[1] > 0
-    for b in numba.prange((count + BLOCK - 1) // BLOCK):
-        lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
-        for k in range(first_step, end_step):
-            time_s = k * dt_s
-            first, last = k == 0, k == steps
-            steady = time_s >= steady_start_s - 1e-9 * dt_s
-            sample = sample_index(k, steps, record_every, samples)
-            row = k - first_step
-            for i in range(lo, hi):
-                north, east = state[NORTH, i], state[EAST, i]
-                gust_n = gust_e = 0.0
-                if has_gust:
-                    gust_n, gust_e = gust_ned_at(gust_parameters, gust, i, state[STATE_HEADING, i])
-                kinematics_at(plant_parameters, plant_scalars, state, i, gust_n, gust_e, kinematics)
-                rate, reference_n, reference_e = path_errors_at(
-                    path_kind, path, table, north, east, kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i],
-                    arc, interval, errors, i)
-                if noisy:
-                    seen_n, seen_e = observed_at(kinematics, law_kinematics, navigation, i, north, east)
-                    # The frame's point moves on what the UAV knows.
-                    rate = path_errors_at(path_kind, path, table, seen_n, seen_e, law_kinematics[GROUND_NORTH, i],
-                                          law_kinematics[GROUND_EAST, i], arc, interval, law_errors, i)[0]
-                    navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
-                                       navigation_normals[row, count + i], navigation_normals[row, 2 * count + i])
-                    if has_memory(path_kind):
-                        arc[i] = law_errors[ALONG_TRACK, i]  # the memory goes on from where the frame put its point
-                    law = kernel if kernel >= 0 else kernels[i]
-                    bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, law_errors, law_kinematics, i,
-                                                         dt_s)
-                    along_seen = law_errors[ALONG_TRACK, i]
-                else:
-                    if has_memory(path_kind):
-                        arc[i] = errors[ALONG_TRACK, i]
-                    law = kernel if kernel >= 0 else kernels[i]
-                    bank_cmd, airspeed_cmd = law_command(law, law_parameters, memory, errors, kinematics, i, dt_s)
-                    along_seen = errors[ALONG_TRACK, i]
-                if on_route:
-                    if schedule.shape[1] > 0:  # a mission's speed changes command the airspeed
-                        airspeed_cmd = scheduled_airspeed_at(schedule, path, along_seen)
-                    route_record_at(record, entered, max_cross, max_course, max_bank, piece_starts, path, end_arc_m,
-                                    reach_band_m, i, time_s, first, errors[ALONG_TRACK, i], errors[CROSS_TRACK, i],
-                                    errors[COURSE_ERROR, i], state[STATE_BANK, i])
-                progress_update_at(progress, i, errors[ALONG_TRACK, i], first, period_m)
-                metrics_update_at(sums, i, time_s, errors[CROSS_TRACK, i], state[STATE_BANK, i], bank_cmd, first,
-                                  last, steady, reach_band_m)
-                if sample >= 0:
-                    record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
-                    if path_kind >= CURVE_FRAME:
-                        frame_trace[0, sample, i] = reference_n
-                        frame_trace[1, sample, i] = reference_e
-                        frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
-                if not last:
-                    step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s)
+def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
+    """`fly` for one law kernel (−1: a LawSet) and one path kind, held as the closure's
+    constants: numba keeps only the branches they take (`law_command` and `path_errors_at` are
+    inlined), so a run compiles only its own law and path, not all of them (the general loop took
+    23 s to compile from a cold cache). numba's cache tells the closures apart by those constants."""
+
+    @njit_parallel
+    def fly(kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path: np.ndarray,
+            table: np.ndarray, arc: np.ndarray, interval: np.ndarray, plant_parameters: np.ndarray,
+            plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray, gust_parameters: np.ndarray,
+            gust: np.ndarray, plant_normals: np.ndarray, navigation_parameters: np.ndarray, navigation: np.ndarray,
+            navigation_normals: np.ndarray, sums: np.ndarray, progress: np.ndarray, period_m: float,
+            reach_band_m: float, steady_start_s: float, on_route: bool, schedule: np.ndarray, record: np.ndarray,
+            entered: np.ndarray, max_cross: np.ndarray, max_course: np.ndarray, max_bank: np.ndarray,
+            piece_starts: np.ndarray, end_arc_m: float, first_step: int, end_step: int, steps: int, dt_s: float,
+            record_every: int, trace: np.ndarray, frame_trace: np.ndarray) -> None:
+        """Steps `first_step` … `end_step` − 1 of a run of steps 0 … `steps` of every UAV, as
+        `sim.engine.simulate` runs them: the gust (a non-empty `gust` block) in the kinematics, the
+        errors, the law on what the navigation solution reports (a non-empty `navigation` block: the
+        errors again from the reported position and velocity, and the errors' step), the metrics and
+        (every `record_every` steps, and at the last) the trace at each step, then the plant step (not
+        after the last; a frame's point moves on by ṡ·dt with it) and the gust filters' step. The
+        normals are this stretch's, one row per step (`sim.noise.RunNoise.draw`). `on_route` (a route,
+        or a frame on one): its
+        airspeed `schedule` (2, M) and its record (`sim.route_record.route_record_at`: the block
+        `record`, the per-piece figures, the pieces' start arcs and the route's end). `state`, `memory`,
+        `sums`, `progress`, the frame memory `arc` and its table `interval`, `gust`, `navigation` and
+        the route's record move on in place.
+        An empty trace (0 samples) records nothing. The law kernel and the path kind are the
+        flight's constants (`flight`); a LawSet (kernel −1): UAV i flies `kernels[i]`."""
+        count = state.shape[1]
+        errors = np.empty((len(ERROR_ROWS), count))
+        law_errors = np.empty((len(ERROR_ROWS), count))
+        kinematics = np.empty((len(KINEMATIC_ROWS), count))
+        law_kinematics = np.empty((len(KINEMATIC_ROWS), count))
+        samples = trace.shape[1]
+        has_gust, noisy = gust.shape[1] > 0, navigation.shape[1] > 0
+        # What the law flies on: the errors from the navigation solution, or the truth without noise.
+        seen_errors = law_errors if noisy else errors
+        seen_kinematics = law_kinematics if noisy else kinematics
+        for b in numba.prange((count + BLOCK - 1) // BLOCK):
+            lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
+            for k in range(first_step, end_step):
+                time_s = k * dt_s
+                first, last = k == 0, k == steps
+                steady = time_s >= steady_start_s - 1e-9 * dt_s
+                sample = sample_index(k, steps, record_every, samples)
+                row = k - first_step
+                for i in range(lo, hi):
+                    north, east = state[NORTH, i], state[EAST, i]
+                    gust_n = gust_e = 0.0
                     if has_gust:
-                        gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
-                                     plant_normals[row, 2 * count + i])
-                    if has_memory(path_kind):
-                        arc[i] = arc[i] + rate * dt_s
+                        gust_n, gust_e = gust_ned_at(gust_parameters, gust, i, state[STATE_HEADING, i])
+                    kinematics_at(plant_parameters, plant_scalars, state, i, gust_n, gust_e, kinematics)
+                    rate, reference_n, reference_e = path_errors_at(
+                        path_kind, path, table, north, east, kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i],
+                        arc, interval, errors, i)
+                    if noisy:
+                        seen_n, seen_e = observed_at(kinematics, law_kinematics, navigation, i, north, east)
+                        # The frame's point moves on what the UAV knows.
+                        rate = path_errors_at(path_kind, path, table, seen_n, seen_e, law_kinematics[GROUND_NORTH, i],
+                                              law_kinematics[GROUND_EAST, i], arc, interval, law_errors, i)[0]
+                        navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
+                                           navigation_normals[row, count + i], navigation_normals[row, 2 * count + i])
+                    if has_memory(path_kind):  # the memory goes on from where the frame put its point
+                        arc[i] = seen_errors[ALONG_TRACK, i]
+                    if kernel >= 0:
+                        bank_cmd, airspeed_cmd = law_command(kernel, law_parameters, memory, seen_errors,
+                                                             seen_kinematics, i, dt_s)
+                    else:
+                        bank_cmd, airspeed_cmd = law_command(kernels[i], law_parameters, memory, seen_errors,
+                                                             seen_kinematics, i, dt_s)
+                    along_seen = seen_errors[ALONG_TRACK, i]
+                    if on_route:
+                        if schedule.shape[1] > 0:  # a mission's speed changes command the airspeed
+                            airspeed_cmd = scheduled_airspeed_at(schedule, path, along_seen)
+                        route_record_at(record, entered, max_cross, max_course, max_bank, piece_starts, path, end_arc_m,
+                                        reach_band_m, i, time_s, first, errors[ALONG_TRACK, i], errors[CROSS_TRACK, i],
+                                        errors[COURSE_ERROR, i], state[STATE_BANK, i])
+                    progress_update_at(progress, i, errors[ALONG_TRACK, i], first, period_m)
+                    metrics_update_at(sums, i, time_s, errors[CROSS_TRACK, i], state[STATE_BANK, i], bank_cmd, first,
+                                      last, steady, reach_band_m)
+                    if sample >= 0:
+                        record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
+                        if path_kind >= CURVE_FRAME:
+                            frame_trace[0, sample, i] = reference_n
+                            frame_trace[1, sample, i] = reference_e
+                            frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
+                    if not last:
+                        step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s)
+                        if has_gust:
+                            gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
+                                         plant_normals[row, 2 * count + i])
+                        if has_memory(path_kind):
+                            arc[i] = arc[i] + rate * dt_s
+
+    return fly
+
+
+_FLIGHTS: dict[tuple[int, int], Callable[..., None]] = {}
+
+
+def flight(kernel: int, path_kind: int) -> Callable[..., None]:
+    """The compiled loop for law kernel `kernel` (−1: a LawSet) on path kind `path_kind`, made on
+    first use (and compiled on its first call, or loaded from numba's cache)."""
+    key = (int(kernel), int(path_kind))
+    if key not in _FLIGHTS:
+        _FLIGHTS[key] = _flight(*key)
+    return _FLIGHTS[key]
 
 
 def limit_threads(count: int) -> None:
@@ -296,11 +316,12 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
         record_block, starts = np.zeros((4, count)), np.zeros(0)
         entered = max_cross = max_course = max_bank = np.zeros((count, 0))
     stretch = noise.stretch(count, steps)
+    fly = flight(kernel, kind)
     first = 0
     while first <= steps:
         end = min(first + stretch, steps + 1)
         plant_normals, navigation_normals = noise.draw(first, end, steps, count)
-        fly(kernel, kernels, law_parameters, memory, kind, parameters, table, arc, interval, plant_parameters,
+        fly(kernels, law_parameters, memory, parameters, table, arc, interval, plant_parameters,
             plant.scalar_parameters, state, altitude, noise.gust_parameters, noise.gust, plant_normals,
             noise.navigation_parameters, noise.navigation, navigation_normals, metrics.sums, progress.block,
             float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s),

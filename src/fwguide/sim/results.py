@@ -10,6 +10,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fwguide.atomic import write_atomic, write_json_atomic
+from fwguide.figures import draw
 from fwguide.sim.engine import SimulationResult, Trace
 
 if TYPE_CHECKING:
@@ -80,56 +81,15 @@ def write_run(out_dir: Path, metrics: dict[str, Any], result: SimulationResult, 
 
 
 def plot_run(result: SimulationResult, path: PlottablePath, title: str, target: Path) -> None:
-    """Ground track with the path; cross-track and bank against time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """Ground track with the path; cross-track and bank against time (`figures.run_figure`, drawn
+    by the command's figure helper if it started one)."""
     trace = _recorded(result)
-    time_s = trace.time_s
     north, east = trace.column("north_m", 0), trace.column("east_m", 0)
-    fig = plt.figure(figsize=(11, 6.5))
-    # Fixed margins: the constrained layout took half of the plot's 0.5 s (`fwguide run`'s start).
-    grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1.0], left=0.07, right=0.93, bottom=0.08, top=0.95, wspace=0.22,
-                            hspace=0.18)
-    track = fig.add_subplot(grid[:, 0])
     path_north, path_east = path.sample(north, east)
-    track.plot(path_east, path_north, "k--", lw=1, label="path")
-    track.plot(east, north, "C0", lw=1.5, label="UAV")
-    track.plot(east[0], north[0], "C0o", label="start")
-    reference_north = trace.column("reference_north_m", 0)
-    if np.any(np.isfinite(reference_north)):
-        reference_east = trace.column("reference_east_m", 0)
-        track.plot(reference_east, reference_north, color="C3", lw=0.8, alpha=0.6, label="reference point")
-        track.plot(reference_east[-1], reference_north[-1], "C3s", ms=5)
-    track.set_xlabel("east [m]")
-    track.set_ylabel("north [m]")
-    track.set_aspect("equal", adjustable="datalim")
-    track.legend(loc="best")
-    track.set_title(title)
-    cross = fig.add_subplot(grid[0, 1])
-    cross.plot(time_s, trace.column("cross_track_m", 0), "C0")
-    cross.axhline(0.0, color="k", lw=0.5)
-    cross.set_ylabel("cross-track [m]")
-    cross.grid(alpha=0.3)
-    bank = fig.add_subplot(grid[1, 1], sharex=cross)
-    bank.plot(time_s, np.degrees(trace.column("bank_cmd_rad", 0)), "C1", lw=1, label="command")
-    bank.plot(time_s, np.degrees(trace.column("bank_rad", 0)), "C0", lw=1, label="bank")
-    bank.set_xlabel("time [s]")
-    bank.set_ylabel("bank [deg]")
-    bank.legend(loc="best")
-    bank.grid(alpha=0.3)
-    plot_airspeed_if_varying(bank, time_s, trace.column("airspeed_mps", 0))
-    fig.savefig(target, format="png", dpi=110)
-    plt.close(fig)
-
-
-def plot_airspeed_if_varying(axes: Any, time_s: np.ndarray, airspeed_mps: np.ndarray) -> None:
-    """The airspeed on a second y-axis of `axes`, when it varies (an airspeed range is flown)."""
-    finite = airspeed_mps[np.isfinite(airspeed_mps)]
-    if finite.size == 0 or float(np.ptp(finite)) <= 1e-9:
-        return
-    speed = axes.twinx()
-    speed.plot(time_s, airspeed_mps, "C2", lw=1)
-    speed.set_ylabel("airspeed [m/s]", color="C2")
+    draw("run", {"title": title, "time_s": trace.time_s, "north_m": north, "east_m": east, "path_north_m": path_north,
+                 "path_east_m": path_east, "reference_north_m": trace.column("reference_north_m", 0),
+                 "reference_east_m": trace.column("reference_east_m", 0),
+                 "cross_track_m": trace.column("cross_track_m", 0),
+                 "bank_cmd_deg": np.degrees(trace.column("bank_cmd_rad", 0)),
+                 "bank_deg": np.degrees(trace.column("bank_rad", 0)), "airspeed_mps": trace.column("airspeed_mps", 0)},
+         target)

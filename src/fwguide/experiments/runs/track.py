@@ -14,7 +14,7 @@ import pyarrow.parquet as pq
 from fwguide.atomic import write_atomic, write_json_atomic
 from fwguide.build import FlightSetup, build_setup, feasibility_warnings, fly_setup
 from fwguide.scenario import Scenario
-from fwguide.sim.results import plot_airspeed_if_varying
+from fwguide.figures import plot_airspeed_if_varying
 from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult
 from fwguide.tracking.choice import CONVOY, MODE_NAMES, NONE, choose_mode
 from fwguide.tracking.modes import ControllerState
@@ -130,13 +130,10 @@ def write_tracking_run(out_dir: Path, run: TrackingRun, title: str, origin: GeoO
 
 
 def _plot(run: TrackingRun, title: str, target: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot, as `sim.results.plot_run`
 
     result = run.result
-    fig = plt.figure(figsize=(16, 6))
+    fig = Figure(figsize=(16, 6))
     # Fixed margins, as `sim.results.plot_run`: the constrained layout was a good part of the plot's time.
     grid = fig.add_gridspec(2, 3, width_ratios=[1.1, 1.0, 1.0], left=0.05, right=0.95, bottom=0.09, top=0.93,
                             wspace=0.22, hspace=0.2)
@@ -169,7 +166,6 @@ def _plot(run: TrackingRun, title: str, target: Path) -> None:
     bank.grid(alpha=0.3)
     plot_airspeed_if_varying(bank, t, result.column("airspeed_mps"))
     fig.savefig(target, format="png", dpi=110)
-    plt.close(fig)
 
 
 def target_frame_track(result: TrackingResult, uav: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,33 @@
+"""The `fwguide` command's entry point: `fwguide.cli.main`, started without the cyclic garbage
+collector's passes over the imports.
+
+Importing the command (numba, numpy, pydantic, typer, pyarrow, the package's own kernels) makes
+some hundred thousand long-lived objects; the collector walks all of them again and again while
+they are made, and once more over all of them when the interpreter exits. Measured on `fwguide run
+examples/default.toml` (warm cache, 2 cores): ≈ 0.5 s of a 2.4 s run. So the collector is off
+while the command's modules import, what they made is frozen (`gc.freeze`: moved out of the
+collector's generations, as imported modules live to the end anyway) and the collector runs again
+for the command; at the end what the command made is frozen too, so the exit does not walk it.
+Only the command does this: importing `fwguide` as a library leaves the collector alone.
+"""
+
+from __future__ import annotations
+
+import gc
+
+
+def main() -> None:
+    gc.disable()
+    try:
+        from fwguide.cli import main as command
+    finally:
+        gc.freeze()
+        gc.enable()
+    try:
+        command()
+    finally:
+        gc.freeze()
+
+
+if __name__ == "__main__":
+    main()

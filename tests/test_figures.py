@@ -1,0 +1,67 @@
+import subprocess
+import sys
+
+import numpy as np
+
+from fwguide import figures
+
+
+def run_data(varying_airspeed=False):
+    time_s = np.linspace(0.0, 30.0, 301)
+    north = 20.0 * time_s
+    east = 50.0 * np.exp(-time_s / 8.0)
+    return {"title": "vector-field on line", "time_s": time_s, "north_m": north, "east_m": east, "path_north_m": north,
+            "path_east_m": np.zeros_like(east), "reference_north_m": np.full_like(north, np.nan),
+            "reference_east_m": np.full_like(east, np.nan), "cross_track_m": east,
+            "bank_cmd_deg": -30.0 * np.exp(-time_s / 4.0), "bank_deg": -28.0 * np.exp(-time_s / 4.0),
+            "airspeed_mps": 20.0 + (np.sin(time_s) if varying_airspeed else 0.0 * time_s)}
+
+
+def failing(*_):
+    raise AssertionError("drawn in this process, not by the helper")
+
+
+def test_the_helper_draws_what_this_process_would(tmp_path, monkeypatch):
+    data = run_data(varying_airspeed=True)
+    figures.run_figure(data, tmp_path / "here.png")
+    figures.prepare()
+    helper = figures._helper
+    assert helper is not None
+    monkeypatch.setitem(figures.FIGURES, "run", failing)  # this process's copy only: the helper has its own
+    figures.draw("run", data, tmp_path / "helper.png")
+    assert figures._helper is None and helper.returncode is not None  # used once, then gone
+    assert (tmp_path / "helper.png").read_bytes() == (tmp_path / "here.png").read_bytes()
+
+
+def test_a_failed_helper_leaves_the_figure_to_this_process(tmp_path, monkeypatch):
+    data = run_data()
+    broken = subprocess.Popen([sys.executable, "-c", "import sys; sys.exit(3)"], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE)
+    broken.wait()
+    monkeypatch.setattr(figures, "_helper", broken)
+    figures.draw("run", data, tmp_path / "fallback.png")
+    figures.run_figure(data, tmp_path / "here.png")
+    assert (tmp_path / "fallback.png").read_bytes() == (tmp_path / "here.png").read_bytes()
+    assert figures._helper is None
+
+
+def test_release_stops_an_unused_helper_and_serve_ends_without_a_request(tmp_path):
+    figures.prepare()
+    helper = figures._helper
+    assert helper is not None
+    figures.release()
+    assert figures._helper is None and helper.returncode is not None
+    figures.release()  # nothing to stop
+    ended = subprocess.run([sys.executable, "-c", "from fwguide.figures import serve; serve()"], input=b"",
+                           capture_output=True, timeout=120)
+    assert ended.returncode == 0 and ended.stdout == b""
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_console_entry_runs_the_command_and_leaves_the_collector_on():
+    code = ("import gc, sys\nfrom fwguide import console\nsys.argv = ['fwguide', 'laws']\n"
+            "try:\n    console.main()\nexcept SystemExit as exc:\n    assert exc.code in (0, None)\n"
+            "print('collector', gc.isenabled())")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "smc-dubins" in done.stdout and done.stdout.strip().endswith("collector True")
