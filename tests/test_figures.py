@@ -2,6 +2,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from fwguide import figures
 
@@ -17,18 +18,31 @@ def run_data(varying_airspeed=False):
             "airspeed_mps": 20.0 + (np.sin(time_s) if varying_airspeed else 0.0 * time_s)}
 
 
+def tracking_data(estimate=True):
+    time_s = np.linspace(0.0, 60.0, 601)
+    target_north, target_east = 5.0 * time_s, np.zeros_like(time_s)
+    north, east = target_north + 150.0 * np.cos(0.1 * time_s), 150.0 * np.sin(0.1 * time_s)
+    return {"title": "loiter — a.toml", "time_s": time_s, "north_m": north, "east_m": east,
+            "target_north_m": target_north, "target_east_m": target_east,
+            "estimate_north_m": target_north + 3.0 if estimate else None,
+            "estimate_east_m": target_east - 2.0 if estimate else None, "right_m": east, "ahead_m": north - target_north,
+            "standoff_m": 150.0, "allowed_error_fraction": 0.1, "distance_m": np.hypot(north - target_north, east),
+            "bank_deg": np.full_like(time_s, 20.0), "airspeed_mps": np.full_like(time_s, 20.0)}
+
+
 def failing(*_):
     raise AssertionError("drawn in this process, not by the helper")
 
 
-def test_the_helper_draws_what_this_process_would(tmp_path, monkeypatch):
-    data = run_data(varying_airspeed=True)
-    figures.run_figure(data, tmp_path / "here.png")
+@pytest.mark.parametrize("name, data", [("run", run_data(varying_airspeed=True)), ("run", run_data()),
+                                        ("tracking", tracking_data()), ("tracking", tracking_data(estimate=False))])
+def test_the_helper_draws_what_this_process_would(tmp_path, monkeypatch, name, data):
+    figures.FIGURES[name](data, tmp_path / "here.png")
     figures.prepare()
     helper = figures._helper
     assert helper is not None
-    monkeypatch.setitem(figures.FIGURES, "run", failing)  # this process's copy only: the helper has its own
-    figures.draw("run", data, tmp_path / "helper.png")
+    monkeypatch.setitem(figures.FIGURES, name, failing)  # this process's copy only: the helper has its own
+    figures.draw(name, data, tmp_path / "helper.png")
     assert figures._helper is None and helper.returncode is not None  # used once, then gone
     assert (tmp_path / "helper.png").read_bytes() == (tmp_path / "here.png").read_bytes()
 
@@ -65,3 +79,23 @@ def test_the_console_entry_runs_the_command_and_leaves_the_collector_on():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "smc-dubins" in done.stdout and done.stdout.strip().endswith("collector True")
+
+
+def test_fwguide_run_leaves_no_helper_behind(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from fwguide.cli import app
+
+    started = []
+    prepare = figures.prepare
+
+    def watched():
+        prepare()
+        started.append(figures._helper)
+
+    monkeypatch.setattr(figures, "prepare", watched)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[uav]\nairspeed_mps = -1\n", encoding="utf-8")
+    result = CliRunner().invoke(app, ["run", str(bad), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2 and not (tmp_path / "o").exists()
+    assert started and started[-1] is not None and started[-1].returncode is not None and figures._helper is None

@@ -77,7 +77,6 @@ def run(
 
         config = _load_for_run(scenario)
         if config.is_tracking:
-            figures.release()
             _run_tracking(config, scenario, out)
             return
         with output_folder(out, [scenario], RUN_OUTPUTS) as stage:

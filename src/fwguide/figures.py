@@ -1,7 +1,8 @@
 """Figures drawn from plain arrays, here or in a helper process that imported matplotlib meanwhile.
 
 The first figure a process draws pays for matplotlib's import, ≈ 0.6 s of the 2 s warm start of
-`fwguide run examples/default.toml` (2 cores). A command that will draw calls `prepare()` first:
+`fwguide run examples/default.toml` (2 cores). A command that will draw calls `prepare()` first
+(`fwguide run`, path following and tracking alike):
 that starts a second Python process which imports matplotlib on the other core while this one
 imports the rest and flies. `draw(name, data, target)` then hands it the figure's data (a dict of
 arrays and strings) and waits for the PNG; without a helper, or if the helper fails in any way,
@@ -137,6 +138,59 @@ def run_figure(data: Mapping[str, Any], target: Path) -> None:
     fig.savefig(target, format="png", dpi=110)
 
 
+def tracking_figure(data: Mapping[str, Any], target: Path) -> None:
+    """A tracking run: the ground tracks (target, UAV, the estimate where it differs), the UAV in
+    the target's frame with the allowed band, the distance and the bank (and the airspeed, when it
+    varies) against time."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(16, 6))
+    grid = fig.add_gridspec(2, 3, width_ratios=[1.1, 1.0, 1.0], left=0.05, right=0.95, bottom=0.09, top=0.93,
+                            wspace=0.22, hspace=0.2)
+    track = fig.add_subplot(grid[:, 0])
+    relative = fig.add_subplot(grid[:, 1])
+    distance = fig.add_subplot(grid[0, 2])
+    bank = fig.add_subplot(grid[1, 2], sharex=distance)
+    track.plot(data["target_east_m"], data["target_north_m"], "k-", lw=1.5, label="target")
+    track.plot(data["east_m"], data["north_m"], lw=1, label="UAV")
+    if data["estimate_north_m"] is not None:
+        track.plot(data["estimate_east_m"], data["estimate_north_m"], ".", ms=1, alpha=0.4, label="estimate")
+    track.set_aspect("equal", adjustable="datalim")
+    track.set_xlabel("east [m]")
+    track.set_ylabel("north [m]")
+    track.set_title(data["title"])
+    track.legend(fontsize=8)
+    standoff, allowed = data["standoff_m"], data["allowed_error_fraction"]
+    low, high = standoff * (1 - allowed), standoff * (1 + allowed)
+    theta = np.linspace(0.0, 2.0 * np.pi, 256)
+    relative.fill(np.concatenate([high * np.cos(theta), low * np.cos(theta[::-1])]),
+                  np.concatenate([high * np.sin(theta), low * np.sin(theta[::-1])]), color="green", alpha=0.12,
+                  label="allowed band")
+    relative.plot(standoff * np.cos(theta), standoff * np.sin(theta), "k-", lw=0.8)
+    right, ahead = data["right_m"], data["ahead_m"]
+    relative.plot(right, ahead, lw=1, label="UAV")
+    relative.plot(right[:1], ahead[:1], "o", ms=4, label="start")
+    relative.plot([0.0], [0.0], "k^", ms=7, label="target (moving up)")
+    relative.set_aspect("equal", adjustable="datalim")
+    relative.set_xlabel("right of the target's course [m]")
+    relative.set_ylabel("ahead of the target [m]")
+    relative.set_title("in the target's frame")
+    relative.legend(fontsize=8)
+    time_s = data["time_s"]
+    distance.plot(time_s, data["distance_m"], lw=1)
+    distance.axhline(standoff, color="k", lw=0.8)
+    distance.axhspan(low, high, color="green", alpha=0.12, label="allowed band")
+    distance.set_ylabel("distance [m]")
+    distance.legend(fontsize=8)
+    distance.grid(alpha=0.3)
+    bank.plot(time_s, data["bank_deg"], lw=1)
+    bank.set_ylabel("bank [deg]")
+    bank.set_xlabel("time [s]")
+    bank.grid(alpha=0.3)
+    plot_airspeed_if_varying(bank, time_s, data["airspeed_mps"])
+    fig.savefig(target, format="png", dpi=110)
+
+
 def plot_airspeed_if_varying(axes: Any, time_s: np.ndarray, airspeed_mps: np.ndarray) -> None:
     """The airspeed on a second y-axis of `axes`, when it varies (an airspeed range is flown)."""
     finite = airspeed_mps[np.isfinite(airspeed_mps)]
@@ -147,5 +201,5 @@ def plot_airspeed_if_varying(axes: Any, time_s: np.ndarray, airspeed_mps: np.nda
     speed.set_ylabel("airspeed [m/s]", color="C2")
 
 
-FIGURES: dict[str, Callable[[Mapping[str, Any], Path], None]] = {"run": run_figure}
+FIGURES: dict[str, Callable[[Mapping[str, Any], Path], None]] = {"run": run_figure, "tracking": tracking_figure}
 """The figures `draw` knows, by name (the helper is asked for one by its name)."""

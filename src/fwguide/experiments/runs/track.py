@@ -14,14 +14,12 @@ import pyarrow.parquet as pq
 from fwguide.atomic import write_atomic, write_json_atomic
 from fwguide.build import FlightSetup, build_setup, feasibility_warnings, fly_setup
 from fwguide.scenario import Scenario
-from fwguide.figures import plot_airspeed_if_varying
+from fwguide.figures import draw
 from fwguide.sim.tracking import SIGHT_METRICS, TrackingResult
 from fwguide.tracking.choice import CONVOY, MODE_NAMES, NONE, choose_mode
 from fwguide.tracking.modes import ControllerState
 
 if TYPE_CHECKING:
-    from matplotlib.axes import Axes
-
     from fwguide.maps import GeoOrigin
 
 
@@ -130,42 +128,20 @@ def write_tracking_run(out_dir: Path, run: TrackingRun, title: str, origin: GeoO
 
 
 def _plot(run: TrackingRun, title: str, target: Path) -> None:
-    from matplotlib.figure import Figure  # no pyplot, as `sim.results.plot_run`
-
+    """The run's figure (`figures.tracking_figure`, drawn by the command's figure helper if it
+    started one)."""
     result = run.result
-    fig = Figure(figsize=(16, 6))
-    # Fixed margins, as `sim.results.plot_run`: the constrained layout was a good part of the plot's time.
-    grid = fig.add_gridspec(2, 3, width_ratios=[1.1, 1.0, 1.0], left=0.05, right=0.95, bottom=0.09, top=0.93,
-                            wspace=0.22, hspace=0.2)
-    track = fig.add_subplot(grid[:, 0])
-    relative = fig.add_subplot(grid[:, 1])
-    distance = fig.add_subplot(grid[0, 2])
-    bank = fig.add_subplot(grid[1, 2], sharex=distance)
-    track.plot(result.column("target_east_m"), result.column("target_north_m"), "k-", lw=1.5, label="target")
-    track.plot(result.column("east_m"), result.column("north_m"), lw=1, label="UAV")
-    if not np.allclose(result.column("estimate_north_m"), result.column("target_north_m")):
-        track.plot(result.column("estimate_east_m"), result.column("estimate_north_m"), ".", ms=1, alpha=0.4,
-                   label="estimate")
-    track.set_aspect("equal", adjustable="datalim")
-    track.set_xlabel("east [m]")
-    track.set_ylabel("north [m]")
-    track.set_title(title)
-    track.legend(fontsize=8)
-    _plot_target_frame(relative, run)
-    t = result.time_s
-    distance.plot(t, result.column("distance_m"), lw=1)
-    low, high = run.standoff_m * (1 - run.allowed_error_fraction), run.standoff_m * (1 + run.allowed_error_fraction)
-    distance.axhline(run.standoff_m, color="k", lw=0.8)
-    distance.axhspan(low, high, color="green", alpha=0.12, label="allowed band")
-    distance.set_ylabel("distance [m]")
-    distance.legend(fontsize=8)
-    distance.grid(alpha=0.3)
-    bank.plot(t, np.degrees(result.column("bank_rad")), lw=1)
-    bank.set_ylabel("bank [deg]")
-    bank.set_xlabel("time [s]")
-    bank.grid(alpha=0.3)
-    plot_airspeed_if_varying(bank, t, result.column("airspeed_mps"))
-    fig.savefig(target, format="png", dpi=110)
+    right, ahead = target_frame_track(result)
+    estimate_shown = not np.allclose(result.column("estimate_north_m"), result.column("target_north_m"))
+    draw("tracking", {"title": title, "time_s": result.time_s, "north_m": result.column("north_m"),
+                      "east_m": result.column("east_m"), "target_north_m": result.column("target_north_m"),
+                      "target_east_m": result.column("target_east_m"),
+                      "estimate_north_m": result.column("estimate_north_m") if estimate_shown else None,
+                      "estimate_east_m": result.column("estimate_east_m") if estimate_shown else None,
+                      "right_m": right, "ahead_m": ahead, "standoff_m": float(run.standoff_m),
+                      "allowed_error_fraction": float(run.allowed_error_fraction),
+                      "distance_m": result.column("distance_m"), "bank_deg": np.degrees(result.column("bank_rad")),
+                      "airspeed_mps": result.column("airspeed_mps")}, target)
 
 
 def target_frame_track(result: TrackingResult, uav: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -183,22 +159,3 @@ def target_frame_track(result: TrackingResult, uav: int = 0) -> tuple[np.ndarray
         course = np.zeros_like(course)
     d_n, d_e = result.column("north_m", uav) - target_n, result.column("east_m", uav) - target_e
     return -d_n * np.sin(course) + d_e * np.cos(course), d_n * np.cos(course) + d_e * np.sin(course)
-
-
-def _plot_target_frame(axes: Axes, run: TrackingRun) -> None:
-    right, ahead = target_frame_track(run.result)
-    theta = np.linspace(0.0, 2.0 * np.pi, 256)
-    low, high = run.standoff_m * (1 - run.allowed_error_fraction), run.standoff_m * (1 + run.allowed_error_fraction)
-    axes.fill(np.concatenate([high * np.cos(theta), low * np.cos(theta[::-1])]),
-              np.concatenate([high * np.sin(theta), low * np.sin(theta[::-1])]), color="green", alpha=0.12,
-              label="allowed band")
-    axes.plot(run.standoff_m * np.cos(theta), run.standoff_m * np.sin(theta), "k-", lw=0.8)
-    axes.plot(right, ahead, lw=1, label="UAV")
-    axes.plot(right[:1], ahead[:1], "o", ms=4, label="start")
-    axes.plot([0.0], [0.0], "k^", ms=7, label="target (moving up)")
-    axes.set_aspect("equal", adjustable="datalim")
-    axes.set_xlabel("right of the target's course [m]")
-    axes.set_ylabel("ahead of the target [m]")
-    axes.set_title("in the target's frame")
-    axes.legend(fontsize=8)
-
