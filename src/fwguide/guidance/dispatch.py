@@ -40,9 +40,8 @@ def kernel_id(law: GuidanceLaw) -> int:
                         f"allowed: {', '.join(KERNELS)}") from None
 
 
-@njit_inline
-def law_command(kernel: int, p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, i: int,
-                dt_s: float) -> tuple[float, float]:
+def _law_command(kernel: int, p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics: np.ndarray, i: int,
+                 dt_s: float) -> tuple[float, float]:
     """(bank command, airspeed command or NaN) of UAV i by the kernel of id `kernel` (KERNELS)."""
     if kernel == 0:
         return sliding_mode_command(p, memory, errors, kinematics, i, dt_s)
@@ -59,6 +58,14 @@ def law_command(kernel: int, p: np.ndarray, memory: np.ndarray, errors: np.ndarr
     if kernel == 6:
         return l1_command(p, memory, errors, kinematics, i, dt_s)
     return npfg_command(p, memory, errors, kinematics, i, dt_s)
+
+
+law_command = njit(_law_command)
+law_command_inline = njit_inline(_law_command)
+"""`law_command` inlined into its caller, for a caller that holds the kernel id as a constant
+(`sim.loop.flight`): only that law's branch is compiled. Where the id varies (the tracking loop, a
+LawSet) the function is called: inlined there, it held one tracking UAV to 6.4e5 steps/s against
+9.3e5 (`benchmarks/tracking_engine.py`, 2026-12-24)."""
 
 
 @njit

@@ -40,7 +40,7 @@ from fwguide.compiled import (
     njit_parallel,
 )
 from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, ground_speed_squared_at, memory_block
-from fwguide.guidance.dispatch import kernel_id, law_command
+from fwguide.guidance.dispatch import kernel_id, law_command, law_command_inline
 from fwguide.guidance.law_set import LawSet
 from fwguide.messages import UAVState
 from fwguide.paths.curve import SampledCurve, curve_at_near, curve_errors_at
@@ -137,7 +137,7 @@ def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinemat
 
 def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
     """`fly` for one law kernel (−1: a LawSet) and one path kind, held as the closure's
-    constants: numba keeps only the branches they take (`law_command` and `path_errors_at` are
+    constants: numba keeps only the branches they take (`law_command_inline` and `path_errors_at` are
     inlined), so a run compiles only its own law and path, not all of them (the general loop took
     23 s to compile from a cold cache). numba's cache tells the closures apart by those constants."""
 
@@ -202,7 +202,7 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
                     if has_memory(path_kind):  # the memory goes on from where the frame put its point
                         arc[i] = seen_errors[ALONG_TRACK, i]
                     if kernel >= 0:
-                        bank_cmd, airspeed_cmd = law_command(kernel, law_parameters, memory, seen_errors,
+                        bank_cmd, airspeed_cmd = law_command_inline(kernel, law_parameters, memory, seen_errors,
                                                              seen_kinematics, i, dt_s)
                     else:
                         bank_cmd, airspeed_cmd = law_command(kernels[i], law_parameters, memory, seen_errors,
