@@ -59,6 +59,31 @@ def test_a_failed_helper_leaves_the_figure_to_this_process(tmp_path, monkeypatch
     assert figures._helper is None
 
 
+@pytest.mark.parametrize("trouble", ["another copy of the module", "too slow", "data it cannot take"])
+def test_the_figure_is_drawn_here_when_the_helper_cannot_draw_it(tmp_path, monkeypatch, trouble):
+    data = run_data()
+    figures.run_figure(data, tmp_path / "reference.png")
+    drawn_here = []
+
+    def here(data, target):
+        drawn_here.append(target)
+        figures.run_figure(data, target)
+
+    figures.prepare()
+    helper = figures._helper
+    assert helper is not None
+    monkeypatch.setitem(figures.FIGURES, "run", here)
+    if trouble == "another copy of the module":
+        monkeypatch.setattr(figures, "__file__", str(tmp_path / "elsewhere" / "figures.py"))
+    elif trouble == "too slow":
+        monkeypatch.setattr(figures, "HELPER_TIMEOUT_S", 1e-3)  # still importing matplotlib
+    else:
+        data = dict(data, unpicklable=lambda: None)
+    figures.draw("run", data, tmp_path / "fallback.png")
+    assert drawn_here == [tmp_path / "fallback.png"] and helper.returncode is not None and figures._helper is None
+    assert (tmp_path / "fallback.png").read_bytes() == (tmp_path / "reference.png").read_bytes()
+
+
 def test_release_stops_an_unused_helper_and_serve_ends_without_a_request(tmp_path):
     figures.prepare()
     helper = figures._helper

@@ -20,31 +20,42 @@ import os
 import pickle
 import subprocess
 import sys
+import threading
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+HELPER_TIMEOUT_S = 120.0
+"""How long `draw` waits for the helper's figure before it kills the helper and draws here."""
+
 _helper: subprocess.Popen[bytes] | None = None
+_lock = threading.Lock()
 
 
 def prepare() -> None:
-    """Start the helper that will draw this command's figure (no-op if one is running)."""
+    """Start the helper that will draw this command's figure (no-op if one is running, or where
+    no second interpreter can be started: a frozen build). The helper is given this process's
+    module path, and checks that it imports this very module, so that it draws with the code the
+    command runs."""
     global _helper
-    if _helper is not None or not sys.executable:
-        return
-    try:
-        _helper = subprocess.Popen([sys.executable, "-c", "from fwguide.figures import serve; serve()"],
-                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
-    except OSError:  # no process to be had: the figure is drawn here
-        _helper = None
+    with _lock:
+        if _helper is not None or not sys.executable or getattr(sys, "frozen", False):
+            return
+        code = f"import sys; sys.path[:] = {list(sys.path)!r}; from fwguide.figures import serve; serve()"
+        try:
+            _helper = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                       stderr=subprocess.DEVNULL)
+        except OSError:  # no process to be had: the figure is drawn here
+            _helper = None
 
 
 def release() -> None:
     """Stop a helper that has not drawn (the command ended before its figure)."""
     global _helper
-    helper, _helper = _helper, None
+    with _lock:
+        helper, _helper = _helper, None
     if helper is not None:
         _stop(helper)
 
@@ -62,15 +73,16 @@ def draw(name: str, data: Mapping[str, Any], target: Path) -> None:
     """Figure `name` of `data` as a PNG at `target`: by the helper if there is one, else here."""
     global _helper
     figure = FIGURES[name]
-    helper, _helper = _helper, None
+    with _lock:
+        helper, _helper = _helper, None
     if helper is not None:
         try:
-            assert helper.stdin is not None and helper.stdout is not None
-            helper.stdin.write(pickle.dumps((name, dict(data), str(target))))
-            helper.stdin.close()
-            if helper.stdout.read() == b"drawn":  # the helper ends at once after its answer (serve)
+            request = pickle.dumps((__file__, name, dict(data), os.path.abspath(target)))
+            # The helper exits as soon as it has answered (serve), so its output ends there.
+            reply, _ = helper.communicate(request, timeout=HELPER_TIMEOUT_S)
+            if reply == b"drawn":
                 return
-        except OSError:  # a helper that died early: its pipe is broken
+        except Exception:  # noqa: BLE001 — whatever went wrong there (a dead pipe, a hang, data it cannot take), draw here
             pass
         finally:
             _stop(helper)
@@ -78,7 +90,8 @@ def draw(name: str, data: Mapping[str, Any], target: Path) -> None:
 
 
 def serve() -> None:
-    """The helper: import matplotlib, then draw the one figure asked for on stdin."""
+    """The helper: import matplotlib, then draw the one figure asked for on stdin (answered
+    "drawn"; nothing if the request comes from another copy of this module, or none comes)."""
     import io
 
     from matplotlib.figure import Figure  # the import this process is for, before the request
@@ -90,11 +103,13 @@ def serve() -> None:
     request = sys.stdin.buffer.read()
     if not request:  # released unused
         return
-    name, data, target = pickle.loads(request)
+    module, name, data, target = pickle.loads(request)
+    if os.path.realpath(module) != os.path.realpath(__file__):
+        return  # not the code the command runs: it draws the figure itself
     FIGURES[name](data, Path(target))
     sys.stdout.buffer.write(b"drawn")
     sys.stdout.buffer.flush()
-    # Straight out: the interpreter's exit walks all of matplotlib (0.1 s), and the caller waits for EOF.
+    # Straight out: the interpreter's exit walks all of matplotlib (0.1 s).
     os._exit(0)
 
 
