@@ -77,3 +77,17 @@ def test_overshoot_side_is_not_decided_by_rounding():
         metrics.update(float(k), np.array(y), np.zeros(2), np.zeros(2))
     overshoot = metrics.result()["overshoot_m"]
     assert overshoot.tolist() == [0.5, 0.5]
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("law_name", ["smc-dubins", "l1", "npfg", "lqr"])
+def test_no_uavs_fly_to_empty_results_in_both_loops(compiled, law_name):
+    from fwguide.guidance import LAWS
+
+    plant = KinematicPlant(20.0, math.radians(30.0))
+    nobody = plant.initial_state(np.zeros(0), np.zeros(0), np.zeros(0))
+    result = simulate(plant, OrbitPath(0.0, 0.0, 200.0, 1), LAWS[law_name](), nobody, duration_s=1.0, dt_s=0.1,
+                      compiled=compiled)
+    assert result.final_state.north_m.shape == (0,)
+    assert all(np.shape(values) == (0,) for values in result.metrics.values())
+    assert result.trace is not None and result.trace.fields["north_m"].shape == (11, 0)

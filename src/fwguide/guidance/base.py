@@ -201,8 +201,11 @@ def memory_block(memory: np.ndarray | None, rows: int, count: int) -> np.ndarray
 
 
 def uav_count(errors: PathErrors, kinematics: Kinematics) -> int:
-    """N of a law's inputs (1 for scalars)."""
-    return max(int(np.size(errors.cross_track_m)), int(np.size(kinematics.ground_north_mps)), 1)
+    """N of a law's inputs (1 for scalars, 0 for arrays of no UAVs)."""
+    values = (errors.cross_track_m, kinematics.ground_north_mps)
+    if any(np.ndim(v) > 0 and np.size(v) == 0 for v in values):
+        return 0
+    return max(int(np.size(v)) for v in values)
 
 
 def run_law(law: GuidanceLaw, errors: PathErrors, kinematics: Kinematics, memory: np.ndarray | None,
