@@ -128,3 +128,33 @@ def test_gusts_navigation_noise_and_the_camera_together_match_too(monkeypatch):
     compiled, stepped = fly(True), fly(False)
     _identical(compiled, stepped)
     np.testing.assert_array_equal(compiled.final_state.gust, stepped.final_state.gust)
+
+def test_tracking_runs_from_two_python_threads_at_once_give_the_serial_numbers():
+    """The weave memo is shared by the process; runs from two Python threads take turns at it
+    (`weave.MEMO_LOCK`) and each gives what it gives alone."""
+    import math
+    import threading
+    from pathlib import Path
+
+    from fwguide.experiments.runs.track import fly_tracking
+    from fwguide.scenario import load_scenario
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    scenarios = [load_scenario(examples / name) for name in ("track_convoy_capture.toml", "track_loiter.toml",
+                                                              "track_camera_stop_and_go.toml")]
+    alone = [fly_tracking(s).metrics for s in scenarios]
+    together: list = [None] * len(scenarios)
+
+    def fly(k):
+        together[k] = fly_tracking(scenarios[k]).metrics
+
+    threads = [threading.Thread(target=fly, args=(k,)) for k in range(len(scenarios))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    for one, other in zip(alone, together):
+        assert one.keys() == other.keys()
+        for key, value in one.items():
+            same = value == other[key] or (isinstance(value, float) and math.isnan(value) and math.isnan(other[key]))
+            assert same, (key, value, other[key])

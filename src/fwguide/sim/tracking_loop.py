@@ -42,7 +42,7 @@ from fwguide.tracking.provider import TRACKING_TRACE, pattern_flags_at, session_
 from fwguide.tracking.camera_loop import SensorState, camera_step_at, hidden_at, step_normals
 from fwguide.tracking.sight_metrics import reacquired_at
 from fwguide.tracking.step import controller_step_at
-from fwguide.tracking.weave import MEMO
+from fwguide.tracking.weave import MEMO, MEMO_LOCK
 
 if TYPE_CHECKING:
     from fwguide.tracking.provider import TrackingProvider, TrackingSession
@@ -242,12 +242,14 @@ def run(plant: KinematicPlant, provider: TrackingProvider, session: TrackingSess
         normals = session.rng.standard_normal((end - first, step_normals(count))) if sensor is not None \
             else no_normals
         plant_normals, navigation_normals = noise.draw(first, end, steps, count)
-        fly_tracking(kernel_id(law), parameters, memory, kernel_id(weave_law), weave_parameters, weave_memory, fresh,
-                     shared, session.own_weave, was_weaving, kind, target, controller, control, MEMO, session.meter.block,
-                     session.sums, int(session.settle_step), sensor is not None, camera, sensor_block, normals, starts,
-                     ends, visible, reacquired, hidden, plant_parameters, plant.scalar_parameters, state, altitude,
-                     noise.gust_parameters, noise.gust, plant_normals, noise.navigation_parameters, noise.navigation,
-                     navigation_normals, first, end, clock, int(steps), float(dt_s), int(record_every), trace, provider_trace)
+        with MEMO_LOCK:
+            fly_tracking(kernel_id(law), parameters, memory, kernel_id(weave_law), weave_parameters, weave_memory,
+                         fresh, shared, session.own_weave, was_weaving, kind, target, controller, control, MEMO,
+                         session.meter.block, session.sums, int(session.settle_step), sensor is not None, camera,
+                         sensor_block, normals, starts, ends, visible, reacquired, hidden, plant_parameters,
+                         plant.scalar_parameters, state, altitude, noise.gust_parameters, noise.gust, plant_normals,
+                         noise.navigation_parameters, noise.navigation, navigation_normals, first, end, clock,
+                         int(steps), float(dt_s), int(record_every), trace, provider_trace)
         for _ in range(first, end):
             clock += dt_s
         first = end

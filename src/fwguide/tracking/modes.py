@@ -34,7 +34,7 @@ from fwguide.tracking.convoy_state import (AUTO, CANDIDATE, CANDIDATE_TIME, CONV
                                            ConvoyState)
 from fwguide.tracking.loiter import relative_period_s
 from fwguide.tracking.step import controller_start, controller_steps, mode_choices, pattern_airspeeds
-from fwguide.tracking.weave import MEMO, predicted_convoy_deviation, weave_period_s
+from fwguide.tracking.weave import MEMO, MEMO_LOCK, predicted_convoy_deviation, weave_period_s
 
 __all__ = ["ControllerState", "ConvoyState", "TrackingController"]
 
@@ -138,8 +138,9 @@ class TrackingController:
                                       return_inverse=True)
         scratch = np.full((len(STATE_FIELDS), first.size), np.nan)  # no ideal weave remembered yet
         out = np.empty(first.size)
-        mode_choices(np.ascontiguousarray(parameters[:, first]), scratch, MEMO[0], np.ascontiguousarray(speed[first]),
-                     decide, out)
+        with MEMO_LOCK:
+            mode_choices(np.ascontiguousarray(parameters[:, first]), scratch, MEMO[0],
+                         np.ascontiguousarray(speed[first]), decide, out)
         return out[inverse.ravel()].reshape(shape)
 
     def mode_choice(self, speed_mps: ArrayLike) -> np.ndarray:
@@ -165,7 +166,8 @@ class TrackingController:
         ratio = np.clip(speed / self.airspeed_mps, 1e-3, 0.999)
         # Each UAV's ideal weave comes from the memo (a batch shares a few: one per distinct ρ and
         # R_d/r), not one solve per UAV.
-        controller_start(parameters, block, MEMO[0], ratio, course)
+        with MEMO_LOCK:
+            controller_start(parameters, block, MEMO[0], ratio, course)
         return ControllerState(block, 0.0)
 
     def capture_plan(self, north_m: np.ndarray, east_m: np.ndarray, kinematics: Kinematics,
@@ -220,7 +222,8 @@ class TrackingController:
         count = state.block.shape[1]
         block = state.block.copy()
         errors = np.empty((len(ERROR_ROWS), count))
-        controller_steps(self.parameter_block(count), kinematics_block(kinematics, count),
-                         block_of(seen, TARGET_FIELDS, count), block, MEMO[0], errors,
-                         column(north_m, count), column(east_m, count), float(dt_s), float(state.time_s))
+        with MEMO_LOCK:
+            controller_steps(self.parameter_block(count), kinematics_block(kinematics, count),
+                             block_of(seen, TARGET_FIELDS, count), block, MEMO[0], errors,
+                             column(north_m, count), column(east_m, count), float(dt_s), float(state.time_s))
         return errors_from_block(errors, (count,)), ControllerState(block, state.time_s + dt_s)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 from collections.abc import Callable
 
 import numba
@@ -218,7 +219,13 @@ def weave_memo() -> np.ndarray:
 MEMO = weave_memo()
 """The process's memo. The tracking kernels are handed one thread's part, `MEMO[t]`: the NumPy
 API's (one thread) `MEMO[0]`, the compiled loop's blocks their thread's (`numba.get_thread_id`),
-so two threads never write one entry. A sweep's runs share it."""
+so two threads of one call never write one entry. A sweep's runs share it. Calls from several
+Python threads at once would share the parts (numba numbers each call's threads from 0), so every
+call that hands the kernels the memo holds `MEMO_LOCK`."""
+
+MEMO_LOCK = threading.RLock()
+"""Held around each call of the tracking kernels with `MEMO`: Python threads that track at the
+same time take turns at the memo (an entry is a key and two values, written one after another)."""
 
 
 @njit
