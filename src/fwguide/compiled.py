@@ -15,6 +15,8 @@ zero gives inf/NaN as NumPy does instead of raising, and spares the check on eve
 from __future__ import annotations
 
 import math
+import multiprocessing
+import multiprocessing.context
 import os
 import tempfile
 from collections.abc import Callable
@@ -60,6 +62,16 @@ def _user_cache_dir() -> Path:
 _FALLBACK = fallback_cache_dir(Path(__file__).parent, _user_cache_dir(), str(getattr(numba.config, "CACHE_DIR", "")))
 if _FALLBACK is not None:
     setattr(numba.config, "CACHE_DIR", str(_FALLBACK))
+
+
+def worker_context() -> multiprocessing.context.BaseContext:
+    """The multiprocessing context for worker processes: a fork server where there is one, else
+    spawn, never a plain fork. A forked child of a process that has run a parallel kernel is
+    terminated by GNU OpenMP as soon as it runs one itself ("fork() called from a process already
+    using GNU OpenMP"), which stopped `fwguide reproduce`, and a sweep started from a Python
+    session that had flown a batch."""
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
 def njit(function: _F) -> _F:

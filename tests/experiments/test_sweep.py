@@ -222,3 +222,34 @@ def test_an_unreachable_scheduler_exits_2_before_writing(tmp_path, base_file):
     result = CliRunner().invoke(app, ["sweep", str(sweep_file), "--out", str(out), "--scheduler", "tcp://127.0.0.1:9"])
     assert result.exit_code == 2 and "cannot connect" in result.output and not out.exists()
 
+
+
+def test_local_workers_run_parallel_kernels_after_their_parent_has(tmp_path):
+    """A sweep started from a Python session that has flown a batch (a parallel kernel): forked
+    workers were terminated by GNU OpenMP as soon as they ran one; they start from a fork server
+    (`compiled.worker_context`)."""
+    import textwrap
+
+    script = tmp_path / "sweep_after_batch.py"
+    script.write_text(textwrap.dedent(f'''
+        import numpy as np
+        from fwguide.experiments.batch.sweep import run_sweep
+        from fwguide.experiments.batch.sweep_spec import parse_sweep
+        from fwguide.guidance import LAWS
+        from fwguide.paths.line import LinePath
+        from fwguide.plants.kinematic import KinematicPlant
+        from fwguide.sim import simulate
+
+        if __name__ == "__main__":
+            plant = KinematicPlant(20.0, 0.5)
+            state = plant.initial_state(np.linspace(0, 100, 64), np.full(64, 150.0), np.zeros(64))
+            simulate(plant, LinePath(0.0, 0.0, 0.0), LAWS["smc-dubins"](), state, duration_s=5.0, dt_s=0.05)
+            spec = parse_sweep({{"base": {BASE!r}, "grid": {{"uav.east_m": [50, 100, 150, 200]}}}})
+            outcome = run_sweep(spec, {str(tmp_path / "out")!r}, chunk_size=1, workers=2)
+            print(outcome.runs if hasattr(outcome, "runs") else "done")
+    '''))
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    table = pq.read_table(tmp_path / "out" / "results.parquet")
+    assert table.column("run_id").to_pylist() == [0, 1, 2, 3]
+    assert set(table.column("status").to_pylist()) == {"ok"}

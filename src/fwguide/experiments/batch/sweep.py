@@ -38,6 +38,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fwguide.atomic import write_atomic, write_json_atomic
+from fwguide.compiled import worker_context
 from fwguide.experiments.batch.sweep_spec import SweepError, SweepSpec, parameter_columns
 
 if TYPE_CHECKING:
@@ -320,7 +321,9 @@ def _run_local(spec_data: dict, todo: Sequence[tuple[int, tuple[int, int]]], com
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=min(count, len(todo)), initializer=_die_with_parent) as pool:
+    # Not forked (`compiled.worker_context`): the caller may have run parallel kernels already.
+    with ProcessPoolExecutor(max_workers=min(count, len(todo)), initializer=_die_with_parent,
+                             mp_context=worker_context()) as pool:
         futures = {pool.submit(run_chunk, spec_data, start, stop, True): index for index, (start, stop) in todo}
         for future in as_completed(futures):
             commit(futures[future], future.result())

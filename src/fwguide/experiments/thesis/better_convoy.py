@@ -22,7 +22,6 @@ and keeps its phase with the adaptive law, so the weave is the non-winding candi
 from __future__ import annotations
 
 import math
-import multiprocessing
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -37,6 +36,7 @@ from fwguide.paths.curve import SampledCurve
 from fwguide.paths.error_frames import SerretFrenetFrame
 from fwguide.plants import KinematicPlant
 from fwguide.build import FlightSetup, fly_setup
+from fwguide.compiled import worker_context
 
 PATH_SPACING_M = 0.5
 MIN_PERIODS = 20
@@ -153,11 +153,9 @@ def _fly_best_winding(task: tuple[float, float, int]) -> FlownPattern | None:
 
 
 def pattern_pool(workers: int) -> ProcessPoolExecutor:
-    """The worker pool of the pattern optimisation. Its workers start from a fork server, not by
-    fork: numba terminates a forked child of a process that has run a parallel kernel (GNU
-    OpenMP) once the child launches one itself ("fork() called from a process already using GNU
-    OpenMP"), which stopped `fwguide reproduce` in its convoy step."""
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("forkserver"))
+    """The worker pool of the pattern optimisation, its workers started by `compiled.worker_context`
+    (not forked: the parent has flown the convoy grid's parallel kernels by then)."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=worker_context())
 
 
 def better_cells(grid: Sequence[tuple[float, float]], weave_deviation: Sequence[float] | np.ndarray,
