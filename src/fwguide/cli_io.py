@@ -139,6 +139,8 @@ class OneLineErrors(TyperGroup):
                 os.dup2(devnull, sys.stdout.fileno())  # the interpreter's last flush must not fail again
             error_console.print(f"error: cannot write the output: {exc.strerror or exc}", markup=False)
             sys.exit(2)
+        if code == 130:  # typer turns Ctrl-C into exit code 130 and says nothing
+            error_console.print("interrupted", markup=False)
         if standalone_mode:
             sys.exit(code if isinstance(code, int) else 0)
         return code

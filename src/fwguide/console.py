@@ -14,12 +14,16 @@ Only the command does this: importing `fwguide` as a library leaves the collecto
 from __future__ import annotations
 
 import gc
+import sys
 
 
 def main() -> None:
     gc.disable()
     try:
         from fwguide.cli import main as command
+    except KeyboardInterrupt:  # Ctrl-C while the command is still importing: no traceback
+        print("interrupted", file=sys.stderr)
+        sys.exit(130)
     finally:
         gc.freeze()
         gc.enable()

@@ -240,3 +240,21 @@ def test_compare_table_reads_at_80_columns(tmp_path):
         tables[bool(extra)] = table
     assert "reach [s]" in tables[False] and "TV" not in tables[False] and "plant" not in tables[False]
     assert "TV" in tables[True] and "plant" in tables[True]
+
+
+def test_ctrl_c_exits_130_with_one_line_and_no_output(tmp_path):
+    import signal
+    import time
+
+    exe = shutil.which("fwguide", path=str(Path(sys.executable).parent))
+    assert exe
+    out = tmp_path / "o"
+    for delay in (0.1, 0.6):  # while it imports, and (warm) while it loads and flies
+        process = subprocess.Popen([exe, "run", str(ROOT / "examples" / "default.toml"), "--out", str(out)],
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=120)
+        assert process.returncode == 130, stderr
+        assert stderr.strip() == "interrupted"
+        assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
