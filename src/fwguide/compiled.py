@@ -65,13 +65,13 @@ if _FALLBACK is not None:
 
 
 def worker_context() -> multiprocessing.context.BaseContext:
-    """The multiprocessing context for worker processes: a fork server where there is one, else
-    spawn, never a plain fork. A forked child of a process that has run a parallel kernel is
-    terminated by GNU OpenMP as soon as it runs one itself ("fork() called from a process already
-    using GNU OpenMP"), which stopped `fwguide reproduce`, and a sweep started from a Python
-    session that had flown a batch."""
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    """The multiprocessing context for worker processes: spawn (a fresh interpreter), not fork. A
+    forked child of a process that has run a parallel kernel is terminated by GNU OpenMP as soon as
+    it runs one itself ("fork() called from a process already using GNU OpenMP"), which stopped
+    `fwguide reproduce`, and a sweep started from a Python session that had flown a batch. Not a
+    fork server either: its workers are the server's children, so a sweep's workers could not
+    die with the sweep (PR_SET_PDEATHSIG names the parent), and the server waits for them."""
+    return multiprocessing.get_context("spawn")
 
 
 def njit(function: _F) -> _F:

@@ -1,10 +1,9 @@
 """Figures drawn from plain arrays, here or in a helper process that imported matplotlib meanwhile.
 
 The first figure a process draws pays for matplotlib's import, ≈ 0.6 s of the 2 s warm start of
-`fwguide run examples/default.toml` (2 cores). A command that will draw calls `prepare()` first
-(`fwguide run`, path following and tracking alike):
-that starts a second Python process which imports matplotlib on the other core while this one
-imports the rest and flies. `draw(name, data, target)` then hands it the figure's data (a dict of
+`fwguide run examples/default.toml` (2 cores). A command that will draw (`fwguide run`, path
+following and tracking alike) calls `prepare()` first: that starts a second Python process which
+imports matplotlib on the other core while this one imports the rest and flies. `draw(name, data, target)` then hands it the figure's data (a dict of
 arrays and strings) and waits for the PNG; without a helper, or if the helper fails in any way,
 the figure is drawn in this process instead (so an error in the figure itself shows here, as
 before). The helper draws one figure and exits; it writes only where it is told (the caller's

@@ -226,7 +226,7 @@ def test_an_unreachable_scheduler_exits_2_before_writing(tmp_path, base_file):
 
 def test_local_workers_run_parallel_kernels_after_their_parent_has(tmp_path):
     """A sweep started from a Python session that has flown a batch (a parallel kernel): forked
-    workers were terminated by GNU OpenMP as soon as they ran one; they start from a fork server
+    workers were terminated by GNU OpenMP as soon as they ran one; they are spawned
     (`compiled.worker_context`)."""
     import textwrap
 

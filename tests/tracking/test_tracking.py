@@ -352,7 +352,7 @@ def test_auto_keeps_the_circles_sense_when_a_stopping_car_turns_convoy_into_loit
 def test_the_pattern_pool_runs_parallel_kernels_after_its_parent_has(tmp_path):
     """reproduce's pattern optimisation flies in a pool after the parent has flown the convoy
     grid (a parallel kernel): forked workers were terminated by GNU OpenMP as soon as they ran one
-    too, which stopped `fwguide reproduce`; the pool's workers start from a fork server."""
+    too, which stopped `fwguide reproduce`; the pool's workers are spawned."""
     import subprocess
     import sys
     import textwrap
