@@ -15,7 +15,6 @@ that the compiled tracking step calls; the functions of floats and arrays run th
 
 from __future__ import annotations
 
-import functools
 import math
 import threading
 from collections.abc import Callable
@@ -245,21 +244,24 @@ def memo_summary_at(W: np.ndarray, speed_key: float, standoff_key: float) -> tup
     return entry, deviation
 
 
-@functools.lru_cache(maxsize=4096)
-def cached_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
-    """`ideal_weave_summary` of keys (`ratio_key`, `weave_key`), cached for the process."""
-    chord_angle_exact(speed_ratio)  # its ValueError for ρ outside (0, 1)
-    entry, deviation = ideal_weave_summary(speed_ratio, standoff_over_r)
+def memo_summary(speed_ratio: float, standoff_over_r: float) -> tuple[float, float]:
+    """(g_e/r, deviation) of the ideal weave at ρ and R_d/r rounded to their keys (`ratio_key`,
+    `weave_key`), from the process's memo as the kernels look it up (`memo_summary_at`)."""
+    speed_key = ratio_key(float(speed_ratio))
+    chord_angle_exact(speed_key)  # its ValueError for a ρ without a key (NaN)
+    with MEMO_LOCK:
+        entry, deviation = memo_summary_at(MEMO[0], speed_key, weave_key(float(standoff_over_r)))
     return float(entry), float(deviation)
 
 
 def weave_entry_gap(speed_ratio: float, standoff_over_r: float) -> float:
     """g_e/r: the along-track gap behind the target at a line arrival of the ideal weave whose
     mean distance is R_d — where convoy capture hands over to the weave."""
-    return cached_summary(ratio_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[0]
+    return memo_summary(speed_ratio, standoff_over_r)[0]
 
 
 def predicted_convoy_deviation(speed_ratio: float, standoff_over_r: float) -> float:
     """Largest |R − mean R|/R_d of the ideal weave: the error convoy mode should be expected to
-    have (Table 1's measure). Inputs are rounded to 1e-4 (`ratio_key`, `weave_key`) and the answer cached."""
-    return cached_summary(ratio_key(float(speed_ratio)), weave_key(float(standoff_over_r)))[1]
+    have (Table 1's measure). Inputs are rounded to 1e-4 (`ratio_key`, `weave_key`) and the answer
+    remembered (`MEMO`)."""
+    return memo_summary(speed_ratio, standoff_over_r)[1]
