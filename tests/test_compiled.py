@@ -33,3 +33,23 @@ def test_scalar_helpers_agree_with_the_numpy_ones(angle):
     half = angle * 1e-3
     assert compiled.sinc_half(half) == pytest.approx(float(sinc_half(np.array([half]))[0]), rel=1e-13)
     assert compiled.angle_of(-0.0, -1.0) == math.pi
+
+
+def test_a_kernel_is_inlined_into_the_loop_that_calls_it():
+    """At LLVM's default threshold a law's kernel stayed a separate function, called through a
+    pointer with every array's fields as arguments (≈ 65 ns of the vector field's ≈ 100 ns per
+    UAV-step); `compiled.INLINE_THRESHOLD` makes the caller one function."""
+    import numba
+
+    from fwguide.guidance.vector_field import vector_field_command
+
+    @numba.njit(error_model="numpy")
+    def caller(parameters, memory, errors, kinematics, out):
+        for i in range(out.size):
+            out[i] = vector_field_command(parameters, memory, errors, kinematics, i, 0.01)[0]
+
+    block = np.zeros((4, 3))
+    caller(block, block, np.zeros((10, 3)), np.zeros((13, 3)), np.zeros(3))
+    ir = caller.inspect_llvm(caller.signatures[0])
+    calls = [line for line in ir.splitlines() if " call " in line and "vector_field_command" in line]
+    assert calls == []

@@ -23,12 +23,25 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
+import llvmlite.binding
 import numba
 import numpy as np
 
 from fwguide.messages import Kinematics, PathErrors
 
 _F = TypeVar("_F", bound=Callable[..., Any])
+
+INLINE_THRESHOLD = 5000
+"""LLVM's inlining threshold in this process (numba's O3 keeps LLVM's 250). At 250 a law's kernel,
+the plant step and the metrics stay separate functions inside the compiled loop, each called
+through a pointer with every array's nine fields as arguments: that call cost the vector field
+≈ 65 ns of its ≈ 100 ns per UAV-step (its body alone, inlined by hand, took 37 ns). At 5000 the
+whole step is one function: `benchmarks/engine.py` at N = 10 000 went from 15-26× the scalar loop
+to 25-35× on a line and from 6-9× to 13-17× on a curve in the Serret–Frenet frame, with the
+same numbers (inlining does not reorder floating point without fastmath) and no slower a cold
+start. The option is LLVM's own (`-inline-threshold`), set before the first kernel compiles; it
+applies to every numba function compiled in the process."""
+llvmlite.binding.set_option("fwguide", f"-inline-threshold={INLINE_THRESHOLD}")
 
 TWO_PI = 2.0 * math.pi
 
