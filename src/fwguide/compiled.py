@@ -1,5 +1,6 @@
 """The compiled core's ground: numba's `njit` as every kernel of the package uses it, and the
-scalar helpers the kernels share (angle wrapping, a sign, sin/cos from one tangent, sinc).
+scalar helpers the kernels share (angle wrapping, a sign, sin/cos from one tangent, sinc, and
+atan, atan2 and tan without a call into libm).
 
 Each law, path, plant step and metric is written once, as scalar `njit` functions of one UAV;
 the NumPy-facing API (`law.command`, `path.errors`, `plant.step`, `MetricsAccumulator.update`)
@@ -147,7 +148,7 @@ def wrap(x: float) -> float:
 @njit
 def sin_cos(x: float) -> tuple[float, float]:
     """(sin x, cos x) from t = tan(x/2), as `frames.sin_cos` (one transcendental for both)."""
-    t = math.tan(0.5 * x)
+    t = tan(0.5 * x)
     t2 = t * t
     inv = 1.0 / (1.0 + t2)
     return 2.0 * t * inv, (1.0 - t2) * inv
@@ -170,10 +171,95 @@ def sinc(x: float) -> float:
     return 1.0 if x == 0.0 else math.sin(x) / x
 
 
+# atan, atan2 and tan without a call into libm. perf of the compiled loop (the vector field on a
+# line, N = 10 000, one thread) put ≈ 100 ns of a UAV-step's ≈ 180 ns in glibc's atan (twice),
+# atan2 and tan: opaque calls, each with its own tests of the argument, that the loop cannot
+# interleave with anything. Each here is a rational approximation after a range reduction, plain
+# arithmetic LLVM inlines (≈ 3 ns against ≈ 10 ns for glibc's atan in a loop of them), with the
+# coefficients of the Cephes library (S. L. Moshier; atan.c and tan.c, as SciPy's scipy.special
+# carries them). atan and atan2 are within 1 ulp of glibc's, tan within 1 ulp up to π/4 and 2 up
+# to π/2 (tests/test_compiled.py measures it): a run's numbers move in their last bits, no more.
+# ±0, ±inf and NaN give what `math` gives; tan beyond ±π/2 (never a bank angle) is libm's.
+
+HALF_PI = 0.5 * math.pi
+QUARTER_PI = 0.25 * math.pi
+PI_LOW = 1.2246467991473532e-16
+"""π − fl(π): what the double nearest π leaves out, added back in atan2's left half-plane."""
+
+TAN_3PI_8 = 2.41421356237309504880
+"""tan(3π/8): above it atan reduces x to −1/x, between 0.66 and it to (x − 1)/(x + 1)."""
+ATAN_MORE_BITS = 6.123233995736765886130e-17
+"""π/2 − fl(π/2), restored after a reduction by π/2 (half of it after one by π/4)."""
+ATAN_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+          -1.228866684490136173410e2, -6.485021904942025371773e1)
+ATAN_Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+          4.853903996359136964868e2, 1.945506571482613964425e2)
+
+TAN_DP1, TAN_DP2, TAN_DP3 = 7.853981554508209228515625e-1, 7.94662735614792836714e-9, 3.06161699786838294307e-17
+"""π/4 in three parts, so x − k·π/4 keeps every bit of the reduced argument."""
+FOUR_OVER_PI = 4.0 / math.pi
+TAN_P = (-1.30936939181383777646e4, 1.15351664838587416140e6, -1.79565251976484877988e7)
+TAN_Q = (1.36812963470692954678e4, -1.32089234440210967447e6, 2.50083801823357915839e7,
+         -5.38695755929454629881e7)
+
+
+@njit
+def atan(x: float) -> float:
+    """arctan x in [−π/2, π/2]: atan(±0) = ±0, atan(±inf) = ±π/2, NaN for NaN."""
+    a = abs(x)
+    if a > TAN_3PI_8:
+        base, t, more = HALF_PI, -1.0 / a, ATAN_MORE_BITS
+    elif a > 0.66:
+        base, t, more = QUARTER_PI, (a - 1.0) / (a + 1.0), 0.5 * ATAN_MORE_BITS
+    else:
+        base, t, more = 0.0, a, 0.0
+    z = t * t
+    p = (((ATAN_P[0] * z + ATAN_P[1]) * z + ATAN_P[2]) * z + ATAN_P[3]) * z + ATAN_P[4]
+    q = ((((z + ATAN_Q[0]) * z + ATAN_Q[1]) * z + ATAN_Q[2]) * z + ATAN_Q[3]) * z + ATAN_Q[4]
+    result = base + ((t * (z * p / q) + t) + more)
+    if a != a:
+        return x
+    return math.copysign(result, x)
+
+
+@njit
+def atan2(y: float, x: float) -> float:
+    """The angle of (x, y) in [−π, π], as C99's atan2 (and `math.atan2`) define it: the zeros'
+    signs pick the half-plane, infinities their limits, NaN for NaN."""
+    if x == 0.0 or y == 0.0 or not (abs(x) < math.inf and abs(y) < math.inf):
+        return math.atan2(y, x)  # the axes, infinities and NaN: libm's exact special cases
+    angle = atan(y / x)
+    if x > 0.0:
+        return angle
+    if y > 0.0:
+        return (angle + PI_LOW) + math.pi
+    return (angle - PI_LOW) - math.pi
+
+
+@njit
+def tan(x: float) -> float:
+    """tan x for |x| ≤ π/2, where the kernels take it (of a bank angle); libm's beyond, and NaN
+    for ±inf and NaN."""
+    a = abs(x)
+    if not a <= HALF_PI:
+        return math.tan(x)
+    k = float(math.floor(a * FOUR_OVER_PI))  # 0, 1 or 2 multiples of π/4
+    if k == 1.0:  # to the nearest even multiple: the reduced argument is in [−π/4, π/4]
+        k = 2.0
+    z = ((a - k * TAN_DP1) - k * TAN_DP2) - k * TAN_DP3
+    zz = z * z
+    p = (TAN_P[0] * zz + TAN_P[1]) * zz + TAN_P[2]
+    q = (((zz + TAN_Q[0]) * zz + TAN_Q[1]) * zz + TAN_Q[2]) * zz + TAN_Q[3]
+    result = z + z * (zz * p / q)
+    if k == 2.0:  # π/2 away: tan(z + π/2) = −1/tan z
+        result = -1.0 / result
+    return math.copysign(1.0, x) * result  # tan is odd; ±0 keeps its sign
+
+
 @njit
 def angle_of(y: float, x: float) -> float:
     """atan2(y, x) in (−π, π]: −π (atan2 of (−0, x < 0)) is π, the package's one convention."""
-    a = math.atan2(y, x)
+    a = atan2(y, x)
     return math.pi if a == -math.pi else a
 
 

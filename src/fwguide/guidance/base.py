@@ -37,9 +37,11 @@ from fwguide.compiled import (
     TAN_BANK_LIMIT,
     WIND_EAST,
     WIND_NORTH,
+    atan,
     errors_block,
     kinematics_block,
     njit,
+    tan,
 )
 from fwguide.frames import min_turn_radius
 from fwguide.messages import Kinematics, PathErrors
@@ -104,20 +106,20 @@ def bank_for_rate(course_rate_rps: float, kinematics: np.ndarray, i: int) -> flo
         along_nose = max(along_nose, MIN_CRAB_COSINE * kinematics[AIRSPEED, i])
     tan_bank = course_rate_rps * ground_speed_squared_at(kinematics, i) / (kinematics[GRAVITY, i] * along_nose)
     limit = kinematics[BANK_LIMIT, i]
-    return min(max(math.atan(tan_bank), -limit), limit)
+    return min(max(atan(tan_bank), -limit), limit)
 
 
 @njit
 def bank_for_acceleration(acceleration_mps2: float, kinematics: np.ndarray, i: int) -> float:
     """φ = atan(a/g), clipped to ±φ_max: a lateral acceleration as bank at zero pitch."""
     limit = kinematics[BANK_LIMIT, i]
-    return min(max(math.atan(acceleration_mps2 / kinematics[GRAVITY, i]), -limit), limit)
+    return min(max(atan(acceleration_mps2 / kinematics[GRAVITY, i]), -limit), limit)
 
 
 @njit
 def course_rate_of_bank_at(kinematics: np.ndarray, i: int) -> float:
     """χ̇ the current bank gives, g·tan φ·(v_g cos N)/v_g² (the inverse of `bank_for_rate`)."""
-    return kinematics[GRAVITY, i] * math.tan(kinematics[BANK, i]) * along_nose_at(kinematics, i) \
+    return kinematics[GRAVITY, i] * tan(kinematics[BANK, i]) * along_nose_at(kinematics, i) \
         / max(ground_speed_squared_at(kinematics, i), 1e-9)
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CURVATURE, njit, sinc, wrap
+from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CURVATURE, atan2, njit, sinc, wrap
 from fwguide.guidance.base import (
     KernelParameters,
     StatelessLaw,
@@ -43,7 +43,7 @@ def point_ahead(curvature: float, arc_length: float) -> tuple[float, float]:
 @njit
 def bearing_error_to(errors: np.ndarray, i: int, along: float, right: float) -> float:
     """wrap(bearing of S − χ): how far the ground velocity must turn to point at S."""
-    return wrap(math.atan2(right - errors[CROSS_TRACK, i], along) - errors[COURSE_ERROR, i])
+    return wrap(atan2(right - errors[CROSS_TRACK, i], along) - errors[COURSE_ERROR, i])
 
 
 @njit

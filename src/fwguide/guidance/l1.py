@@ -38,6 +38,7 @@ from fwguide.compiled import (
     HEADING,
     MOVING_PATH_RATE,
     PATH_COURSE,
+    atan2,
     njit,
     sign,
     wrap,
@@ -77,7 +78,7 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
     integrator, last_nu = memory[0, i], memory[1, i]
     heading = kinematics[HEADING, i]
     ground_speed = math.sqrt(ground_speed_squared_at(kinematics, i))
-    course = math.atan2(kinematics[GROUND_EAST, i], kinematics[GROUND_NORTH, i])
+    course = atan2(kinematics[GROUND_EAST, i], kinematics[GROUND_NORTH, i])
     # ArduPilot falls back to the nose direction below 0.1 m/s or when moving backwards.
     if ground_speed < 0.1 or abs(wrap(course - heading)) >= 0.5 * math.pi:
         course_error, speed = wrap(heading - errors[PATH_COURSE, i]), 0.1
@@ -95,7 +96,7 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
         inbound = direction * speed * math.sin(course_error)
         speed = max(speed, 1.0)
         target_bearing = errors[PATH_COURSE, i] - direction * 0.5 * math.pi  # towards the centre
-        nu = indecision(math.atan2(tangential_cw, inbound), last_nu,
+        nu = indecision(atan2(tangential_cw, inbound), last_nu,
                         abs(wrap(target_bearing - heading)))
         last_nu = nu
         nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)
@@ -124,7 +125,7 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
             nu1 = nu1 + integrator
         else:
             integrator = 0.0
-        target_bearing = errors[PATH_COURSE, i] + math.atan2(-y, LOOKAHEAD_POINT_M)
+        target_bearing = errors[PATH_COURSE, i] + atan2(-y, LOOKAHEAD_POINT_M)
         nu = indecision(nu1 + nu2, last_nu, abs(wrap(target_bearing - heading)))
         last_nu = nu
         nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)

@@ -66,6 +66,7 @@ from fwguide.compiled import (
     PATH_COURSE_RATE,
     TAN_BANK_LIMIT,
     TWO_PI,
+    atan,
     njit,
     sign,
     wrap,
@@ -139,7 +140,7 @@ def surface(kind: float, gain: float, alpha: float, dubins_radius_m: float, cros
     if kind == ARCTAN_SURFACE:
         beta = gain / min_radius_m
         scaled = beta * y
-        return -alpha * math.atan(scaled), -alpha * beta / (1.0 + scaled * scaled)
+        return -alpha * atan(scaled), -alpha * beta / (1.0 + scaled * scaled)
     r = dubins_radius_m if dubins_radius_m > 0.0 else min_radius_m / SURFACE_TURN_FRACTION
     band = CHORD_BAND_FRACTION * r
     abs_y = abs(y)

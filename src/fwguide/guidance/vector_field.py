@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CROSS_TRACK_RATE, CURVATURE, PATH_COURSE_RATE, njit, wrap
+from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CROSS_TRACK_RATE, CURVATURE, PATH_COURSE_RATE, atan, njit, wrap
 from fwguide.guidance.base import DEG, KernelParameters, StatelessLaw, bank_for_rate, law_param
 
 
@@ -42,7 +42,7 @@ def vector_field_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, 
         gain, far_angle = p[1, i], p[0, i]
     scaled = gain * y
     field_scale = far_angle * (2.0 / math.pi)
-    course_offset = -field_scale * math.atan(scaled)
+    course_offset = -field_scale * atan(scaled)
     offset_slope = -field_scale * gain / (1.0 + scaled * scaled)
     course_rate = offset_slope * errors[CROSS_TRACK_RATE, i] + p[3, i] * wrap(course_offset - errors[COURSE_ERROR, i])
     return bank_for_rate(course_rate + errors[PATH_COURSE_RATE, i], kinematics, i), math.nan

@@ -22,6 +22,7 @@ from fwguide.compiled import (
     PATH_COURSE,
     PATH_COURSE_RATE,
     angle_of,
+    atan2,
     njit,
 )
 from fwguide.messages import PathErrors
@@ -67,11 +68,11 @@ def orbit_errors_at(path: np.ndarray, north_m: float, east_m: float, ground_nort
     errors[ALONG_PATH_SPEED, i] = along_speed
     errors[COURSE_ERROR, i] = angle_of((tangent_north * ground_east_mps - tangent_east * ground_north_mps)
                                        * inverse_distance, along_speed)
-    errors[PATH_COURSE, i] = math.atan2(tangent_east, tangent_north)
+    errors[PATH_COURSE, i] = atan2(tangent_east, tangent_north)
     errors[CURVATURE, i] = lam / radius
     errors[PATH_COURSE_RATE, i] = (d_north * ground_east_mps - d_east * ground_north_mps) \
         * (inverse_distance * inverse_distance)
-    errors[ALONG_TRACK, i] = math.atan2(d_east, d_north) * (lam * radius)
+    errors[ALONG_TRACK, i] = atan2(d_east, d_north) * (lam * radius)
     errors[ALONG_TRACK_ERROR, i] = 0.0
     errors[MOVING_PATH_RATE, i] = 0.0
 

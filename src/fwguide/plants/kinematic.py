@@ -44,6 +44,7 @@ from fwguide.compiled import (
     njit,
     sin_cos,
     sinc_half,
+    tan,
     wrap,
 )
 from fwguide.frames import GRAVITY_MPS2, min_turn_radius, wrap_angle
@@ -71,8 +72,11 @@ def rotate(sin_x: float, cos_x: float, angle: float) -> tuple[float, float]:
     """(sin, cos) of x + angle from those of x: small angles by series (exact to rounding), no trigonometry."""
     a2 = angle * angle
     if a2 < 2.5e-3:
-        sin_a = angle * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))))
-        cos_a = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))))
+        # By the reciprocals, not divisions: nine divisions a step were a fifth of the compiled loop's time.
+        sin_a = angle * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0) * (
+            1.0 - a2 * (1.0 / 72.0)))))
+        cos_a = 1.0 - a2 * 0.5 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (1.0 - a2 * (1.0 / 56.0) * (
+            1.0 - a2 * (1.0 / 90.0)))))
     else:
         sin_a, cos_a = math.sin(angle), math.cos(angle)
     return sin_x * cos_a + cos_x * sin_a, cos_x * cos_a - sin_x * sin_a
@@ -82,7 +86,7 @@ def rotate(sin_x: float, cos_x: float, angle: float) -> tuple[float, float]:
 def renew_at(state: np.ndarray, i: int) -> None:
     """sin ψ, cos ψ, tan φ of column i computed from ψ and φ."""
     state[STATE_SIN, i], state[STATE_COS, i] = sin_cos(state[STATE_HEADING, i])
-    state[STATE_TAN, i] = math.tan(state[STATE_BANK, i])
+    state[STATE_TAN, i] = tan(state[STATE_BANK, i])
     state[CARRIED_STEPS, i] = 0.0
 
 
@@ -115,11 +119,20 @@ def kinematics_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray
 
 
 @njit
+def step_decays(scalars: np.ndarray, dt_s: float) -> tuple[float, float]:
+    """(e^(−dt/τ_φ), e^(−dt/τ_v)), the bank's and the airspeed's lag over one step (0 without the
+    lag): the same for every UAV and step, so a loop takes them once (`step_at`), not an exp per step."""
+    tau, tau_v = scalars[ROLL_TIME_CONSTANT], scalars[AIRSPEED_TIME_CONSTANT]
+    return (math.exp(-dt_s / tau) if tau > 0.0 else 0.0), (math.exp(-dt_s / tau_v) if tau_v > 0.0 else 0.0)
+
+
+@njit
 def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: int, bank_cmd_rad: float,
-            airspeed_cmd_mps: float, gust_north_mps: float, gust_east_mps: float, dt_s: float) -> None:
+            airspeed_cmd_mps: float, gust_north_mps: float, gust_east_mps: float, dt_s: float,
+            decays: tuple[float, float]) -> None:
     """Advance column i of the state block by dt (module docstring): the bank exactly (lag, rate
     limit), the airspeed through its lag (NaN command: the cruise), the heading by the trapezoid
-    of tan φ, the position by the exact chord plus (wind + gust)·dt."""
+    of tan φ, the position by the exact chord plus (wind + gust)·dt. `decays`: `step_decays(scalars, dt_s)`."""
     bank, heading = state[STATE_BANK, i], state[STATE_HEADING, i]
     airspeed = state[STATE_AIRSPEED, i]
     airspeed_next = airspeed
@@ -130,21 +143,21 @@ def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: i
         if tau_v <= 0.0:
             airspeed = airspeed_next = command
         else:
-            decay_v = math.exp(-dt_s / tau_v)
+            decay_v = decays[1]
             airspeed, airspeed_next = (command + (airspeed - command) * (tau_v / dt_s) * (1.0 - decay_v),
                                        command + (airspeed - command) * decay_v)
     limit = parameters[PLANT_BANK_LIMIT, i]
     target = min(max(bank_cmd_rad, -limit), limit)
     tau = scalars[ROLL_TIME_CONSTANT]
     lagged = tau > 0.0
-    bank_next = target + (bank - target) * math.exp(-dt_s / tau) if lagged else target
+    bank_next = target + (bank - target) * decays[0] if lagged else target
     rate_limit = scalars[BANK_RATE_LIMIT]
     if rate_limit > 0.0:
         max_change = rate_limit * dt_s
         bank_next = bank + min(max(bank_next - bank, -max_change), max_change)
         lagged = True
     turn_per_tan = scalars[SCALAR_GRAVITY] / airspeed * dt_s
-    tan_next = math.tan(bank_next)
+    tan_next = tan(bank_next)
     if lagged:
         heading_change = turn_per_tan * 0.5 * (state[STATE_TAN, i] + tan_next)
     else:
@@ -175,9 +188,10 @@ def kinematics_all(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarra
 @njit
 def step_all(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, bank_cmd_rad: np.ndarray,
              airspeed_cmd_mps: np.ndarray, gust_north_mps: np.ndarray, gust_east_mps: np.ndarray, dt_s: float) -> None:
+    decays = step_decays(scalars, dt_s)
     for i in range(state.shape[1]):
         step_at(parameters, scalars, state, i, bank_cmd_rad[i], airspeed_cmd_mps[i], gust_north_mps[i],
-                gust_east_mps[i], dt_s)
+                gust_east_mps[i], dt_s, decays)
 
 
 

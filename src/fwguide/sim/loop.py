@@ -48,7 +48,8 @@ from fwguide.paths.error_frames import SerretFrenetFrame, frame_errors_at
 from fwguide.paths.line import LinePath, line_at, line_errors_at
 from fwguide.paths.orbit import OrbitPath, orbit_at, orbit_errors_at
 from fwguide.paths.route import RoutePath, route_errors_at, scheduled_airspeed_at
-from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, step_at
+from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, step_at, \
+    step_decays
 from fwguide.sensing.navigation import navigation_step_at
 from fwguide.sim.noise import RunNoise, observed_at
 from fwguide.sim.route_record import RouteRecord, route_record_at
@@ -175,6 +176,7 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
         # What the law flies on: the errors from the navigation solution, or the truth without noise.
         seen_errors = law_errors if noisy else errors
         seen_kinematics = law_kinematics if noisy else kinematics
+        decays = step_decays(plant_scalars, dt_s)
         for b in numba.prange((count + BLOCK - 1) // BLOCK):
             lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
             for k in range(first_step, end_step):
@@ -224,7 +226,8 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
                             frame_trace[1, sample, i] = reference_e
                             frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
                     if not last:
-                        step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s)
+                        step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s,
+                                decays)
                         if has_gust:
                             gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
                                          plant_normals[row, 2 * count + i])

@@ -30,7 +30,7 @@ from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, memory
 from fwguide.guidance.dispatch import kernel_id, law_command
 from fwguide.guidance.law_set import LawSet
 from fwguide.messages import UAVState
-from fwguide.plants.kinematic import EAST, NORTH, STATE_HEADING, KinematicPlant, kinematics_at, step_at
+from fwguide.plants.kinematic import EAST, NORTH, STATE_HEADING, KinematicPlant, kinematics_at, step_at, step_decays
 from fwguide.sensing.navigation import navigation_step_at
 from fwguide.sim.loop import BLOCK, LOOP_TRACE, record_at, sample_index
 from fwguide.sim.noise import RunNoise, observed_at
@@ -87,6 +87,7 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
     law_kinematics = np.empty((len(KINEMATIC_ROWS), count))
     seen = np.empty((len(TARGET_FIELDS), count))
     samples = trace.shape[1]
+    decays = step_decays(plant_scalars, dt_s)
     for b in numba.prange((count + BLOCK - 1) // BLOCK):
         lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
         thread_memo = memo[numba.get_thread_id()]  # this thread's memo of ideal weaves (`weave.MEMO`)
@@ -166,7 +167,7 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                     provider_trace[TRACE_PHASE, sample, i] = control[PHASE, i] if convoying else math.nan
                 if not last:
                     step_at(plant_parameters, plant_scalars, state, i, bank_cmd, control[AIRSPEED_COMMAND, i], gust_n,
-                            gust_e, dt_s)
+                            gust_e, dt_s, decays)
                     if has_gust:
                         gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
                                      plant_normals[row, 2 * count + i])
