@@ -170,12 +170,14 @@ def test_unwritable_destinations_exit_2_before_any_work(tmp_path, command):
 
 
 def test_dem_of_tiny_cells_is_bounded(tmp_path):
-    """1e-12° cells: the march would take hours at half a cell; it is capped at 1e5 steps a ray."""
+    """1e-12° cells: the march would take hours at half a cell; it is capped at 1e5 steps a ray.
+    The bound is for hours against minutes: the capped march takes ≈ 37 s alone and took 88 s
+    beside two other jobs on two cores (2026-12-24)."""
     telemetry = telemetry_file(tmp_path)
     dem = write_geotiff(tmp_path / "dem.tif", np.full((8, 8), 100.0), 7.0 - 4e-12, 45.0 + 4e-12, 1e-12)
     out = tmp_path / "fixes.csv"
     invoke(["geolocate", telemetry, *CAMERA, "--dem", dem, "--filter", "none", "--out", out], tmp_path, code=0,
-           seconds=60.0, changes_allowed=True)
+           seconds=300.0, changes_allowed=True)
     assert out.exists()
 
 
