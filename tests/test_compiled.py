@@ -35,24 +35,31 @@ def test_scalar_helpers_agree_with_the_numpy_ones(angle):
     assert compiled.angle_of(-0.0, -1.0) == math.pi
 
 
-def test_a_kernel_is_inlined_into_the_loop_that_calls_it():
-    """At LLVM's default threshold a law's kernel stayed a separate function, called through a
-    pointer with every array's fields as arguments (≈ 65 ns of the vector field's ≈ 100 ns per
-    UAV-step); `compiled.INLINE_THRESHOLD` makes the caller one function."""
+def test_a_whole_step_loop_inlines_its_kernels_and_other_numba_code_keeps_numbas_default():
+    """At LLVM's default threshold a law's kernel stays a separate function, called through a
+    pointer with every array's fields as arguments; a loop registered with `inline_whole_step`
+    (the compiled path loop) is one function. The option is process-wide, so it is raised only
+    while such a loop compiles: a function compiled after it, or beside it, keeps numba's default."""
     import numba
 
     from fwguide.guidance.vector_field import vector_field_command
 
-    @numba.njit(error_model="numpy")
-    def caller(parameters, memory, errors, kinematics, out):
-        for i in range(out.size):
-            out[i] = vector_field_command(parameters, memory, errors, kinematics, i, 0.01)[0]
+    def make():
+        def caller(parameters, memory, errors, kinematics, out):
+            for i in range(out.size):
+                out[i] = vector_field_command(parameters, memory, errors, kinematics, i, 0.01)[0]
+        return numba.njit(error_model="numpy")(caller)
 
-    block = np.zeros((4, 3))
-    caller(block, block, np.zeros((10, 3)), np.zeros((13, 3)), np.zeros(3))
-    ir = caller.inspect_llvm(caller.signatures[0])
-    calls = [line for line in ir.splitlines() if " call " in line and "vector_field_command" in line]
-    assert calls == []
+    def calls(dispatcher) -> int:
+        block = np.zeros((4, 3))
+        dispatcher(block, block, np.zeros((10, 3)), np.zeros((13, 3)), np.zeros(3))
+        ir = dispatcher.inspect_llvm(dispatcher.signatures[0])
+        return sum(1 for line in ir.splitlines() if " call " in line and "vector_field_command" in line)
+
+    before, whole, after = make(), compiled.inline_whole_step(make()), make()
+    assert calls(before) > 0
+    assert calls(whole) == 0
+    assert calls(after) > 0
 
 
 def _ulps(got: np.ndarray, want: np.ndarray) -> np.ndarray:
@@ -87,19 +94,3 @@ def test_atan_and_atan2_are_within_an_ulp_of_libm_and_keep_its_special_values():
     # the package's course convention on top: −π (atan2 of −0 behind) is π
     assert compiled.angle_of(-0.0, -1.0) == math.pi and compiled.angle_of(-1e-300, -1.0) == math.pi
     assert compiled.angle_of(-1.0, -1.0) == pytest.approx(-0.75 * math.pi, rel=1e-15)
-
-
-def test_tan_is_within_two_ulps_of_libm_on_bank_angles_and_libm_beyond():
-    rng = np.random.default_rng(6)
-    x = np.concatenate([rng.uniform(-math.pi / 2, math.pi / 2, 8000), math.pi / 2 - 10 ** rng.uniform(-16, -1, 2000),
-                        10 ** rng.uniform(-300, 0, 1000)])
-    ulps = _ulps(_each(compiled.tan, x), _each(math.tan, x))
-    assert ulps.max() <= 2.0
-    assert ulps[np.abs(x) <= math.pi / 4].max() <= 1.0
-    beyond = np.array([1.6, -3.0, 10.0, 1e6, -1e300])
-    assert np.array_equal(_each(compiled.tan, beyond), _each(math.tan, beyond))
-    for a in (0.0, -0.0):
-        assert compiled.tan(a) == 0.0 and math.copysign(1, compiled.tan(a)) == math.copysign(1, a)
-    assert all(math.isnan(compiled.tan(a)) for a in (math.inf, -math.inf, math.nan))
-    sin, cos = compiled.sin_cos(2.0)
-    assert sin == pytest.approx(math.sin(2.0), abs=1e-15) and cos == pytest.approx(math.cos(2.0), abs=1e-15)

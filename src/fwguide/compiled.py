@@ -1,6 +1,6 @@
 """The compiled core's ground: numba's `njit` as every kernel of the package uses it, and the
 scalar helpers the kernels share (angle wrapping, a sign, sin/cos from one tangent, sinc, and
-atan, atan2 and tan without a call into libm).
+atan and atan2 without a call into libm).
 
 Each law, path, plant step and metric is written once, as scalar `njit` functions of one UAV;
 the NumPy-facing API (`law.command`, `path.errors`, `plant.step`, `MetricsAccumulator.update`)
@@ -26,23 +26,56 @@ from typing import Any, TypeVar, cast
 
 import llvmlite.binding
 import numba
+from numba.core import event as numba_event
 import numpy as np
 
 from fwguide.messages import Kinematics, PathErrors
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
-INLINE_THRESHOLD = 5000
-"""LLVM's inlining threshold in this process (numba's O3 keeps LLVM's 250). At 250 a law's kernel,
-the plant step and the metrics stay separate functions inside the compiled loop, each called
-through a pointer with every array's nine fields as arguments: that call cost the vector field
-≈ 65 ns of its ≈ 100 ns per UAV-step (its body alone, inlined by hand, took 37 ns). At 5000 the
-whole step is one function: `benchmarks/engine.py` at N = 10 000 went from 15-26× the scalar loop
-to 25-35× on a line and from 6-9× to 13-17× on a curve in the Serret–Frenet frame, with the
-same numbers (inlining does not reorder floating point without fastmath) and no slower a cold
-start. The option is LLVM's own (`-inline-threshold`), set before the first kernel compiles; it
-applies to every numba function compiled in the process."""
-llvmlite.binding.set_option("fwguide", f"-inline-threshold={INLINE_THRESHOLD}")
+WHOLE_STEP_INLINE_THRESHOLD = 5000
+"""LLVM's inlining threshold while numba compiles one of the compiled loops registered with
+`inline_whole_step` (`sim.loop.flight`'s). numba's O3 keeps LLVM's 250, at which a law's kernel,
+the plant step and the metrics stayed separate functions inside the loop, each called through a
+pointer with every array's nine fields as arguments; at 5000 the whole step is one function, with
+the same numbers (inlining does not reorder floating point without fastmath).
+`benchmarks/inlining.py` measures both in one run."""
+DEFAULT_INLINE_THRESHOLD = 250
+"""LLVM's threshold at numba's O3, put back when the loop's compile ends: every other function
+(the package's other kernels, and a user's numba code in the same process) compiles as numba
+would compile it. Raised for all of them, functions with many calls of large callees took many
+times longer to compile (a review's measurement), the tracking loop among them."""
+_WHOLE_STEP: set[int] = set()
+
+
+def inline_whole_step(dispatcher: _F) -> _F:
+    """Compile `dispatcher` (a numba function) at WHOLE_STEP_INLINE_THRESHOLD."""
+    _WHOLE_STEP.add(id(dispatcher))
+    return dispatcher
+
+
+class _WholeStepInlining(numba_event.Listener):
+    """Sets LLVM's `-inline-threshold` (a process-wide option, read when numba builds a module's
+    pass pipeline) for the span of a registered function's compile, callees compiled inside it
+    included. numba compiles under one lock, so spans never interleave."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+
+    def on_start(self, event: Any) -> None:
+        if id(event.data.get("dispatcher")) in _WHOLE_STEP:
+            self.depth += 1
+            if self.depth == 1:
+                llvmlite.binding.set_option("fwguide", f"-inline-threshold={WHOLE_STEP_INLINE_THRESHOLD}")
+
+    def on_end(self, event: Any) -> None:
+        if id(event.data.get("dispatcher")) in _WHOLE_STEP:
+            self.depth -= 1
+            if self.depth == 0:
+                llvmlite.binding.set_option("fwguide", f"-inline-threshold={DEFAULT_INLINE_THRESHOLD}")
+
+
+numba_event.register("numba:compile", _WholeStepInlining())
 
 TWO_PI = 2.0 * math.pi
 
@@ -105,6 +138,11 @@ def njit_parallel(function: _F) -> _F:
     return cast(_F, numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", parallel=True)(function))
 
 
+def njit_whole_step(function: _F) -> _F:
+    """`njit_parallel` compiled as one function, callees inlined (`inline_whole_step`)."""
+    return inline_whole_step(njit_parallel(function))
+
+
 @njit
 def sign(x: float) -> float:
     """sgn x, with sgn 0 = 0 and 0 for NaN (np.sign gives NaN; no kernel feeds one)."""
@@ -148,7 +186,7 @@ def wrap(x: float) -> float:
 @njit
 def sin_cos(x: float) -> tuple[float, float]:
     """(sin x, cos x) from t = tan(x/2), as `frames.sin_cos` (one transcendental for both)."""
-    t = tan(0.5 * x)
+    t = math.tan(0.5 * x)
     t2 = t * t
     inv = 1.0 / (1.0 + t2)
     return 2.0 * t * inv, (1.0 - t2) * inv
@@ -171,15 +209,13 @@ def sinc(x: float) -> float:
     return 1.0 if x == 0.0 else math.sin(x) / x
 
 
-# atan, atan2 and tan without a call into libm. perf of the compiled loop (the vector field on a
-# line, N = 10 000, one thread) put ≈ 100 ns of a UAV-step's ≈ 180 ns in glibc's atan (twice),
-# atan2 and tan: opaque calls, each with its own tests of the argument, that the loop cannot
-# interleave with anything. Each here is a rational approximation after a range reduction, plain
-# arithmetic LLVM inlines (≈ 3 ns against ≈ 10 ns for glibc's atan in a loop of them), with the
-# coefficients of the Cephes library (S. L. Moshier; atan.c and tan.c, as SciPy's scipy.special
-# carries them). atan and atan2 are within 1 ulp of glibc's, tan within 1 ulp up to π/4 and 2 up
-# to π/2 (tests/test_compiled.py measures it): a run's numbers move in their last bits, no more.
-# ±0, ±inf and NaN give what `math` gives; tan beyond ±π/2 (never a bank angle) is libm's.
+# atan and atan2 without a call into libm: glibc's are opaque calls, each with its own tests of
+# the argument, that the compiled loop cannot interleave with anything, and under perf they were
+# the largest share of the vector field's loop. Each here is Cephes's rational approximation
+# after a range reduction (S. L. Moshier's atan.c, as SciPy's scipy.special carries it), plain
+# arithmetic LLVM inlines: `benchmarks/inlining.py` times both. Within 1 ulp of glibc's
+# (tests/test_compiled.py), so a run's numbers move in their last bits, no more; ±0, ±inf and NaN
+# give what `math` gives. tan stays libm's: written the same way it was slower than glibc's.
 
 HALF_PI = 0.5 * math.pi
 QUARTER_PI = 0.25 * math.pi
@@ -234,26 +270,6 @@ def atan2(y: float, x: float) -> float:
     if y > 0.0:
         return (angle + PI_LOW) + math.pi
     return (angle - PI_LOW) - math.pi
-
-
-@njit
-def tan(x: float) -> float:
-    """tan x for |x| ≤ π/2, where the kernels take it (of a bank angle); libm's beyond, and NaN
-    for ±inf and NaN."""
-    a = abs(x)
-    if not a <= HALF_PI:
-        return math.tan(x)
-    k = float(math.floor(a * FOUR_OVER_PI))  # 0, 1 or 2 multiples of π/4
-    if k == 1.0:  # to the nearest even multiple: the reduced argument is in [−π/4, π/4]
-        k = 2.0
-    z = ((a - k * TAN_DP1) - k * TAN_DP2) - k * TAN_DP3
-    zz = z * z
-    p = (TAN_P[0] * zz + TAN_P[1]) * zz + TAN_P[2]
-    q = (((zz + TAN_Q[0]) * zz + TAN_Q[1]) * zz + TAN_Q[2]) * zz + TAN_Q[3]
-    result = z + z * (zz * p / q)
-    if k == 2.0:  # π/2 away: tan(z + π/2) = −1/tan z
-        result = -1.0 / result
-    return math.copysign(1.0, x) * result  # tan is odd; ±0 keeps its sign
 
 
 @njit

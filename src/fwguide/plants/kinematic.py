@@ -44,7 +44,6 @@ from fwguide.compiled import (
     njit,
     sin_cos,
     sinc_half,
-    tan,
     wrap,
 )
 from fwguide.frames import GRAVITY_MPS2, min_turn_radius, wrap_angle
@@ -86,7 +85,7 @@ def rotate(sin_x: float, cos_x: float, angle: float) -> tuple[float, float]:
 def renew_at(state: np.ndarray, i: int) -> None:
     """sin ψ, cos ψ, tan φ of column i computed from ψ and φ."""
     state[STATE_SIN, i], state[STATE_COS, i] = sin_cos(state[STATE_HEADING, i])
-    state[STATE_TAN, i] = tan(state[STATE_BANK, i])
+    state[STATE_TAN, i] = math.tan(state[STATE_BANK, i])
     state[CARRIED_STEPS, i] = 0.0
 
 
@@ -157,7 +156,7 @@ def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: i
         bank_next = bank + min(max(bank_next - bank, -max_change), max_change)
         lagged = True
     turn_per_tan = scalars[SCALAR_GRAVITY] / airspeed * dt_s
-    tan_next = tan(bank_next)
+    tan_next = math.tan(bank_next)
     if lagged:
         heading_change = turn_per_tan * 0.5 * (state[STATE_TAN, i] + tan_next)
     else:

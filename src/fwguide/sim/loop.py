@@ -37,7 +37,7 @@ from fwguide.compiled import (
     column,
     njit,
     njit_inline,
-    njit_parallel,
+    njit_whole_step,
 )
 from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, ground_speed_squared_at, memory_block
 from fwguide.guidance.dispatch import kernel_id, law_command, law_command_inline
@@ -142,7 +142,7 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
     inlined), so a run compiles only its own law and path, not all of them (the general loop took
     23 s to compile from a cold cache). numba's cache tells the closures apart by those constants."""
 
-    @njit_parallel
+    @njit_whole_step
     def fly(kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path: np.ndarray,
             table: np.ndarray, arc: np.ndarray, interval: np.ndarray, plant_parameters: np.ndarray,
             plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray, gust_parameters: np.ndarray,
