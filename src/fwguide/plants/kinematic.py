@@ -71,7 +71,7 @@ def rotate(sin_x: float, cos_x: float, angle: float) -> tuple[float, float]:
     """(sin, cos) of x + angle from those of x: small angles by series (exact to rounding), no trigonometry."""
     a2 = angle * angle
     if a2 < 2.5e-3:
-        # By the reciprocals, not divisions: nine divisions a step were a fifth of the compiled loop's time.
+        # By the reciprocals, not divisions: perf put these nine divisions among the loop's hottest instructions.
         sin_a = angle * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0) * (
             1.0 - a2 * (1.0 / 72.0)))))
         cos_a = 1.0 - a2 * 0.5 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (1.0 - a2 * (1.0 / 56.0) * (
