@@ -131,3 +131,24 @@ def test_c5_along_track_error_settles_first_then_lateral_error_decreases(curve):
     rise = float(np.max(after - np.minimum.accumulate(after)))
     if curve.name == "varying-radius-loop":
         assert rise > 0.1 * after[0]  # the non-monotone part is real (documented in docs/paths.md)
+
+
+@pytest.mark.parametrize("curve", [shapes.lemniscate(0.0, 0.0, 350.0), shapes.varying_radius_loop(10.0, -5.0, 200.0, 0.0, 3),
+                                   shapes.spline(0.0, 0.0, [[0, 0], [300, 100], [100, 400]], closed=False)],
+                         ids=["lemniscate", "circle", "open spline"])
+def test_nearest_arc_by_windows_is_the_scan_of_every_sample(curve):
+    from fwguide.paths.curve import nearest_arc_at
+
+    table = curve.kernel_table
+    rng = np.random.default_rng(3)
+    north = np.concatenate([rng.uniform(-900, 900, 3000), table[1, ::97], table[1, :50] + 1e-9,
+                            0.5 * (table[1, 1:40] + table[1, :39]),  # halfway between samples: ties
+                            [0.0, 10.0, 1e9, -1e9, 0.0, math.nan, math.inf, 5.0]])
+    east = np.concatenate([rng.uniform(-900, 900, 3000), table[2, ::97], table[2, :50],
+                           0.5 * (table[2, 1:40] + table[2, :39]),
+                           [0.0, -5.0, 1e9, 0.0, -1e12, 0.0, 0.0, math.nan]])
+    got = curve.nearest_arc(north, east)
+    want = np.array([nearest_arc_at(table, n, e) for n, e in zip(north, east)])
+    np.testing.assert_array_equal(got, want)
+    # the lemniscate's crossing and the circle's centre (10, −5) are equidistant from many samples
+    assert curve.nearest_arc(north[:7], east[:7]).shape == (7,)

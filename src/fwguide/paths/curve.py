@@ -102,13 +102,22 @@ class SampledCurve:
         _curve_points(self.kernel_table, self.kernel_parameters, flat, out)
         return out[0].reshape(s.shape), out[1].reshape(s.shape), out[2].reshape(s.shape), out[3].reshape(s.shape)
 
+    @functools.cached_property
+    def _window_radii(self) -> np.ndarray:
+        """Per window of NEAREST_WINDOW table samples, the farthest of them from its centre
+        sample (`nearest_arc_windowed`)."""
+        return _window_radii(self.kernel_table, NEAREST_WINDOW)
+
     def nearest_arc(self, north_m: ArrayLike, east_m: ArrayLike) -> np.ndarray:
         """Arc length of the nearest table sample to each position (the global projection;
-        `nearest_arc_at` of each, the first sample on a tie)."""
+        `nearest_arc_at` of each, the first sample on a tie), found by `nearest_arc_windowed`:
+        the scan's answer from a fraction of its distances (a Serret–Frenet frame starts 10 000
+        UAVs on a 20 001-sample lemniscate from here)."""
         north, east = np.broadcast_arrays(np.atleast_1d(np.asarray(north_m, dtype=float)),
                                           np.atleast_1d(np.asarray(east_m, dtype=float)))
         out = np.empty(north.size)
-        _nearest_arcs(self.kernel_table, np.ascontiguousarray(north.ravel()), np.ascontiguousarray(east.ravel()), out)
+        _nearest_arcs(self.kernel_table, self._window_radii, np.ascontiguousarray(north.ravel()),
+                      np.ascontiguousarray(east.ravel()), out)
         return out.reshape(north.shape)
 
     def errors_at(self, arc_m: ArrayLike, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
@@ -180,12 +189,62 @@ def nearest_arc_at(table: np.ndarray, north_m: float, east_m: float) -> float:
     return best
 
 
+NEAREST_WINDOW = 64
+"""Table samples per window of `nearest_arc_windowed` (about √M for the tables the shapes make)."""
+
+
 @njit
-def _nearest_arcs(table: np.ndarray, north_m: np.ndarray, east_m: np.ndarray, out: np.ndarray) -> None:
-    """`nearest_arc_at` of each position (one thread: the projection frame calls it every step,
-    where a parallel launch costs more than it saves)."""
+def _window_radii(table: np.ndarray, window: int) -> np.ndarray:
+    count = table.shape[1]
+    radii = np.empty((count + window - 1) // window)
+    for w in range(radii.size):
+        lo, hi = w * window, min(w * window + window, count)
+        centre = (lo + hi) // 2
+        farthest = 0.0
+        for j in range(lo, hi):
+            farthest = max(farthest, math.hypot(table[1, j] - table[1, centre], table[2, j] - table[2, centre]))
+        radii[w] = farthest
+    return radii
+
+
+@njit
+def nearest_arc_windowed(table: np.ndarray, radii: np.ndarray, north_m: float, east_m: float) -> float:
+    """`nearest_arc_at`'s answer, the same to the bit, from a fraction of its distances. The table
+    is cut into windows of NEAREST_WINDOW samples; by the triangle inequality no sample of a
+    window is nearer than its centre's distance d less the window's radius r (`_window_radii`).
+    Every sample lies within the nearest centre's distance m, so only the windows with d − r ≤ m
+    (by a margin over rounding) are scanned, in table order with the scan's own d² and its first
+    sample on a tie; the rest lie strictly farther than the scan's pick."""
+    count = table.shape[1]
+    if not (math.isfinite(north_m) and math.isfinite(east_m)):
+        return table[0, 0]  # the scan's d² is NaN or inf throughout: its first sample
+    windows = radii.size
+    nearest_d2 = math.inf
+    for w in range(windows):
+        centre = (w * NEAREST_WINDOW + min(w * NEAREST_WINDOW + NEAREST_WINDOW, count)) // 2
+        dn, de = table[1, centre] - north_m, table[2, centre] - east_m
+        nearest_d2 = min(nearest_d2, dn * dn + de * de)
+    reach = math.sqrt(nearest_d2) * (1.0 + 1e-9) + 1e-9
+    best, best_d2 = table[0, 0], math.inf
+    for w in range(windows):
+        lo, hi = w * NEAREST_WINDOW, min(w * NEAREST_WINDOW + NEAREST_WINDOW, count)
+        centre = (lo + hi) // 2
+        dn, de = table[1, centre] - north_m, table[2, centre] - east_m
+        if dn * dn + de * de > (reach + radii[w]) ** 2:  # d − r > m, squared
+            continue
+        for j in range(lo, hi):
+            dn, de = table[1, j] - north_m, table[2, j] - east_m
+            d2 = dn * dn + de * de
+            if d2 < best_d2:
+                best, best_d2 = table[0, j], d2
+    return best
+
+
+@njit
+def _nearest_arcs(table: np.ndarray, radii: np.ndarray, north_m: np.ndarray, east_m: np.ndarray,
+                  out: np.ndarray) -> None:
     for i in range(out.size):
-        out[i] = nearest_arc_at(table, north_m[i], east_m[i])
+        out[i] = nearest_arc_windowed(table, radii, north_m[i], east_m[i])
 
 
 @njit

@@ -198,7 +198,6 @@ def simulate(
     # Typed views of `path` for the kinds, told apart by the duck tests above.
     frame = cast(MovingFrame, path)
     projected = cast(ProjectedPath, path)
-    frame_arc = frame.initial_frame_memory(initial_state) if moving_frame else None
     progress = ProgressAccumulator(getattr(path, "period_m", None))
     route = route_of(path)
     route_record = RouteRecord(route, count, reach_band_m) if route is not None else None
@@ -242,6 +241,7 @@ def simulate(
             times[:] = np.asarray(record_steps[:samples], dtype=float) * dt_s
             return SimulationResult(Trace(times, buffers) if record else None, session.metrics(), cast(StateT, final),
                                     steps, provider_state=session.final_state)
+    frame_arc = frame.initial_frame_memory(initial_state) if moving_frame else None  # the compiled loop finds its own
     airspeed_cmd: np.ndarray | None = None
     k = 0
     while k <= steps:

@@ -179,17 +179,26 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
         decays = step_decays(plant_scalars, dt_s)
         for b in numba.prange((count + BLOCK - 1) // BLOCK):
             lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
+            # A step of the block is three passes over its UAVs (errors, law, metrics and plant
+            # step), the commands, gusts and frame rates between them held per block: within a
+            # pass the UAVs' chains are short and independent, so the CPU runs several at once.
+            # The index is unsigned: numba adds the length to a negative signed index before
+            # each access, which LLVM cannot rule out here. Each cut ≈ 10 % of a line's step
+            # (docs/results/engine.md).
+            commands, gusts, rates = np.empty((2, BLOCK)), np.empty((2, BLOCK)), np.empty(BLOCK)
             for k in range(first_step, end_step):
                 time_s = k * dt_s
                 first, last = k == 0, k == steps
                 steady = time_s >= steady_start_s - 1e-9 * dt_s
                 sample = sample_index(k, steps, record_every, samples)
                 row = k - first_step
-                for i in range(lo, hi):
+                for ii in range(lo, hi):
+                    i = np.uint64(ii)
                     north, east = state[NORTH, i], state[EAST, i]
                     gust_n = gust_e = 0.0
                     if has_gust:
                         gust_n, gust_e = gust_ned_at(gust_parameters, gust, i, state[STATE_HEADING, i])
+                    gusts[0, ii - lo], gusts[1, ii - lo] = gust_n, gust_e
                     kinematics_at(plant_parameters, plant_scalars, state, i, gust_n, gust_e, kinematics)
                     rate, reference_n, reference_e = path_errors_at(
                         path_kind, path, table, north, east, kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i],
@@ -200,15 +209,26 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
                         rate = path_errors_at(path_kind, path, table, seen_n, seen_e, law_kinematics[GROUND_NORTH, i],
                                               law_kinematics[GROUND_EAST, i], arc, interval, law_errors, i)[0]
                         navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
-                                           navigation_normals[row, count + i], navigation_normals[row, 2 * count + i])
+                                           navigation_normals[row, count + ii], navigation_normals[row, 2 * count + ii])
                     if has_memory(path_kind):  # the memory goes on from where the frame put its point
                         arc[i] = seen_errors[ALONG_TRACK, i]
+                    rates[ii - lo] = rate
+                    if sample >= 0 and path_kind >= CURVE_FRAME:
+                        frame_trace[0, sample, i] = reference_n
+                        frame_trace[1, sample, i] = reference_e
+                        frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
+                for ii in range(lo, hi):
+                    i = np.uint64(ii)
                     if kernel >= 0:
                         bank_cmd, airspeed_cmd = law_command_inline(kernel, law_parameters, memory, seen_errors,
                                                              seen_kinematics, i, dt_s)
                     else:
                         bank_cmd, airspeed_cmd = law_command(kernels[i], law_parameters, memory, seen_errors,
                                                              seen_kinematics, i, dt_s)
+                    commands[0, ii - lo], commands[1, ii - lo] = bank_cmd, airspeed_cmd
+                for ii in range(lo, hi):
+                    i = np.uint64(ii)
+                    bank_cmd, airspeed_cmd = commands[0, ii - lo], commands[1, ii - lo]
                     along_seen = seen_errors[ALONG_TRACK, i]
                     if on_route:
                         if schedule.shape[1] > 0:  # a mission's speed changes command the airspeed
@@ -221,18 +241,19 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
                                       last, steady, reach_band_m)
                     if sample >= 0:
                         record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
-                        if path_kind >= CURVE_FRAME:
-                            frame_trace[0, sample, i] = reference_n
-                            frame_trace[1, sample, i] = reference_e
-                            frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
-                    if not last:
+                    commands[1, ii - lo] = airspeed_cmd
+                if not last:
+                    for ii in range(lo, hi):
+                        i = np.uint64(ii)
+                        bank_cmd, airspeed_cmd = commands[0, ii - lo], commands[1, ii - lo]
+                        gust_n, gust_e = gusts[0, ii - lo], gusts[1, ii - lo]
                         step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s,
                                 decays)
                         if has_gust:
-                            gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
-                                         plant_normals[row, 2 * count + i])
+                            gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + ii],
+                                         plant_normals[row, 2 * count + ii])
                         if has_memory(path_kind):
-                            arc[i] = arc[i] + rate * dt_s
+                            arc[i] = arc[i] + rates[ii - lo] * dt_s
 
     return fly
 
