@@ -3,12 +3,14 @@ on a line, and at N = 10 000 on an orbit and on a curve in the Serret–Frenet f
 lemniscate, 350 m), against the same plant and law written for one UAV in
 plain Python (floats and `math`), measured side by side in this one run.
 
-    python benchmarks/engine.py [--seconds S] [--out FILE.md]
+    python benchmarks/engine.py [--seconds S] [--repeat R] [--out FILE.md]
 
 The scalar loop is the exact per-UAV transcription of KinematicPlant (ideal inner loop) and
 VectorFieldLaw on a line, so for that law both sides do the same work per agent-step; it is
 checked against the engine before timing. Every law is run from the same random starts (±500 m,
-any heading), 20 m/s, 30° bank limit, dt 0.01 s, nothing recorded. The last line printed is JSON.
+any heading), 20 m/s, 30° bank limit, dt 0.01 s, nothing recorded. Each rate, the scalar loop's
+too, is the best of R timed runs of at least S seconds each: on a shared host the slower runs
+measure the other tenants, not the code (timeit's advice). The last line printed is JSON.
 """
 
 from __future__ import annotations
@@ -70,32 +72,40 @@ def scalar_run(north, east, heading, steps, law: VectorFieldLaw):
     return north, east, heading
 
 
-def engine_rate(count: int, seconds: float, rng, law=None, path=None) -> float:
+def best_rate(run, seconds: float, repeat: int, steps: int) -> float:
+    """The best of `repeat` rates of `run(steps)` (it returns the agent-steps it flew), its
+    `steps` grown until a run lasts `seconds`."""
+    best = 0.0
+    for _ in range(repeat):
+        while True:  # grow the run until it lasts long enough to time
+            start = time.perf_counter()
+            flown = run(steps)
+            elapsed = time.perf_counter() - start
+            if elapsed >= seconds or steps >= 10**6:
+                break
+            steps = int(steps * max(2.0, 1.2 * seconds / max(elapsed, 1e-6)))
+        best = max(best, flown / elapsed)
+    return best
+
+
+def engine_rate(count: int, seconds: float, repeat: int, rng, law=None, path=None) -> float:
     plant = KinematicPlant(AIRSPEED, BANK_LIMIT)
     state = plant.initial_state(rng.uniform(-500, 500, count), rng.uniform(-500, 500, count), rng.uniform(-3, 3, count))
     law, path = law or VectorFieldLaw(), path or LinePath(0.0, 0.0, 0.0)
     # warm-up: compiles the loop once (sim/loop.py; cached on disk after the first process)
     simulate(plant, path, law, state, duration_s=5 * DT, dt_s=DT, record=False)
-    steps = 50
-    while True:  # grow the run until it lasts long enough to time
-        start = time.perf_counter()
-        result = simulate(plant, path, law, state, duration_s=steps * DT, dt_s=DT, record=False)
-        elapsed = time.perf_counter() - start
-        if elapsed >= seconds or steps >= 10**6:
-            return count * result.steps / elapsed
-        steps = int(steps * max(2.0, 1.2 * seconds / max(elapsed, 1e-6)))
+    return best_rate(lambda steps: count * simulate(plant, path, law, state, duration_s=steps * DT, dt_s=DT,
+                                                    record=False).steps, seconds, repeat, 50)
 
 
-def scalar_rate(seconds: float) -> float:
+def scalar_rate(seconds: float, repeat: int) -> float:
     law = VectorFieldLaw()
-    steps = 1000
-    while True:
-        start = time.perf_counter()
+
+    def run(steps: int) -> int:
         scalar_run(0.0, 200.0, 0.5, steps, law)
-        elapsed = time.perf_counter() - start
-        if elapsed >= seconds:
-            return steps / elapsed
-        steps *= 2
+        return steps
+
+    return best_rate(run, seconds, repeat, 1000)
 
 
 def check_scalar_matches_engine() -> float:
@@ -109,6 +119,7 @@ def check_scalar_matches_engine() -> float:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2.0, help="minimum timed duration per measurement")
+    parser.add_argument("--repeat", type=int, default=3, help="timed runs per measurement, the best kept")
     parser.add_argument("--out", help="also write the table as Markdown to this file")
     args = parser.parse_args(argv)
     mismatch = check_scalar_matches_engine()
@@ -116,7 +127,7 @@ def main(argv=None) -> int:
     if mismatch > 1e-6:
         print("scalar transcription disagrees with the engine", file=sys.stderr)
         return 1
-    scalar = scalar_rate(args.seconds)
+    scalar = scalar_rate(args.seconds, args.repeat)
     print(f"scalar loop (vector field, plain Python): {scalar:.4g} agent-steps/s")
     header = (f"{'law':<14} {'N=1 line':>12} {'×':>7} {'N=1e4 line':>12} {'×':>7} {'N=1e4 orbit':>12} {'×':>7} "
               f"{'N=1e4 curve SF':>14} {'×':>7}")
@@ -126,10 +137,10 @@ def main(argv=None) -> int:
     for name in sorted(n for n in LAWS if n != "smc-dubins-weave"):
         rng = np.random.default_rng(0)
         law = LAWS[name]()
-        one = engine_rate(1, args.seconds, rng, law)
-        many = engine_rate(10_000, args.seconds, rng, law)
-        orbit = engine_rate(10_000, args.seconds, rng, law, OrbitPath(0.0, 0.0, 300.0, 1))
-        frame = engine_rate(10_000, args.seconds, rng, law, curve)
+        one = engine_rate(1, args.seconds, args.repeat, rng, law)
+        many = engine_rate(10_000, args.seconds, args.repeat, rng, law)
+        orbit = engine_rate(10_000, args.seconds, args.repeat, rng, law, OrbitPath(0.0, 0.0, 300.0, 1))
+        frame = engine_rate(10_000, args.seconds, args.repeat, rng, law, curve)
         figures[name] = {"n1_line": round(one), "n10000_line": round(many), "n10000_orbit": round(orbit),
                          "n10000_curve_serret_frenet": round(frame)}
         print(f"{name:<14} {one:12.4g} {one / scalar:7.1f} {many:12.4g} {many / scalar:7.1f} {orbit:12.4g} "
@@ -141,7 +152,8 @@ def main(argv=None) -> int:
                  "N = 10 000, curve (Serret–Frenet) | × scalar |",
                  "|---|---|---|---|---|---|---|---|---|", *rows,
                  f"\nScalar loop (one UAV, plain Python `math`, vector field on a line): {scalar:.3g} agent-steps/s. "
-                 f"`python benchmarks/engine.py --seconds {args.seconds:g} --out {args.out}`, 2 cores."]
+                 f"`python benchmarks/engine.py --seconds {args.seconds:g} --repeat {args.repeat} --out {args.out}`, "
+                 f"2 cores, the best of {args.repeat} runs each."]
         out = Path(args.out)
         temporary = out.with_name(out.name + ".tmp")
         temporary.write_text("\n".join(table) + "\n", encoding="utf-8")

@@ -18,12 +18,14 @@ from fwguide.compiled import (
     CROSS_TRACK_RATE,
     CURVATURE,
     ERROR_ROWS,
+    HALF_PI,
     MOVING_PATH_RATE,
     PATH_COURSE,
     PATH_COURSE_RATE,
     angle_of,
     atan2,
     njit,
+    wrap,
 )
 from fwguide.messages import PathErrors
 from fwguide.paths.base import errors_from_block, uav_columns
@@ -68,11 +70,12 @@ def orbit_errors_at(path: np.ndarray, north_m: float, east_m: float, ground_nort
     errors[ALONG_PATH_SPEED, i] = along_speed
     errors[COURSE_ERROR, i] = angle_of((tangent_north * ground_east_mps - tangent_east * ground_north_mps)
                                        * inverse_distance, along_speed)
-    errors[PATH_COURSE, i] = atan2(tangent_east, tangent_north)
+    bearing = atan2(d_east, d_north)
+    errors[PATH_COURSE, i] = wrap(bearing + lam * HALF_PI)  # the tangent's course, (−π, π]
     errors[CURVATURE, i] = lam / radius
     errors[PATH_COURSE_RATE, i] = (d_north * ground_east_mps - d_east * ground_north_mps) \
         * (inverse_distance * inverse_distance)
-    errors[ALONG_TRACK, i] = atan2(d_east, d_north) * (lam * radius)
+    errors[ALONG_TRACK, i] = bearing * (lam * radius)
     errors[ALONG_TRACK_ERROR, i] = 0.0
     errors[MOVING_PATH_RATE, i] = 0.0
 
