@@ -136,11 +136,12 @@ def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinemat
     trace[10, sample, i] = altitude_m
 
 
-def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
-    """`fly` for one law kernel (−1: a LawSet) and one path kind, held as the closure's
-    constants: numba keeps only the branches they take (`law_command_inline` and `path_errors_at` are
-    inlined), so a run compiles only its own law and path, not all of them (the general loop took
-    23 s to compile from a cold cache). numba's cache tells the closures apart by those constants."""
+def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool) -> Callable[..., None]:
+    """`fly` for one law kernel (−1: a LawSet) and one path kind, with or without gusts,
+    navigation noise and a route's record, held as the closure's constants: numba keeps only the
+    branches they take (`law_command_inline` and `path_errors_at` are inlined), so a run compiles
+    only its own law, path and noise, not all of them (the general loop took 23 s to compile from a
+    cold cache). numba's cache tells the closures apart by those constants."""
 
     @njit_whole_step
     def fly(kernels: np.ndarray, law_parameters: np.ndarray, memory: np.ndarray, path: np.ndarray,
@@ -148,31 +149,30 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
             plant_scalars: np.ndarray, state: np.ndarray, altitude_m: np.ndarray, gust_parameters: np.ndarray,
             gust: np.ndarray, plant_normals: np.ndarray, navigation_parameters: np.ndarray, navigation: np.ndarray,
             navigation_normals: np.ndarray, sums: np.ndarray, progress: np.ndarray, period_m: float,
-            reach_band_m: float, steady_start_s: float, on_route: bool, schedule: np.ndarray, record: np.ndarray,
+            reach_band_m: float, steady_start_s: float, schedule: np.ndarray, record: np.ndarray,
             entered: np.ndarray, max_cross: np.ndarray, max_course: np.ndarray, max_bank: np.ndarray,
             piece_starts: np.ndarray, end_arc_m: float, first_step: int, end_step: int, steps: int, dt_s: float,
             record_every: int, trace: np.ndarray, frame_trace: np.ndarray) -> None:
         """Steps `first_step` … `end_step` − 1 of a run of steps 0 … `steps` of every UAV, as
-        `sim.engine.simulate` runs them: the gust (a non-empty `gust` block) in the kinematics, the
-        errors, the law on what the navigation solution reports (a non-empty `navigation` block: the
-        errors again from the reported position and velocity, and the errors' step), the metrics and
-        (every `record_every` steps, and at the last) the trace at each step, then the plant step (not
-        after the last; a frame's point moves on by ṡ·dt with it) and the gust filters' step. The
-        normals are this stretch's, one row per step (`sim.noise.RunNoise.draw`). `on_route` (a route,
-        or a frame on one): its
-        airspeed `schedule` (2, M) and its record (`sim.route_record.route_record_at`: the block
-        `record`, the per-piece figures, the pieces' start arcs and the route's end). `state`, `memory`,
+        `sim.engine.simulate` runs them: the gust (`gusty`) in the kinematics, the errors, the law on
+        what the navigation solution reports (`noisy`: the errors again from the reported position
+        and velocity, and the errors' step), the metrics and (every `record_every` steps, and at the
+        last) the trace at each step, then the plant step (not after the last; a frame's point moves
+        on by ṡ·dt with it) and the gust filters' step. The normals are this stretch's, one row per
+        step (`sim.noise.RunNoise.draw`). `routed` (a route, or a frame on one): its airspeed
+        `schedule` (2, M) and its record (`sim.route_record.route_record_at`: the block `record`,
+        the per-piece figures, the pieces' start arcs and the route's end). `state`, `memory`,
         `sums`, `progress`, the frame memory `arc` and its table `interval`, `gust`, `navigation` and
-        the route's record move on in place.
-        An empty trace (0 samples) records nothing. The law kernel and the path kind are the
-        flight's constants (`flight`); a LawSet (kernel −1): UAV i flies `kernels[i]`."""
+        the route's record move on in place; the blocks of what a flight has not are empty.
+        An empty trace (0 samples) records nothing. The law kernel, the path kind, `gusty`, `noisy`
+        and `routed` are the flight's constants (`flight`); a LawSet (kernel −1): UAV i flies
+        `kernels[i]`."""
         count = state.shape[1]
         errors = np.empty((len(ERROR_ROWS), count))
         law_errors = np.empty((len(ERROR_ROWS), count))
         kinematics = np.empty((len(KINEMATIC_ROWS), count))
         law_kinematics = np.empty((len(KINEMATIC_ROWS), count))
         samples = trace.shape[1]
-        has_gust, noisy = gust.shape[1] > 0, navigation.shape[1] > 0
         # What the law flies on: the errors from the navigation solution, or the truth without noise.
         seen_errors = law_errors if noisy else errors
         seen_kinematics = law_kinematics if noisy else kinematics
@@ -196,7 +196,7 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
                     i = np.uint64(ii)
                     north, east = state[NORTH, i], state[EAST, i]
                     gust_n = gust_e = 0.0
-                    if has_gust:
+                    if gusty:
                         gust_n, gust_e = gust_ned_at(gust_parameters, gust, i, state[STATE_HEADING, i])
                     gusts[0, ii - lo], gusts[1, ii - lo] = gust_n, gust_e
                     kinematics_at(plant_parameters, plant_scalars, state, i, gust_n, gust_e, kinematics)
@@ -230,7 +230,7 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
                     i = np.uint64(ii)
                     bank_cmd, airspeed_cmd = commands[0, ii - lo], commands[1, ii - lo]
                     along_seen = seen_errors[ALONG_TRACK, i]
-                    if on_route:
+                    if routed:
                         if schedule.shape[1] > 0:  # a mission's speed changes command the airspeed
                             airspeed_cmd = scheduled_airspeed_at(schedule, path, along_seen)
                         route_record_at(record, entered, max_cross, max_course, max_bank, piece_starts, path, end_arc_m,
@@ -249,7 +249,7 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
                         gust_n, gust_e = gusts[0, ii - lo], gusts[1, ii - lo]
                         step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s,
                                 decays)
-                        if has_gust:
+                        if gusty:
                             gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + ii],
                                          plant_normals[row, 2 * count + ii])
                         if has_memory(path_kind):
@@ -258,13 +258,15 @@ def _flight(kernel: int, path_kind: int) -> Callable[..., None]:
     return fly
 
 
-_FLIGHTS: dict[tuple[int, int], Callable[..., None]] = {}
+_FLIGHTS: dict[tuple[int, int, bool, bool, bool], Callable[..., None]] = {}
 
 
-def flight(kernel: int, path_kind: int) -> Callable[..., None]:
-    """The compiled loop for law kernel `kernel` (−1: a LawSet) on path kind `path_kind`, made on
-    first use (and compiled on its first call, or loaded from numba's cache)."""
-    key = (int(kernel), int(path_kind))
+def flight(kernel: int, path_kind: int, gusty: bool = False, noisy: bool = False,
+           routed: bool = False) -> Callable[..., None]:
+    """The compiled loop for law kernel `kernel` (−1: a LawSet) on path kind `path_kind`, with
+    gusts, navigation noise, a route's record or none of them, made on first use (and compiled on
+    its first call, or loaded from numba's cache)."""
+    key = (int(kernel), int(path_kind), bool(gusty), bool(noisy), bool(routed))
     if key not in _FLIGHTS:
         _FLIGHTS[key] = _flight(*key)
     return _FLIGHTS[key]
@@ -340,7 +342,7 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
         record_block, starts = np.zeros((4, count)), np.zeros(0)
         entered = max_cross = max_course = max_bank = np.zeros((count, 0))
     stretch = noise.stretch(count, steps)
-    fly = flight(kernel, kind)
+    fly = flight(kernel, kind, noise.gust.shape[1] > 0, noise.navigation.shape[1] > 0, route_record is not None)
     first = 0
     while first <= steps:
         end = min(first + stretch, steps + 1)
@@ -348,8 +350,7 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
         fly(kernels, law_parameters, memory, parameters, table, arc, interval, plant_parameters,
             plant.scalar_parameters, state, altitude, noise.gust_parameters, noise.gust, plant_normals,
             noise.navigation_parameters, noise.navigation, navigation_normals, metrics.sums, progress.block,
-            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s),
-            route_record is not None, schedule, record_block, entered, max_cross, max_course, max_bank, starts,
+            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s), schedule, record_block, entered, max_cross, max_course, max_bank, starts,
             float(end_arc), first, end, int(steps), float(dt_s), int(record_every), trace, frame_trace)
         first = end
     if route_record is not None:
