@@ -144,6 +144,14 @@ def njit_whole_step(function: _F) -> _F:
 
 
 @njit
+def unsigned(index: int) -> int:
+    """`index` (≥ 0) as numba's uint64: an array indexed by it skips the test numba adds to a signed
+    index (a negative one counts from the end), which LLVM cannot drop inside the compiled loop.
+    An int to the type checker: the kernels take it as their `i`."""
+    return np.uint64(index)  # type: ignore[return-value]
+
+
+@njit
 def sign(x: float) -> float:
     """sgn x, with sgn 0 = 0 and 0 for NaN (np.sign gives NaN; no kernel feeds one)."""
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)

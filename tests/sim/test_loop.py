@@ -6,6 +6,7 @@ the last bit of a position now and then; over a run that stays below 1e-8.)"""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -92,13 +93,19 @@ def test_a_law_set_and_an_airspeed_range_fly_as_the_numpy_engine():
     assert not np.allclose(compiled.trace["airspeed_mps"][:, 0], 20.0)  # NPFG's airspeed reference was flown
 
 
-@pytest.mark.parametrize("name", ["smc-dubins", "l1", "npfg", "vector-field"])
-@pytest.mark.parametrize("shape", ["line", "orbit", "serret-frenet", "line-frame", "orbit-frame"])
-def test_gusts_and_navigation_noise_fly_in_the_loop_as_in_the_numpy_engine(name, shape, monkeypatch):
+@pytest.mark.parametrize(("name", "shape", "noise_kinds"), [
+    *(("smc-dubins", shape, "gusts+navigation") for shape in ["line", "orbit", "serret-frenet", "line-frame",
+                                                              "orbit-frame"]),
+    ("l1", "orbit", "gusts+navigation"), ("npfg", "line-frame", "gusts+navigation"),
+    ("vector-field", "serret-frenet", "gusts+navigation"),
+    ("smc-dubins", "line", "gusts"), ("vector-field", "orbit", "navigation")])
+def test_gusts_and_navigation_noise_fly_in_the_loop_as_in_the_numpy_engine(name, shape, noise_kinds, monkeypatch):
     """Dryden gusts on the plant and Gauss–Markov navigation errors on what the law sees (and the
     frame's point moves on), each from its own stream: the loop draws their normals between
     stretches of steps (7 here) in the NumPy engine's order. Paths: a line, an orbit, and the
-    Serret–Frenet frame on a curve, a line and an orbit."""
+    Serret–Frenet frame on a curve, a line and an orbit; the thesis's law on each, every other law
+    on one. The loop is compiled for each of gusts, navigation noise, both and neither
+    (`sim.loop.flight`), so each is flown."""
     from fwguide.paths import shapes
     from fwguide.paths.error_frames import SerretFrenetFrame
     from fwguide.sensing.navigation import NavigationNoise
@@ -110,19 +117,22 @@ def test_gusts_and_navigation_noise_fly_in_the_loop_as_in_the_numpy_engine(name,
             "serret-frenet": SerretFrenetFrame(shapes.lemniscate(40.0, -30.0, 350.0), 0.8),
             "line-frame": SerretFrenetFrame(LinePath(30.0, -20.0, 0.7), 0.6, start_offset_m=20.0),
             "orbit-frame": SerretFrenetFrame(OrbitPath(50.0, 80.0, 250.0, -1), 1.2)}[shape]
+    turbulence = DrydenTurbulence("moderate", 100.0, 20.0) if "gusts" in noise_kinds else None
     plant = KinematicPlant(20.0, math.radians(35.0), roll_time_constant_s=0.3, wind_east_mps=-2.0,
-                           turbulence=DrydenTurbulence("moderate", 100.0, 20.0))
+                           turbulence=turbulence)
     north, east, heading = _starts(4, 11)
     state = plant.initial_state(north, east, heading, rng=np.random.default_rng(2))
-    navigation = NavigationNoise(3.0, math.radians(2.0), 5.0)
+    navigation = NavigationNoise(3.0, math.radians(2.0), 5.0) if "navigation" in noise_kinds else None
     law = LAWS[name]()
     assert loop.supports(plant, path, law)
     kwargs = dict(duration_s=40.0, dt_s=0.05, record_every=2, navigation=navigation, seed=4)
     compiled = simulate(plant, path, law, state, **kwargs)
     stepped = simulate(plant, path, law, state, compiled=False, **kwargs)
     _same(compiled, stepped)
-    np.testing.assert_allclose(compiled.final_state.gust, stepped.final_state.gust, rtol=1e-12, atol=1e-12)
-    quiet = simulate(plant, path, law, state, duration_s=40.0, dt_s=0.05, record_every=2, seed=4)
+    if turbulence is not None:
+        np.testing.assert_allclose(compiled.final_state.gust, stepped.final_state.gust, rtol=1e-12, atol=1e-12)
+    quiet = simulate(replace(plant, turbulence=None), path, law, plant.initial_state(north, east, heading),
+                     duration_s=40.0, dt_s=0.05, record_every=2, seed=4)
     assert not np.allclose(quiet.trace["bank_cmd_rad"], compiled.trace["bank_cmd_rad"])  # the noise was flown
     assert np.isfinite(compiled.trace["bank_cmd_rad"]).all()
 
@@ -130,7 +140,6 @@ def test_gusts_and_navigation_noise_fly_in_the_loop_as_in_the_numpy_engine(name,
 def test_a_state_given_a_new_heading_flies_that_heading():
     plant = KinematicPlant(20.0, math.radians(30.0))
     state = plant.initial_state(0.0, 0.0, 0.0)
-    from dataclasses import replace
 
     turned = replace(state, heading_rad=np.array([0.5 * math.pi]))
     assert float(plant.kinematics(turned).ground_east_mps[0]) == pytest.approx(20.0)

@@ -38,6 +38,7 @@ from fwguide.compiled import (
     njit,
     njit_inline,
     njit_whole_step,
+    unsigned,
 )
 from fwguide.guidance.base import MEMORY_ROWS, GuidanceLaw, compiled_law, ground_speed_squared_at, memory_block
 from fwguide.guidance.dispatch import kernel_id, law_command, law_command_inline
@@ -182,9 +183,7 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
             # A step of the block is three passes over its UAVs (errors, law, metrics and plant
             # step), the commands, gusts and frame rates between them held per block: within a
             # pass the UAVs' chains are short and independent, so the CPU runs several at once.
-            # The index is unsigned: numba adds the length to a negative signed index before
-            # each access, which LLVM cannot rule out here. Each cut ≈ 10 % of a line's step
-            # (docs/results/engine.md).
+            # The index is unsigned (`compiled.unsigned`). Each cut ≈ 10 % of a line's step.
             commands, gusts, rates = np.empty((2, BLOCK)), np.empty((2, BLOCK)), np.empty(BLOCK)
             for k in range(first_step, end_step):
                 time_s = k * dt_s
@@ -193,7 +192,7 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                 sample = sample_index(k, steps, record_every, samples)
                 row = k - first_step
                 for ii in range(lo, hi):
-                    i = np.uint64(ii)
+                    i = unsigned(ii)
                     north, east = state[NORTH, i], state[EAST, i]
                     gust_n = gust_e = 0.0
                     if gusty:
@@ -218,7 +217,7 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                         frame_trace[1, sample, i] = reference_e
                         frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
                 for ii in range(lo, hi):
-                    i = np.uint64(ii)
+                    i = unsigned(ii)
                     if kernel >= 0:
                         bank_cmd, airspeed_cmd = law_command_inline(kernel, law_parameters, memory, seen_errors,
                                                              seen_kinematics, i, dt_s)
@@ -227,7 +226,7 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                                                              seen_kinematics, i, dt_s)
                     commands[0, ii - lo], commands[1, ii - lo] = bank_cmd, airspeed_cmd
                 for ii in range(lo, hi):
-                    i = np.uint64(ii)
+                    i = unsigned(ii)
                     bank_cmd, airspeed_cmd = commands[0, ii - lo], commands[1, ii - lo]
                     along_seen = seen_errors[ALONG_TRACK, i]
                     if routed:
@@ -244,7 +243,7 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                     commands[1, ii - lo] = airspeed_cmd
                 if not last:
                     for ii in range(lo, hi):
-                        i = np.uint64(ii)
+                        i = unsigned(ii)
                         bank_cmd, airspeed_cmd = commands[0, ii - lo], commands[1, ii - lo]
                         gust_n, gust_e = gusts[0, ii - lo], gusts[1, ii - lo]
                         step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s,
