@@ -118,7 +118,7 @@ def check_scalar_matches_engine() -> float:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=2.0, help="minimum timed duration per measurement")
+    parser.add_argument("--seconds", type=float, default=1.0, help="minimum timed duration per measurement")
     parser.add_argument("--repeat", type=int, default=3, help="timed runs per measurement, the best kept")
     parser.add_argument("--out", help="also write the table as Markdown to this file")
     args = parser.parse_args(argv)

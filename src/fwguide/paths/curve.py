@@ -86,8 +86,13 @@ class SampledCurve:
 
     @functools.cached_property
     def kernel_table(self) -> np.ndarray:
-        """The projection table as rows (arc, north, east, course, curvature) × M, for `curve_at`."""
-        return np.ascontiguousarray(np.stack(self._table).astype(float))
+        """The projection table as rows (arc, north, east, course, curvature, window radius) × M,
+        for `curve_at` and `nearest_arc_windowed` (the last row: at the first sample of each window
+        of NEAREST_WINDOW samples, the farthest of them from the window's centre; 0 elsewhere)."""
+        table = np.zeros((len(self._table) + 1, self._table[0].size))
+        table[:len(self._table)] = np.stack(self._table)
+        _window_radii(table, NEAREST_WINDOW)
+        return table
 
     @functools.cached_property
     def kernel_parameters(self) -> np.ndarray:
@@ -102,22 +107,16 @@ class SampledCurve:
         _curve_points(self.kernel_table, self.kernel_parameters, flat, out)
         return out[0].reshape(s.shape), out[1].reshape(s.shape), out[2].reshape(s.shape), out[3].reshape(s.shape)
 
-    @functools.cached_property
-    def _window_radii(self) -> np.ndarray:
-        """Per window of NEAREST_WINDOW table samples, the farthest of them from its centre
-        sample (`nearest_arc_windowed`)."""
-        return _window_radii(self.kernel_table, NEAREST_WINDOW)
-
     def nearest_arc(self, north_m: ArrayLike, east_m: ArrayLike) -> np.ndarray:
         """Arc length of the nearest table sample to each position (the global projection;
         `nearest_arc_at` of each, the first sample on a tie), found by `nearest_arc_windowed`:
         the scan's answer from a fraction of its distances (a Serret–Frenet frame starts 10 000
-        UAVs on a 20 001-sample lemniscate from here)."""
+        UAVs on a 20 001-sample lemniscate from here; the projection frame looks every step)."""
         north, east = np.broadcast_arrays(np.atleast_1d(np.asarray(north_m, dtype=float)),
                                           np.atleast_1d(np.asarray(east_m, dtype=float)))
         out = np.empty(north.size)
-        _nearest_arcs(self.kernel_table, self._window_radii, np.ascontiguousarray(north.ravel()),
-                      np.ascontiguousarray(east.ravel()), out)
+        _nearest_arcs(self.kernel_table, np.ascontiguousarray(north.ravel()), np.ascontiguousarray(east.ravel()),
+                      out)
         return out.reshape(north.shape)
 
     def errors_at(self, arc_m: ArrayLike, north_m: np.ndarray, east_m: np.ndarray, ground_north_mps: np.ndarray,
@@ -189,62 +188,75 @@ def nearest_arc_at(table: np.ndarray, north_m: float, east_m: float) -> float:
     return best
 
 
-NEAREST_WINDOW = 64
-"""Table samples per window of `nearest_arc_windowed` (about √M for the tables the shapes make)."""
+NEAREST_WINDOW = 128
+"""Table samples per window of `nearest_arc_windowed` (about √M for the tables the shapes make;
+`benchmarks/nearest_arc.py` timed 32 to 512 on the lemniscate, 128 and 256 the fastest)."""
+
+
+WINDOW_RADIUS = 5
+"""The kernel table's row of window radii (`SampledCurve.kernel_table`)."""
 
 
 @njit
-def _window_radii(table: np.ndarray, window: int) -> np.ndarray:
+def _window_radii(table: np.ndarray, window: int) -> None:
+    """Fill the table's WINDOW_RADIUS row: at each window's first sample, its farthest sample's
+    distance from its centre sample."""
     count = table.shape[1]
-    radii = np.empty((count + window - 1) // window)
-    for w in range(radii.size):
-        lo, hi = w * window, min(w * window + window, count)
+    for lo in range(0, count, window):
+        hi = min(lo + window, count)
         centre = (lo + hi) // 2
         farthest = 0.0
         for j in range(lo, hi):
             farthest = max(farthest, math.hypot(table[1, j] - table[1, centre], table[2, j] - table[2, centre]))
-        radii[w] = farthest
-    return radii
+        table[WINDOW_RADIUS, lo] = farthest
 
 
 @njit
-def nearest_arc_windowed(table: np.ndarray, radii: np.ndarray, north_m: float, east_m: float) -> float:
+def nearest_arc_windowed(table: np.ndarray, north_m: float, east_m: float) -> float:
     """`nearest_arc_at`'s answer, the same to the bit, from a fraction of its distances. The table
     is cut into windows of NEAREST_WINDOW samples; by the triangle inequality no sample of a
-    window is nearer than its centre's distance d less the window's radius r (`_window_radii`).
-    Every sample lies within the nearest centre's distance m, so only the windows with d − r ≤ m
-    (by a margin over rounding) are scanned, in table order with the scan's own d² and its first
-    sample on a tie; the rest lie strictly farther than the scan's pick."""
+    window is nearer than its centre's distance d less the window's radius r (`kernel_table`).
+    The window of the nearest centre is scanned first; its nearest sample's distance m bounds the
+    pick, so only the windows with d − r ≤ m (by a margin over rounding) are scanned after it,
+    with the scan's own d² and its first sample on a tie; the rest lie strictly farther than the
+    scan's pick."""
     count = table.shape[1]
     if not (math.isfinite(north_m) and math.isfinite(east_m)):
         return table[0, 0]  # the scan's d² is NaN or inf throughout: its first sample
-    windows = radii.size
-    nearest_d2 = math.inf
+    windows = (count + NEAREST_WINDOW - 1) // NEAREST_WINDOW
+    nearest_d2, nearest = math.inf, 0
     for w in range(windows):
         centre = (w * NEAREST_WINDOW + min(w * NEAREST_WINDOW + NEAREST_WINDOW, count)) // 2
         dn, de = table[1, centre] - north_m, table[2, centre] - east_m
-        nearest_d2 = min(nearest_d2, dn * dn + de * de)
-    reach = math.sqrt(nearest_d2) * (1.0 + 1e-9) + 1e-9
-    best, best_d2 = table[0, 0], math.inf
+        d2 = dn * dn + de * de
+        if d2 < nearest_d2:
+            nearest_d2, nearest = d2, w
+    # The nearest centre's window first: its best sample bounds the rest tighter than the centre.
+    best, best_d2 = count, math.inf
+    for j in range(nearest * NEAREST_WINDOW, min(nearest * NEAREST_WINDOW + NEAREST_WINDOW, count)):
+        dn, de = table[1, j] - north_m, table[2, j] - east_m
+        d2 = dn * dn + de * de
+        if d2 < best_d2:
+            best, best_d2 = j, d2
+    reach = math.sqrt(best_d2) * (1.0 + 1e-9) + 1e-9
     for w in range(windows):
         lo, hi = w * NEAREST_WINDOW, min(w * NEAREST_WINDOW + NEAREST_WINDOW, count)
         centre = (lo + hi) // 2
         dn, de = table[1, centre] - north_m, table[2, centre] - east_m
-        if dn * dn + de * de > (reach + radii[w]) ** 2:  # d − r > m, squared
+        if w == nearest or dn * dn + de * de > (reach + table[WINDOW_RADIUS, lo]) ** 2:  # d − r > m, squared
             continue
         for j in range(lo, hi):
             dn, de = table[1, j] - north_m, table[2, j] - east_m
             d2 = dn * dn + de * de
-            if d2 < best_d2:
-                best, best_d2 = table[0, j], d2
-    return best
+            if d2 < best_d2 or (d2 == best_d2 and j < best):  # the scan's first sample on a tie
+                best, best_d2 = j, d2
+    return table[0, best] if best < count else table[0, 0]
 
 
 @njit
-def _nearest_arcs(table: np.ndarray, radii: np.ndarray, north_m: np.ndarray, east_m: np.ndarray,
-                  out: np.ndarray) -> None:
+def _nearest_arcs(table: np.ndarray, north_m: np.ndarray, east_m: np.ndarray, out: np.ndarray) -> None:
     for i in range(out.size):
-        out[i] = nearest_arc_windowed(table, radii, north_m[i], east_m[i])
+        out[i] = nearest_arc_windowed(table, north_m[i], east_m[i])
 
 
 @njit
@@ -253,7 +265,7 @@ def curve_errors_at(table: np.ndarray, parameters: np.ndarray, north_m: float, e
                     i: int) -> tuple[float, float]:
     """Column i of an ERROR_ROWS block: the projection frame's errors (`SampledCurve.errors`),
     and its reference point (north, east)."""
-    arc = nearest_arc_at(table, north_m, east_m)
+    arc = nearest_arc_windowed(table, north_m, east_m)
     n, e, chi, kappa = curve_at(table, parameters, arc)
     errors_in_frame_at(arc, n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps, math.nan, errors, i)
     step = errors[ALONG_TRACK_ERROR, i] / maximum(1.0 - errors[CURVATURE, i] * errors[CROSS_TRACK, i], 0.1)
