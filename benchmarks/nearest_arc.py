@@ -17,11 +17,11 @@ import json
 import math
 import sys
 import time
-from pathlib import Path
 
 import numba
 import numpy as np
 
+from fwguide.atomic import write_text_atomic
 from fwguide.guidance import VectorFieldLaw
 from fwguide.paths import shapes
 from fwguide.paths.curve import nearest_arc_at, nearest_arc_windowed
@@ -99,10 +99,7 @@ def main(argv=None) -> int:
                     f"\nThe 350 m lemniscate's {table.shape[1]} samples, {north.size} positions within ±500 m, one "
                     f"thread for the searches (the best of five passes); the runs on 2 cores. "
                     f"`python benchmarks/nearest_arc.py --out {args.out}`."]
-        out = Path(args.out)
-        temporary = out.with_name(out.name + ".tmp")
-        temporary.write_text("\n".join(table_md) + "\n", encoding="utf-8")
-        temporary.replace(out)
+        write_text_atomic(args.out, "\n".join(table_md) + "\n")
     print(json.dumps({"scan_us": scan, "windowed_us": windowed, "projection_one_uav_steps_per_s": round(one),
                       "projection_1000_uavs_agent_steps_per_s": round(many)}))
     return 0
