@@ -17,6 +17,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable
 
 import numba
 import numpy as np
@@ -24,24 +25,24 @@ import numpy as np
 from fwguide.atomic import write_text_atomic
 from fwguide.guidance import VectorFieldLaw
 from fwguide.paths import shapes
-from fwguide.paths.curve import nearest_arc_at, nearest_arc_windowed
+from fwguide.paths.curve import SampledCurve, nearest_arc_at, nearest_arc_windowed
 from fwguide.plants import KinematicPlant
 from fwguide.sim import simulate
 
 
 @numba.njit  # not cached: it inlines the kernels, whose edits a cache here would not see
-def _scan_all(table, north, east, out):
+def _scan_all(table: np.ndarray, north: np.ndarray, east: np.ndarray, out: np.ndarray) -> None:
     for i in range(out.size):
         out[i] = nearest_arc_at(table, north[i], east[i])
 
 
 @numba.njit  # not cached: it inlines the kernels, whose edits a cache here would not see
-def _windowed_all(table, north, east, out):
+def _windowed_all(table: np.ndarray, north: np.ndarray, east: np.ndarray, out: np.ndarray) -> None:
     for i in range(out.size):
         out[i] = nearest_arc_windowed(table, north[i], east[i])
 
 
-def per_position_us(search, table, north, east) -> float:
+def per_position_us(search: Callable[..., None], table: np.ndarray, north: np.ndarray, east: np.ndarray) -> float:
     out = np.empty(north.size)
     search(table, north[:2], east[:2], out[:2])  # compiles
     best = math.inf
@@ -52,7 +53,7 @@ def per_position_us(search, table, north, east) -> float:
     return 1e6 * best / north.size
 
 
-def projection_rate(curve, count: int, duration_s: float) -> float:
+def projection_rate(curve: SampledCurve, count: int, duration_s: float) -> float:
     plant = KinematicPlant(20.0, math.radians(30.0))
     rng = np.random.default_rng(0)
     state = plant.initial_state(rng.uniform(-500, 500, count), rng.uniform(-500, 500, count), rng.uniform(-3, 3, count))
@@ -66,7 +67,7 @@ def projection_rate(curve, count: int, duration_s: float) -> float:
     return best
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", help="also write the table as Markdown to this file")
     args = parser.parse_args(argv)
@@ -83,7 +84,7 @@ def main(argv=None) -> int:
     numba.set_num_threads(1)
     scan = per_position_us(_scan_all, table, north, east)
     windowed = per_position_us(_windowed_all, table, north, east)
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(int(getattr(numba.config, "NUMBA_NUM_THREADS")))
     one, many = projection_rate(curve, 1, 60.0), projection_rate(curve, 1000, 2.0)
     lines = [f"nearest sample of {north.size} positions, {table.shape[1]} samples: scan {scan:.2f} µs, "
              f"windowed {windowed:.3f} µs a position ({scan / windowed:.0f}×)",
