@@ -143,10 +143,10 @@ def test_nearest_arc_by_windows_is_the_scan_of_every_sample(curve):
     rng = np.random.default_rng(3)
     north = np.concatenate([rng.uniform(-900, 900, 3000), table[1, ::97], table[1, :50] + 1e-9,
                             0.5 * (table[1, 1:40] + table[1, :39]),  # halfway between samples: ties
-                            [0.0, 10.0, 1e9, -1e9, 0.0, math.nan, math.inf, 5.0]])
+                            [0.0, 10.0, 1e9, -1e9, 0.0, math.nan, math.inf, 5.0, 1e200, 1e155, -3e154]])
     east = np.concatenate([rng.uniform(-900, 900, 3000), table[2, ::97], table[2, :50],
                            0.5 * (table[2, 1:40] + table[2, :39]),
-                           [0.0, -5.0, 1e9, 0.0, -1e12, 0.0, 0.0, math.nan]])
+                           [0.0, -5.0, 1e9, 0.0, -1e12, 0.0, 0.0, math.nan, 0.0, 1e155, 2e154]])  # d² overflows
     got = curve.nearest_arc(north, east)
     want = np.array([nearest_arc_at(table, n, e) for n, e in zip(north, east)])
     np.testing.assert_array_equal(got, want)

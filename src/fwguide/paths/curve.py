@@ -248,7 +248,7 @@ def nearest_arc_windowed(table: np.ndarray, north_m: float, east_m: float) -> fl
         for j in range(lo, hi):
             dn, de = table[1, j] - north_m, table[2, j] - east_m
             d2 = dn * dn + de * de
-            if d2 < best_d2 or (d2 == best_d2 and j < best):  # the scan's first sample on a tie
+            if d2 < best_d2 or (d2 == best_d2 < math.inf and j < best):  # the scan's first sample on a tie
                 best, best_d2 = j, d2
     return table[0, best] if best < count else table[0, 0]
 
