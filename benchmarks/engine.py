@@ -20,10 +20,10 @@ import json
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
+from fwguide.atomic import write_text_atomic
 from fwguide.guidance import LAWS, VectorFieldLaw
 from fwguide.paths import LinePath, OrbitPath, shapes
 from fwguide.paths.error_frames import SerretFrenetFrame
@@ -154,10 +154,7 @@ def main(argv=None) -> int:
                  f"\nScalar loop (one UAV, plain Python `math`, vector field on a line): {scalar:.3g} agent-steps/s. "
                  f"`python benchmarks/engine.py --seconds {args.seconds:g} --repeat {args.repeat} --out {args.out}`, "
                  f"2 cores, the best of {args.repeat} runs each."]
-        out = Path(args.out)
-        temporary = out.with_name(out.name + ".tmp")
-        temporary.write_text("\n".join(table) + "\n", encoding="utf-8")
-        temporary.replace(out)
+        write_text_atomic(args.out, "\n".join(table) + "\n")
     print(json.dumps({"scalar_steps_per_s": round(scalar), "laws": figures}))
     return 0
 

@@ -19,12 +19,12 @@ import json
 import math
 import sys
 import time
-from pathlib import Path
 
 import numba
 import numpy as np
 
 from fwguide import compiled
+from fwguide.atomic import write_text_atomic
 from fwguide.guidance import VectorFieldLaw
 from fwguide.guidance.base import memory_block
 from fwguide.guidance.vector_field import vector_field_command
@@ -110,8 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     table = "\n".join(lines)
     print(table)
     if args.out:
-        Path(args.out).write_text(table + f"\n\n`python benchmarks/inlining.py --out {args.out}`, one thread.\n",
-                                  encoding="utf-8")
+        write_text_atomic(args.out, table + f"\n\n`python benchmarks/inlining.py --out {args.out}`, one thread.\n")
     print(json.dumps({what: {"before_ns": ta, "after_ns": tb} for what, _, _, ta, tb in rows}))
     return 0
 

@@ -91,7 +91,7 @@ class SampledCurve:
         of NEAREST_WINDOW samples, the farthest of them from the window's centre; 0 elsewhere)."""
         table = np.zeros((len(self._table) + 1, self._table[0].size))
         table[:len(self._table)] = np.stack(self._table)
-        _window_radii(table, NEAREST_WINDOW)
+        _window_radii(table)
         return table
 
     @functools.cached_property
@@ -198,17 +198,42 @@ WINDOW_RADIUS = 5
 
 
 @njit
-def _window_radii(table: np.ndarray, window: int) -> None:
+def _window(w: int, count: int) -> tuple[int, int, int]:
+    """(first sample, one past the last, centre sample) of window w of a table of `count` samples."""
+    lo, hi = w * NEAREST_WINDOW, min(w * NEAREST_WINDOW + NEAREST_WINDOW, count)
+    return lo, hi, (lo + hi) // 2
+
+
+@njit
+def _window_radii(table: np.ndarray) -> None:
     """Fill the table's WINDOW_RADIUS row: at each window's first sample, its farthest sample's
     distance from its centre sample."""
     count = table.shape[1]
-    for lo in range(0, count, window):
-        hi = min(lo + window, count)
-        centre = (lo + hi) // 2
+    for w in range((count + NEAREST_WINDOW - 1) // NEAREST_WINDOW):
+        lo, hi, centre = _window(w, count)
         farthest = 0.0
         for j in range(lo, hi):
             farthest = max(farthest, math.hypot(table[1, j] - table[1, centre], table[2, j] - table[2, centre]))
         table[WINDOW_RADIUS, lo] = farthest
+
+
+@njit
+def _distance2(table: np.ndarray, j: int, north_m: float, east_m: float) -> float:
+    """The scan's d² from (north, east) to sample j (`nearest_arc_at`'s arithmetic)."""
+    dn, de = table[1, j] - north_m, table[2, j] - east_m
+    return dn * dn + de * de
+
+
+@njit
+def _scan_window(table: np.ndarray, w: int, north_m: float, east_m: float, best: int,
+                 best_d2: float) -> tuple[int, float]:
+    """(best, best d²) after window w's samples: nearer wins, and on a tie the scan's first."""
+    lo, hi, _ = _window(w, table.shape[1])
+    for j in range(lo, hi):
+        d2 = _distance2(table, j, north_m, east_m)
+        if d2 < best_d2 or (d2 == best_d2 < math.inf and j < best):
+            best, best_d2 = j, d2
+    return best, best_d2
 
 
 @njit
@@ -226,30 +251,16 @@ def nearest_arc_windowed(table: np.ndarray, north_m: float, east_m: float) -> fl
     windows = (count + NEAREST_WINDOW - 1) // NEAREST_WINDOW
     nearest_d2, nearest = math.inf, 0
     for w in range(windows):
-        centre = (w * NEAREST_WINDOW + min(w * NEAREST_WINDOW + NEAREST_WINDOW, count)) // 2
-        dn, de = table[1, centre] - north_m, table[2, centre] - east_m
-        d2 = dn * dn + de * de
+        d2 = _distance2(table, _window(w, count)[2], north_m, east_m)
         if d2 < nearest_d2:
             nearest_d2, nearest = d2, w
     # The nearest centre's window first: its best sample bounds the rest tighter than the centre.
-    best, best_d2 = count, math.inf
-    for j in range(nearest * NEAREST_WINDOW, min(nearest * NEAREST_WINDOW + NEAREST_WINDOW, count)):
-        dn, de = table[1, j] - north_m, table[2, j] - east_m
-        d2 = dn * dn + de * de
-        if d2 < best_d2:
-            best, best_d2 = j, d2
+    best, best_d2 = _scan_window(table, nearest, north_m, east_m, count, math.inf)
     reach = math.sqrt(best_d2) * (1.0 + 1e-9) + 1e-9
     for w in range(windows):
-        lo, hi = w * NEAREST_WINDOW, min(w * NEAREST_WINDOW + NEAREST_WINDOW, count)
-        centre = (lo + hi) // 2
-        dn, de = table[1, centre] - north_m, table[2, centre] - east_m
-        if w == nearest or dn * dn + de * de > (reach + table[WINDOW_RADIUS, lo]) ** 2:  # d − r > m, squared
-            continue
-        for j in range(lo, hi):
-            dn, de = table[1, j] - north_m, table[2, j] - east_m
-            d2 = dn * dn + de * de
-            if d2 < best_d2 or (d2 == best_d2 < math.inf and j < best):  # the scan's first sample on a tie
-                best, best_d2 = j, d2
+        lo, _, centre = _window(w, count)
+        if w != nearest and _distance2(table, centre, north_m, east_m) <= (reach + table[WINDOW_RADIUS, lo]) ** 2:
+            best, best_d2 = _scan_window(table, w, north_m, east_m, best, best_d2)  # d − r ≤ m, squared
     return table[0, best] if best < count else table[0, 0]
 
 

@@ -180,9 +180,10 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
         decays = step_decays(plant_scalars, dt_s)
         for b in numba.prange((count + BLOCK - 1) // BLOCK):
             lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
-            # A step of the block is three passes over its UAVs (errors, law, metrics and plant
-            # step), the commands, gusts and frame rates between them held per block: within a
-            # pass the UAVs' chains are short and independent, so the CPU runs several at once.
+            # A step of the block is four passes over its UAVs (kinematics and errors, the law,
+            # the metrics, the plant step), the commands, gusts and frame rates between them held
+            # per block: within a pass the UAVs' chains are short and independent, so the CPU runs
+            # several at once.
             # The index is unsigned (`compiled.unsigned`). Each cut ≈ 10 % of a line's step.
             commands, gusts, rates = np.empty((2, BLOCK)), np.empty((2, BLOCK)), np.empty(BLOCK)
             for k in range(first_step, end_step):
@@ -349,8 +350,9 @@ def run(plant: KinematicPlant, path: LinePath | OrbitPath | SampledCurve | Serre
         fly(kernels, law_parameters, memory, parameters, table, arc, interval, plant_parameters,
             plant.scalar_parameters, state, altitude, noise.gust_parameters, noise.gust, plant_normals,
             noise.navigation_parameters, noise.navigation, navigation_normals, metrics.sums, progress.block,
-            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s), schedule, record_block, entered, max_cross, max_course, max_bank, starts,
-            float(end_arc), first, end, int(steps), float(dt_s), int(record_every), trace, frame_trace)
+            float(path.period_m or 0.0), float(metrics.reach_band_m), float(metrics.steady_start_s), schedule,
+            record_block, entered, max_cross, max_course, max_bank, starts, float(end_arc), first, end, int(steps),
+            float(dt_s), int(record_every), trace, frame_trace)
         first = end
     if route_record is not None:
         route_record.updated = True
