@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK, ALONG_TRACK_ERROR, COURSE_ERROR, CROSS_TRACK,
                               CROSS_TRACK_RATE, CURVATURE, ERROR_ROWS, MOVING_PATH_RATE, PATH_COURSE, PATH_COURSE_RATE,
-                              angle_of, maximum, njit, wrap)
+                              angle_of, maximum, njit, sin_cos, wrap)
 from fwguide.messages import PathErrors
 
 
@@ -42,7 +42,7 @@ def errors_in_frame_at(arc_m: float, north: float, east: float, course: float, c
     """Column i of an ERROR_ROWS block: `errors_in_frame` of one UAV at the reference point
     (north, east, χ_p, κ) at arc length `arc_m`; `point_speed_mps` NaN for a projection. Returns
     ẏ before the frame's own turning, v_g·sin χ_e (a moving frame's rate is that less κ·ṡ·x)."""
-    sin_p, cos_p = math.sin(course), math.cos(course)
+    sin_p, cos_p = sin_cos(course)
     dn, de = north_m - north, east_m - east
     along_error = dn * cos_p + de * sin_p
     cross = de * cos_p - dn * sin_p

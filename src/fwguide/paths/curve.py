@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit
+from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit, sin_cos
 from fwguide.messages import PathErrors
 from fwguide.numerics import interp_at, interp_index, interp_index_near
 from fwguide.paths.base import errors_from_block, errors_in_frame, errors_in_frame_at, uav_columns
@@ -158,8 +158,10 @@ def curve_at_near(table: np.ndarray, parameters: np.ndarray, arc_m: float,
     kappa = interp_at(inside, arc, curvature, j)
     if not closed:
         over, under = max(s - arc[last], 0.0), max(arc[0] - s, 0.0)
-        n = n + over * math.cos(course[last]) - under * math.cos(course[0])
-        e = e + over * math.sin(course[last]) - under * math.sin(course[0])
+        sin_last, cos_last = sin_cos(course[last])
+        sin_first, cos_first = sin_cos(course[0])
+        n = n + over * cos_last - under * cos_first
+        e = e + over * sin_last - under * sin_first
     return n, e, chi, kappa, j
 
 

@@ -58,19 +58,20 @@ def metrics_update_at(sums: np.ndarray, i: int, time_s: float, cross_track_m: fl
                       bank_cmd_rad: float, first: bool, last: bool, steady: bool, reach_band_m: float) -> None:
     """One step of UAV i's running sums (module docstring). `first`: the first step (no Δφ yet);
     `last`: the last (no effort term: the left Riemann sum); `steady`: t ≥ 0.75·T."""
+    # Every row is stored at every step, the choices by selects: a loop over UAVs with no
+    # conditional store vectorises.
     abs_y = abs(cross_track_m)
-    if abs_y > reach_band_m:
-        sums[LAST_OUTSIDE, i] = time_s
-    else:
-        sums[ENTERED, i] = 1.0
-    if sums[ENTERED, i] > 0.0:
-        sums[MAX_AFTER_ENTRY, i] = maximum(sums[MAX_AFTER_ENTRY, i], abs_y)
-    if sums[START_SIDE, i] == 0.0 and abs_y > SIDE_NOISE_M:
-        sums[START_SIDE, i] = 1.0 if cross_track_m > 0.0 else -1.0
-    if cross_track_m * sums[START_SIDE, i] < 0.0 or abs_y != abs_y:  # a NaN error spoils the maxima, as in NumPy
-        sums[OVERSHOOT, i] = maximum(sums[OVERSHOOT, i], abs_y)
-    if steady:
-        sums[STEADY_SUM_SQ, i] += cross_track_m * cross_track_m
+    outside = abs_y > reach_band_m
+    sums[LAST_OUTSIDE, i] = time_s if outside else sums[LAST_OUTSIDE, i]
+    entered = 1.0 if not outside else sums[ENTERED, i]
+    sums[ENTERED, i] = entered
+    sums[MAX_AFTER_ENTRY, i] = maximum(sums[MAX_AFTER_ENTRY, i], abs_y) if entered > 0.0 else sums[MAX_AFTER_ENTRY, i]
+    side = sums[START_SIDE, i]
+    side = (1.0 if cross_track_m > 0.0 else -1.0) if (side == 0.0 and abs_y > SIDE_NOISE_M) else side
+    sums[START_SIDE, i] = side
+    overshot = cross_track_m * side < 0.0 or abs_y != abs_y  # a NaN error spoils the maxima, as in NumPy
+    sums[OVERSHOOT, i] = maximum(sums[OVERSHOOT, i], abs_y) if overshot else sums[OVERSHOOT, i]
+    sums[STEADY_SUM_SQ, i] += cross_track_m * cross_track_m if steady else 0.0
     sums[MAX_ABS_BANK, i] = maximum(sums[MAX_ABS_BANK, i], abs(bank_rad))
     if not first:
         sums[BANK_VARIATION, i] += abs(bank_rad - sums[PREVIOUS_BANK, i])
