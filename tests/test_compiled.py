@@ -96,42 +96,26 @@ def test_atan_and_atan2_are_within_an_ulp_of_libm_and_keep_its_special_values():
     assert compiled.angle_of(-1.0, -1.0) == pytest.approx(-0.75 * math.pi, rel=1e-15)
 
 
-def test_sin_cos_and_tan_are_within_two_ulps_of_libm_up_to_the_reduction_limit():
+def test_sin_cos_is_within_two_ulps_of_libm_up_to_the_reduction_limit():
     rng = np.random.default_rng(7)
     x = np.concatenate([rng.uniform(-7.0, 7.0, 6000), rng.uniform(-1e-3, 1e-3, 1000),
                         np.sign(rng.uniform(-1, 1, 3000)) * 10 ** rng.uniform(-300, 6, 3000),
                         np.arange(-40, 41) * (math.pi / 4), np.arange(-40, 41) * (math.pi / 2), [1048575.9]])
-    sin_cos, tangent = _each(compiled.sin_cos, x), _each(compiled.tan, x)
-    for got, want in ((sin_cos[:, 0], np.sin(x)), (sin_cos[:, 1], np.cos(x)), (tangent, np.tan(x))):
-        # Two ulps, and near a zero (of sin, cos, tan) or a pole (of tan) what the reduced
-        # argument's error makes of it: π/2 in three parts leaves ~1e-31 relative of x.
-        allowed = 2.0 * np.spacing(np.abs(want)) + 1e-30 * np.abs(x) * np.maximum(1.0, want * want)
+    sin_cos = _each(compiled.sin_cos, x)
+    for got, want in ((sin_cos[:, 0], np.sin(x)), (sin_cos[:, 1], np.cos(x))):
+        # Two ulps, and near a zero what the reduced argument's error makes of it: π/2 in three
+        # parts leaves ~1e-31 relative of x.
+        allowed = 2.0 * np.spacing(np.abs(want)) + 1e-30 * np.abs(x)
         assert np.all(np.abs(got - want) <= allowed)
         assert np.mean(np.abs(got - want) <= np.spacing(np.abs(want))) > 0.99  # nearly all within one
     for a in (0.0, -0.0):
         assert math.copysign(1, compiled.sin_cos(a)[0]) == math.copysign(1, a) and compiled.sin_cos(a)[1] == 1.0
-        assert compiled.tan(a) == 0.0 and math.copysign(1, compiled.tan(a)) == math.copysign(1, a)
-    assert compiled.tan(math.pi / 2) == pytest.approx(math.tan(math.pi / 2), rel=1e-15)  # finite, as libm's
     for a in (math.inf, -math.inf, math.nan):
-        assert all(math.isnan(v) for v in compiled.sin_cos(a)) and math.isnan(compiled.tan(a)), a
+        assert all(math.isnan(v) for v in compiled.sin_cos(a)), a
     # beyond the limit the argument's own last bit is the error; finite and bounded for every finite x
     big = np.concatenate([10 ** rng.uniform(6.1, 15, 500), [2.0**52 + 1.0, 1e300, -1e300, 1.7976931348623157e308]])
-    sin_cos, tangent = _each(compiled.sin_cos, big), _each(compiled.tan, big)
-    assert np.all(np.isfinite(sin_cos)) and np.all(np.abs(sin_cos) <= 1.0) and np.all(np.isfinite(tangent))
+    sin_cos = _each(compiled.sin_cos, big)
+    assert np.all(np.isfinite(sin_cos)) and np.all(np.abs(sin_cos) <= 1.0)
     moderate = np.abs(big) < 1e12
     assert np.all(np.abs(sin_cos[moderate, 0] - np.sin(big[moderate])) <= np.spacing(big[moderate]))
 
-
-def test_asin_and_acos_are_within_two_ulps_of_libm_and_keep_the_ends():
-    rng = np.random.default_rng(11)
-    x = np.concatenate([rng.uniform(-1.0, 1.0, 8000), 1.0 - 10 ** rng.uniform(-16, -1, 1000),
-                        -1.0 + 10 ** rng.uniform(-16, -1, 1000), 10 ** rng.uniform(-300, -1, 1000)])
-    for mine, theirs in ((compiled.asin, np.arcsin), (compiled.acos, np.arccos)):
-        got, want = _each(mine, x), theirs(x)
-        assert np.all(np.abs(got - want) <= 2.0 * np.spacing(np.abs(want))), mine
-        assert np.mean(np.abs(got - want) <= np.spacing(np.abs(want))) > 0.99
-    assert compiled.asin(1.0) == math.pi / 2 and compiled.asin(-1.0) == -math.pi / 2
-    assert compiled.acos(1.0) == 0.0 and compiled.acos(-1.0) == math.pi and compiled.acos(0.0) == math.pi / 2
-    assert compiled.asin(0.0) == 0.0 and math.copysign(1, compiled.asin(-0.0)) == -1.0
-    for a in (1.0000000000000002, -1.5, math.inf, -math.inf, math.nan):
-        assert math.isnan(compiled.asin(a)) and math.isnan(compiled.acos(a)), a

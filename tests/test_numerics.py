@@ -58,6 +58,28 @@ def test_interp_is_numpys_inside_outside_on_knots_and_for_nan():
     np.testing.assert_array_equal(got, expected)
 
 
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(0.0, 5.0), min_size=1, max_size=60), st.integers(-3, 70),
+       st.floats(-10.0, 200.0) | st.sampled_from([math.nan, math.inf, -math.inf]))
+def test_interval_from_a_hint_is_the_search_of_the_whole_table(steps, hint, x):
+    xp = np.cumsum(np.array(steps))  # non-decreasing, ties included
+    assert numerics.interp_index_near(x, xp, hint) == numerics.interp_index(x, xp)
+    for knot in xp:
+        assert numerics.interp_index_near(float(knot), xp, hint) == numerics.interp_index(float(knot), xp)
+
+
+def test_interp_with_a_tables_slopes_is_interp():
+    rng = np.random.default_rng(6)
+    xp = np.cumsum(rng.uniform(0.01, 1.0, 300))
+    fp = rng.normal(size=300)
+    table = np.stack([xp, fp])
+    slopes = np.array([numerics.row_slope(table, 0, table, 1, j) for j in range(xp.size)])
+    for x in np.concatenate([rng.uniform(xp[0] - 1.0, xp[-1] + 1.0, 3000), xp, [np.nan]]):
+        j = numerics.row_interval(x, table, 0)
+        got = numerics.row_interp(x, table, 0, table, 1, j, slopes[min(max(j, 0), xp.size - 1)])
+        assert got == np.interp(x, xp, fp) or (math.isnan(got) and math.isnan(x))
+
+
 @pytest.mark.parametrize("n", [0, 1, 7, 8, 9, 127, 128, 129, 255, 256, 1000, 4000, 4097, 10001])
 def test_array_sum_is_numpys_pairwise_sum(n):
     rng = np.random.default_rng(n)

@@ -250,14 +250,13 @@ def atan2(y: float, x: float) -> float:
     return math.copysign(HALF_PI, y) if (x == 0.0 and abs(y) > 0.0) else result
 
 
-# sin, cos and tan the same way (Cephes's sin.c and tan.c: a Cody–Waite reduction by π/2 in
-# three parts, a polynomial or rational function on [−π/4, π/4]), the quadrant by selects: a loop
-# with a libm call anywhere in its body, even on a branch not taken, keeps its floating-point
-# values in memory around the call (every vector register is the caller's to save). Within 2 ulps
-# of glibc's for |x| ≤ REDUCTION_LIMIT (tests/test_compiled.py), which every caller's argument is
-# in practice (a wrapped heading, a bank within its limit, a step's turn, a path's course); beyond
-# it the reduction's error is that of the argument's own last bit (≲ ulp(x)), and every finite x
-# gives a finite, bounded value; NaN for ±inf and NaN.
+# sin and cos the same way (Cephes's sin.c: a Cody–Waite reduction by π/2 in three parts, a
+# polynomial on [−π/4, π/4]), the quadrant by selects: no call, so a loop that uses them can
+# vectorise. Within 2 ulps of glibc's for |x| ≤ REDUCTION_LIMIT (tests/test_compiled.py), which
+# every caller's argument is in practice (a wrapped heading, NPFG's angles); beyond it the
+# reduction's error is that of the argument's own last bit (≲ ulp(x)), and every finite x gives a
+# finite, bounded value; NaN for ±inf and NaN. In a scalar chain glibc's sin, cos, tan, asin and
+# acos were as fast or faster (the laws, the plant's step: measured this stop), so they stay.
 
 REDUCTION_LIMIT = 1048576.0
 """2^20: up to it q·(first part of π/2) is exact (24 bits of it, 20 of q), q the nearest multiple of π/2."""
@@ -267,14 +266,10 @@ exceeds the period) is held here so that the polynomials stay bounded."""
 TWO_OVER_PI = 2.0 / math.pi
 SIN_PIO2 = (2.0 * 7.85398125648498535156e-1, 2.0 * 3.77489470793079817668e-8, 2.0 * 2.69515142907905952645e-15)
 """π/2 in three parts (sin.c's π/4 parts doubled): each times q < 2^30 exact."""
-TAN_PIO2 = (2.0 * 7.853981554508209228515625e-1, 2.0 * 7.94662735614792836714e-9, 2.0 * 3.06161699786838294307e-17)
-"""π/2 in three parts as tan.c splits π/4."""
 SIN_C = (1.58962301576546568060e-10, -2.50507477628578072866e-8, 2.75573136213857245213e-6,
          -1.98412698295895385996e-4, 8.33333333332211858878e-3, -1.66666666666666307295e-1)
 COS_C = (-1.13585365213876817300e-11, 2.08757008419747316778e-9, -2.75573141792967388112e-7,
          2.48015872888517045348e-5, -1.38888888888730564116e-3, 4.16666666666665929218e-2)
-TAN_P = (-1.30936939181383777646e4, 1.15351664838587416140e6, -1.79565251976484877988e7)
-TAN_Q = (1.36812963470692954678e4, -1.32089234440210967447e6, 2.50083801823357915839e7, -5.38695755929454629881e7)
 
 
 @njit
@@ -303,17 +298,6 @@ def sin_cos(x: float) -> tuple[float, float]:
 
 
 @njit
-def tan(x: float) -> float:
-    """tan x; tan(±0) = ±0."""
-    z, quadrant = quadrant_of(abs(x), TAN_PIO2)
-    zz = z * z
-    t = z + z * (zz * (((TAN_P[0] * zz + TAN_P[1]) * zz + TAN_P[2])
-                       / ((((zz + TAN_Q[0]) * zz + TAN_Q[1]) * zz + TAN_Q[2]) * zz + TAN_Q[3])))
-    t = -1.0 / t if (quadrant == 1.0 or quadrant == 3.0) else t
-    return math.copysign(1.0, x) * t
-
-
-@njit
 def sinc_half(h: float) -> float:
     """sin(h)/h, 1 at 0 (series near it), as `frames.sinc_half`."""
     h2 = h * h
@@ -321,25 +305,13 @@ def sinc_half(h: float) -> float:
         return 1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0))
     if h2 < 0.09:
         return 1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0 - h2 * (1.0 / 362880.0))))
-    return 1.0 if h == 0.0 else sin_cos(h)[0] / h
+    return 1.0 if h == 0.0 else math.sin(h) / h
 
 
 @njit
 def sinc(x: float) -> float:
     """sin(x)/x with sinc 0 = 1 (np.sinc(x/π))."""
-    return 1.0 if x == 0.0 else sin_cos(x)[0] / x
-
-
-@njit
-def asin(x: float) -> float:
-    """arcsin x = atan2(x, √((1 − x)(1 + x))) (no cancellation near ±1); NaN for |x| > 1 and NaN."""
-    return atan2(x, math.sqrt((1.0 - x) * (1.0 + x)))
-
-
-@njit
-def acos(x: float) -> float:
-    """arccos x = 2·atan2(√(1 − x), √(1 + x)) (half the angle, exact near ±1); NaN for |x| > 1 and NaN."""
-    return 2.0 * atan2(math.sqrt(1.0 - x), math.sqrt(1.0 + x))
+    return 1.0 if x == 0.0 else math.sin(x) / x
 
 
 @njit

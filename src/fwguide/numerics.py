@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from fwguide.compiled import njit
+from fwguide.compiled import njit, njit_inline
 
 BRENT_XTOL = 2e-12
 BRENT_RTOL = 4.0 * float(np.finfo(float).eps)
@@ -122,22 +122,59 @@ def brent_root(state: BrentState, status: int) -> float:
     return state[1] if status == BRENT_CONVERGED else math.nan
 
 
+# np.interp on the rows of a table: xp is row `x_row` of a 2-D table and fp another of its rows,
+# indexed in place. A row taken as a 1-D array (`table[0]`) is a new array object, and the
+# compiled loop counted a reference to the table up and down (an atomic add, shared by every
+# thread) for each of them at every step: the 1-D forms below make the one view per call.
+
+
 @njit
-def interp_index(x: float, xp: np.ndarray) -> int:
-    """np.interp's interval for x in increasing xp: −1 left of xp[0] (or NaN), n right of its
-    end, n − 1 on its last knot, else j with xp[j] ≤ x < xp[j + 1]. One search serves every
-    table on the same xp (`interp_at`)."""
-    n = xp.shape[0]
-    if x != x or x < xp[0]:
+def row_interval(x: float, table: np.ndarray, x_row: int) -> int:
+    """np.interp's interval for x in the increasing row xp = table[x_row]: −1 left of xp[0] (or
+    NaN), n right of its end, n − 1 on its last knot, else j with xp[j] ≤ x < xp[j + 1]. One
+    search serves every row interpolated on the same xp."""
+    n = table.shape[1]
+    if x != x or x < table[x_row, 0]:
         return -1
-    if x > xp[n - 1]:
+    if x > table[x_row, n - 1]:
         return n
-    if x == xp[n - 1]:
+    if x == table[x_row, n - 1]:
         return n - 1
     low, high = 0, n - 1
     while high - low > 1:  # xp[low] <= x < xp[high]
         middle = (low + high) // 2
-        if xp[middle] <= x:
+        if table[x_row, middle] <= x:
+            low = middle
+        else:
+            high = middle
+    return low
+
+
+@njit_inline
+def row_interval_near(x: float, table: np.ndarray, x_row: int, hint: int) -> int:
+    """`row_interval`, looked for outwards from interval `hint` (where a point that moves a few
+    samples per call was last): steps of 1, 2, 4, … to bracket x, then bisection within the last
+    step. The same answer, since inside the table an x lies in one interval only, in about
+    2·log₂(distance) tests instead of the whole table's log₂ n (a frame's point on a 20 001-sample
+    lemniscate moves two samples a step at dt 0.01 s)."""
+    last = table.shape[1] - 1
+    if not (0 <= hint < last and table[x_row, 0] <= x < table[x_row, last]):
+        return row_interval(x, table, x_row)  # no hint, NaN, or an end of the table
+    low, step = hint, 1
+    if table[x_row, hint] <= x:
+        while low + step < last and table[x_row, low + step] <= x:
+            low += step
+            step *= 2
+        high = min(low + step, last)
+    else:
+        high = hint
+        while high - step > 0 and table[x_row, high - step] > x:
+            high -= step
+            step *= 2
+        low = max(high - step, 0)
+    while high - low > 1:  # xp[low] <= x < xp[high]
+        middle = (low + high) // 2
+        if table[x_row, middle] <= x:
             low = middle
         else:
             high = middle
@@ -145,40 +182,52 @@ def interp_index(x: float, xp: np.ndarray) -> int:
 
 
 @njit
-def interp_index_near(x: float, xp: np.ndarray, hint: int) -> int:
-    """`interp_index`, looked for first in interval `hint` and the next (where a point that moves
-    less than a sample per call was last): the same answer, since inside the table an x lies in
-    one interval only, without the binary search's log₂ n unpredictable branches."""
-    last = xp.shape[0] - 1
-    if 0 <= hint < last and xp[hint] <= x < xp[hint + 1]:
-        return hint
-    if 0 <= hint + 1 < last and xp[hint + 1] <= x < xp[hint + 2]:
-        return hint + 1
-    return interp_index(x, xp)
+def row_slope(xs: np.ndarray, x_row: int, fs: np.ndarray, f_row: int, j: int) -> float:
+    """np.interp's slope (fp[j+1] − fp[j])/(xp[j+1] − xp[j]) of interval j, xp = xs[x_row] and
+    fp = fs[f_row] (one table or two); 0 where there is none (j < 0 or j ≥ n − 1), which
+    `row_interp` never uses."""
+    if 0 <= j < xs.shape[1] - 1:
+        return (fs[f_row, j + 1] - fs[f_row, j]) / (xs[x_row, j + 1] - xs[x_row, j])
+    return 0.0
+
+
+@njit_inline
+def row_interp(x: float, xs: np.ndarray, x_row: int, fs: np.ndarray, f_row: int, j: int, slope: float) -> float:
+    """np.interp(x, xp, fp), xp = xs[x_row] and fp = fs[f_row], given x's interval j
+    (`row_interval`) and its `row_slope`: its end values outside, the slope form inside, the exact
+    sample on a knot. A table that keeps the slopes (`paths.curve.SampledCurve.kernel_table`)
+    spares the division."""
+    n = xs.shape[1]
+    if j < 0:
+        return x if x != x else fs[f_row, 0]
+    if j >= n - 1 or xs[x_row, j] == x:
+        return fs[f_row, n - 1] if j >= n else fs[f_row, j]
+    value = slope * (x - xs[x_row, j]) + fs[f_row, j]
+    if value != value:
+        value = slope * (x - xs[x_row, j + 1]) + fs[f_row, j + 1]
+        if value != value and fs[f_row, j] == fs[f_row, j + 1]:
+            value = fs[f_row, j]
+    return value
 
 
 @njit
-def interp_at(x: float, xp: np.ndarray, fp: np.ndarray, j: int) -> float:
-    """np.interp(x, xp, fp) given x's interval j (`interp_index`): its end values outside, the
-    slope form inside, the exact sample on a knot."""
-    n = xp.shape[0]
-    if j < 0:
-        return x if x != x else fp[0]
-    if j >= n - 1 or xp[j] == x:
-        return fp[n - 1] if j >= n else fp[j]
-    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
-    value = slope * (x - xp[j]) + fp[j]
-    if value != value:
-        value = slope * (x - xp[j + 1]) + fp[j + 1]
-        if value != value and fp[j] == fp[j + 1]:
-            value = fp[j]
-    return value
+def interp_index(x: float, xp: np.ndarray) -> int:
+    """`row_interval` of a 1-D xp."""
+    return row_interval(x, xp[np.newaxis, :], 0)
+
+
+@njit
+def interp_index_near(x: float, xp: np.ndarray, hint: int) -> int:
+    """`row_interval_near` of a 1-D xp."""
+    return row_interval_near(x, xp[np.newaxis, :], 0, hint)
 
 
 @njit
 def interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:
     """np.interp(x, xp, fp) for one x and increasing xp, as NumPy computes it."""
-    return interp_at(x, xp, fp, interp_index(x, xp))
+    xs, fs = xp[np.newaxis, :], fp[np.newaxis, :]
+    j = row_interval(x, xs, 0)
+    return row_interp(x, xs, 0, fs, 0, j, row_slope(xs, 0, fs, 0, j))
 
 
 @njit

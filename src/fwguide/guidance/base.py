@@ -41,7 +41,6 @@ from fwguide.compiled import (
     errors_block,
     kinematics_block,
     njit,
-    tan,
 )
 from fwguide.frames import min_turn_radius
 from fwguide.messages import Kinematics, PathErrors
@@ -119,7 +118,7 @@ def bank_for_acceleration(acceleration_mps2: float, kinematics: np.ndarray, i: i
 @njit
 def course_rate_of_bank_at(kinematics: np.ndarray, i: int) -> float:
     """χ̇ the current bank gives, g·tan φ·(v_g cos N)/v_g² (the inverse of `bank_for_rate`)."""
-    return kinematics[GRAVITY, i] * tan(kinematics[BANK, i]) * along_nose_at(kinematics, i) \
+    return kinematics[GRAVITY, i] * math.tan(kinematics[BANK, i]) * along_nose_at(kinematics, i) \
         / max(ground_speed_squared_at(kinematics, i), 1e-9)
 
 

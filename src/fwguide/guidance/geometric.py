@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CURVATURE, asin, atan2, njit, sin_cos, sinc, wrap
+from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CURVATURE, atan2, njit, sinc, wrap
 from fwguide.guidance.base import (
     KernelParameters,
     StatelessLaw,
@@ -66,7 +66,7 @@ def nonlinear_guidance_command(p: np.ndarray, memory: np.ndarray, errors: np.nda
     half_chord_sq = 0.25 * kappa * kappa * reach / scale  # = sin²(κs/2)
     if reach >= 0.0 and half_chord_sq <= 1.0:
         if abs(kappa) > 1e-12:
-            arc = 2.0 * asin(math.sqrt(min(max(half_chord_sq, 0.0), 1.0))) / abs(kappa)
+            arc = 2.0 * math.asin(math.sqrt(min(max(half_chord_sq, 0.0), 1.0))) / abs(kappa)
         else:
             arc = math.sqrt(max(reach, 0.0) / scale)
         along, right = point_ahead(kappa, arc)
@@ -76,7 +76,7 @@ def nonlinear_guidance_command(p: np.ndarray, memory: np.ndarray, errors: np.nda
         eta = bearing_error_to(errors, i, 0.0, 0.0)
     eta = min(max(eta, -0.5 * math.pi), 0.5 * math.pi)  # beyond 90° hold the largest demand
     speed = math.sqrt(ground_speed_squared_at(kinematics, i))
-    acceleration = 2.0 * speed * speed * sin_cos(eta)[0] / l1
+    acceleration = 2.0 * speed * speed * math.sin(eta) / l1
     return bank_for_rate(acceleration / max(speed, 1e-9), kinematics, i), math.nan
 
 

@@ -38,11 +38,9 @@ from fwguide.compiled import (
     HEADING,
     MOVING_PATH_RATE,
     PATH_COURSE,
-    asin,
     atan2,
     njit,
     sign,
-    sin_cos,
     wrap,
 )
 from fwguide.guidance.base import (
@@ -94,16 +92,15 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
         radius = 1.0 / abs(kappa)
         distance = radius - direction * y
         # clockwise tangential speed and inbound radial speed, from the path errors
-        sin_error, cos_error = sin_cos(course_error)
-        tangential_cw = direction * speed * cos_error
-        inbound = direction * speed * sin_error
+        tangential_cw = direction * speed * math.cos(course_error)
+        inbound = direction * speed * math.sin(course_error)
         speed = max(speed, 1.0)
         target_bearing = errors[PATH_COURSE, i] - direction * 0.5 * math.pi  # towards the centre
         nu = indecision(atan2(tangential_cw, inbound), last_nu,
                         abs(wrap(target_bearing - heading)))
         last_nu = nu
         nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)
-        capture = k_l1 * speed * speed / l1 * sin_cos(nu)[0]
+        capture = k_l1 * speed * speed / l1 * math.sin(nu)
         omega = 2.0 * math.pi / period
         radial_error = distance - radius
         pd = radial_error * omega * omega + (-inbound) * 2.0 * damping * omega
@@ -120,7 +117,7 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
         acceleration = capture if use_capture else circle
     else:
         nu2 = -course_error
-        nu1 = -asin(min(max(y / max(l1, 0.1), -CAPTURE_SINE), CAPTURE_SINE))
+        nu1 = -math.asin(min(max(y / max(l1, 0.1), -CAPTURE_SINE), CAPTURE_SINE))
         if integrator_gain > 0.0:
             if abs(nu1) < INTEGRATOR_WINDOW_RAD:
                 integrator = min(max(integrator + nu1 * integrator_gain * dt_s, -INTEGRATOR_LIMIT_RAD),
@@ -132,7 +129,7 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
         nu = indecision(nu1 + nu2, last_nu, abs(wrap(target_bearing - heading)))
         last_nu = nu
         nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)
-        acceleration = k_l1 * speed * speed / l1 * sin_cos(nu)[0]
+        acceleration = k_l1 * speed * speed / l1 * math.sin(nu)
     memory[0, i], memory[1, i] = integrator, last_nu
     return bank_for_acceleration(acceleration, kinematics, i), math.nan
 

@@ -91,7 +91,7 @@ def track_error_bound(ground_speed: float, time_constant: float) -> float:
 def feasibility(wind_cross: float, wind_dot: float, airspeed: float, wind_speed: float) -> float:
     """f = sin²((π/2)·sat((v_a − |w × b|)/1.5 m/s)), |w| when the wind has a component against b."""
     effective = wind_speed if wind_dot < 0.0 else abs(wind_cross)
-    root = sin_cos(0.5 * math.pi * sat01((airspeed - effective) / AIRSPEED_BUFFER_MPS))[0]
+    root = math.sin(0.5 * math.pi * sat01((airspeed - effective) / AIRSPEED_BUFFER_MPS))
     return root * root
 
 
@@ -168,7 +168,7 @@ def adapted_period(p: np.ndarray, i: int, y: float, kappa: float, ground_speed: 
         return period
     adapted = max(period_lb * PERIOD_SAFETY_FACTOR, period_ub)
     normalised = sat01(abs(y) / track_error_bound(ground_speed, period * zeta))
-    root = sin_cos(0.5 * math.pi * (normalised - 1.0) ** 2)[0]
+    root = math.sin(0.5 * math.pi * (normalised - 1.0) ** 2)
     proximity = root * root
     return adapted * proximity + (1.0 - proximity) * period
 

@@ -66,12 +66,9 @@ from fwguide.compiled import (
     PATH_COURSE_RATE,
     TAN_BANK_LIMIT,
     TWO_PI,
-    acos,
-    asin,
     atan,
     njit,
     sign,
-    sin_cos,
     wrap,
 )
 from fwguide.guidance.base import (
@@ -107,7 +104,7 @@ CHORD_ANGLE = math.acos(1.0 - CHORD_BAND_FRACTION)
 def mirror_branch(cross_track_m: float, radius_m: float) -> float:
     """χ_e = sgn(y_e)·arccos(1 − |y_e|/r) (|y_e| ≤ 2r): the states heading away from the path
     from which one full-rate turn of 2π − |χ_e| towards it ends on the path with χ_e = 0."""
-    return sign(cross_track_m) * acos(min(max(1.0 - abs(cross_track_m) / radius_m, -1.0), 1.0))
+    return sign(cross_track_m) * math.acos(min(max(1.0 - abs(cross_track_m) / radius_m, -1.0), 1.0))
 
 
 @njit
@@ -115,7 +112,7 @@ def dubins_surface_time(cross_track_m: float, radius_m: float, speed_mps: float)
     """Time to ride the Dubins surface of radius r from y_e to the path, THESIS (3.64):
     r·arccos(1 − |y|/r)/v inside r, plus the straight (|y| − r)/v and a quarter circle outside."""
     y = abs(cross_track_m)
-    return (radius_m * acos(1.0 - min(y, radius_m) / radius_m) + max(y - radius_m, 0.0)) / speed_mps
+    return (radius_m * math.acos(1.0 - min(y, radius_m) / radius_m) + max(y - radius_m, 0.0)) / speed_mps
 
 
 @njit
@@ -139,7 +136,7 @@ def surface(kind: float, gain: float, alpha: float, dubins_radius_m: float, cros
         lam = gain * max_turn_rate_rps
         ratio = min(max(lam * y / airspeed_mps, -1.0), 1.0)
         root = math.sqrt(max(1.0 - ratio * ratio, 1e-12))
-        return -asin(ratio), (-(lam / airspeed_mps) / root if abs(ratio) < 1.0 else 0.0)
+        return -math.asin(ratio), (-(lam / airspeed_mps) / root if abs(ratio) < 1.0 else 0.0)
     if kind == ARCTAN_SURFACE:
         beta = gain / min_radius_m
         scaled = beta * y
@@ -152,14 +149,14 @@ def surface(kind: float, gain: float, alpha: float, dubins_radius_m: float, cros
         if abs_y < band:  # the chord: a finite slope through 0 (where a settled UAV always is)
             return chord * y, chord
         e1 = min(abs_y, r)
-        offset = math.copysign(acos(1.0 - e1 / r), -y)
+        offset = math.copysign(math.acos(1.0 - e1 / r), -y)
         slope = -1.0 / math.sqrt(max(e1 * (2.0 * r - e1), 1e-18 * r * r))
         return offset, (slope if abs_y < r else 0.0)
     e1 = min(abs_y, 2.0 * r)
     if e1 < band:
         return chord * y, chord
     root = math.sqrt(max(e1 * (2.0 * r - e1), 1e-18 * r * r))
-    offset = -sign(y) * acos(min(max(1.0 - e1 / r, -1.0), 1.0))
+    offset = -sign(y) * math.acos(min(max(1.0 - e1 / r, -1.0), 1.0))
     return offset, (-1.0 / max(root, 1e-6 * r) if abs_y < 2.0 * r else 0.0)
 
 
@@ -174,26 +171,25 @@ def decide_turn(p: np.ndarray, i: int, s: float, cross_track_m: float, course_er
     radius, speed = min_radius_m, airspeed_mps
     ride_radius = dubins_r if kind >= DUBINS_SURFACE and dubins_r > 0.0 else radius / SURFACE_TURN_FRACTION
     y0, chi0 = cross_track_m, course_error_rad
-    cos_chi0 = sin_cos(chi0)[1]
     best_time, best = np.inf, 0.0
     n = TURN_GRID.size
     for direction in (1.0, -1.0):
         s_start = s - TWO_PI * direction if sign(s) == direction else s
         first = n - 1
         for j in range(n):
-            y_arc = y0 + direction * radius * (cos_chi0 - sin_cos(chi0 + direction * TURN_GRID[j])[1])
+            y_arc = y0 + direction * radius * (math.cos(chi0) - math.cos(chi0 + direction * TURN_GRID[j]))
             offset_arc = surface(kind, gain, alpha, dubins_r, y_arc, radius, max_turn_rate_rps, speed)[0]
             if direction * (s_start + direction * TURN_GRID[j] - (offset_arc - offset)) >= 0.0:
                 first = j
                 break
-        y_first = y0 + direction * radius * (cos_chi0 - sin_cos(chi0 + direction * TURN_GRID[first])[1])
+        y_first = y0 + direction * radius * (math.cos(chi0) - math.cos(chi0 + direction * TURN_GRID[first]))
         time = TURN_GRID[first] * radius / speed + dubins_surface_time(y_first, ride_radius, speed)
         if time < best_time:
             best, best_time = direction, time
         final = -direction
         if sign(y0) == final and final * chi0 > final * mirror_branch(y0, radius):
             for j in range(n):
-                y_arc = y0 + direction * radius * (cos_chi0 - sin_cos(chi0 + direction * TURN_GRID[j])[1])
+                y_arc = y0 + direction * radius * (math.cos(chi0) - math.cos(chi0 + direction * TURN_GRID[j]))
                 if abs(y_arc) <= 2.0 * radius and sign(y_arc) == final:
                     branch = mirror_branch(y_arc, radius)
                     if direction * (wrap(chi0 + direction * TURN_GRID[j]) - branch) >= 0.0:

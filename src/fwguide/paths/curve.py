@@ -20,9 +20,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit, sin_cos
+from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit, njit_inline, sin_cos
 from fwguide.messages import PathErrors
-from fwguide.numerics import interp_at, interp_index, interp_index_near
+from fwguide.numerics import row_interp, row_interval_near, row_slope
 from fwguide.paths.base import errors_from_block, errors_in_frame, errors_in_frame_at, uav_columns
 
 SAMPLE_SPACING_M = 0.5
@@ -86,12 +86,14 @@ class SampledCurve:
 
     @functools.cached_property
     def kernel_table(self) -> np.ndarray:
-        """The projection table as rows (arc, north, east, course, curvature, window radius) × M,
-        for `curve_at` and `nearest_arc_windowed` (the last row: at the first sample of each window
-        of NEAREST_WINDOW samples, the farthest of them from the window's centre; 0 elsewhere)."""
-        table = np.zeros((len(self._table) + 1, self._table[0].size))
+        """The projection table as rows (arc, north, east, course, curvature, window radius, and
+        the interpolation slopes of north, east, course and curvature) × M, for `curve_at` and
+        `nearest_arc_windowed` (the window radius: at the first sample of each window of
+        NEAREST_WINDOW samples, the farthest of them from the window's centre; 0 elsewhere)."""
+        table = np.zeros((SLOPES + 4, self._table[0].size))
         table[:len(self._table)] = np.stack(self._table)
         _window_radii(table)
+        _slopes(table)
         return table
 
     @functools.cached_property
@@ -139,27 +141,27 @@ class SampledCurve:
         return self.north, self.east
 
 
-@njit
+@njit_inline
 def curve_at_near(table: np.ndarray, parameters: np.ndarray, arc_m: float,
                   hint: int) -> tuple[float, float, float, float, int]:
     """(north, east, course, curvature, interval) of a SampledCurve (`kernel_table`,
     `kernel_parameters`) at arc length s: wrapped on a closed curve, interpolated in the table
-    (np.interp's numbers; its interval looked for first at `hint`, `numerics.interp_index_near`),
+    (np.interp's numbers; its interval looked for first at `hint`, `numerics.row_interval_near`),
     continued straight beyond an open curve's extended ends."""
     closed, first, length = parameters[0] != 0.0, parameters[1], parameters[2]
-    arc, north, east, course, curvature = table[0], table[1], table[2], table[3], table[4]
-    s = first + (arc_m - first) % length if closed else arc_m  # numba's % is Python's (and np.mod's)
-    last = arc.shape[0] - 1
-    inside = s if closed else min(max(s, arc[0]), arc[last])
-    j = interp_index_near(inside, arc, hint)  # one search for the four columns
-    n = interp_at(inside, arc, north, j)
-    e = interp_at(inside, arc, east, j)
-    chi = interp_at(inside, arc, course, j)
-    kappa = interp_at(inside, arc, curvature, j)
+    s = first + wrapped_offset(arc_m - first, length) if closed else arc_m
+    last = table.shape[1] - 1
+    inside = s if closed else min(max(s, table[0, 0]), table[0, last])
+    j = row_interval_near(inside, table, 0, hint)  # one search for the four rows
+    k = min(max(j, 0), last)  # the slopes' column (not read outside the table)
+    n = row_interp(inside, table, 0, table, 1, j, table[SLOPES, k])
+    e = row_interp(inside, table, 0, table, 2, j, table[SLOPES + 1, k])
+    chi = row_interp(inside, table, 0, table, 3, j, table[SLOPES + 2, k])
+    kappa = row_interp(inside, table, 0, table, 4, j, table[SLOPES + 3, k])
     if not closed:
-        over, under = max(s - arc[last], 0.0), max(arc[0] - s, 0.0)
-        sin_last, cos_last = sin_cos(course[last])
-        sin_first, cos_first = sin_cos(course[0])
+        over, under = max(s - table[0, last], 0.0), max(table[0, 0] - s, 0.0)
+        sin_last, cos_last = sin_cos(table[3, last])
+        sin_first, cos_first = sin_cos(table[3, 0])
         n = n + over * cos_last - under * cos_first
         e = e + over * sin_last - under * sin_first
     return n, e, chi, kappa, j
@@ -197,6 +199,24 @@ NEAREST_WINDOW = 128
 
 WINDOW_RADIUS = 5
 """The kernel table's row of window radii (`SampledCurve.kernel_table`)."""
+SLOPES = 6
+"""The kernel table's first row of interpolation slopes (north, east, course, curvature)."""
+
+
+@njit
+def _slopes(table: np.ndarray) -> None:
+    """Fill the table's SLOPES rows: `numerics.row_slope` of rows 1–4 at every interval."""
+    for row in range(4):
+        for j in range(table.shape[1]):
+            table[SLOPES + row, j] = row_slope(table, 0, table, 1 + row, j)
+
+
+@njit
+def wrapped_offset(offset_m: float, length_m: float) -> float:
+    """offset mod length in [0, length) by a floor, not Python's % (a call into libm's fmod)."""
+    wrapped = offset_m - length_m * np.floor(offset_m / length_m)
+    wrapped = wrapped + length_m if wrapped < 0.0 else wrapped  # the quotient's rounding, either way
+    return wrapped if wrapped < length_m else 0.0
 
 
 @njit

@@ -25,7 +25,6 @@ from fwguide.compiled import (
     angle_of,
     atan2,
     njit,
-    sin_cos,
     wrap,
 )
 from fwguide.messages import PathErrors
@@ -42,8 +41,7 @@ def orbit_at(path: np.ndarray, arc_m: float) -> tuple[float, float, float, float
     s, measured from the circle's northern point in the direction of travel."""
     north, east, radius, direction = path[0], path[1], path[2], path[3]
     bearing = direction * arc_m / radius
-    sin_b, cos_b = sin_cos(bearing)
-    return (north + radius * cos_b, east + radius * sin_b, bearing + direction * 0.5 * math.pi,
+    return (north + radius * math.cos(bearing), east + radius * math.sin(bearing), bearing + direction * 0.5 * math.pi,
             direction / radius)
 
 
