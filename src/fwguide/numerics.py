@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from fwguide.compiled import njit, njit_inline
+from fwguide.compiled import njit
 
 BRENT_XTOL = 2e-12
 BRENT_RTOL = 4.0 * float(np.finfo(float).eps)
@@ -123,9 +123,8 @@ def brent_root(state: BrentState, status: int) -> float:
 
 
 # np.interp on the rows of a table: xp is row `x_row` of a 2-D table and fp another of its rows,
-# indexed in place. A row taken as a 1-D array (`table[0]`) is a new array object, and the
-# compiled loop counted a reference to the table up and down (an atomic add, shared by every
-# thread) for each of them at every step: the 1-D forms below make the one view per call.
+# indexed in place, not taken as 1-D arrays (`table[0]`: a new array object per row and call);
+# the 1-D forms below make one view per call.
 
 
 @njit
@@ -150,7 +149,7 @@ def row_interval(x: float, table: np.ndarray, x_row: int) -> int:
     return low
 
 
-@njit_inline
+@njit
 def row_interval_near(x: float, table: np.ndarray, x_row: int, hint: int) -> int:
     """`row_interval`, looked for outwards from interval `hint` (where a point that moves a few
     samples per call was last): steps of 1, 2, 4, … to bracket x, then bisection within the last
@@ -191,7 +190,7 @@ def row_slope(xs: np.ndarray, x_row: int, fs: np.ndarray, f_row: int, j: int) ->
     return 0.0
 
 
-@njit_inline
+@njit
 def row_interp(x: float, xs: np.ndarray, x_row: int, fs: np.ndarray, f_row: int, j: int, slope: float) -> float:
     """np.interp(x, xp, fp), xp = xs[x_row] and fp = fs[f_row], given x's interval j
     (`row_interval`) and its `row_slope`: its end values outside, the slope form inside, the exact

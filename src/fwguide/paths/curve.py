@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit, njit_inline, sin_cos
+from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit, sin_cos
 from fwguide.messages import PathErrors
 from fwguide.numerics import row_interp, row_interval_near, row_slope
 from fwguide.paths.base import errors_from_block, errors_in_frame, errors_in_frame_at, uav_columns
@@ -141,7 +141,7 @@ class SampledCurve:
         return self.north, self.east
 
 
-@njit_inline
+@njit
 def curve_at_near(table: np.ndarray, parameters: np.ndarray, arc_m: float,
                   hint: int) -> tuple[float, float, float, float, int]:
     """(north, east, course, curvature, interval) of a SampledCurve (`kernel_table`,
