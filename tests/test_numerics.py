@@ -62,10 +62,10 @@ def test_interp_is_numpys_inside_outside_on_knots_and_for_nan():
 @given(st.lists(st.floats(0.0, 5.0), min_size=1, max_size=60), st.integers(-3, 70),
        st.floats(-10.0, 200.0) | st.sampled_from([math.nan, math.inf, -math.inf]))
 def test_interval_from_a_hint_is_the_search_of_the_whole_table(steps, hint, x):
-    xp = np.cumsum(np.array(steps))  # non-decreasing, ties included
-    assert numerics.interp_index_near(x, xp, hint) == numerics.interp_index(x, xp)
-    for knot in xp:
-        assert numerics.interp_index_near(float(knot), xp, hint) == numerics.interp_index(float(knot), xp)
+    table = np.cumsum(np.array(steps))[np.newaxis, :]  # one non-decreasing row, ties included
+    assert numerics.row_interval_near(x, table, 0, hint) == numerics.row_interval(x, table, 0)
+    for knot in table[0]:
+        assert numerics.row_interval_near(float(knot), table, 0, hint) == numerics.row_interval(float(knot), table, 0)
 
 
 def test_interp_with_a_tables_slopes_is_interp():

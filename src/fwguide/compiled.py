@@ -265,7 +265,7 @@ REDUCED_BOUND = 0.8
 exceeds the period) is held here so that the polynomials stay bounded."""
 TWO_OVER_PI = 2.0 / math.pi
 SIN_PIO2 = (2.0 * 7.85398125648498535156e-1, 2.0 * 3.77489470793079817668e-8, 2.0 * 2.69515142907905952645e-15)
-"""π/2 in three parts (sin.c's π/4 parts doubled): each times q < 2^30 exact."""
+"""π/2 in three parts (sin.c's π/4 parts doubled): the first times q exact up to REDUCTION_LIMIT."""
 SIN_C = (1.58962301576546568060e-10, -2.50507477628578072866e-8, 2.75573136213857245213e-6,
          -1.98412698295895385996e-4, 8.33333333332211858878e-3, -1.66666666666666307295e-1)
 COS_C = (-1.13585365213876817300e-11, 2.08757008419747316778e-9, -2.75573141792967388112e-7,
@@ -273,10 +273,10 @@ COS_C = (-1.13585365213876817300e-11, 2.08757008419747316778e-9, -2.755731417929
 
 
 @njit
-def quadrant_of(a: float, parts: tuple[float, float, float]) -> tuple[float, float]:
+def quadrant_of(a: float) -> tuple[float, float]:
     """(z, q mod 4) with a = q·π/2 + z, |z| ≲ π/4, for a ≥ 0 (NaN z for inf and NaN)."""
     q = np.floor(a * TWO_OVER_PI + 0.5)  # np.floor: a float (numba's math.floor gives an int)
-    z = ((a - q * parts[0]) - q * parts[1]) - q * parts[2]
+    z = ((a - q * SIN_PIO2[0]) - q * SIN_PIO2[1]) - q * SIN_PIO2[2]
     z = math.copysign(REDUCED_BOUND, z) if abs(z) > REDUCED_BOUND else z
     return z, q - 4.0 * np.floor(0.25 * q)
 
@@ -284,7 +284,7 @@ def quadrant_of(a: float, parts: tuple[float, float, float]) -> tuple[float, flo
 @njit
 def sin_cos(x: float) -> tuple[float, float]:
     """(sin x, cos x), one reduction for both; sin(±0) = ±0."""
-    z, quadrant = quadrant_of(abs(x), SIN_PIO2)
+    z, quadrant = quadrant_of(abs(x))
     zz = z * z
     s = z + z * (zz * (((((SIN_C[0] * zz + SIN_C[1]) * zz + SIN_C[2]) * zz + SIN_C[3]) * zz + SIN_C[4]) * zz
                        + SIN_C[5]))

@@ -124,7 +124,19 @@ def brent_root(state: BrentState, status: int) -> float:
 
 # np.interp on the rows of a table: xp is row `x_row` of a 2-D table and fp another of its rows,
 # indexed in place, not taken as 1-D arrays (`table[0]`: a new array object per row and call);
-# the 1-D forms below make one view per call.
+# `interp`, the 1-D form, makes one view per call.
+
+
+@njit
+def _bisect(x: float, table: np.ndarray, x_row: int, low: int, high: int) -> int:
+    """j with xp[j] ≤ x < xp[j + 1], xp = table[x_row], from a bracket xp[low] ≤ x < xp[high]."""
+    while high - low > 1:
+        middle = (low + high) // 2
+        if table[x_row, middle] <= x:
+            low = middle
+        else:
+            high = middle
+    return low
 
 
 @njit
@@ -139,14 +151,7 @@ def row_interval(x: float, table: np.ndarray, x_row: int) -> int:
         return n
     if x == table[x_row, n - 1]:
         return n - 1
-    low, high = 0, n - 1
-    while high - low > 1:  # xp[low] <= x < xp[high]
-        middle = (low + high) // 2
-        if table[x_row, middle] <= x:
-            low = middle
-        else:
-            high = middle
-    return low
+    return _bisect(x, table, x_row, 0, n - 1)
 
 
 @njit
@@ -171,13 +176,7 @@ def row_interval_near(x: float, table: np.ndarray, x_row: int, hint: int) -> int
             high -= step
             step *= 2
         low = max(high - step, 0)
-    while high - low > 1:  # xp[low] <= x < xp[high]
-        middle = (low + high) // 2
-        if table[x_row, middle] <= x:
-            low = middle
-        else:
-            high = middle
-    return low
+    return _bisect(x, table, x_row, low, high)
 
 
 @njit
@@ -207,18 +206,6 @@ def row_interp(x: float, xs: np.ndarray, x_row: int, fs: np.ndarray, f_row: int,
         if value != value and fs[f_row, j] == fs[f_row, j + 1]:
             value = fs[f_row, j]
     return value
-
-
-@njit
-def interp_index(x: float, xp: np.ndarray) -> int:
-    """`row_interval` of a 1-D xp."""
-    return row_interval(x, xp[np.newaxis, :], 0)
-
-
-@njit
-def interp_index_near(x: float, xp: np.ndarray, hint: int) -> int:
-    """`row_interval_near` of a 1-D xp."""
-    return row_interval_near(x, xp[np.newaxis, :], 0, hint)
 
 
 @njit
