@@ -21,6 +21,7 @@ from fwguide.tracking.modes import TrackingController
 from conftest import finite
 
 R = reference_radius_m()
+regulated.chord_angle_for_ratio(np.array([0.5]))  # compiled (or loaded) here, not inside hypothesis's 200 ms deadline
 
 
 @given(ratio=st.floats(math.sin(regulated.ALPHA_MAX_RAD) / regulated.ALPHA_MAX_RAD + 1e-3, 0.999))
