@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from fwguide import compiled
-from fwguide.frames import sin_cos, sinc_half, wrap_angle
+from fwguide.frames import sin_cos, wrap_angle
 
 
 def test_a_cache_folder_is_found_when_numba_has_none(tmp_path):
@@ -30,8 +30,6 @@ def test_scalar_helpers_agree_with_the_numpy_ones(angle):
     assert compiled.wrap(angle) == pytest.approx(float(wrap_angle(angle)), abs=1e-12)
     assert -math.pi < compiled.wrap(angle) <= math.pi
     assert compiled.sin_cos(angle) == pytest.approx(tuple(float(v) for v in sin_cos(np.array(angle))), abs=1e-12)
-    half = angle * 1e-3
-    assert compiled.sinc_half(half) == pytest.approx(float(sinc_half(np.array([half]))[0]), rel=1e-13)
     assert compiled.angle_of(-0.0, -1.0) == math.pi
 
 

@@ -298,17 +298,6 @@ def sin_cos(x: float) -> tuple[float, float]:
 
 
 @njit
-def sinc_half(h: float) -> float:
-    """sin(h)/h, 1 at 0 (series near it), as `frames.sinc_half`."""
-    h2 = h * h
-    if h2 < 1e-4:
-        return 1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0))
-    if h2 < 0.09:
-        return 1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0 - h2 * (1.0 / 362880.0))))
-    return 1.0 if h == 0.0 else math.sin(h) / h
-
-
-@njit
 def sinc(x: float) -> float:
     """sin(x)/x with sinc 0 = 1 (np.sinc(x/π))."""
     return 1.0 if x == 0.0 else math.sin(x) / x

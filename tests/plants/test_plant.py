@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fwguide.plants import KinematicPlant
+from fwguide.plants.kinematic import RENEW_STEPS, half_turn, tan_after
 
 from conftest import G, finite
 
@@ -108,3 +109,47 @@ def test_invalid_plant_parameters():
         KinematicPlant(20.0, math.radians(89.5))
     with pytest.raises(ValueError, match="finite"):
         KinematicPlant(20.0, 0.5).initial_state(float("nan"), 0.0, 0.0)
+
+
+@pytest.mark.parametrize("angle", [0.0, -0.0, 1e-300, 1e-9, -1e-6, 3e-4, -0.01, 0.0499, -0.04999999, 0.05, -0.0501,
+                                   0.3, -1.4, 3.0])
+def test_half_turn_is_sin_cos_and_sinc_to_rounding(angle):
+    """The step's one evaluation for its chord and both rotations: the series below |a| = 0.05,
+    libm above, each within 2 ulps of numpy's sin, cos and sin/a."""
+    sin_a, cos_a, sinc = half_turn(angle)
+    exact_sinc = 1.0 if angle == 0.0 else math.sin(angle) / angle
+    assert sin_a == pytest.approx(math.sin(angle), rel=4.5e-16, abs=1e-320)
+    assert cos_a == pytest.approx(math.cos(angle), rel=4.5e-16)
+    assert sinc == pytest.approx(exact_sinc, rel=4.5e-16)
+    assert math.copysign(1.0, sin_a) == math.copysign(1.0, angle)
+
+
+@pytest.mark.parametrize("bank", [0.0, 0.2, -0.52, 1.05, -1.3])
+@pytest.mark.parametrize("change", [0.0, 1e-12, -3e-5, 2e-3, -0.0333, 0.0499, -0.06, 0.4])
+def test_tan_after_continues_the_tangent(bank, change):
+    """tan(φ + δ) by the addition formula from tan φ (series of tan δ below |δ| = 0.05, libm's tan
+    above): within a few ulps of tan(φ + δ), exactly tan φ for δ = 0."""
+    carried = tan_after(math.tan(bank), change, bank + change)
+    assert carried == pytest.approx(math.tan(bank + change), rel=2e-15, abs=1e-300)
+    if change == 0.0:
+        assert carried == math.tan(bank)
+
+
+def test_tan_after_gives_nan_for_nan():
+    assert math.isnan(tan_after(0.3, math.nan, math.nan))
+    assert math.isnan(tan_after(math.nan, 0.01, math.nan))
+
+
+def test_carried_sin_cos_tan_stay_within_rounding_of_the_angles_over_a_renewal():
+    """A turn with the bank changing every step for RENEW_STEPS − 1 steps (just before the state
+    is renewed): the carried sin ψ, cos ψ, tan φ stay within 1e-14 of those of ψ and φ."""
+    plant = KinematicPlant(20.0, math.radians(45), roll_time_constant_s=0.5)
+    state = plant.initial_state(np.zeros(3), np.zeros(3), np.array([0.0, 2.0, -3.0]))
+    commands = np.array([0.7, -0.7, 0.1])
+    for k in range(RENEW_STEPS - 1):
+        state = plant.step(state, np.sin(0.05 * k) * commands, 0.01)
+        carried = state.carried
+        assert carried is not None and np.all(carried[3] == k + 1)
+    np.testing.assert_allclose(carried[0], np.sin(state.heading_rad), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(carried[1], np.cos(state.heading_rad), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(carried[2], np.tan(state.bank_rad), rtol=1e-14)

@@ -43,7 +43,6 @@ from fwguide.compiled import (
     column,
     njit,
     sin_cos,
-    sinc_half,
     wrap,
 )
 from fwguide.frames import GRAVITY_MPS2, min_turn_radius, wrap_angle
@@ -57,8 +56,8 @@ four: `UAVState.carried`)."""
 NORTH, EAST, STATE_HEADING, STATE_BANK, STATE_AIRSPEED, STATE_SIN, STATE_COS, STATE_TAN, CARRIED_STEPS = \
     range(len(STATE_ROWS))
 RENEW_STEPS = 256
-"""sin ψ, cos ψ and tan φ are computed afresh from ψ and φ every this many steps, so rotating them
-step by step cannot build up rounding."""
+"""sin ψ, cos ψ and tan φ are computed afresh from ψ and φ every this many steps, so carrying them
+step by step (`half_turn`'s rotations, `tan_after`) cannot build up rounding."""
 CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST, PLANT_TAN_BANK_LIMIT = range(5)
 """The rows of the plant's per-UAV parameter block."""
 (SCALAR_GRAVITY, ROLL_TIME_CONSTANT, BANK_RATE_LIMIT, MIN_AIRSPEED, MAX_AIRSPEED, AIRSPEED_TIME_CONSTANT,
@@ -66,19 +65,42 @@ CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST, PLANT_TAN_BANK_LIMI
 """The plant's scalar parameters (a bank-rate limit ≤ 0: none)."""
 
 
+# The step carries sin ψ, cos ψ and tan φ from step to step by the addition formulas, the small
+# angle's functions by series: libm's sin, cos and tan were the longest links of the step's chain
+# (`benchmarks/engine.py`; the series are exact to rounding where they are used, libm beyond).
+SERIES_BOUND_SQ = 2.5e-3
+"""Below this square of the angle (|angle| < 0.05 rad) the series are exact to rounding."""
+
+
 @njit
-def rotate(sin_x: float, cos_x: float, angle: float) -> tuple[float, float]:
-    """(sin, cos) of x + angle from those of x: small angles by series (exact to rounding), no trigonometry."""
+def half_turn(angle: float) -> tuple[float, float, float]:
+    """(sin a, cos a, sin a / a) of the half step's heading change a: the chord's sinc and both
+    rotations of the step from one evaluation; by series (Estrin's scheme: fewer dependent steps
+    than nested Horner) below SERIES_BOUND_SQ, libm beyond."""
     a2 = angle * angle
-    if a2 < 2.5e-3:
-        # By the reciprocals, not divisions: perf put these nine divisions among the loop's hottest instructions.
-        sin_a = angle * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0) * (
-            1.0 - a2 * (1.0 / 72.0)))))
-        cos_a = 1.0 - a2 * 0.5 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (1.0 - a2 * (1.0 / 56.0) * (
-            1.0 - a2 * (1.0 / 90.0)))))
-    else:
-        sin_a, cos_a = math.sin(angle), math.cos(angle)
-    return sin_x * cos_a + cos_x * sin_a, cos_x * cos_a - sin_x * sin_a
+    if a2 < SERIES_BOUND_SQ:
+        a4 = a2 * a2
+        a8 = a4 * a4
+        sinc = (1.0 - a2 * (1.0 / 6.0)) + a4 * ((1.0 / 120.0) - a2 * (1.0 / 5040.0)) + a8 * (1.0 / 362880.0)
+        cos_a = (1.0 - a2 * 0.5) + a4 * ((1.0 / 24.0) - a2 * (1.0 / 720.0)) \
+            + a8 * ((1.0 / 40320.0) - a2 * (1.0 / 3628800.0))
+        return angle * sinc, cos_a, sinc
+    sin_a = math.sin(angle)
+    return sin_a, math.cos(angle), sin_a / angle
+
+
+@njit
+def tan_after(tan_before: float, change: float, angle: float) -> float:
+    """tan(φ + δ) from tan φ: (tan φ + tan δ)/(1 − tan φ·tan δ), tan δ by its series (to δ¹¹) below
+    SERIES_BOUND_SQ; libm's tan of `angle` = φ + δ beyond."""
+    d2 = change * change
+    if d2 < SERIES_BOUND_SQ:
+        d4 = d2 * d2
+        d8 = d4 * d4
+        tan_change = change * ((1.0 + d2 * (1.0 / 3.0)) + d4 * ((2.0 / 15.0) + d2 * (17.0 / 315.0))
+                               + d8 * ((62.0 / 2835.0) + d2 * (1382.0 / 155925.0)))
+        return (tan_before + tan_change) / (1.0 - tan_before * tan_change)
+    return math.tan(angle)
 
 
 @njit
@@ -156,22 +178,23 @@ def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: i
         bank_next = bank + min(max(bank_next - bank, -max_change), max_change)
         lagged = True
     turn_per_tan = scalars[SCALAR_GRAVITY] / airspeed * dt_s
-    tan_next = math.tan(bank_next)
+    tan_next = tan_after(state[STATE_TAN, i], bank_next - bank, bank_next)
     if lagged:
         heading_change = turn_per_tan * 0.5 * (state[STATE_TAN, i] + tan_next)
     else:
         heading_change = turn_per_tan * tan_next
-    half_change = 0.5 * heading_change
-    chord = (airspeed * dt_s) * sinc_half(half_change)
+    sin_half, cos_half, sinc_half = half_turn(0.5 * heading_change)
+    chord = (airspeed * dt_s) * sinc_half
     sin_heading, cos_heading = state[STATE_SIN, i], state[STATE_COS, i]
-    sin_mid, cos_mid = rotate(sin_heading, cos_heading, half_change)
+    # ψ₀ + Δψ/2, then ψ₀ + Δψ: two rotations by the same half angle
+    sin_mid, cos_mid = sin_heading * cos_half + cos_heading * sin_half, cos_heading * cos_half - sin_heading * sin_half
     state[NORTH, i] += chord * cos_mid + (parameters[PLANT_WIND_NORTH, i] + gust_north_mps) * dt_s
     state[EAST, i] += chord * sin_mid + (parameters[PLANT_WIND_EAST, i] + gust_east_mps) * dt_s
     state[STATE_HEADING, i] = wrap(heading + heading_change)
     state[STATE_BANK, i] = bank_next
     state[STATE_AIRSPEED, i] = airspeed_next
     state[STATE_TAN, i] = tan_next
-    state[STATE_SIN, i], state[STATE_COS, i] = rotate(sin_heading, cos_heading, heading_change)
+    state[STATE_SIN, i], state[STATE_COS, i] = sin_mid * cos_half + cos_mid * sin_half, cos_mid * cos_half - sin_mid * sin_half
     state[CARRIED_STEPS, i] += 1.0
     if state[CARRIED_STEPS, i] >= RENEW_STEPS:
         renew_at(state, i)
