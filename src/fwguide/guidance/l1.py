@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fwguide.compiled import (
+    COS_HEADING,
     COURSE_ERROR,
     CROSS_TRACK,
     CURVATURE,
@@ -38,6 +39,7 @@ from fwguide.compiled import (
     HEADING,
     MOVING_PATH_RATE,
     PATH_COURSE,
+    SIN_HEADING,
     atan2,
     njit,
     sign,
@@ -78,9 +80,11 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
     integrator, last_nu = memory[0, i], memory[1, i]
     heading = kinematics[HEADING, i]
     ground_speed = math.sqrt(ground_speed_squared_at(kinematics, i))
-    course = atan2(kinematics[GROUND_EAST, i], kinematics[GROUND_NORTH, i])
-    # ArduPilot falls back to the nose direction below 0.1 m/s or when moving backwards.
-    if ground_speed < 0.1 or abs(wrap(course - heading)) >= 0.5 * math.pi:
+    # ArduPilot falls back to the nose direction below 0.1 m/s or when moving backwards: the ground
+    # velocity 90° or more off the nose.
+    along_nose = kinematics[GROUND_NORTH, i] * kinematics[COS_HEADING, i] \
+        + kinematics[GROUND_EAST, i] * kinematics[SIN_HEADING, i]
+    if ground_speed < 0.1 or along_nose <= 0.0:
         course_error, speed = wrap(heading - errors[PATH_COURSE, i]), 0.1
     else:
         course_error, speed = errors[COURSE_ERROR, i], ground_speed
@@ -95,9 +99,10 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
         tangential_cw = direction * speed * math.cos(course_error)
         inbound = direction * speed * math.sin(course_error)
         speed = max(speed, 1.0)
-        target_bearing = errors[PATH_COURSE, i] - direction * 0.5 * math.pi  # towards the centre
-        nu = indecision(atan2(tangential_cw, inbound), last_nu,
-                        abs(wrap(target_bearing - heading)))
+        nu = atan2(tangential_cw, inbound)
+        if abs(nu) > INDECISION_RAD and abs(last_nu) > INDECISION_RAD:
+            target_bearing = errors[PATH_COURSE, i] - direction * 0.5 * math.pi  # towards the centre
+            nu = indecision(nu, last_nu, abs(wrap(target_bearing - heading)))
         last_nu = nu
         nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)
         capture = k_l1 * speed * speed / l1 * math.sin(nu)
@@ -125,8 +130,10 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
             nu1 = nu1 + integrator
         else:
             integrator = 0.0
-        target_bearing = errors[PATH_COURSE, i] + atan2(-y, LOOKAHEAD_POINT_M)
-        nu = indecision(nu1 + nu2, last_nu, abs(wrap(target_bearing - heading)))
+        nu = nu1 + nu2
+        if abs(nu) > INDECISION_RAD and abs(last_nu) > INDECISION_RAD:
+            target_bearing = errors[PATH_COURSE, i] + atan2(-y, LOOKAHEAD_POINT_M)
+            nu = indecision(nu, last_nu, abs(wrap(target_bearing - heading)))
         last_nu = nu
         nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)
         acceleration = k_l1 * speed * speed / l1 * math.sin(nu)

@@ -49,6 +49,7 @@ from fwguide.compiled import (
     GROUND_NORTH,
     PATH_COURSE,
     SIN_HEADING,
+    STILL_AIR,
     WIND_EAST,
     WIND_NORTH,
     njit,
@@ -91,7 +92,10 @@ def track_error_bound(ground_speed: float, time_constant: float) -> float:
 def feasibility(wind_cross: float, wind_dot: float, airspeed: float, wind_speed: float) -> float:
     """f = sin²((π/2)·sat((v_a − |w × b|)/1.5 m/s)), |w| when the wind has a component against b."""
     effective = wind_speed if wind_dot < 0.0 else abs(wind_cross)
-    root = math.sin(0.5 * math.pi * sat01((airspeed - effective) / AIRSPEED_BUFFER_MPS))
+    margin = sat01((airspeed - effective) / AIRSPEED_BUFFER_MPS)
+    if margin == 1.0:  # sin(π/2)² is 1 exactly: the usual case, the wind 1.5 m/s or more below the airspeed
+        return 1.0
+    root = math.sin(0.5 * math.pi * margin)
     return root * root
 
 
@@ -103,17 +107,19 @@ def feasible(wind_cross: float, wind_dot: float, wind_speed: float, airspeed: fl
 @njit
 def triangle(b_n: float, b_e: float, wind_cross: float, airspeed: float) -> tuple[float, float]:
     """The air velocity of magnitude `airspeed` whose ground velocity lies along b."""
-    along = math.sqrt(max(airspeed * airspeed - wind_cross * wind_cross, 0.0))
+    # √(v²) is v exactly in IEEE arithmetic: no square root without a cross wind
+    along = airspeed if wind_cross == 0.0 else math.sqrt(max(airspeed * airspeed - wind_cross * wind_cross, 0.0))
     return along * b_n - wind_cross * b_e, wind_cross * b_n + along * b_e
 
 
+TRIANGLE, MITIGATION, INTO_WIND = 0.0, 1.0, 2.0
+"""The reference air velocity's kinds (`reference_choice`)."""
+
+
 @njit
-def reference_at(b_n: float, b_e: float, wind_cross: float, wind_dot: float, wind_n: float, wind_e: float,
-                 wind_speed: float, airspeed: float) -> tuple[float, float]:
-    """The wind triangle onto b where the bearing is feasible at `airspeed`; else the run-away
-    mitigation √(|w|² − v²)·b − w, scaled to v."""
-    if feasible(wind_cross, wind_dot, wind_speed, airspeed):
-        return triangle(b_n, b_e, wind_cross, airspeed)
+def mitigation(b_n: float, b_e: float, wind_n: float, wind_e: float, wind_speed: float,
+               airspeed: float) -> tuple[float, float]:
+    """The run-away mitigation where the bearing is infeasible at `airspeed`: √(|w|² − v²)·b − w, scaled to v."""
     excess = math.sqrt(max(wind_speed * wind_speed - airspeed * airspeed, 0.0))
     mit_n, mit_e = excess * b_n - wind_n, excess * b_e - wind_e
     mit_norm = max(math.sqrt(mit_n * mit_n + mit_e * mit_e), EPSILON)
@@ -121,29 +127,33 @@ def reference_at(b_n: float, b_e: float, wind_cross: float, wind_dot: float, win
 
 
 @njit
-def regulated_reference(p: np.ndarray, i: int, b_n: float, b_e: float, wind_cross: float, wind_dot: float,
-                        wind_n: float, wind_e: float, wind_speed: float, normalised: float,
-                        feas_combined: float) -> tuple[float, float]:
-    """PX4's reference air velocity with wind-excess regulation (module docstring)."""
-    nominal, ceiling = p[NOMINAL_AIRSPEED, i], p[MAX_AIRSPEED, i]
-    track_keeping_speed, min_speed = p[TRACK_KEEPING_SPEED, i], p[MIN_GROUND_SPEED, i]
+def reference_choice(nominal: float, ceiling: float, track_keeping_speed: float, min_speed: float, airspeed: float,
+                     wind_cross: float, wind_dot: float, wind_speed: float, normalised: float,
+                     feas_combined: float) -> tuple[float, float]:
+    """(speed, kind) of the reference air velocity: the wind triangle onto b at `speed` (TRIANGLE),
+    the run-away mitigation at it (MITIGATION) or −w (INTO_WIND). Without a range (NaN ceiling)
+    the triangle at the airspeed flown where the bearing is feasible, else the mitigation; with one,
+    PX4's wind-excess regulation (module docstring). Only arithmetic and comparisons, no loads or
+    calls: the law's loop over UAVs stays one vectorisable body, the choice made by selects."""
+    if ceiling != ceiling:
+        return airspeed, (TRIANGLE if feasible(wind_cross, wind_dot, wind_speed, airspeed) else MITIGATION)
     track_keeping = (1.0 - feas_combined) * track_keeping_speed * sat01(normalised * TRACK_KEEPING_RAMP)
     min_ground_speed = max(track_keeping, min_speed)
     if min_ground_speed > wind_dot and track_keeping_speed + min_speed > 0.0:
         # A forward ground speed is demanded that the wind would take away.
-        needed = math.sqrt((min_ground_speed - wind_dot) ** 2 + wind_cross * wind_cross)
+        shortfall = min_ground_speed - wind_dot
+        needed = math.sqrt(shortfall * shortfall + wind_cross * wind_cross)
         if needed > ceiling:
-            return reference_at(b_n, b_e, wind_cross, wind_dot, wind_n, wind_e, wind_speed, ceiling)
-        return triangle(b_n, b_e, wind_cross, min(max(needed, nominal), ceiling))
+            return ceiling, (TRIANGLE if feasible(wind_cross, wind_dot, wind_speed, ceiling) else MITIGATION)
+        return min(max(needed, nominal), ceiling), TRIANGLE
     # Regulate the excess wind within v_nom … v_max.
     if feasible(wind_cross, wind_dot, wind_speed, nominal):
-        return triangle(b_n, b_e, wind_cross, nominal)
+        return nominal, TRIANGLE
     if feasible(wind_cross, wind_dot, wind_speed, ceiling):
-        if wind_dot <= 0.0:
-            # Into the wind: the air velocity −w, zero ground velocity (see the module docstring).
-            return -wind_n, -wind_e
-        return -wind_cross * b_e, wind_cross * b_n  # the triangle at zero along b
-    return reference_at(b_n, b_e, wind_cross, wind_dot, wind_n, wind_e, wind_speed, ceiling)
+        # Into the wind: the air velocity −w, zero ground velocity (see the module docstring); else
+        # the triangle at zero along b (its speed |w × b|).
+        return (abs(wind_cross), INTO_WIND) if wind_dot <= 0.0 else (abs(wind_cross), TRIANGLE)
+    return ceiling, MITIGATION
 
 
 @njit
@@ -152,8 +162,11 @@ def adapted_period(p: np.ndarray, i: int, y: float, kappa: float, ground_speed: 
     """The period within PX4's lower and upper bounds (module docstring)."""
     zeta, tau = p[DAMPING, i], p[ROLL_TIME_CONSTANT, i]
     air_turn_rate = abs(kappa * airspeed)
-    ratio = min(1.0, wind_speed / max(airspeed, EPSILON))
-    wind_factor = 2.0 if wind_speed > airspeed else 2.0 * (1.0 - math.sqrt(1.0 - ratio))
+    if wind_speed == 0.0:
+        wind_factor = 0.0
+    else:
+        ratio = min(1.0, wind_speed / max(airspeed, EPSILON))
+        wind_factor = 2.0 if wind_speed > airspeed else 2.0 * (1.0 - math.sqrt(1.0 - ratio))
     straight_lb = math.pi * tau / zeta
     if zeta >= 0.5 and air_turn_rate * wind_factor >= EPSILON:
         period_lb = 4.0 * math.pi * tau * zeta * feas_on_track + (1.0 - feas_on_track) * straight_lb
@@ -180,10 +193,11 @@ def npfg_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinemati
     y, kappa = errors[CROSS_TRACK, i], errors[CURVATURE, i]
     vn, ve = kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i]
     wn, we = kinematics[WIND_NORTH, i], kinematics[WIND_EAST, i]
-    ground_speed = math.sqrt(ground_speed_squared_at(kinematics, i))
     airspeed = kinematics[AIRSPEED, i]
+    # In still air v_g² is v_a², whose square root is v_a exactly.
+    ground_speed = airspeed if kinematics[STILL_AIR, i] > 0.0 else math.sqrt(ground_speed_squared_at(kinematics, i))
     air_n, air_e = airspeed * kinematics[COS_HEADING, i], airspeed * kinematics[SIN_HEADING, i]
-    wind_speed = math.sqrt(wn * wn + we * we)
+    wind_speed = 0.0 if (wn == 0.0 and we == 0.0) else math.sqrt(wn * wn + we * we)
     t_e, t_n = sin_cos(errors[PATH_COURSE, i])
     wind_cross_t = wn * t_e - we * t_n
     wind_dot_t = wn * t_n + we * t_e
@@ -201,12 +215,14 @@ def npfg_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinemati
     wind_cross_b = wn * b_e - we * b_n
     wind_dot_b = wn * b_n + we * b_e
     feas = feasibility(wind_cross_b, wind_dot_b, airspeed, wind_speed)
-    regulates = not math.isnan(p[MAX_AIRSPEED, i])
-    if regulates:
-        ref_n, ref_e = regulated_reference(p, i, b_n, b_e, wind_cross_b, wind_dot_b, wn, we, wind_speed, normalised,
-                                           feas * feas_on_track)
-    else:
-        ref_n, ref_e = reference_at(b_n, b_e, wind_cross_b, wind_dot_b, wn, we, wind_speed, airspeed)
+    ceiling = p[MAX_AIRSPEED, i]
+    regulates = not math.isnan(ceiling)
+    speed, kind = reference_choice(p[NOMINAL_AIRSPEED, i], ceiling, p[TRACK_KEEPING_SPEED, i], p[MIN_GROUND_SPEED, i],
+                                   airspeed, wind_cross_b, wind_dot_b, wind_speed, normalised, feas * feas_on_track)
+    tri_n, tri_e = triangle(b_n, b_e, wind_cross_b, speed)
+    mit_n, mit_e = mitigation(b_n, b_e, wn, we, wind_speed, speed)
+    ref_n = -wn if kind == INTO_WIND else (mit_n if kind == MITIGATION else tri_n)
+    ref_e = -we if kind == INTO_WIND else (mit_e if kind == MITIGATION else tri_e)
     ref_speed = max(math.sqrt(ref_n * ref_n + ref_e * ref_e), EPSILON)
 
     dot = air_n * ref_n + air_e * ref_e
@@ -215,10 +231,10 @@ def npfg_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinemati
         lateral = p_gain * (-airspeed if cross < 0.0 else airspeed)
     else:
         lateral = p_gain * cross / ref_speed
-    frame_curvature = kappa / max(1.0 - kappa * y, abs(kappa) * MIN_RADIUS_M + EPSILON)
+    frame_curvature = kappa if kappa == 0.0 else kappa / max(1.0 - kappa * y, abs(kappa) * MIN_RADIUS_M + EPSILON)
     tangent_speed = max(vn * t_n + ve * t_e, 0.0)
-    speed_ratio = 1.0 + wind_dot_t / max(math.sqrt(max(airspeed * airspeed - wind_cross_t * wind_cross_t, 0.0)),
-                                         EPSILON)
+    speed_ratio = 1.0 if wind_dot_t == 0.0 else 1.0 + wind_dot_t / max(
+        math.sqrt(max(airspeed * airspeed - wind_cross_t * wind_cross_t, 0.0)), EPSILON)
     feed_forward = airspeed * speed_ratio * frame_curvature * tangent_speed
     acceleration = lateral + feas * feas_on_track * proximity * feed_forward
     return bank_for_acceleration(acceleration, kinematics, i), (ref_speed if regulates else math.nan)
