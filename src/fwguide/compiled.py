@@ -255,8 +255,10 @@ def atan2(y: float, x: float) -> float:
 # vectorise. Within 2 ulps of glibc's for |x| ≤ REDUCTION_LIMIT (tests/test_compiled.py), which
 # every caller's argument is in practice (a wrapped heading, NPFG's angles); beyond it the
 # reduction's error is that of the argument's own last bit (≲ ulp(x)), and every finite x gives a
-# finite, bounded value; NaN for ±inf and NaN. In a scalar chain glibc's sin, cos, tan, asin and
-# acos were as fast or faster (the laws, the plant's step: measured this stop), so they stay.
+# finite, bounded value; NaN for ±inf and NaN. Where a loop cannot vectorise anyway, glibc's sin,
+# cos, tan, asin and acos were as fast or faster in its scalar chain (NPFG's sin by this one:
+# 188 → 203 ns per UAV-step), so they stay there; where this one lets the loop vectorise (the
+# geometric laws' look-ahead point: plos 98 → 77 ns) it is used.
 
 REDUCTION_LIMIT = 1048576.0
 """2^20: up to it q·(first part of π/2) is exact (24 bits of it, 20 of q), q the nearest multiple of π/2."""
@@ -295,12 +297,6 @@ def sin_cos(x: float) -> tuple[float, float]:
     sin_a = -sin_a if quadrant >= 2.0 else sin_a
     cos_a = -cos_a if (quadrant == 1.0 or quadrant == 2.0) else cos_a
     return math.copysign(1.0, x) * sin_a, cos_a
-
-
-@njit
-def sinc(x: float) -> float:
-    """sin(x)/x with sinc 0 = 1 (np.sinc(x/π))."""
-    return 1.0 if x == 0.0 else math.sin(x) / x
 
 
 @njit

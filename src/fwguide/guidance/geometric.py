@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CURVATURE, atan2, njit, sinc, wrap
+from fwguide.compiled import COURSE_ERROR, CROSS_TRACK, CURVATURE, atan2, njit, sin_cos, wrap
 from fwguide.guidance.base import (
     KernelParameters,
     StatelessLaw,
@@ -34,10 +34,12 @@ from fwguide.guidance.base import (
 @njit
 def point_ahead(curvature: float, arc_length: float) -> tuple[float, float]:
     """S(s) in path-frame coordinates (along, right), finite as κ → 0:
-    sin(κs)/κ = s·sinc(κs), (1 − cos κs)/κ = (κs²/2)·sinc²(κs/2)."""
-    angle = curvature * arc_length
-    half_sinc = sinc(0.5 * angle)
-    return arc_length * sinc(angle), 0.5 * curvature * arc_length * arc_length * half_sinc * half_sinc
+    sin(κs)/κ = s·sinc(κs), (1 − cos κs)/κ = (κs²/2)·sinc²(κs/2), with sinc(κs) = sinc(κs/2)·cos(κs/2):
+    one `sin_cos` (no libm call, so the law's loop over UAVs vectorises)."""
+    half_angle = 0.5 * curvature * arc_length
+    sin_half, cos_half = sin_cos(half_angle)
+    half_sinc = 1.0 if half_angle == 0.0 else sin_half / half_angle
+    return arc_length * half_sinc * cos_half, 0.5 * curvature * arc_length * arc_length * half_sinc * half_sinc
 
 
 @njit
@@ -64,19 +66,19 @@ def nonlinear_guidance_command(p: np.ndarray, memory: np.ndarray, errors: np.nda
     reach = l1 * l1 - y * y
     scale = max(1.0 - kappa * y, 1e-9)  # d/R on an orbit: 0 only at its centre
     half_chord_sq = 0.25 * kappa * kappa * reach / scale  # = sin²(κs/2)
-    if reach >= 0.0 and half_chord_sq <= 1.0:
-        if abs(kappa) > 1e-12:
-            arc = 2.0 * math.asin(math.sqrt(min(max(half_chord_sq, 0.0), 1.0))) / abs(kappa)
-        else:
-            arc = math.sqrt(max(reach, 0.0) / scale)
-        along, right = point_ahead(kappa, arc)
-        eta = bearing_error_to(errors, i, along, right)
+    if abs(kappa) > 1e-12:
+        # 2·asin(√h) as 2·atan2(√h, √(1 − h)): no libm call, and no cancellation near h = 1
+        half_chord = min(max(half_chord_sq, 0.0), 1.0)
+        arc = 2.0 * atan2(math.sqrt(half_chord), math.sqrt(1.0 - half_chord)) / abs(kappa)
     else:
-        # No intersection: aim at the projection Q (perpendicular to the path, towards it).
-        eta = bearing_error_to(errors, i, 0.0, 0.0)
+        arc = math.sqrt(max(reach, 0.0) / scale)
+    along, right = point_ahead(kappa, arc)
+    # No intersection: aim at the projection Q (perpendicular to the path, towards it).
+    intersects = reach >= 0.0 and half_chord_sq <= 1.0
+    eta = bearing_error_to(errors, i, along if intersects else 0.0, right if intersects else 0.0)
     eta = min(max(eta, -0.5 * math.pi), 0.5 * math.pi)  # beyond 90° hold the largest demand
     speed = math.sqrt(ground_speed_squared_at(kinematics, i))
-    acceleration = 2.0 * speed * speed * math.sin(eta) / l1
+    acceleration = 2.0 * speed * speed * sin_cos(eta)[0] / l1
     return bank_for_rate(acceleration / max(speed, 1e-9), kinematics, i), math.nan
 
 
