@@ -257,8 +257,10 @@ def atan2(y: float, x: float) -> float:
 # reduction's error is that of the argument's own last bit (≲ ulp(x)), and every finite x gives a
 # finite, bounded value; NaN for ±inf and NaN. Where a loop cannot vectorise anyway, glibc's sin,
 # cos, tan, asin and acos were as fast or faster in its scalar chain (NPFG's sin by this one:
-# 188 → 203 ns per UAV-step), so they stay there; where this one lets the loop vectorise (the
-# geometric laws' look-ahead point: plos 98 → 77 ns) it is used.
+# 188 → 203 ns per UAV-step while its loop was scalar; l1's sin, cos and asin 103 → 120 ns), so
+# they stay there. A vectorised loop runs every branch for every UAV and calls libm four times
+# per vector: there this one is used (the geometric laws' look-ahead point: plos 98 → 77 ns;
+# NPFG's feasibilities, once its loop vectorised: 114 → 101 ns).
 
 REDUCTION_LIMIT = 1048576.0
 """2^20: up to it q·(first part of π/2) is exact (24 bits of it, 20 of q), q the nearest multiple of π/2."""

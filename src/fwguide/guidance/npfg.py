@@ -95,7 +95,7 @@ def feasibility(wind_cross: float, wind_dot: float, airspeed: float, wind_speed:
     margin = sat01((airspeed - effective) / AIRSPEED_BUFFER_MPS)
     if margin == 1.0:  # sin(π/2)² is 1 exactly: the usual case, the wind 1.5 m/s or more below the airspeed
         return 1.0
-    root = math.sin(0.5 * math.pi * margin)
+    root = sin_cos(0.5 * math.pi * margin)[0]
     return root * root
 
 
@@ -181,7 +181,7 @@ def adapted_period(p: np.ndarray, i: int, y: float, kappa: float, ground_speed: 
         return period
     adapted = max(period_lb * PERIOD_SAFETY_FACTOR, period_ub)
     normalised = sat01(abs(y) / track_error_bound(ground_speed, period * zeta))
-    root = math.sin(0.5 * math.pi * (normalised - 1.0) ** 2)
+    root = sin_cos(0.5 * math.pi * (normalised - 1.0) * (normalised - 1.0))[0]
     proximity = root * root
     return adapted * proximity + (1.0 - proximity) * period
 
