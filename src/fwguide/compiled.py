@@ -1,6 +1,6 @@
 """The compiled core's ground: numba's `njit` as every kernel of the package uses it, and the
-scalar helpers the kernels share (angle wrapping, a sign, sinc, and sin and cos, atan and
-atan2 without a call into libm).
+scalar helpers the kernels share (angle wrapping, a sign, and sin and cos, atan and atan2
+without a call into libm).
 
 Each law, path, plant step and metric is written once, as scalar `njit` functions of one UAV;
 the NumPy-facing API (`law.command`, `path.errors`, `plant.step`, `MetricsAccumulator.update`)

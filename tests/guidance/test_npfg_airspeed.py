@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fwguide.guidance import make_law
-from fwguide.guidance.npfg import NPFGLaw
+from fwguide.guidance.npfg import INTO_WIND, MITIGATION, TRIANGLE, NPFGLaw, reference_choice
 from fwguide.messages import PathErrors
 from fwguide.paths.line import LinePath
 from fwguide.plants import KinematicPlant
@@ -161,3 +161,25 @@ def test_the_scenario_law_takes_the_uav_range():
     assert setup.law.nominal_airspeed_mps == NOMINAL and setup.law.max_airspeed_mps == HIGH
     constant = build_setup(scenario_from_mapping(_scenario({}, {})))
     assert isinstance(constant.law, NPFGLaw) and not constant.law.regulates_airspeed
+
+
+# reference_choice(nominal, ceiling, g_tk, g_min, airspeed, w×b, w·b, |w|, ê, f): the cases of the
+# module docstring, the wind along or across the bearing b; expected from the docstring's rules.
+@pytest.mark.parametrize("ceiling, track_keeping, wind_cross, wind_dot, normalised, expected", [
+    (math.nan, 0.0, 5.0, -10.0, 0.0, (16.0, TRIANGLE)),       # no range, feasible at the airspeed flown
+    (math.nan, 0.0, 0.0, -20.0, 0.0, (16.0, MITIGATION)),     # no range, a headwind above it
+    (26.0, 0.0, 0.0, 22.0, 0.0, (18.0, TRIANGLE)),            # tailwind: feasible at v_nom
+    (26.0, 0.0, 0.0, -22.0, 0.0, (0.0, INTO_WIND)),           # headwind within v_nom … v_max: −w
+    (26.0, 0.0, 21.0, 0.5, 0.0, (21.0, TRIANGLE)),            # crosswind within the range: |w × b|
+    (26.0, 0.0, 0.0, -30.0, 0.0, (26.0, MITIGATION)),         # beyond v_max: run-away mitigation at it
+    (26.0, 5.0, 0.0, -15.0, 2.0, (20.0, TRIANGLE)),           # g_tk = 5 against 15: √(20²) within range
+    (26.0, 5.0, 0.0, -22.0, 2.0, (26.0, TRIANGLE)),           # 27 needed, above v_max: at v_max, feasible
+    (26.0, 5.0, 0.0, -10.0, 2.0, (18.0, TRIANGLE)),           # 15 needed, below v_nom: at v_nom
+])
+def test_reference_choice_kinds(ceiling, track_keeping, wind_cross, wind_dot, normalised, expected):
+    wind_speed = math.hypot(wind_cross, wind_dot)
+    speed, kind = reference_choice(18.0, ceiling, track_keeping, 0.0, 16.0, wind_cross, wind_dot, wind_speed,
+                                   normalised, 0.0)
+    assert kind == expected[1]
+    if kind != INTO_WIND:
+        assert speed == pytest.approx(expected[0], rel=1e-15)

@@ -138,18 +138,30 @@ def test_tan_after_continues_the_tangent(bank, change):
 def test_tan_after_gives_nan_for_nan():
     assert math.isnan(tan_after(0.3, math.nan, math.nan))
     assert math.isnan(tan_after(math.nan, 0.01, math.nan))
+    # A NaN change is no small change: libm's tan of the new bank, whatever came before.
+    assert tan_after(0.3, math.nan, 0.5) == math.tan(0.5)
 
 
-def test_carried_sin_cos_tan_stay_within_rounding_of_the_angles_over_a_renewal():
+@pytest.mark.parametrize("bank_limit_deg, amplitude_rad", [(45.0, 0.7), (88.9, 1.55)])
+def test_carried_sin_cos_tan_stay_within_rounding_of_the_angles_over_a_renewal(bank_limit_deg, amplitude_rad):
     """A turn with the bank changing every step for RENEW_STEPS − 1 steps (just before the state
-    is renewed): the carried sin ψ, cos ψ, tan φ stay within 1e-14 of those of ψ and φ."""
-    plant = KinematicPlant(20.0, math.radians(45), roll_time_constant_s=0.5)
+    is renewed): the carried sin ψ, cos ψ stay within 1e-14 of those of ψ, and the carried tan φ
+    within 1e-14 rad of φ as an angle (its relative error grows as φ nears 90°: up to 88.9°, the
+    limit the plant allows, here); at the renewal the
+    count starts again."""
+    plant = KinematicPlant(20.0, math.radians(bank_limit_deg), roll_time_constant_s=0.5)
     state = plant.initial_state(np.zeros(3), np.zeros(3), np.array([0.0, 2.0, -3.0]))
-    commands = np.array([0.7, -0.7, 0.1])
+    commands = np.array([1.0, -1.0, 0.15]) * amplitude_rad
     for k in range(RENEW_STEPS - 1):
-        state = plant.step(state, np.sin(0.05 * k) * commands, 0.01)
+        state = plant.step(state, np.sin(0.02 * k) * commands, 0.01)
         carried = state.carried
         assert carried is not None and np.all(carried[3] == k + 1)
+    assert np.max(np.abs(state.bank_rad)) > 0.5 * amplitude_rad  # the bank went far from level
     np.testing.assert_allclose(carried[0], np.sin(state.heading_rad), rtol=0, atol=1e-14)
     np.testing.assert_allclose(carried[1], np.cos(state.heading_rad), rtol=0, atol=1e-14)
-    np.testing.assert_allclose(carried[2], np.tan(state.bank_rad), rtol=1e-14)
+    np.testing.assert_allclose(np.arctan(carried[2]), state.bank_rad, rtol=0, atol=1e-14)
+    if bank_limit_deg < 60.0:
+        np.testing.assert_allclose(carried[2], np.tan(state.bank_rad), rtol=1e-14)
+    renewed = plant.step(state, commands, 0.01).carried
+    assert renewed is not None and np.all(renewed[3] == 0.0)
+    np.testing.assert_array_equal(renewed[2], np.tan(plant.step(state, commands, 0.01).bank_rad))

@@ -133,8 +133,9 @@ def reference_choice(nominal: float, ceiling: float, track_keeping_speed: float,
     """(speed, kind) of the reference air velocity: the wind triangle onto b at `speed` (TRIANGLE),
     the run-away mitigation at it (MITIGATION) or −w (INTO_WIND). Without a range (NaN ceiling)
     the triangle at the airspeed flown where the bearing is feasible, else the mitigation; with one,
-    PX4's wind-excess regulation (module docstring). Only arithmetic and comparisons, no loads or
-    calls: the law's loop over UAVs stays one vectorisable body, the choice made by selects."""
+    PX4's wind-excess regulation (module docstring). Only arithmetic and comparisons (`feasible`
+    inlined), no array loads and no calls: the law's loop over UAVs stays one vectorisable body,
+    the choice made by selects."""
     if ceiling != ceiling:
         return airspeed, (TRIANGLE if feasible(wind_cross, wind_dot, wind_speed, airspeed) else MITIGATION)
     track_keeping = (1.0 - feas_combined) * track_keeping_speed * sat01(normalised * TRACK_KEEPING_RAMP)

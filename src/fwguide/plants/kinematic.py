@@ -57,7 +57,7 @@ NORTH, EAST, STATE_HEADING, STATE_BANK, STATE_AIRSPEED, STATE_SIN, STATE_COS, ST
     range(len(STATE_ROWS))
 RENEW_STEPS = 256
 """sin ψ, cos ψ and tan φ are computed afresh from ψ and φ every this many steps, so carrying them
-step by step (`half_turn`'s rotations, `tan_after`) cannot build up rounding."""
+step by step (the step's two rotations by `half_turn`'s angle, `tan_after`) cannot build up rounding."""
 CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST, PLANT_TAN_BANK_LIMIT = range(5)
 """The rows of the plant's per-UAV parameter block."""
 (SCALAR_GRAVITY, ROLL_TIME_CONSTANT, BANK_RATE_LIMIT, MIN_AIRSPEED, MAX_AIRSPEED, AIRSPEED_TIME_CONSTANT,
