@@ -190,22 +190,37 @@ def row_slope(xs: np.ndarray, x_row: int, fs: np.ndarray, f_row: int, j: int) ->
 
 
 @njit
+def interp_in_interval(x: float, j: int, n: int, x_low: float, x_high: float, f_low: float, f_high: float,
+                       f_first: float, f_last: float, slope: float) -> float:
+    """np.interp(x, xp, fp) given x's interval j (`row_interval`) in xp of n knots, the interval's
+    ends (x_low, f_low) = (xp[k], fp[k]) and (x_high, f_high) = (xp[k + 1], fp[k + 1]) at
+    k = clip(j, 0, n − 2), fp's end values and the interval's `row_slope`: the end values outside,
+    the slope form inside, the exact sample on a knot. Floats only, no array: a compiled loop that
+    calls it per row counts no references to the table (atomic adds shared by every thread)."""
+    if j < 0:
+        return x if x != x else f_first
+    if j >= n - 1:
+        return f_last
+    if x_low == x:
+        return f_low
+    value = slope * (x - x_low) + f_low
+    if value != value:
+        value = slope * (x - x_high) + f_high
+        if value != value and f_low == f_high:
+            value = f_low
+    return value
+
+
+@njit
 def row_interp(x: float, xs: np.ndarray, x_row: int, fs: np.ndarray, f_row: int, j: int, slope: float) -> float:
     """np.interp(x, xp, fp), xp = xs[x_row] and fp = fs[f_row], given x's interval j
-    (`row_interval`) and its `row_slope`: its end values outside, the slope form inside, the exact
-    sample on a knot. A table that keeps the slopes (`paths.curve.SampledCurve.kernel_table`)
-    spares the division."""
+    (`row_interval`) and its `row_slope` (`interp_in_interval` on the interval's knots). A table
+    that keeps the slopes (`paths.curve.SampledCurve.kernel_table`) spares the division."""
     n = xs.shape[1]
-    if j < 0:
-        return x if x != x else fs[f_row, 0]
-    if j >= n - 1 or xs[x_row, j] == x:
-        return fs[f_row, n - 1] if j >= n else fs[f_row, j]
-    value = slope * (x - xs[x_row, j]) + fs[f_row, j]
-    if value != value:
-        value = slope * (x - xs[x_row, j + 1]) + fs[f_row, j + 1]
-        if value != value and fs[f_row, j] == fs[f_row, j + 1]:
-            value = fs[f_row, j]
-    return value
+    k = min(max(j, 0), max(n - 2, 0))
+    high = min(k + 1, n - 1)
+    return interp_in_interval(x, j, n, xs[x_row, k], xs[x_row, high], fs[f_row, k], fs[f_row, high], fs[f_row, 0],
+                              fs[f_row, n - 1], slope)
 
 
 @njit

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from fwguide.compiled import ALONG_TRACK_ERROR, CROSS_TRACK, CURVATURE, ERROR_ROWS, maximum, njit, sin_cos
 from fwguide.messages import PathErrors
-from fwguide.numerics import row_interp, row_interval_near, row_slope
+from fwguide.numerics import interp_in_interval, row_interval_near, row_slope
 from fwguide.paths.base import errors_from_block, errors_in_frame, errors_in_frame_at, uav_columns
 
 SAMPLE_SPACING_M = 0.5
@@ -153,11 +153,18 @@ def curve_at_near(table: np.ndarray, parameters: np.ndarray, arc_m: float,
     last = table.shape[1] - 1
     inside = s if closed else min(max(s, table[0, 0]), table[0, last])
     j = row_interval_near(inside, table, 0, hint)  # one search for the four rows
-    k = min(max(j, 0), last)  # the slopes' column (not read outside the table)
-    n = row_interp(inside, table, 0, table, 1, j, table[SLOPES, k])
-    e = row_interp(inside, table, 0, table, 2, j, table[SLOPES + 1, k])
-    chi = row_interp(inside, table, 0, table, 3, j, table[SLOPES + 2, k])
-    kappa = row_interp(inside, table, 0, table, 4, j, table[SLOPES + 3, k])
+    # The interval's knots (clipped into the table; `interp_in_interval` reads them only inside),
+    # read here and passed as floats: no call that takes the table per row.
+    k = min(max(j, 0), last - 1)
+    count, x_low, x_high = last + 1, table[0, k], table[0, k + 1]
+    n = interp_in_interval(inside, j, count, x_low, x_high, table[1, k], table[1, k + 1], table[1, 0], table[1, last],
+                           table[SLOPES, k])
+    e = interp_in_interval(inside, j, count, x_low, x_high, table[2, k], table[2, k + 1], table[2, 0], table[2, last],
+                           table[SLOPES + 1, k])
+    chi = interp_in_interval(inside, j, count, x_low, x_high, table[3, k], table[3, k + 1], table[3, 0],
+                             table[3, last], table[SLOPES + 2, k])
+    kappa = interp_in_interval(inside, j, count, x_low, x_high, table[4, k], table[4, k + 1], table[4, 0],
+                               table[4, last], table[SLOPES + 3, k])
     if not closed:
         over, under = max(s - table[0, last], 0.0), max(table[0, 0] - s, 0.0)
         sin_last, cos_last = sin_cos(table[3, last])
