@@ -165,3 +165,43 @@ def test_carried_sin_cos_tan_stay_within_rounding_of_the_angles_over_a_renewal(b
     renewed = plant.step(state, commands, 0.01).carried
     assert renewed is not None and np.all(renewed[3] == 0.0)
     np.testing.assert_array_equal(renewed[2], np.tan(plant.step(state, commands, 0.01).bank_rad))
+
+
+def _step_from_the_angles(north, east, heading, bank, command, v, limit, tau, dt):
+    """One step of the module docstring's scheme, every trigonometric value computed from ψ and φ
+    afresh (none carried): the oracle for the plant's carried sin ψ, cos ψ, tan φ."""
+    target = np.clip(command, -limit, limit)
+    bank_next = target + (bank - target) * math.exp(-dt / tau)
+    change = (G / v) * dt * 0.5 * (np.tan(bank) + np.tan(bank_next))
+    half = 0.5 * change
+    chord = v * dt * np.where(half == 0.0, 1.0, np.sin(half) / np.where(half == 0.0, 1.0, half))
+    return (north + chord * np.cos(heading + half), east + chord * np.sin(heading + half), heading + change,
+            bank_next)
+
+
+def test_carried_step_follows_the_scheme_through_series_and_libm_steps():
+    """Commands that jump (bank changes per step above 0.05 rad: libm's tan and sin/cos) between
+    stretches of small changes (the series), across two renewals: the plant stays within 1e-9 m
+    and 1e-12 rad of the scheme computed from the angles every step."""
+    v, limit, tau, dt = 20.0, math.radians(60.0), 0.05, 0.02
+    plant = KinematicPlant(v, limit, roll_time_constant_s=tau)
+    count = 4
+    state = plant.initial_state(np.zeros(count), np.zeros(count), np.array([0.0, 1.0, -2.0, 3.0]))
+    north, east = np.zeros(count), np.zeros(count)
+    heading, bank = state.heading_rad.copy(), state.bank_rad.copy()
+    rng = np.random.default_rng(4)
+    large = small = 0
+    for k in range(2 * RENEW_STEPS + 40):
+        jump = k % 37 < 3
+        command = rng.uniform(-1.2, 1.2, count) if jump else bank + rng.uniform(-0.02, 0.02, count)
+        before = state.bank_rad.copy()
+        state = plant.step(state, command, dt)
+        changes = np.abs(state.bank_rad - before)
+        large += int(np.sum(changes >= 0.05))
+        small += int(np.sum((changes > 0.0) & (changes < 0.05)))
+        north, east, heading, bank = _step_from_the_angles(north, east, heading, bank, command, v, limit, tau, dt)
+    assert large > 20 and small > 1000  # both paths were flown
+    np.testing.assert_allclose(state.bank_rad, bank, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (state.heading_rad - heading))), 0.0, atol=1e-12)
+    np.testing.assert_allclose(state.north_m, north, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(state.east_m, east, rtol=0, atol=1e-9)
