@@ -61,11 +61,17 @@ LOOKAHEAD_POINT_M = 100.0  # ArduPilot's update_path: the next waypoint 100 m ah
 
 
 @njit
+def may_be_indecisive(nu: float, last_nu: float) -> bool:
+    """Both ν beyond 0.9π and the sign flipped: the part of `indecision`'s test that needs no
+    look-ahead bearing (the callers compute that only when this holds)."""
+    return abs(nu) > INDECISION_RAD and abs(last_nu) > INDECISION_RAD and nu * last_nu < 0.0
+
+
+@njit
 def indecision(nu: float, last_nu: float, target_off_nose_rad: float) -> float:
     """ArduPilot's "prevent indecision": ν keeps its previous sign when both are beyond 0.9π, the
     sign flipped and the look-ahead point is more than 120° off the nose."""
-    if abs(nu) > INDECISION_RAD and abs(last_nu) > INDECISION_RAD and target_off_nose_rad > 2.0 * math.pi / 3.0 \
-            and nu * last_nu < 0.0:
+    if may_be_indecisive(nu, last_nu) and target_off_nose_rad > 2.0 * math.pi / 3.0:
         return last_nu
     return nu
 
@@ -100,7 +106,7 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
         inbound = direction * speed * math.sin(course_error)
         speed = max(speed, 1.0)
         nu = atan2(tangential_cw, inbound)
-        if abs(nu) > INDECISION_RAD and abs(last_nu) > INDECISION_RAD:
+        if may_be_indecisive(nu, last_nu):
             target_bearing = errors[PATH_COURSE, i] - direction * 0.5 * math.pi  # towards the centre
             nu = indecision(nu, last_nu, abs(wrap(target_bearing - heading)))
         last_nu = nu
@@ -131,7 +137,7 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
         else:
             integrator = 0.0
         nu = nu1 + nu2
-        if abs(nu) > INDECISION_RAD and abs(last_nu) > INDECISION_RAD:
+        if may_be_indecisive(nu, last_nu):
             target_bearing = errors[PATH_COURSE, i] + atan2(-y, LOOKAHEAD_POINT_M)
             nu = indecision(nu, last_nu, abs(wrap(target_bearing - heading)))
         last_nu = nu

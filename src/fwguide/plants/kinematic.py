@@ -90,6 +90,12 @@ def half_turn(angle: float) -> tuple[float, float, float]:
 
 
 @njit
+def rotated(sin_x: float, cos_x: float, sin_a: float, cos_a: float) -> tuple[float, float]:
+    """(sin, cos) of x + a from those of x and a (the addition formulas)."""
+    return sin_x * cos_a + cos_x * sin_a, cos_x * cos_a - sin_x * sin_a
+
+
+@njit
 def tan_after(tan_before: float, change: float, angle: float) -> float:
     """tan(φ + δ) from tan φ: (tan φ + tan δ)/(1 − tan φ·tan δ), tan δ by its series (to δ¹¹) below
     SERIES_BOUND_SQ; libm's tan of `angle` = φ + δ beyond."""
@@ -187,14 +193,14 @@ def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: i
     chord = (airspeed * dt_s) * sinc_half
     sin_heading, cos_heading = state[STATE_SIN, i], state[STATE_COS, i]
     # ψ₀ + Δψ/2, then ψ₀ + Δψ: two rotations by the same half angle
-    sin_mid, cos_mid = sin_heading * cos_half + cos_heading * sin_half, cos_heading * cos_half - sin_heading * sin_half
+    sin_mid, cos_mid = rotated(sin_heading, cos_heading, sin_half, cos_half)
     state[NORTH, i] += chord * cos_mid + (parameters[PLANT_WIND_NORTH, i] + gust_north_mps) * dt_s
     state[EAST, i] += chord * sin_mid + (parameters[PLANT_WIND_EAST, i] + gust_east_mps) * dt_s
     state[STATE_HEADING, i] = wrap(heading + heading_change)
     state[STATE_BANK, i] = bank_next
     state[STATE_AIRSPEED, i] = airspeed_next
     state[STATE_TAN, i] = tan_next
-    state[STATE_SIN, i], state[STATE_COS, i] = sin_mid * cos_half + cos_mid * sin_half, cos_mid * cos_half - sin_mid * sin_half
+    state[STATE_SIN, i], state[STATE_COS, i] = rotated(sin_mid, cos_mid, sin_half, cos_half)
     state[CARRIED_STEPS, i] += 1.0
     if state[CARRIED_STEPS, i] >= RENEW_STEPS:
         renew_at(state, i)
