@@ -69,6 +69,12 @@ line or orbit in the Serret–Frenet frame."""
 def has_memory(kind: int) -> bool:
     """Whether the path kind keeps each UAV's arc length (a frame's point, a route's projection)."""
     return kind == CURVE_FRAME or kind >= ROUTE
+
+
+@njit
+def is_frame(kind: int) -> bool:
+    """Whether the path kind is a Serret–Frenet frame (its point moves on its own law)."""
+    return kind == CURVE_FRAME or kind >= LINE_FRAME
 FRAME_TRACE = ("reference_north_m", "reference_east_m", "along_track_error_m")
 """The trace rows a moving frame adds (its reference point, and the along-track error to it)."""
 LOOP_TRACE = ("north_m", "east_m", "heading_rad", "course_rad", "bank_rad", "bank_cmd_rad", "cross_track_m",
@@ -79,14 +85,28 @@ BLOCK = 32
 
 
 @njit_inline
+def frame_point_at(kind: int, path: np.ndarray, table: np.ndarray, arc: np.ndarray, interval: np.ndarray,
+                   i: int) -> tuple[float, float, float, float]:
+    """(north, east, course χ_p, curvature κ) of UAV i's Serret–Frenet point at its arc length
+    `arc[i]` on the path of frame `kind` (`path_errors_at`'s parameters). On a curve `interval[i]`
+    is the table interval the point was last in, where the lookup starts (the point moves less
+    than a sample per step), and moves on with it."""
+    if kind == LINE_FRAME:
+        return line_at(path, arc[i])
+    if kind == ORBIT_FRAME:
+        return orbit_at(path, arc[i])
+    n, e, chi, kappa, interval[i] = curve_at_near(table, path, arc[i], interval[i])
+    return n, e, chi, kappa
+
+
+@njit_inline
 def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: float, east_m: float,
-                   ground_north_mps: float, ground_east_mps: float, arc: np.ndarray, interval: np.ndarray,
-                   errors: np.ndarray, i: int) -> tuple[float, float, float]:
+                   ground_north_mps: float, ground_east_mps: float, arc: np.ndarray, points: np.ndarray,
+                   errors: np.ndarray, i: int, column: int) -> tuple[float, float, float]:
     """Column i of the errors block on the path of `kind` with parameters `path` (a curve: its
     table too, and `path` = its kernel parameters and the frame's gain): (the frame's point speed
-    ṡ, its reference north and east; 0 and NaN for a projection). In the frame, `interval[i]` is
-    the table interval UAV i's point was last in, where the lookup starts (the point moves less
-    than a sample per step)."""
+    ṡ, its reference north and east; 0 and NaN for a projection). In the frame, the point is
+    column `column` of `points`, (north, east, χ_p, κ) × the block's UAVs (`frame_point_at`)."""
     if kind == LINE:
         line_errors_at(path, north_m, east_m, ground_north_mps, ground_east_mps, errors, i)
     elif kind == ORBIT:
@@ -97,12 +117,7 @@ def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: floa
     elif kind == ROUTE:
         return route_errors_at(table, path, north_m, east_m, ground_north_mps, ground_east_mps, arc[i], errors, i)
     else:  # a Serret–Frenet frame: `path` ends with its gain
-        if kind == LINE_FRAME:
-            n, e, chi, kappa = line_at(path, arc[i])
-        elif kind == ORBIT_FRAME:
-            n, e, chi, kappa = orbit_at(path, arc[i])
-        else:
-            n, e, chi, kappa, interval[i] = curve_at_near(table, path, arc[i], interval[i])
+        n, e, chi, kappa = points[0, column], points[1, column], points[2, column], points[3, column]
         rate = frame_errors_at(arc[i], n, e, chi, kappa, north_m, east_m, ground_north_mps, ground_east_mps,
                                path[path.shape[0] - 1], errors, i)
         return rate, n, e
@@ -186,12 +201,21 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
             # several at once.
             # The index is unsigned (`compiled.unsigned`). Each cut ≈ 10 % of a line's step.
             commands, gusts, rates = np.empty((2, BLOCK)), np.empty((2, BLOCK)), np.empty(BLOCK)
+            points = np.empty((4, BLOCK))
             for k in range(first_step, end_step):
                 time_s = k * dt_s
                 first, last = k == 0, k == steps
                 steady = time_s >= steady_start_s - 1e-9 * dt_s
                 sample = sample_index(k, steps, record_every, samples)
                 row = k - first_step
+                if is_frame(path_kind):
+                    # The frame's points in a pass of their own: a curve's lookup (a search, loads
+                    # from a table larger than L2) is short enough there for several UAVs' to be in
+                    # flight at once, which the long errors pass behind it did not allow.
+                    for ii in range(lo, hi):
+                        i = unsigned(ii)
+                        points[0, ii - lo], points[1, ii - lo], points[2, ii - lo], points[3, ii - lo] = \
+                            frame_point_at(path_kind, path, table, arc, interval, i)
                 for ii in range(lo, hi):
                     i = unsigned(ii)
                     north, east = state[NORTH, i], state[EAST, i]
@@ -202,12 +226,12 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                     kinematics_at(plant_parameters, plant_scalars, state, i, gust_n, gust_e, kinematics)
                     rate, reference_n, reference_e = path_errors_at(
                         path_kind, path, table, north, east, kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i],
-                        arc, interval, errors, i)
+                        arc, points, errors, i, ii - lo)
                     if noisy:
                         seen_n, seen_e = observed_at(kinematics, law_kinematics, navigation, i, north, east)
                         # The frame's point moves on what the UAV knows.
                         rate = path_errors_at(path_kind, path, table, seen_n, seen_e, law_kinematics[GROUND_NORTH, i],
-                                              law_kinematics[GROUND_EAST, i], arc, interval, law_errors, i)[0]
+                                              law_kinematics[GROUND_EAST, i], arc, points, law_errors, i, ii - lo)[0]
                         navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
                                            navigation_normals[row, count + ii], navigation_normals[row, 2 * count + ii])
                     if has_memory(path_kind):  # the memory goes on from where the frame put its point
