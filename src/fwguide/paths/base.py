@@ -36,25 +36,23 @@ def errors_from_block(block: np.ndarray, shape: tuple[int, ...], **constant: flo
 
 
 @njit
-def errors_in_frame_at(arc_m: float, north: float, east: float, course: float, curvature: float, north_m: float,
-                       east_m: float, ground_north_mps: float, ground_east_mps: float, point_speed_mps: float,
-                       errors: np.ndarray, i: int) -> float:
-    """Column i of an ERROR_ROWS block: `errors_in_frame` of one UAV at the reference point
-    (north, east, χ_p, κ) at arc length `arc_m`; `point_speed_mps` NaN for a projection. Returns
-    ẏ before the frame's own turning, v_g·sin χ_e (a moving frame's rate is that less κ·ṡ·x)."""
+def frame_at(north: float, east: float, course: float, north_m: float, east_m: float, ground_north_mps: float,
+             ground_east_mps: float) -> tuple[float, float, float, float, float]:
+    """(x, y, v_g·sin χ_e, v_g·cos χ_e, χ_e) of one UAV in the frame of the point (north, east)
+    with tangent course χ_p: x along the tangent, y to the right (`errors_in_frame`)."""
     sin_p, cos_p = sin_cos(course)
     dn, de = north_m - north, east_m - east
-    along_error = dn * cos_p + de * sin_p
-    cross = de * cos_p - dn * sin_p
     cross_rate = ground_east_mps * cos_p - ground_north_mps * sin_p
     along_speed = ground_north_mps * cos_p + ground_east_mps * sin_p
-    course_error = angle_of(cross_rate, along_speed)
-    still_rate = cross_rate
-    if point_speed_mps != point_speed_mps:
-        path_rate = curvature * along_speed / maximum(1.0 - curvature * cross, 0.05)
-    else:
-        path_rate = curvature * point_speed_mps
-        cross_rate = cross_rate - curvature * point_speed_mps * along_error
+    return dn * cos_p + de * sin_p, de * cos_p - dn * sin_p, cross_rate, along_speed, angle_of(cross_rate, along_speed)
+
+
+@njit
+def store_frame_errors_at(errors: np.ndarray, i: int, arc_m: float, course: float, curvature: float,
+                          along_error: float, cross: float, cross_rate: float, along_speed: float, course_error: float,
+                          path_rate: float) -> None:
+    """Column i of an ERROR_ROWS block from a frame's numbers, each row written once (a loop that
+    reads none back needs no check that the rows do not overlap)."""
     errors[CROSS_TRACK, i] = cross
     errors[CROSS_TRACK_RATE, i] = cross_rate
     errors[ALONG_PATH_SPEED, i] = along_speed
@@ -65,6 +63,25 @@ def errors_in_frame_at(arc_m: float, north: float, east: float, course: float, c
     errors[ALONG_TRACK, i] = arc_m + 0.0 * cross
     errors[ALONG_TRACK_ERROR, i] = along_error
     errors[MOVING_PATH_RATE, i] = 0.0
+
+
+@njit
+def errors_in_frame_at(arc_m: float, north: float, east: float, course: float, curvature: float, north_m: float,
+                       east_m: float, ground_north_mps: float, ground_east_mps: float, point_speed_mps: float,
+                       errors: np.ndarray, i: int) -> float:
+    """Column i of an ERROR_ROWS block: `errors_in_frame` of one UAV at the reference point
+    (north, east, χ_p, κ) at arc length `arc_m`; `point_speed_mps` NaN for a projection. Returns
+    ẏ before the frame's own turning, v_g·sin χ_e (a moving frame's rate is that less κ·ṡ·x)."""
+    along_error, cross, still_rate, along_speed, course_error = frame_at(north, east, course, north_m, east_m,
+                                                                         ground_north_mps, ground_east_mps)
+    cross_rate = still_rate
+    if point_speed_mps != point_speed_mps:
+        path_rate = curvature * along_speed / maximum(1.0 - curvature * cross, 0.05)
+    else:
+        path_rate = curvature * point_speed_mps
+        cross_rate = cross_rate - curvature * point_speed_mps * along_error
+    store_frame_errors_at(errors, i, arc_m, course, curvature, along_error, cross, cross_rate, along_speed,
+                          course_error, path_rate)
     return still_rate
 
 

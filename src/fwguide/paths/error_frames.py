@@ -28,10 +28,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fwguide.compiled import (ALONG_PATH_SPEED, ALONG_TRACK_ERROR, CROSS_TRACK, CROSS_TRACK_RATE, ERROR_ROWS,
-                              PATH_COURSE_RATE, maximum, njit)
+from fwguide.compiled import ERROR_ROWS, maximum, njit
 from fwguide.messages import PathErrors
-from fwguide.paths.base import errors_from_block, errors_in_frame_at, uav_columns
+from fwguide.paths.base import errors_from_block, frame_at, store_frame_errors_at, uav_columns
 from fwguide.paths.line import LinePath
 
 if TYPE_CHECKING:
@@ -99,14 +98,13 @@ def frame_errors_at(arc_m: float, north: float, east: float, course: float, curv
     """Column i of an ERROR_ROWS block: the errors at the virtual point (north, east, χ_p, κ) at
     arc length s, moving at its ṡ, which is returned. ṡ needs only the frame's position errors
     and the along-track speed, which the point's motion does not change: the frame is solved once
-    (`errors_in_frame_at` with ṡ = 0) and its two rates moved on by ṡ."""
-    cross_rate = errors_in_frame_at(arc_m, north, east, course, curvature, north_m, east_m, ground_north_mps,
-                                    ground_east_mps, 0.0, errors, i)
+    (`frame_at`), ṡ from it, and its two rates moved on by ṡ."""
+    along_error, cross, still_rate, along_speed, course_error = frame_at(north, east, course, north_m, east_m,
+                                                                         ground_north_mps, ground_east_mps)
     speed = math.sqrt(ground_north_mps * ground_north_mps + ground_east_mps * ground_east_mps)
-    rate = point_speed_at(errors[ALONG_PATH_SPEED, i], errors[ALONG_TRACK_ERROR, i], errors[CROSS_TRACK, i], curvature,
-                          speed, gain_per_s)
-    errors[CROSS_TRACK_RATE, i] = cross_rate - curvature * rate * errors[ALONG_TRACK_ERROR, i]
-    errors[PATH_COURSE_RATE, i] = curvature * rate
+    rate = point_speed_at(along_speed, along_error, cross, curvature, speed, gain_per_s)
+    store_frame_errors_at(errors, i, arc_m, course, curvature, along_error, cross,
+                          still_rate - curvature * rate * along_error, along_speed, course_error, curvature * rate)
     return rate
 
 

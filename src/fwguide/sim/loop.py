@@ -196,12 +196,12 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
         for b in numba.prange((count + BLOCK - 1) // BLOCK):
             lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
             # A step of the block is four passes over its UAVs (kinematics and errors, the law,
-            # the metrics, the plant step), the commands, gusts and frame rates between them held
-            # per block: within a pass the UAVs' chains are short and independent, so the CPU runs
-            # several at once.
+            # the metrics, the plant step; a frame's points before them), the commands, gusts, frame
+            # rates and points between them held per block: within a pass the UAVs' chains are short
+            # and independent, so the CPU runs several at once.
             # The index is unsigned (`compiled.unsigned`). Each cut ≈ 10 % of a line's step.
             commands, gusts, rates = np.empty((2, BLOCK)), np.empty((2, BLOCK)), np.empty(BLOCK)
-            points = np.empty((4, BLOCK))
+            points = np.empty((4, BLOCK))  # (north, east, χ_p, κ) of a frame's point; a projection's north, east
             for k in range(first_step, end_step):
                 time_s = k * dt_s
                 first, last = k == 0, k == steps
@@ -220,9 +220,9 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                     i = unsigned(ii)
                     north, east = state[NORTH, i], state[EAST, i]
                     gust_n = gust_e = 0.0
-                    if gusty:
+                    if gusty:  # (without gusts `gusts` is not read: a store fewer in a pass that vectorises)
                         gust_n, gust_e = gust_ned_at(gust_parameters, gust, i, state[STATE_HEADING, i])
-                    gusts[0, ii - lo], gusts[1, ii - lo] = gust_n, gust_e
+                        gusts[0, ii - lo], gusts[1, ii - lo] = gust_n, gust_e
                     kinematics_at(plant_parameters, plant_scalars, state, i, gust_n, gust_e, kinematics)
                     rate, reference_n, reference_e = path_errors_at(
                         path_kind, path, table, north, east, kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i],
@@ -234,13 +234,14 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                                               law_kinematics[GROUND_EAST, i], arc, points, law_errors, i, ii - lo)[0]
                         navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
                                            navigation_normals[row, count + ii], navigation_normals[row, 2 * count + ii])
-                    if has_memory(path_kind):  # the memory goes on from where the frame put its point
-                        arc[i] = seen_errors[ALONG_TRACK, i]
                     rates[ii - lo] = rate
-                    if sample >= 0 and path_kind >= CURVE_FRAME:
-                        frame_trace[0, sample, i] = reference_n
-                        frame_trace[1, sample, i] = reference_e
-                        frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
+                    # The reference point for the frame trace, which the metrics pass records: a frame's
+                    # is in `points` already. Stores here, and the memory's, are kept to what a
+                    # projection needs: one more pointer than that in this pass and LLVM needs too many
+                    # checks that its rows do not overlap to vectorise it (SF on the lemniscate, lqr
+                    # 130 → 108 ns per UAV-step single-thread).
+                    if path_kind == CURVE or path_kind == ROUTE:
+                        points[0, ii - lo], points[1, ii - lo] = reference_n, reference_e
                 for ii in range(lo, hi):
                     i = unsigned(ii)
                     if kernel >= 0:
@@ -265,12 +266,18 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                                       last, steady, reach_band_m)
                     if sample >= 0:
                         record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
+                        if path_kind >= CURVE_FRAME:
+                            frame_trace[0, sample, i] = points[0, ii - lo]
+                            frame_trace[1, sample, i] = points[1, ii - lo]
+                            frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
+                    if has_memory(path_kind):  # the memory goes on from where the frame put its point
+                        arc[i] = along_seen
                     commands[1, ii - lo] = airspeed_cmd
                 if not last:
                     for ii in range(lo, hi):
                         i = unsigned(ii)
                         bank_cmd, airspeed_cmd = commands[0, ii - lo], commands[1, ii - lo]
-                        gust_n, gust_e = gusts[0, ii - lo], gusts[1, ii - lo]
+                        gust_n, gust_e = (gusts[0, ii - lo], gusts[1, ii - lo]) if gusty else (0.0, 0.0)
                         step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s,
                                 decays)
                         if gusty:
