@@ -107,7 +107,8 @@ LAYERS = (
     ("scenario", ("fwguide.scenario", "fwguide.missions", "fwguide.scenario_paths", "fwguide.scenario_plant", "fwguide.scenario_ranges", "fwguide.build",
                   "fwguide.scenario_tracking", "fwguide.scenarios")),
     ("experiments", ("fwguide.experiments",)),
-    ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_mission", "fwguide.cli_geolocate", "fwguide.cli_score", "fwguide.cli_io", "fwguide.console",
+    ("cli", ("fwguide.cli", "fwguide.cli_batch", "fwguide.cli_mission", "fwguide.cli_geolocate", "fwguide.cli_score", "fwguide.cli_io", "fwguide.interrupts",
+             "fwguide.console",
              "fwguide.__main__")),
 )
 """The layers, lowest first (README's package map): a module imports only from its own layer or below."""

@@ -18,7 +18,6 @@ import contextlib
 import os
 import sys
 from pathlib import Path
-from types import FrameType
 from typing import TYPE_CHECKING, Any, Iterable, Iterator, NoReturn, Sequence
 
 import typer
@@ -34,56 +33,14 @@ else:
         from click.exceptions import ClickException as _ClickException
 
 from fwguide.atomic import atomic_path, make_parents, remove_empty, staged_folder
+# the commands take these from here
+from fwguide.interrupts import Terminated as Terminated
+from fwguide.interrupts import handle_termination as handle_termination
+from fwguide.interrupts import raise_if_terminated as raise_if_terminated
 
 console = Console()
 error_console = Console(stderr=True, highlight=False, soft_wrap=True)
 NAME_MAX_BYTES = 255
-
-
-class Terminated(BaseException):
-    """SIGTERM, raised where the command is: not an Exception, so no `except Exception` stops it."""
-
-
-_terminated = False
-"""Whether SIGTERM has come: raised where it lands can be lost (inside a ctypes callback, as numba's
-compiler runs while it writes its cache, the exception is printed and dropped), so the writes
-check again before they commit, and `main` before it exits 0."""
-
-
-def in_llvmlite(frame: FrameType | None) -> bool:
-    """Whether `frame` or a caller of it is llvmlite's: a ctypes callback of LLVM's (numba writing
-    its cache), where an exception is printed with its traceback and dropped."""
-    while frame is not None:
-        if str(frame.f_globals.get("__name__", "")).startswith("llvmlite."):
-            return True
-        frame = frame.f_back
-    return False
-
-
-def _terminate(signum: int, frame: FrameType | None) -> None:
-    """SIGTERM's handler: raise Terminated where the command is; inside llvmlite, where the
-    exception would be printed and dropped (and LLVM left mid-callback: the process died of a
-    segmentation fault at exit now and then), it is only noted, and raised at the next check (a
-    write's commit, a progress step, the command's end)."""
-    global _terminated
-    _terminated = True
-    if not in_llvmlite(frame):
-        raise Terminated
-
-
-def raise_if_terminated() -> None:
-    """Raise Terminated if SIGTERM came, even where its exception was swallowed."""
-    if _terminated:
-        raise Terminated
-
-
-def handle_termination() -> None:
-    """SIGTERM (a `kill`, a `timeout`, a job scheduler) unwinds like Ctrl-C: the stages and
-    temporary files of the writes in progress are removed (their clean-up runs on any
-    BaseException), and `main` exits 143 (128 + 15)."""
-    import signal
-
-    signal.signal(signal.SIGTERM, _terminate)
 
 
 def check_ranges(options: Iterable[tuple[str, float | None, float, float]]) -> None:

@@ -16,14 +16,21 @@ from __future__ import annotations
 import gc
 import sys
 
+from fwguide import interrupts
+
 
 def main() -> None:
+    interrupts.handle_termination(raise_now=False)  # noted during the imports, acted on after them
     gc.disable()
     try:
         from fwguide.cli import main as command
+        interrupts.raise_if_terminated()
     except KeyboardInterrupt:  # Ctrl-C while the command is still importing: no traceback
         print("interrupted", file=sys.stderr)
         sys.exit(130)
+    except interrupts.Terminated:  # SIGTERM while it imports: the same, exit 143 (128 + 15)
+        print("terminated", file=sys.stderr)
+        sys.exit(143)
     finally:
         gc.freeze()
         gc.enable()

@@ -528,45 +528,91 @@ def test_sigterm_unwinds_like_ctrl_c_and_leaves_nothing_behind(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
 
 
-def test_a_sigterm_inside_llvmlite_is_noted_not_raised(monkeypatch):
-    """Inside llvmlite (LLVM calling back into Python as numba writes its cache) the handler only
-    notes SIGTERM: raised there, the exception was printed with a traceback and dropped, and now
-    and then the process died of a segmentation fault at exit. The next check raises it."""
+@pytest.mark.parametrize(("signum", "raised"), [("SIGTERM", "Terminated"), ("SIGINT", "KeyboardInterrupt")])
+def test_a_signal_inside_llvmlite_is_noted_not_raised(monkeypatch, signum, raised):
+    """Inside llvmlite (LLVM calling back into Python as numba writes its cache) the handlers only
+    note SIGTERM and Ctrl-C: raised there, the exception was printed with a traceback and dropped,
+    and now and then the process died of a segmentation fault at exit. The next check raises it."""
     import signal
     import sys
 
-    from fwguide import cli_io
+    from fwguide import interrupts
 
-    monkeypatch.setattr(cli_io, "_terminated", False)
-    namespace = {"__name__": "llvmlite.binding.executionengine", "cli_io": cli_io, "signal": signal, "sys": sys}
-    exec("def callback():\n    cli_io._terminate(signal.SIGTERM, sys._getframe())\n", namespace)
+    handler = interrupts._terminate if signum == "SIGTERM" else interrupts._interrupt
+    error = interrupts.Terminated if raised == "Terminated" else KeyboardInterrupt
+    monkeypatch.setattr(interrupts, "_terminated", False)
+    monkeypatch.setattr(interrupts, "_interrupted", False)
+    monkeypatch.setattr(interrupts, "_raise_now", True)
+    namespace = {"__name__": "llvmlite.binding.executionengine", "handler": handler, "signal": signal, "sys": sys,
+                 "signum": getattr(signal, signum)}
+    exec("def callback():\n    handler(signum, sys._getframe())\n", namespace)
     namespace["callback"]()  # no exception
-    assert cli_io._terminated
-    with pytest.raises(cli_io.Terminated):
-        cli_io.raise_if_terminated()
-    monkeypatch.setattr(cli_io, "_terminated", False)
-    with pytest.raises(cli_io.Terminated):  # anywhere else it is raised at once
-        cli_io._terminate(signal.SIGTERM, sys._getframe())
+    with pytest.raises(error):
+        interrupts.raise_if_terminated()
+    monkeypatch.setattr(interrupts, "_terminated", False)
+    monkeypatch.setattr(interrupts, "_interrupted", False)
+    interrupts.raise_if_terminated()  # nothing noted: nothing raised
+    with pytest.raises(error):  # anywhere else it is raised at once
+        handler(getattr(signal, signum), sys._getframe())
 
 
-def test_a_sigterm_whose_exception_was_swallowed_still_stops_the_write(tmp_path, monkeypatch):
-    """SIGTERM landing inside a ctypes callback (numba writing its cache) loses its exception:
-    the write it interrupted must still not commit, and the command must still end terminated."""
+@pytest.mark.parametrize("signum", ["SIGTERM", "SIGINT"])
+def test_a_signal_whose_exception_was_swallowed_still_stops_the_write(tmp_path, monkeypatch, signum):
+    """SIGTERM or Ctrl-C landing where its exception is lost (a ctypes callback as numba writes
+    its cache, or C code that clears it): the write it interrupted must still not commit, and the
+    command must still end terminated or interrupted."""
     import signal
 
-    from fwguide import cli_io
+    from fwguide import cli_io, interrupts
 
-    monkeypatch.setattr(cli_io, "_terminated", False)
+    handler = interrupts._terminate if signum == "SIGTERM" else interrupts._interrupt
+    error = interrupts.Terminated if signum == "SIGTERM" else KeyboardInterrupt
+    monkeypatch.setattr(interrupts, "_terminated", False)
+    monkeypatch.setattr(interrupts, "_interrupted", False)
+    monkeypatch.setattr(interrupts, "_raise_now", True)
     out = tmp_path / "out"
-    with pytest.raises(cli_io.Terminated):
+    with pytest.raises(error):
         with cli_io.output_folder(str(out)) as stage:
             (stage / "a.csv").write_text("x\n")
             try:  # what the callback does with the handler's exception: prints it and goes on
-                cli_io._terminate(signal.SIGTERM, None)
-            except cli_io.Terminated:
+                handler(getattr(signal, signum), None)
+            except error:
                 pass
     assert sorted(p.name for p in tmp_path.iterdir()) == []
-    with pytest.raises(cli_io.Terminated):
+    with pytest.raises(error):
         with cli_io.output_file(str(tmp_path / "one.csv")) as tmp:
             tmp.write_text("x\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_ctrl_c_lost_while_the_command_imports_still_exits_130(monkeypatch, capsys):
+    """A Ctrl-C while `fwguide` imports is only noted (raised inside an import, or a finaliser one
+    runs, its exception can be printed and dropped: a fresh clone's run once exited 0 with its
+    output written after one); the entry point checks after the imports and exits 130 before the
+    command runs. A signal then is noted and not raised."""
+    import signal
+
+    import fwguide.cli  # noqa: F401 - imported already: the entry point's import is instant
+    from fwguide import console, interrupts
+
+    ran: list[bool] = []
+    monkeypatch.setattr(fwguide.cli, "main", lambda: ran.append(True))
+    previous = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    monkeypatch.setattr(interrupts, "_terminated", False)
+    monkeypatch.setattr(interrupts, "_interrupted", True)
+    monkeypatch.setattr(interrupts, "_raise_now", True)
+    try:
+        with pytest.raises(SystemExit) as exited:
+            console.main()
+        interrupts._interrupt(signal.SIGINT, None)  # while it imports: noted, not raised
+    finally:
+        signal.signal(signal.SIGINT, previous[0])
+        signal.signal(signal.SIGTERM, previous[1])
+    assert exited.value.code == 130 and capsys.readouterr().err.strip() == "interrupted" and not ran
+    monkeypatch.setattr(interrupts, "_interrupted", False)
+    try:
+        console.main()  # nothing noted: the command runs
+    finally:
+        signal.signal(signal.SIGINT, previous[0])
+        signal.signal(signal.SIGTERM, previous[1])
+    assert ran == [True]

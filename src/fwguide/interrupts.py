@@ -1,0 +1,76 @@
+"""SIGTERM and Ctrl-C for the `fwguide` command: raised where they land, and noted first, because
+raised there they can be lost.
+
+Inside a ctypes callback (LLVM calling back into Python as numba writes its cache) an exception is
+printed and dropped, and now and then the process died of a segmentation fault at exit; and a run
+from a fresh clone (numba compiling) once exited 0 with its output written after a Ctrl-C whose
+KeyboardInterrupt was lost without a word. So the handlers note the signal, raise only outside
+llvmlite, and `raise_if_terminated` raises a noted one at the next check: a write's commit, a
+progress step, the command's end (`fwguide.cli_io`, `fwguide.cli`). Light on imports: the entry
+point installs them before it imports the command (`fwguide.console`).
+"""
+
+from __future__ import annotations
+
+import signal
+from types import FrameType
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the command is: not an Exception, so no `except Exception` stops it."""
+
+
+_terminated = False
+"""Whether SIGTERM has come."""
+_interrupted = False
+"""Whether SIGINT (Ctrl-C) has come."""
+_raise_now = True
+"""Whether the handlers raise (outside llvmlite) or only note (`handle_termination`)."""
+
+
+def in_llvmlite(frame: FrameType | None) -> bool:
+    """Whether `frame` or a caller of it is llvmlite's: a ctypes callback of LLVM's (numba writing
+    its cache), where an exception is printed with its traceback and dropped."""
+    while frame is not None:
+        if str(frame.f_globals.get("__name__", "")).startswith("llvmlite."):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM's handler: note it, and raise Terminated where the command is (outside llvmlite)."""
+    global _terminated
+    _terminated = True
+    if _raise_now and not in_llvmlite(frame):
+        raise Terminated
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    """SIGINT's handler: note it, and raise KeyboardInterrupt where the command is (outside llvmlite)."""
+    global _interrupted
+    _interrupted = True
+    if _raise_now and not in_llvmlite(frame):
+        raise KeyboardInterrupt
+
+
+def raise_if_terminated() -> None:
+    """Raise Terminated if SIGTERM came, KeyboardInterrupt if SIGINT did, even where their
+    exception was swallowed."""
+    if _terminated:
+        raise Terminated
+    if _interrupted:
+        raise KeyboardInterrupt
+
+
+def handle_termination(raise_now: bool = True) -> None:
+    """SIGTERM (a `kill`, a `timeout`, a job scheduler) unwinds like Ctrl-C: the stages and
+    temporary files of the writes in progress are removed (their clean-up runs on any
+    BaseException), and `main` exits 143 (128 + 15); Ctrl-C, noted the same way, exits 130.
+    Without `raise_now` the handlers only note (the entry point while it imports the command:
+    raised inside an import, or in a finaliser one runs, the exception can be printed and dropped;
+    the entry point checks once the imports are done)."""
+    global _raise_now
+    _raise_now = raise_now
+    signal.signal(signal.SIGTERM, _terminate)
+    signal.signal(signal.SIGINT, _interrupt)
