@@ -353,8 +353,8 @@ def main() -> None:
     for stream in (sys.stdout, sys.stderr):
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="backslashreplace")
-    handle_termination()
     try:
+        handle_termination()  # raises a signal noted while the command imported
         try:
             app()
         except SystemExit as exc:  # a swallowed SIGTERM still ends the command as terminated

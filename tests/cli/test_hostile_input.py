@@ -529,12 +529,15 @@ def test_sigterm_unwinds_like_ctrl_c_and_leaves_nothing_behind(tmp_path):
 
 
 @pytest.mark.parametrize(("signum", "raised"), [("SIGTERM", "Terminated"), ("SIGINT", "KeyboardInterrupt")])
-def test_a_signal_inside_llvmlite_is_noted_not_raised(monkeypatch, signum, raised):
+def test_a_signal_inside_llvmlite_is_noted_and_raised_once_out_of_it(monkeypatch, signum, raised):
     """Inside llvmlite (LLVM calling back into Python as numba writes its cache) the handlers only
     note SIGTERM and Ctrl-C: raised there, the exception was printed with a traceback and dropped,
-    and now and then the process died of a segmentation fault at exit. The next check raises it."""
+    and now and then the process died of a segmentation fault at exit. A timer tries again, and
+    raises it once the command is out of llvmlite (a cold compile spends seconds in it: a review
+    had a Ctrl-C wait for the whole run's end)."""
     import signal
     import sys
+    import time
 
     from fwguide import interrupts
 
@@ -546,14 +549,46 @@ def test_a_signal_inside_llvmlite_is_noted_not_raised(monkeypatch, signum, raise
     namespace = {"__name__": "llvmlite.binding.executionengine", "handler": handler, "signal": signal, "sys": sys,
                  "signum": getattr(signal, signum)}
     exec("def callback():\n    handler(signum, sys._getframe())\n", namespace)
-    namespace["callback"]()  # no exception
-    with pytest.raises(error):
+    previous = signal.signal(signal.SIGALRM, interrupts._retry)
+    try:
+        start = time.monotonic()
+        with pytest.raises(error):
+            namespace["callback"]()  # no exception here: noted, and the timer set
+            while time.monotonic() - start < 5.0:  # out of llvmlite: the timer's retry raises it
+                time.sleep(0.01)
+        assert time.monotonic() - start < 2.0
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+    with pytest.raises(error):  # and the checks raise it too
         interrupts.raise_if_terminated()
     monkeypatch.setattr(interrupts, "_terminated", False)
     monkeypatch.setattr(interrupts, "_interrupted", False)
     interrupts.raise_if_terminated()  # nothing noted: nothing raised
     with pytest.raises(error):  # anywhere else it is raised at once
         handler(getattr(signal, signum), sys._getframe())
+
+
+def test_a_sigint_the_process_was_started_to_ignore_stays_ignored(monkeypatch):
+    """`cmd &` in a script (or `trap '' INT`) starts the command with SIGINT ignored; Python leaves
+    it so, and so does the command: a Ctrl-C on the script does not stop it."""
+    import signal
+
+    from fwguide import interrupts
+
+    monkeypatch.setattr(interrupts, "_raise_now", True)
+    previous = [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)]
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        interrupts.handle_termination(raise_now=False)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is interrupts._terminate
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        interrupts.handle_termination(raise_now=False)
+        assert signal.getsignal(signal.SIGINT) is interrupts._interrupt
+    finally:
+        for s, handler in zip((signal.SIGINT, signal.SIGTERM, signal.SIGALRM), previous):
+            signal.signal(s, handler)
 
 
 @pytest.mark.parametrize("signum", ["SIGTERM", "SIGINT"])
@@ -597,22 +632,24 @@ def test_a_ctrl_c_lost_while_the_command_imports_still_exits_130(monkeypatch, ca
 
     ran: list[bool] = []
     monkeypatch.setattr(fwguide.cli, "main", lambda: ran.append(True))
-    previous = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    signals = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
+    previous = [signal.getsignal(s) for s in signals]
     monkeypatch.setattr(interrupts, "_terminated", False)
     monkeypatch.setattr(interrupts, "_interrupted", True)
     monkeypatch.setattr(interrupts, "_raise_now", True)
     try:
         with pytest.raises(SystemExit) as exited:
             console.main()
+        assert signal.getsignal(signal.SIGINT) is interrupts._interrupt  # installed before the imports
         interrupts._interrupt(signal.SIGINT, None)  # while it imports: noted, not raised
     finally:
-        signal.signal(signal.SIGINT, previous[0])
-        signal.signal(signal.SIGTERM, previous[1])
+        for s, handler in zip(signals, previous):
+            signal.signal(s, handler)
     assert exited.value.code == 130 and capsys.readouterr().err.strip() == "interrupted" and not ran
     monkeypatch.setattr(interrupts, "_interrupted", False)
     try:
         console.main()  # nothing noted: the command runs
     finally:
-        signal.signal(signal.SIGINT, previous[0])
-        signal.signal(signal.SIGTERM, previous[1])
+        for s, handler in zip(signals, previous):
+            signal.signal(s, handler)
     assert ran == [True]
