@@ -2,13 +2,12 @@
 raised there they can be lost.
 
 Inside a ctypes callback (LLVM calling back into Python as numba writes its cache) an exception is
-printed and dropped, and now and then the process died of a segmentation fault at exit; and a run
-from a fresh clone (numba compiling) once exited 0 with its output written after a Ctrl-C whose
-KeyboardInterrupt was lost without a word. So the handlers note the signal and raise it outside
-llvmlite; inside, a timer (SIGALRM) tries again every RETRY_S until the command is out of it (a
-cold compile spends seconds there). `raise_if_terminated` raises a noted one at the checks too: a
-write's commit, a progress step, the command's end (`fwguide.cli_io`, `fwguide.cli`). Light on imports: the entry
-point installs them before it imports the command (`fwguide.console`).
+printed and dropped, and now and then the process died of a segmentation fault at exit. So the
+handlers note the signal and raise it outside llvmlite; inside, a timer (SIGALRM) tries again
+every RETRY_S until the command is out of it (a cold compile spends seconds there).
+`raise_if_terminated` raises a noted one at the checks too: a write's commit, a progress step, the
+command's end (`fwguide.cli_io`, `fwguide.cli`). Light on imports: the entry point installs them
+before it imports the command (`fwguide.console`).
 """
 
 from __future__ import annotations

@@ -250,8 +250,12 @@ def test_ctrl_c_exits_130_with_one_line_and_no_output(tmp_path):
     assert exe
     out = tmp_path / "o"
     for delay in (0.1, 0.6):  # while it imports, and (warm) while it loads and flies
+        # SIGINT at its default in the command, as at a terminal: a suite started as a background job
+        # of a non-interactive shell (`make test &` in a script) runs with SIGINT ignored, which the
+        # command, like Python, keeps (test_a_sigint_the_process_was_started_to_ignore_stays_ignored).
         process = subprocess.Popen([exe, "run", str(ROOT / "examples" / "default.toml"), "--out", str(out)],
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                   preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         time.sleep(delay)
         process.send_signal(signal.SIGINT)
         _, stderr = process.communicate(timeout=120)

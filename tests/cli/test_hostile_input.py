@@ -622,9 +622,8 @@ def test_a_signal_whose_exception_was_swallowed_still_stops_the_write(tmp_path, 
 
 def test_a_ctrl_c_lost_while_the_command_imports_still_exits_130(monkeypatch, capsys):
     """A Ctrl-C while `fwguide` imports is only noted (raised inside an import, or a finaliser one
-    runs, its exception can be printed and dropped: a fresh clone's run once exited 0 with its
-    output written after one); the entry point checks after the imports and exits 130 before the
-    command runs. A signal then is noted and not raised."""
+    runs, its exception can be printed and dropped); the entry point checks after the imports and
+    exits 130 before the command runs. A signal then is noted and not raised."""
     import signal
 
     import fwguide.cli  # noqa: F401 - imported already: the entry point's import is instant
@@ -638,6 +637,7 @@ def test_a_ctrl_c_lost_while_the_command_imports_still_exits_130(monkeypatch, ca
     monkeypatch.setattr(interrupts, "_interrupted", True)
     monkeypatch.setattr(interrupts, "_raise_now", True)
     try:
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # not the SIG_IGN a background job starts with
         with pytest.raises(SystemExit) as exited:
             console.main()
         assert signal.getsignal(signal.SIGINT) is interrupts._interrupt  # installed before the imports
