@@ -22,14 +22,15 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar, cast
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import llvmlite.binding
 import numba
 from numba.core import event as numba_event
 import numpy as np
 
-from fwguide.messages import Kinematics, PathErrors
+if TYPE_CHECKING:
+    from fwguide.messages import Kinematics, PathErrors
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -302,6 +303,22 @@ def sin_cos(x: float) -> tuple[float, float]:
 
 
 @njit
+def _atan2_all(y: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(out.size):
+        out[i] = atan2(y[i], x[i])
+
+
+def atan2_of(y: Any, x: Any) -> np.ndarray:
+    """`atan2` over the broadcast of two arrays: the function the compiled loops record, so a value
+    the NumPy loop records is theirs to the bit (np.arctan2 is not libm's on every CPU: NumPy's
+    AVX-512 build differs from glibc in the last bit)."""
+    y_array, x_array = np.broadcast_arrays(np.asarray(y, dtype=float), np.asarray(x, dtype=float))
+    out = np.empty(y_array.size)
+    _atan2_all(np.ascontiguousarray(y_array).ravel(), np.ascontiguousarray(x_array).ravel(), out)
+    return out.reshape(y_array.shape)
+
+
+@njit
 def angle_of(y: float, x: float) -> float:
     """atan2(y, x) in (−π, π]: −π (atan2 of (−0, x < 0)) is π, the package's one convention."""
     a = atan2(y, x)
@@ -316,9 +333,9 @@ ERROR_ROWS = ("cross_track_m", "cross_track_rate_mps", "along_path_speed_mps", "
  ALONG_TRACK, ALONG_TRACK_ERROR, MOVING_PATH_RATE) = range(len(ERROR_ROWS))
 KINEMATIC_ROWS = ("ground_north_mps", "ground_east_mps", "heading_rad", "cos_heading", "sin_heading", "bank_rad",
                   "airspeed_mps", "bank_limit_rad", "gravity_mps2", "wind_north_mps", "wind_east_mps", "still_air",
-                  "tan_bank_limit")
+                  "tan_bank_limit", "tan_bank")
 (GROUND_NORTH, GROUND_EAST, HEADING, COS_HEADING, SIN_HEADING, BANK, AIRSPEED, BANK_LIMIT, GRAVITY, WIND_NORTH,
- WIND_EAST, STILL_AIR, TAN_BANK_LIMIT) = range(len(KINEMATIC_ROWS))
+ WIND_EAST, STILL_AIR, TAN_BANK_LIMIT, TAN_BANK) = range(len(KINEMATIC_ROWS))
 """`still_air` (1.0 or 0.0) is `Kinematics.still_air`: no wind given at all, so the ground velocity
 the laws use is the air velocity (v_g² = v_a²) — not the same as a UAV whose wind entry is 0, whose
 ground velocity may still carry gusts or navigation errors."""

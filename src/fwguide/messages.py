@@ -13,6 +13,8 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from fwguide.compiled import atan2_of
+
 
 @dataclass(frozen=True)
 class UAVState:
@@ -56,6 +58,13 @@ class Kinematics:
     gravity_mps2: float
     wind_north_mps: np.ndarray | float = 0.0
     wind_east_mps: np.ndarray | float = 0.0
+    bank_tangent: np.ndarray | None = None
+    """tan φ as the plant carries it (the kinematic plant's state has it); None: np.tan(bank_rad)."""
+
+    @functools.cached_property
+    def tan_bank(self) -> np.ndarray:
+        """tan φ: a row of the kernels' block, so a law's lead (`course_rate_of_bank_at`) calls no tan per step."""
+        return np.tan(self.bank_rad) if self.bank_tangent is None else self.bank_tangent
 
     @functools.cached_property
     def tan_bank_limit(self) -> np.ndarray | float:
@@ -87,8 +96,8 @@ class Kinematics:
 
     @functools.cached_property
     def course_rad(self) -> np.ndarray:
-        """χ = atan2(v_e, v_n); 0 where the ground speed is 0."""
-        return np.arctan2(self.ground_east_mps, self.ground_north_mps)
+        """χ = atan2(v_e, v_n); 0 where the ground speed is 0 (`compiled.atan2`, as the compiled loops record it)."""
+        return atan2_of(self.ground_east_mps, self.ground_north_mps)
 
 
 @dataclass(frozen=True)

@@ -164,7 +164,8 @@ def test_carried_sin_cos_tan_stay_within_rounding_of_the_angles_over_a_renewal(b
         np.testing.assert_allclose(carried[2], np.tan(state.bank_rad), rtol=1e-14)
     renewed = plant.step(state, commands, 0.01).carried
     assert renewed is not None and np.all(renewed[3] == 0.0)
-    np.testing.assert_array_equal(renewed[2], np.tan(plant.step(state, commands, 0.01).bank_rad))
+    # libm's tan, as `renew_at` calls it (np.tan may differ in the last bit: NumPy's AVX-512 build)
+    np.testing.assert_array_equal(renewed[2], [math.tan(b) for b in plant.step(state, commands, 0.01).bank_rad])
 
 
 def _step_from_the_angles(north, east, heading, bank, command, v, limit, tau, dt):

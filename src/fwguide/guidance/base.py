@@ -26,7 +26,6 @@ import numpy as np
 
 from fwguide.compiled import (
     AIRSPEED,
-    BANK,
     BANK_LIMIT,
     COS_HEADING,
     GRAVITY,
@@ -34,6 +33,7 @@ from fwguide.compiled import (
     GROUND_NORTH,
     SIN_HEADING,
     STILL_AIR,
+    TAN_BANK,
     TAN_BANK_LIMIT,
     WIND_EAST,
     WIND_NORTH,
@@ -118,7 +118,7 @@ def bank_for_acceleration(acceleration_mps2: float, kinematics: np.ndarray, i: i
 @njit
 def course_rate_of_bank_at(kinematics: np.ndarray, i: int) -> float:
     """χ̇ the current bank gives, g·tan φ·(v_g cos N)/v_g² (the inverse of `bank_for_rate`)."""
-    return kinematics[GRAVITY, i] * math.tan(kinematics[BANK, i]) * along_nose_at(kinematics, i) \
+    return kinematics[GRAVITY, i] * kinematics[TAN_BANK, i] * along_nose_at(kinematics, i) \
         / max(ground_speed_squared_at(kinematics, i), 1e-9)
 
 

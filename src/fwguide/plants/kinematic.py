@@ -37,6 +37,7 @@ from fwguide.compiled import (
     KINEMATIC_ROWS,
     SIN_HEADING,
     STILL_AIR,
+    TAN_BANK,
     TAN_BANK_LIMIT,
     WIND_EAST,
     WIND_NORTH,
@@ -143,6 +144,7 @@ def kinematics_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray
     kinematics[WIND_EAST, i] = wind_east
     kinematics[STILL_AIR, i] = scalars[SCALAR_STILL_AIR]
     kinematics[TAN_BANK_LIMIT, i] = parameters[PLANT_TAN_BANK_LIMIT, i]
+    kinematics[TAN_BANK, i] = state[STATE_TAN, i]
 
 
 @njit
@@ -380,6 +382,7 @@ class KinematicPlant:
             gravity_mps2=self.gravity_mps2,
             wind_north_mps=self.wind_north_mps,
             wind_east_mps=self.wind_east_mps,
+            bank_tangent=block[TAN_BANK],
         )
 
     def step(self, state: UAVState, bank_cmd_rad: np.ndarray, dt_s: float, rng: np.random.Generator | None = None,

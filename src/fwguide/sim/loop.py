@@ -34,6 +34,7 @@ from fwguide.compiled import (
     GROUND_EAST,
     GROUND_NORTH,
     KINEMATIC_ROWS,
+    atan2,
     column,
     njit,
     njit_inline,
@@ -142,7 +143,7 @@ def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinemat
     trace[0, sample, i] = state[NORTH, i]
     trace[1, sample, i] = state[EAST, i]
     trace[2, sample, i] = state[STATE_HEADING, i]
-    trace[3, sample, i] = math.atan2(kinematics[GROUND_EAST, i], kinematics[GROUND_NORTH, i])
+    trace[3, sample, i] = atan2(kinematics[GROUND_EAST, i], kinematics[GROUND_NORTH, i])
     trace[4, sample, i] = state[STATE_BANK, i]
     trace[5, sample, i] = bank_cmd_rad
     trace[6, sample, i] = errors[CROSS_TRACK, i]
