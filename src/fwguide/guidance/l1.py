@@ -43,6 +43,7 @@ from fwguide.compiled import (
     atan2,
     njit,
     sign,
+    sin_cos,
     wrap,
 )
 from fwguide.guidance.base import (
@@ -102,8 +103,9 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
         radius = 1.0 / abs(kappa)
         distance = radius - direction * y
         # clockwise tangential speed and inbound radial speed, from the path errors
-        tangential_cw = direction * speed * math.cos(course_error)
-        inbound = direction * speed * math.sin(course_error)
+        sin_error, cos_error = sin_cos(course_error)
+        tangential_cw = direction * speed * cos_error
+        inbound = direction * speed * sin_error
         speed = max(speed, 1.0)
         nu = atan2(tangential_cw, inbound)
         if may_be_indecisive(nu, last_nu):
