@@ -1,6 +1,6 @@
 """Engine throughput: agent-steps per second of `simulate` for every law at N = 1 and N = 10 000
-on a line, and at N = 10 000 on an orbit and on a curve in the Serret–Frenet frame (a
-lemniscate, 350 m), against the same plant and law written for one UAV in
+on a line (there also on one thread: what the second core adds), and at N = 10 000 on an orbit
+and on a curve in the Serret–Frenet frame (a lemniscate, 350 m), against the same plant and law written for one UAV in
 plain Python (floats and `math`), measured side by side in this one run.
 
     python benchmarks/engine.py [--seconds S] [--repeat R] [--out FILE.md]
@@ -21,6 +21,7 @@ import math
 import sys
 import time
 
+import numba
 import numpy as np
 
 from fwguide.atomic import write_text_atomic
@@ -129,8 +130,8 @@ def main(argv=None) -> int:
         return 1
     scalar = scalar_rate(args.seconds, args.repeat)
     print(f"scalar loop (vector field, plain Python): {scalar:.4g} agent-steps/s")
-    header = (f"{'law':<14} {'N=1 line':>12} {'×':>7} {'N=1e4 line':>12} {'×':>7} {'N=1e4 orbit':>12} {'×':>7} "
-              f"{'N=1e4 curve SF':>14} {'×':>7}")
+    header = (f"{'law':<14} {'N=1 line':>12} {'×':>7} {'N=1e4 line':>12} {'×':>7} {'1 thread':>10} {'2/1':>5} "
+              f"{'N=1e4 orbit':>12} {'×':>7} {'N=1e4 curve SF':>14} {'×':>7}")
     curve = SerretFrenetFrame(shapes.lemniscate(0.0, 0.0, 350.0))
     print(header)
     rows, figures = [], {}
@@ -138,19 +139,28 @@ def main(argv=None) -> int:
         rng = np.random.default_rng(0)
         law = LAWS[name]()
         one = engine_rate(1, args.seconds, args.repeat, rng, law)
-        many = engine_rate(10_000, args.seconds, args.repeat, rng, law)
+        many = engine_rate(10_000, args.seconds, args.repeat, np.random.default_rng(1), law)
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            single = engine_rate(10_000, args.seconds, args.repeat, np.random.default_rng(1), law)
+        finally:
+            numba.set_num_threads(threads)
         orbit = engine_rate(10_000, args.seconds, args.repeat, rng, law, OrbitPath(0.0, 0.0, 300.0, 1))
         frame = engine_rate(10_000, args.seconds, args.repeat, rng, law, curve)
-        figures[name] = {"n1_line": round(one), "n10000_line": round(many), "n10000_orbit": round(orbit),
+        figures[name] = {"n1_line": round(one), "n10000_line": round(many), "n10000_line_one_thread": round(single),
+                         "threads": threads, "n10000_orbit": round(orbit),
                          "n10000_curve_serret_frenet": round(frame)}
-        print(f"{name:<14} {one:12.4g} {one / scalar:7.1f} {many:12.4g} {many / scalar:7.1f} {orbit:12.4g} "
+        print(f"{name:<14} {one:12.4g} {one / scalar:7.1f} {many:12.4g} {many / scalar:7.1f} {single:10.3g} "
+              f"{many / single:5.2f} {orbit:12.4g} "
               f"{orbit / scalar:7.1f} {frame:14.4g} {frame / scalar:7.1f}")
-        rows.append(f"| {name} | {one:.3g} | {one / scalar:.1f} | {many:.3g} | {many / scalar:.1f} | {orbit:.3g} | "
+        rows.append(f"| {name} | {one:.3g} | {one / scalar:.1f} | {many:.3g} | {many / scalar:.1f} | {single:.3g} | "
+                    f"{many / single:.2f} | {orbit:.3g} | "
                     f"{orbit / scalar:.1f} | {frame:.3g} | {frame / scalar:.1f} |")
     if args.out:
-        table = ["| law | N = 1, line | × scalar | N = 10 000, line | × scalar | N = 10 000, orbit | × scalar | "
-                 "N = 10 000, curve (Serret–Frenet) | × scalar |",
-                 "|---|---|---|---|---|---|---|---|---|", *rows,
+        table = ["| law | N = 1, line | × scalar | N = 10 000, line | × scalar | one thread | × of one thread | "
+                 "N = 10 000, orbit | × scalar | N = 10 000, curve (Serret–Frenet) | × scalar |",
+                 "|---|---|---|---|---|---|---|---|---|---|---|", *rows,
                  f"\nScalar loop (one UAV, plain Python `math`, vector field on a line): {scalar:.3g} agent-steps/s. "
                  f"`python benchmarks/engine.py --seconds {args.seconds:g} --repeat {args.repeat} --out {args.out}`, "
                  f"2 cores, the best of {args.repeat} runs each."]
