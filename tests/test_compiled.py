@@ -50,7 +50,8 @@ def test_a_whole_step_loop_inlines_its_kernels_and_other_numba_code_keeps_numbas
 
     def calls(dispatcher) -> int:
         block = np.zeros((4, 3))
-        dispatcher(block, block, np.zeros((10, 3)), np.zeros((13, 3)), np.zeros(3))
+        dispatcher(block, block, np.zeros((len(compiled.ERROR_ROWS), 3)), np.zeros((len(compiled.KINEMATIC_ROWS), 3)),
+                   np.zeros(3))
         ir = dispatcher.inspect_llvm(dispatcher.signatures[0])
         return sum(1 for line in ir.splitlines() if " call " in line and "vector_field_command" in line)
 
@@ -117,3 +118,18 @@ def test_sin_cos_is_within_two_ulps_of_libm_up_to_the_reduction_limit():
     moderate = np.abs(big) < 1e12
     assert np.all(np.abs(sin_cos[moderate, 0] - np.sin(big[moderate])) <= np.spacing(big[moderate]))
 
+
+
+def test_atan2_of_is_the_compiled_atan2_over_arrays_and_a_float_for_scalars():
+    rng = np.random.default_rng(5)
+    y, x = rng.normal(size=500) * 10.0 ** rng.integers(-3, 4, 500), rng.normal(size=500)
+    y[:4], x[:4] = [0.0, -0.0, math.inf, math.nan], [-0.0, -1.0, -1.0, 1.0]
+    expected = [compiled.atan2(a, b) for a, b in zip(y, x)]
+    np.testing.assert_array_equal(compiled.atan2_of(y, x), expected)  # bit for bit, NaN where NaN
+    assert math.copysign(1.0, compiled.atan2_of(y, x)[0]) == 1.0 and compiled.atan2_of(y, x)[1] == -math.pi
+    np.testing.assert_array_equal(compiled.atan2_of(y[:, None], x[None, :3]),
+                                  [[compiled.atan2(a, b) for b in x[:3]] for a in y])
+    scalar = compiled.atan2_of(1.0, 2.0)
+    assert type(scalar) is float and scalar == compiled.atan2(1.0, 2.0)
+    assert compiled.atan2_of(np.array([]), 1.0).shape == (0,)
+    assert compiled.atan2_of(np.ones(1), 1.0).shape == (1,)

@@ -308,14 +308,15 @@ def _atan2_all(y: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
         out[i] = atan2(y[i], x[i])
 
 
-def atan2_of(y: Any, x: Any) -> np.ndarray:
-    """`atan2` over the broadcast of two arrays: the function the compiled loops record, so a value
-    the NumPy loop records is theirs to the bit (np.arctan2 is not libm's on every CPU: NumPy's
-    AVX-512 build differs from glibc in the last bit)."""
+def atan2_of(y: Any, x: Any) -> Any:
+    """`atan2` over the broadcast of two arrays (a float for two scalars): the function the
+    compiled loops record, so a value the NumPy loop records is theirs to the bit (np.arctan2 is
+    not libm's on every CPU: NumPy's AVX-512 build differs from glibc in the last bit)."""
     y_array, x_array = np.broadcast_arrays(np.asarray(y, dtype=float), np.asarray(x, dtype=float))
     out = np.empty(y_array.size)
-    _atan2_all(np.ascontiguousarray(y_array).ravel(), np.ascontiguousarray(x_array).ravel(), out)
-    return out.reshape(y_array.shape)
+    # Copies (a broadcast view is read-only, and numba's typing of one warns).
+    _atan2_all(np.array(y_array, order="C").ravel(), np.array(x_array, order="C").ravel(), out)
+    return out.reshape(y_array.shape) if y_array.ndim else float(out[0])
 
 
 @njit

@@ -59,12 +59,16 @@ class Kinematics:
     wind_north_mps: np.ndarray | float = 0.0
     wind_east_mps: np.ndarray | float = 0.0
     bank_tangent: np.ndarray | None = None
-    """tan φ as the plant carries it (the kinematic plant's state has it); None: np.tan(bank_rad)."""
+    """(2, N): φ and tan φ as the plant carries them (the kinematic plant's state has tan φ); used
+    while its φ is `bank_rad` (a copy with another bank computes np.tan afresh); None: np.tan."""
 
     @functools.cached_property
     def tan_bank(self) -> np.ndarray:
         """tan φ: a row of the kernels' block, so a law's lead (`course_rate_of_bank_at`) calls no tan per step."""
-        return np.tan(self.bank_rad) if self.bank_tangent is None else self.bank_tangent
+        carried = self.bank_tangent
+        if carried is not None and np.array_equal(carried[0], self.bank_rad):
+            return carried[1]
+        return np.tan(self.bank_rad)
 
     @functools.cached_property
     def tan_bank_limit(self) -> np.ndarray | float:

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -206,3 +207,18 @@ def test_carried_step_follows_the_scheme_through_series_and_libm_steps():
     np.testing.assert_allclose(np.angle(np.exp(1j * (state.heading_rad - heading))), 0.0, atol=1e-12)
     np.testing.assert_allclose(state.north_m, north, rtol=0, atol=1e-9)
     np.testing.assert_allclose(state.east_m, east, rtol=0, atol=1e-9)
+
+
+def test_the_kinematics_carry_the_plants_tan_bank_while_their_bank_is_its_own():
+    """`Kinematics.tan_bank` is the tan φ the plant carried (what the compiled loop's row holds);
+    a copy with another bank computes its own."""
+    plant = KinematicPlant(20.0, math.radians(45.0), roll_time_constant_s=0.5)
+    state = plant.initial_state(np.zeros(3), np.zeros(3), np.zeros(3))
+    for k in range(40):
+        state = plant.step(state, np.array([0.6, -0.4, 0.1]) * math.sin(0.1 * k), 0.01)
+    kinematics = plant.kinematics(state)
+    assert state.carried is not None
+    np.testing.assert_array_equal(kinematics.tan_bank, state.carried[2])
+    np.testing.assert_allclose(kinematics.tan_bank, np.tan(state.bank_rad), rtol=1e-14)
+    banked = dataclasses.replace(kinematics, bank_rad=np.radians([20.0, -10.0, 0.0]))
+    np.testing.assert_array_equal(banked.tan_bank, np.tan(np.radians([20.0, -10.0, 0.0])))

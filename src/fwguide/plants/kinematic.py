@@ -382,7 +382,7 @@ class KinematicPlant:
             gravity_mps2=self.gravity_mps2,
             wind_north_mps=self.wind_north_mps,
             wind_east_mps=self.wind_east_mps,
-            bank_tangent=block[TAN_BANK],
+            bank_tangent=block[[BANK, TAN_BANK]],
         )
 
     def step(self, state: UAVState, bank_cmd_rad: np.ndarray, dt_s: float, rng: np.random.Generator | None = None,
