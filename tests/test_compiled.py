@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from fwguide import compiled
 from fwguide.frames import sin_cos, wrap_angle
@@ -133,3 +135,37 @@ def test_atan2_of_is_the_compiled_atan2_over_arrays_and_a_float_for_scalars():
     assert type(scalar) is float and scalar == compiled.atan2(1.0, 2.0)
     assert compiled.atan2_of(np.array([]), 1.0).shape == (0,)
     assert compiled.atan2_of(np.ones(1), 1.0).shape == (1,)
+
+
+WRAP_EDGES = [0.0, -0.0, math.pi, -math.pi, math.nextafter(math.pi, 4.0), math.nextafter(-math.pi, -4.0), 3.0 * math.pi,
+              -3.0 * math.pi, 1e-300, 7.0, -7.0, 1e6, -1e16, 5.8e19, -6e19, 1e300, -1.7e308, math.inf, -math.inf,
+              math.nan]
+
+
+@pytest.mark.parametrize("angle", WRAP_EDGES)
+def test_wrap_by_selects_is_wrap_to_the_bit(angle):
+    """The plant's branch-free wrap gives `wrap`'s value, sign of zero and NaN included."""
+    expected, got = compiled.wrap(angle), compiled.wrap_by_selects(angle)
+    if math.isnan(expected):
+        assert math.isnan(got)
+    else:
+        assert got == expected and math.copysign(1.0, got) == math.copysign(1.0, expected)
+        assert -math.pi < got <= math.pi
+
+
+@given(st.floats(allow_nan=True, allow_infinity=True))
+def test_wrap_by_selects_is_wrap_for_every_float(angle):
+    expected, got = compiled.wrap(angle), compiled.wrap_by_selects(angle)
+    assert (math.isnan(expected) and math.isnan(got)) or (
+        got == expected and math.copysign(1.0, got) == math.copysign(1.0, expected))
+
+
+def test_asin_is_within_two_ulps_of_libm_and_keeps_its_special_values():
+    xs = np.concatenate([np.linspace(-1.0, 1.0, 20001), np.random.default_rng(3).uniform(-1.0, 1.0, 20000),
+                         1.0 - np.logspace(-16, -1, 200), -(1.0 - np.logspace(-16, -1, 200)), np.logspace(-300, -1, 200)])
+    for x in xs:
+        expected, got = math.asin(x), compiled.asin(float(x))
+        assert abs(got - expected) <= 2.0 * math.ulp(expected), (x, got, expected)
+    assert compiled.asin(1.0) == math.pi / 2 and compiled.asin(-1.0) == -math.pi / 2
+    assert math.copysign(1.0, compiled.asin(-0.0)) == -1.0 and compiled.asin(0.0) == 0.0
+    assert all(math.isnan(compiled.asin(x)) for x in (1.0 + 1e-15, -1.5, math.inf, math.nan))

@@ -183,13 +183,25 @@ def wrap(x: float) -> float:
         return x
     if not math.isfinite(x):
         return math.nan
-    w = x - TWO_PI * math.ceil((x - math.pi) * (1.0 / TWO_PI))
+    w = x - TWO_PI * np.ceil((x - math.pi) * (1.0 / TWO_PI))  # np.ceil: a float (math.ceil's int overflows)
     # Rounding of the quotient can leave a value a hair outside (−π, π] for large |x|: fold back.
     if w <= -math.pi or w > math.pi:
-        w -= TWO_PI * math.ceil((w - math.pi) * (1.0 / TWO_PI))
+        w -= TWO_PI * np.ceil((w - math.pi) * (1.0 / TWO_PI))
         if w <= -math.pi:
             w += TWO_PI
     return w
+
+
+@njit
+def wrap_by_selects(x: float) -> float:
+    """`wrap` to the bit, every case by selects: no branch, so a loop over UAVs that calls it can
+    vectorise (the plant's step; where a loop stays scalar `wrap`'s early return is the faster)."""
+    w = x - TWO_PI * np.ceil((x - math.pi) * (1.0 / TWO_PI))
+    folded = w - TWO_PI * np.ceil((w - math.pi) * (1.0 / TWO_PI))
+    folded = folded + TWO_PI if folded <= -math.pi else folded
+    w = folded if (w <= -math.pi or w > math.pi) else w
+    w = w if abs(x) < math.inf else math.nan  # ±inf and NaN: NaN
+    return x if -math.pi < x <= math.pi else w
 
 
 # atan and atan2 without a call into libm: glibc's are opaque calls, each with its own tests of
@@ -261,7 +273,10 @@ def atan2(y: float, x: float) -> float:
 # 188 → 203 ns per UAV-step while its loop was scalar; l1's sin, cos and asin 103 → 120 ns), so
 # they stay there. A vectorised loop runs every branch for every UAV and calls libm four times
 # per vector: there this one is used (the geometric laws' look-ahead point: plos 98 → 77 ns;
-# NPFG's feasibilities, once its loop vectorised: 114 → 101 ns).
+# NPFG's feasibilities, once its loop vectorised: 114 → 101 ns). A call anywhere in a loop keeps
+# it scalar: with this sin and cos, `asin` below and its choices by selects, L1's pass vectorises
+# (single-thread on a line 1.2–1.3e7 → 2.4–2.5e7 UAV-steps/s, `benchmarks/engine.py`'s rates), and
+# the plant's step does with them in place of libm's tan, sin and cos past its series' bound.
 
 REDUCTION_LIMIT = 1048576.0
 """2^20: up to it q·(first part of π/2) is exact (24 bits of it, 20 of q), q the nearest multiple of π/2."""
@@ -300,6 +315,14 @@ def sin_cos(x: float) -> tuple[float, float]:
     sin_a = -sin_a if quadrant >= 2.0 else sin_a
     cos_a = -cos_a if (quadrant == 1.0 or quadrant == 2.0) else cos_a
     return math.copysign(1.0, x) * sin_a, cos_a
+
+
+@njit
+def asin(x: float) -> float:
+    """arcsin x for |x| ≤ 1, as atan2(x, √((1 − x)(1 + x))) (1 − x and 1 + x exact where they
+    matter, near ±1): no call into libm; within 2 ulps of glibc's (tests/test_compiled.py);
+    asin(±0) = ±0, NaN beyond ±1 and for NaN."""
+    return atan2(x, math.sqrt((1.0 - x) * (1.0 + x)))
 
 
 @njit

@@ -116,7 +116,7 @@ def test_invalid_plant_parameters():
                                    0.3, -1.4, 3.0])
 def test_half_turn_is_sin_cos_and_sinc_to_rounding(angle):
     """The step's one evaluation for its chord and both rotations: the series below |a| = 0.05,
-    libm above, each within 2 ulps of numpy's sin, cos and sin/a."""
+    `compiled.sin_cos` above, each within 2 ulps of libm's sin, cos and sin/a."""
     sin_a, cos_a, sinc = half_turn(angle)
     exact_sinc = 1.0 if angle == 0.0 else math.sin(angle) / angle
     assert sin_a == pytest.approx(math.sin(angle), rel=4.5e-16, abs=1e-320)
@@ -128,8 +128,8 @@ def test_half_turn_is_sin_cos_and_sinc_to_rounding(angle):
 @pytest.mark.parametrize("bank", [0.0, 0.2, -0.52, 1.05, -1.3])
 @pytest.mark.parametrize("change", [0.0, 1e-12, -3e-5, 2e-3, -0.0333, 0.0499, -0.06, 0.4])
 def test_tan_after_continues_the_tangent(bank, change):
-    """tan(φ + δ) by the addition formula from tan φ (series of tan δ below |δ| = 0.05, libm's tan
-    above): within a few ulps of tan(φ + δ), exactly tan φ for δ = 0."""
+    """tan(φ + δ) by the addition formula from tan φ (series of tan δ below |δ| = 0.05, sin/cos of
+    φ + δ by `compiled.sin_cos` above): within a few ulps of tan(φ + δ), exactly tan φ for δ = 0."""
     carried = tan_after(math.tan(bank), change, bank + change)
     assert carried == pytest.approx(math.tan(bank + change), rel=2e-15, abs=1e-300)
     if change == 0.0:
@@ -139,8 +139,8 @@ def test_tan_after_continues_the_tangent(bank, change):
 def test_tan_after_gives_nan_for_nan():
     assert math.isnan(tan_after(0.3, math.nan, math.nan))
     assert math.isnan(tan_after(math.nan, 0.01, math.nan))
-    # A NaN change is no small change: libm's tan of the new bank, whatever came before.
-    assert tan_after(0.3, math.nan, 0.5) == math.tan(0.5)
+    # A NaN change is no small change: the tangent of the new bank, whatever came before.
+    assert tan_after(0.3, math.nan, 0.5) == pytest.approx(math.tan(0.5), rel=2e-15)
 
 
 @pytest.mark.parametrize("bank_limit_deg, amplitude_rad", [(45.0, 0.7), (88.9, 1.55)])
@@ -181,8 +181,8 @@ def _step_from_the_angles(north, east, heading, bank, command, v, limit, tau, dt
             bank_next)
 
 
-def test_carried_step_follows_the_scheme_through_series_and_libm_steps():
-    """Commands that jump (bank changes per step above 0.05 rad: libm's tan and sin/cos) between
+def test_carried_step_follows_the_scheme_through_series_and_beyond_them():
+    """Commands that jump (bank changes per step above 0.05 rad: tan and sin/cos by `compiled.sin_cos`) between
     stretches of small changes (the series), across two renewals: the plant stays within 1e-9 m
     and 1e-12 rad of the scheme computed from the angles every step."""
     v, limit, tau, dt = 20.0, math.radians(60.0), 0.05, 0.02

@@ -40,11 +40,12 @@ from fwguide.compiled import (
     MOVING_PATH_RATE,
     PATH_COURSE,
     SIN_HEADING,
+    asin,
     atan2,
     njit,
     sign,
     sin_cos,
-    wrap,
+    wrap_by_selects,
 )
 from fwguide.guidance.base import (
     GuidanceLaw,
@@ -86,66 +87,52 @@ def l1_command(p: np.ndarray, memory: np.ndarray, errors: np.ndarray, kinematics
     period, damping, integrator_gain = p[0, i], p[1, i], p[2, i]
     integrator, last_nu = memory[0, i], memory[1, i]
     heading = kinematics[HEADING, i]
+    path_course, path_error = errors[PATH_COURSE, i], errors[COURSE_ERROR, i]
+    y, kappa = errors[CROSS_TRACK, i], errors[CURVATURE, i]
     ground_speed = math.sqrt(ground_speed_squared_at(kinematics, i))
-    # ArduPilot falls back to the nose direction below 0.1 m/s or when moving backwards: the ground
-    # velocity 90° or more off the nose.
     along_nose = kinematics[GROUND_NORTH, i] * kinematics[COS_HEADING, i] \
         + kinematics[GROUND_EAST, i] * kinematics[SIN_HEADING, i]
-    if ground_speed < 0.1 or along_nose <= 0.0:
-        course_error, speed = wrap(heading - errors[PATH_COURSE, i]), 0.1
-    else:
-        course_error, speed = errors[COURSE_ERROR, i], ground_speed
+    backwards = ground_speed < 0.1 or along_nose <= 0.0
+    nose_error = wrap_by_selects(heading - path_course)
+    course_error = nose_error if backwards else path_error
+    speed = 0.1 if backwards else ground_speed
     l1 = damping * period * speed / math.pi
     k_l1 = 4.0 * damping * damping
-    y, kappa = errors[CROSS_TRACK, i], errors[CURVATURE, i]
-    if abs(kappa) > 0.0:
-        direction = sign(kappa)
-        radius = 1.0 / abs(kappa)
-        distance = radius - direction * y
-        # clockwise tangential speed and inbound radial speed, from the path errors
-        sin_error, cos_error = sin_cos(course_error)
-        tangential_cw = direction * speed * cos_error
-        inbound = direction * speed * sin_error
-        speed = max(speed, 1.0)
-        nu = atan2(tangential_cw, inbound)
-        if may_be_indecisive(nu, last_nu):
-            target_bearing = errors[PATH_COURSE, i] - direction * 0.5 * math.pi  # towards the centre
-            nu = indecision(nu, last_nu, abs(wrap(target_bearing - heading)))
-        last_nu = nu
-        nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)
-        capture = k_l1 * speed * speed / l1 * math.sin(nu)
-        omega = 2.0 * math.pi / period
-        radial_error = distance - radius
-        pd = radial_error * omega * omega + (-inbound) * 2.0 * damping * omega
-        tangent = tangential_cw * direction
-        if inbound < 0.0 and tangent < 0.0:
-            pd = max(pd, 0.0)
-        centripetal = tangent * tangent / max(0.5 * radius, distance)
-        # A circle that moves (loiter about a moving target, `tracking.loiter`) turns the path's
-        # course faster or slower than a fixed one of its radius (`PathErrors.moving_path_rate_rps`),
-        # which ArduPilot's fixed-circle centripetal term does not see (measured on a loiter at
-        # ρ = 0.3, R = 2.2·r: the distance swung ±8.7 % of R without it, ±0.03 % with it).
-        circle = direction * (pd + centripetal) + speed * errors[MOVING_PATH_RATE, i]
-        use_capture = radial_error > 0.0 and direction * capture < direction * circle
-        acceleration = capture if use_capture else circle
-    else:
-        nu2 = -course_error
-        nu1 = -math.asin(min(max(y / max(l1, 0.1), -CAPTURE_SINE), CAPTURE_SINE))
-        if integrator_gain > 0.0:
-            if abs(nu1) < INTEGRATOR_WINDOW_RAD:
-                integrator = min(max(integrator + nu1 * integrator_gain * dt_s, -INTEGRATOR_LIMIT_RAD),
-                                 INTEGRATOR_LIMIT_RAD)
-            nu1 = nu1 + integrator
-        else:
-            integrator = 0.0
-        nu = nu1 + nu2
-        if may_be_indecisive(nu, last_nu):
-            target_bearing = errors[PATH_COURSE, i] + atan2(-y, LOOKAHEAD_POINT_M)
-            nu = indecision(nu, last_nu, abs(wrap(target_bearing - heading)))
-        last_nu = nu
-        nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)
-        acceleration = k_l1 * speed * speed / l1 * math.sin(nu)
-    memory[0, i], memory[1, i] = integrator, last_nu
+    loiter = abs(kappa) > 0.0
+    # The loiter law (every value computed: the choice is a select, so a pass of it vectorises)
+    direction = sign(kappa)
+    radius = 1.0 / abs(kappa)
+    distance = radius - direction * y
+    sin_error, cos_error = sin_cos(course_error)
+    tangential_cw = direction * speed * cos_error
+    inbound = direction * speed * sin_error
+    loiter_speed = max(speed, 1.0)
+    loiter_nu = atan2(tangential_cw, inbound)
+    # The line law
+    nu1 = -asin(min(max(y / max(l1, 0.1), -CAPTURE_SINE), CAPTURE_SINE))
+    in_window = abs(nu1) < INTEGRATOR_WINDOW_RAD
+    stepped = min(max(integrator + nu1 * integrator_gain * dt_s, -INTEGRATOR_LIMIT_RAD), INTEGRATOR_LIMIT_RAD)
+    line_integrator = (stepped if in_window else integrator) if integrator_gain > 0.0 else 0.0
+    line_nu = (nu1 + line_integrator if integrator_gain > 0.0 else nu1) - course_error
+    nu = loiter_nu if loiter else line_nu
+    target_bearing = path_course - direction * 0.5 * math.pi if loiter else path_course + atan2(-y, LOOKAHEAD_POINT_M)
+    off_nose = abs(wrap_by_selects(target_bearing - heading))
+    nu = indecision(nu, last_nu, off_nose)
+    last_nu = nu
+    nu = min(max(nu, -0.5 * math.pi), 0.5 * math.pi)
+    sin_nu = sin_cos(nu)[0]
+    speed = loiter_speed if loiter else speed
+    capture = k_l1 * speed * speed / l1 * sin_nu
+    omega = 2.0 * math.pi / period
+    radial_error = distance - radius
+    pd = radial_error * omega * omega + (-inbound) * 2.0 * damping * omega
+    tangent = tangential_cw * direction
+    pd = max(pd, 0.0) if (inbound < 0.0 and tangent < 0.0) else pd
+    centripetal = tangent * tangent / max(0.5 * radius, distance)
+    circle = direction * (pd + centripetal) + speed * errors[MOVING_PATH_RATE, i]
+    use_capture = radial_error > 0.0 and direction * capture < direction * circle
+    acceleration = (capture if use_capture else circle) if loiter else capture
+    memory[0, i], memory[1, i] = (integrator if loiter else line_integrator), last_nu
     return bank_for_acceleration(acceleration, kinematics, i), math.nan
 
 

@@ -44,7 +44,7 @@ from fwguide.compiled import (
     column,
     njit,
     sin_cos,
-    wrap,
+    wrap_by_selects,
 )
 from fwguide.frames import GRAVITY_MPS2, min_turn_radius, wrap_angle
 from fwguide.messages import Kinematics, UAVState
@@ -68,7 +68,10 @@ CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST, PLANT_TAN_BANK_LIMI
 
 # The step carries sin ψ, cos ψ and tan φ from step to step by the addition formulas, the small
 # angle's functions by series: libm's sin, cos and tan were the longest links of the step's chain
-# (`benchmarks/engine.py`; the series are exact to rounding where they are used, libm beyond).
+# (`benchmarks/engine.py`; the series are exact to rounding where they are used). Beyond the
+# series' bound the package's own sin and cos (`compiled.sin_cos`, no call into libm) give them,
+# chosen by selects: the step has no branch and no call, so the compiled loop's plant pass
+# vectorises (`sim.loop`; it did not with libm's calls in the rare branches).
 SERIES_BOUND_SQ = 2.5e-3
 """Below this square of the angle (|angle| < 0.05 rad) the series are exact to rounding."""
 
@@ -77,17 +80,17 @@ SERIES_BOUND_SQ = 2.5e-3
 def half_turn(angle: float) -> tuple[float, float, float]:
     """(sin a, cos a, sin a / a) of the half step's heading change a: the chord's sinc and both
     rotations of the step from one evaluation; by series (Estrin's scheme: fewer dependent steps
-    than nested Horner) below SERIES_BOUND_SQ, libm beyond."""
+    than nested Horner) below SERIES_BOUND_SQ, by `sin_cos` beyond."""
     a2 = angle * angle
-    if a2 < SERIES_BOUND_SQ:
-        a4 = a2 * a2
-        a8 = a4 * a4
-        sinc = (1.0 - a2 * (1.0 / 6.0)) + a4 * ((1.0 / 120.0) - a2 * (1.0 / 5040.0)) + a8 * (1.0 / 362880.0)
-        cos_a = (1.0 - a2 * 0.5) + a4 * ((1.0 / 24.0) - a2 * (1.0 / 720.0)) \
-            + a8 * ((1.0 / 40320.0) - a2 * (1.0 / 3628800.0))
+    a4 = a2 * a2
+    a8 = a4 * a4
+    sinc = (1.0 - a2 * (1.0 / 6.0)) + a4 * ((1.0 / 120.0) - a2 * (1.0 / 5040.0)) + a8 * (1.0 / 362880.0)
+    cos_a = (1.0 - a2 * 0.5) + a4 * ((1.0 / 24.0) - a2 * (1.0 / 720.0)) \
+        + a8 * ((1.0 / 40320.0) - a2 * (1.0 / 3628800.0))
+    sin_far, cos_far = sin_cos(angle)
+    if a2 < SERIES_BOUND_SQ:  # (a select: both sides are computed)
         return angle * sinc, cos_a, sinc
-    sin_a = math.sin(angle)
-    return sin_a, math.cos(angle), sin_a / angle
+    return sin_far, cos_far, sin_far / angle
 
 
 @njit
@@ -99,15 +102,15 @@ def rotated(sin_x: float, cos_x: float, sin_a: float, cos_a: float) -> tuple[flo
 @njit
 def tan_after(tan_before: float, change: float, angle: float) -> float:
     """tan(φ + δ) from tan φ: (tan φ + tan δ)/(1 − tan φ·tan δ), tan δ by its series (to δ¹¹) below
-    SERIES_BOUND_SQ; libm's tan of `angle` = φ + δ beyond."""
+    SERIES_BOUND_SQ; sin/cos of `angle` = φ + δ (`sin_cos`) beyond."""
     d2 = change * change
-    if d2 < SERIES_BOUND_SQ:
-        d4 = d2 * d2
-        d8 = d4 * d4
-        tan_change = change * ((1.0 + d2 * (1.0 / 3.0)) + d4 * ((2.0 / 15.0) + d2 * (17.0 / 315.0))
-                               + d8 * ((62.0 / 2835.0) + d2 * (1382.0 / 155925.0)))
-        return (tan_before + tan_change) / (1.0 - tan_before * tan_change)
-    return math.tan(angle)
+    d4 = d2 * d2
+    d8 = d4 * d4
+    tan_change = change * ((1.0 + d2 * (1.0 / 3.0)) + d4 * ((2.0 / 15.0) + d2 * (17.0 / 315.0))
+                           + d8 * ((62.0 / 2835.0) + d2 * (1382.0 / 155925.0)))
+    sin_far, cos_far = sin_cos(angle)
+    small = d2 < SERIES_BOUND_SQ
+    return (tan_before + tan_change if small else sin_far) / (1.0 - tan_before * tan_change if small else cos_far)
 
 
 @njit
@@ -116,6 +119,13 @@ def renew_at(state: np.ndarray, i: int) -> None:
     state[STATE_SIN, i], state[STATE_COS, i] = sin_cos(state[STATE_HEADING, i])
     state[STATE_TAN, i] = math.tan(state[STATE_BANK, i])
     state[CARRIED_STEPS, i] = 0.0
+
+
+@njit
+def renew_if_due_at(state: np.ndarray, i: int) -> None:
+    """`renew_at` once column i has carried its values RENEW_STEPS steps."""
+    if state[CARRIED_STEPS, i] >= RENEW_STEPS:
+        renew_at(state, i)
 
 
 @njit
@@ -161,7 +171,20 @@ def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: i
             decays: tuple[float, float]) -> None:
     """Advance column i of the state block by dt (module docstring): the bank exactly (lag, rate
     limit), the airspeed through its lag (NaN command: the cruise), the heading by the trapezoid
-    of tan φ, the position by the exact chord plus (wind + gust)·dt. `decays`: `step_decays(scalars, dt_s)`."""
+    of tan φ, the position by the exact chord plus (wind + gust)·dt. `decays`: `step_decays(scalars, dt_s)`.
+    `advance_at`, then `renew_if_due_at`: a loop that keeps the two in passes of their own
+    (`sim.loop`) gives the same numbers."""
+    advance_at(parameters, scalars, state, i, bank_cmd_rad, airspeed_cmd_mps, gust_north_mps, gust_east_mps, dt_s,
+               decays)
+    renew_if_due_at(state, i)
+
+
+@njit
+def advance_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: int, bank_cmd_rad: float,
+               airspeed_cmd_mps: float, gust_north_mps: float, gust_east_mps: float, dt_s: float,
+               decays: tuple[float, float]) -> None:
+    """`step_at` but the renewal of the carried sin ψ, cos ψ, tan φ (it counts the step): no
+    branch and no call, every choice a select, so a loop of it over UAVs vectorises."""
     bank, heading = state[STATE_BANK, i], state[STATE_HEADING, i]
     airspeed = state[STATE_AIRSPEED, i]
     airspeed_next = airspeed
@@ -198,14 +221,12 @@ def step_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i: i
     sin_mid, cos_mid = rotated(sin_heading, cos_heading, sin_half, cos_half)
     state[NORTH, i] += chord * cos_mid + (parameters[PLANT_WIND_NORTH, i] + gust_north_mps) * dt_s
     state[EAST, i] += chord * sin_mid + (parameters[PLANT_WIND_EAST, i] + gust_east_mps) * dt_s
-    state[STATE_HEADING, i] = wrap(heading + heading_change)
+    state[STATE_HEADING, i] = wrap_by_selects(heading + heading_change)
     state[STATE_BANK, i] = bank_next
     state[STATE_AIRSPEED, i] = airspeed_next
     state[STATE_TAN, i] = tan_next
     state[STATE_SIN, i], state[STATE_COS, i] = rotated(sin_mid, cos_mid, sin_half, cos_half)
     state[CARRIED_STEPS, i] += 1.0
-    if state[CARRIED_STEPS, i] >= RENEW_STEPS:
-        renew_at(state, i)
 
 
 @njit

@@ -8,7 +8,9 @@ kinematics (`plants.kinematic.kinematics_at`), the path's errors (`paths.line.li
 `plant.step`, `MetricsAccumulator.update`) runs over its arrays, so a run gives the same numbers
 either way. UAVs are independent: blocks of them run on every core (`prange`), and inside a
 block the UAVs step together (step-major), so the CPU overlaps one UAV's long chain of dependent
-operations with the others'.
+operations with the others'. A block flies a stretch of steps on copies of its columns of the
+per-UAV blocks (`block_columns`): on the (rows, N) blocks themselves LLVM needed more run-time
+checks that their rows do not overlap than it will make, and kept the passes scalar.
 
 `simulate` uses it for a projected line, orbit or sampled curve, or a sampled curve in the
 Serret–Frenet frame, on the kinematic plant (Dryden gusts and navigation noise included: their
@@ -50,8 +52,8 @@ from fwguide.paths.error_frames import SerretFrenetFrame, frame_errors_at
 from fwguide.paths.line import LinePath, line_at, line_errors_at
 from fwguide.paths.orbit import OrbitPath, orbit_at, orbit_errors_at
 from fwguide.paths.route import RoutePath, route_errors_at, scheduled_airspeed_at
-from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, step_at, \
-    step_decays
+from fwguide.plants.kinematic import EAST, NORTH, STATE_BANK, STATE_HEADING, KinematicPlant, kinematics_at, \
+    advance_at, renew_if_due_at, step_decays
 from fwguide.sensing.navigation import navigation_step_at
 from fwguide.sim.noise import RunNoise, observed_at
 from fwguide.sim.route_record import RouteRecord, route_record_at
@@ -126,6 +128,27 @@ def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: floa
 
 
 @njit
+def block_columns(source: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """Columns lo … hi − 1 of a (rows, N) block, copied into a (rows, BLOCK) block of their own.
+    Called, not inlined by numba: inlined at its and `put_columns`'s thirteen call sites they made
+    a flight's compile 1.6–2.4× as long; called, the passes vectorise as they did (as many AVX-512
+    instructions in the flight, less the copies') and run as fast."""
+    own = np.empty((source.shape[0], BLOCK))
+    for r in range(source.shape[0]):
+        for j in range(hi - lo):
+            own[r, j] = source[r, lo + j]
+    return own
+
+
+@njit
+def put_columns(own: np.ndarray, target: np.ndarray, lo: int, hi: int) -> None:
+    """`block_columns` back: columns lo … hi − 1 of `target` from `own`."""
+    for r in range(target.shape[0]):
+        for j in range(hi - lo):
+            target[r, lo + j] = own[r, j]
+
+
+@njit
 def sample_index(k: int, steps: int, record_every: int, samples: int) -> int:
     """The trace sample step k records: every `record_every` steps and the last; −1 for none."""
     if samples > 0:
@@ -138,18 +161,19 @@ def sample_index(k: int, steps: int, record_every: int, samples: int) -> int:
 
 @njit
 def record_at(trace: np.ndarray, sample: int, i: int, state: np.ndarray, kinematics: np.ndarray, errors: np.ndarray,
-              bank_cmd_rad: float, altitude_m: float) -> None:
-    """Sample `sample` of UAV i in the (LOOP_TRACE, T, N) trace."""
-    trace[0, sample, i] = state[NORTH, i]
-    trace[1, sample, i] = state[EAST, i]
-    trace[2, sample, i] = state[STATE_HEADING, i]
-    trace[3, sample, i] = atan2(kinematics[GROUND_EAST, i], kinematics[GROUND_NORTH, i])
-    trace[4, sample, i] = state[STATE_BANK, i]
+              j: int, bank_cmd_rad: float, altitude_m: float) -> None:
+    """Sample `sample` of UAV i in the (LOOP_TRACE, T, N) trace, from column j of its state,
+    kinematics and errors blocks."""
+    trace[0, sample, i] = state[NORTH, j]
+    trace[1, sample, i] = state[EAST, j]
+    trace[2, sample, i] = state[STATE_HEADING, j]
+    trace[3, sample, i] = atan2(kinematics[GROUND_EAST, j], kinematics[GROUND_NORTH, j])
+    trace[4, sample, i] = state[STATE_BANK, j]
     trace[5, sample, i] = bank_cmd_rad
-    trace[6, sample, i] = errors[CROSS_TRACK, i]
-    trace[7, sample, i] = errors[COURSE_ERROR, i]
-    trace[8, sample, i] = math.sqrt(ground_speed_squared_at(kinematics, i))
-    trace[9, sample, i] = kinematics[AIRSPEED, i]
+    trace[6, sample, i] = errors[CROSS_TRACK, j]
+    trace[7, sample, i] = errors[COURSE_ERROR, j]
+    trace[8, sample, i] = math.sqrt(ground_speed_squared_at(kinematics, j))
+    trace[9, sample, i] = kinematics[AIRSPEED, j]
     trace[10, sample, i] = altitude_m
 
 
@@ -185,21 +209,30 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
         and `routed` are the flight's constants (`flight`); a LawSet (kernel −1): UAV i flies
         `kernels[i]`."""
         count = state.shape[1]
-        errors = np.empty((len(ERROR_ROWS), count))
-        law_errors = np.empty((len(ERROR_ROWS), count))
-        kinematics = np.empty((len(KINEMATIC_ROWS), count))
-        law_kinematics = np.empty((len(KINEMATIC_ROWS), count))
         samples = trace.shape[1]
-        # What the law flies on: the errors from the navigation solution, or the truth without noise.
-        seen_errors = law_errors if noisy else errors
-        seen_kinematics = law_kinematics if noisy else kinematics
         decays = step_decays(plant_scalars, dt_s)
         for b in numba.prange((count + BLOCK - 1) // BLOCK):
             lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
-            # A step of the block is four passes over its UAVs (kinematics and errors, the law,
-            # the metrics, the plant step; a frame's points before them), the commands, gusts, frame
-            # rates and points between them held per block: within a pass the UAVs' chains are short
-            # and independent, so the CPU runs several at once.
+            # The block's columns of every per-UAV block the passes read and write, copied into
+            # blocks of its own for the stretch (and the changed ones back after it): their row
+            # stride is the constant BLOCK, and none is a view of another, so LLVM can tell their
+            # rows apart without run-time checks, which the (rows, N) blocks needed too many of to
+            # vectorise the plant's step and the metrics. Column j of a block-local array is UAV
+            # lo + j; `i` indexes what stays shared (the gusts, the trace, the route's record).
+            own_state, own_plant = block_columns(state, lo, hi), block_columns(plant_parameters, lo, hi)
+            own_law, own_memory = block_columns(law_parameters, lo, hi), block_columns(memory, lo, hi)
+            own_sums, own_progress = block_columns(sums, lo, hi), block_columns(progress, lo, hi)
+            own_navigation = block_columns(navigation, lo, hi) if noisy else navigation  # (empty without noise)
+            own_arc, own_interval = arc[lo:hi].copy(), interval[lo:hi].copy()
+            errors, kinematics = np.empty((len(ERROR_ROWS), BLOCK)), np.empty((len(KINEMATIC_ROWS), BLOCK))
+            law_errors, law_kinematics = np.empty((len(ERROR_ROWS), BLOCK)), np.empty((len(KINEMATIC_ROWS), BLOCK))
+            # What the law flies on: the errors from the navigation solution, or the truth without noise.
+            seen_errors = law_errors if noisy else errors
+            seen_kinematics = law_kinematics if noisy else kinematics
+            # A step of the block is passes over its UAVs (kinematics and errors, the law, the
+            # metrics, the plant step, the renewal of its carried values; a frame's points before
+            # them), the commands, gusts, frame rates and points between them held per block: within
+            # a pass the UAVs' chains are short and independent, so the CPU runs several at once.
             # The index is unsigned (`compiled.unsigned`). Each cut ≈ 10 % of a line's step.
             commands, gusts, rates = np.empty((2, BLOCK)), np.empty((2, BLOCK)), np.empty(BLOCK)
             points = np.empty((4, BLOCK))  # (north, east, χ_p, κ) of a frame's point; a projection's north, east
@@ -213,79 +246,89 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
                     # The frame's points in a pass of their own: a curve's lookup (a search, loads
                     # from a table larger than L2) is short enough there for several UAVs' to be in
                     # flight at once, which the long errors pass behind it did not allow.
-                    for ii in range(lo, hi):
-                        i = unsigned(ii)
-                        points[0, ii - lo], points[1, ii - lo], points[2, ii - lo], points[3, ii - lo] = \
-                            frame_point_at(path_kind, path, table, arc, interval, i)
-                for ii in range(lo, hi):
-                    i = unsigned(ii)
-                    north, east = state[NORTH, i], state[EAST, i]
+                    for jj in range(hi - lo):
+                        j = unsigned(jj)
+                        points[0, j], points[1, j], points[2, j], points[3, j] = \
+                            frame_point_at(path_kind, path, table, own_arc, own_interval, j)
+                for jj in range(hi - lo):
+                    j, i = unsigned(jj), unsigned(lo + jj)
+                    north, east = own_state[NORTH, j], own_state[EAST, j]
                     gust_n = gust_e = 0.0
                     if gusty:  # (without gusts `gusts` is not read: a store fewer in a pass that vectorises)
-                        gust_n, gust_e = gust_ned_at(gust_parameters, gust, i, state[STATE_HEADING, i])
-                        gusts[0, ii - lo], gusts[1, ii - lo] = gust_n, gust_e
-                    kinematics_at(plant_parameters, plant_scalars, state, i, gust_n, gust_e, kinematics)
+                        gust_n, gust_e = gust_ned_at(gust_parameters, gust, i, own_state[STATE_HEADING, j])
+                        gusts[0, j], gusts[1, j] = gust_n, gust_e
+                    kinematics_at(own_plant, plant_scalars, own_state, j, gust_n, gust_e, kinematics)
                     rate, reference_n, reference_e = path_errors_at(
-                        path_kind, path, table, north, east, kinematics[GROUND_NORTH, i], kinematics[GROUND_EAST, i],
-                        arc, points, errors, i, ii - lo)
+                        path_kind, path, table, north, east, kinematics[GROUND_NORTH, j], kinematics[GROUND_EAST, j],
+                        own_arc, points, errors, j, j)
                     if noisy:
-                        seen_n, seen_e = observed_at(kinematics, law_kinematics, navigation, i, north, east)
+                        seen_n, seen_e = observed_at(kinematics, law_kinematics, own_navigation, j, north, east)
                         # The frame's point moves on what the UAV knows.
-                        rate = path_errors_at(path_kind, path, table, seen_n, seen_e, law_kinematics[GROUND_NORTH, i],
-                                              law_kinematics[GROUND_EAST, i], arc, points, law_errors, i, ii - lo)[0]
-                        navigation_step_at(navigation_parameters, navigation, i, navigation_normals[row, i],
-                                           navigation_normals[row, count + ii], navigation_normals[row, 2 * count + ii])
-                    rates[ii - lo] = rate
+                        rate = path_errors_at(path_kind, path, table, seen_n, seen_e, law_kinematics[GROUND_NORTH, j],
+                                              law_kinematics[GROUND_EAST, j], own_arc, points, law_errors, j, j)[0]
+                        navigation_step_at(navigation_parameters, own_navigation, j, navigation_normals[row, i],
+                                           navigation_normals[row, count + i], navigation_normals[row, 2 * count + i])
+                    rates[j] = rate
                     # The reference point for the frame trace, which the metrics pass records: a frame's
-                    # is in `points` already. Stores here, and the memory's, are kept to what a
-                    # projection needs: one more pointer than that in this pass and LLVM needs too many
-                    # checks that its rows do not overlap to vectorise it (SF on the lemniscate, lqr
-                    # 130 → 108 ns per UAV-step single-thread).
+                    # is in `points` already.
                     if path_kind == CURVE or path_kind == ROUTE:
-                        points[0, ii - lo], points[1, ii - lo] = reference_n, reference_e
-                for ii in range(lo, hi):
-                    i = unsigned(ii)
+                        points[0, j], points[1, j] = reference_n, reference_e
+                for jj in range(hi - lo):
+                    j = unsigned(jj)
                     if kernel >= 0:
-                        bank_cmd, airspeed_cmd = law_command_inline(kernel, law_parameters, memory, seen_errors,
-                                                             seen_kinematics, i, dt_s)
+                        bank_cmd, airspeed_cmd = law_command_inline(kernel, own_law, own_memory, seen_errors,
+                                                                    seen_kinematics, j, dt_s)
                     else:
-                        bank_cmd, airspeed_cmd = law_command(kernels[i], law_parameters, memory, seen_errors,
-                                                             seen_kinematics, i, dt_s)
-                    commands[0, ii - lo], commands[1, ii - lo] = bank_cmd, airspeed_cmd
-                for ii in range(lo, hi):
-                    i = unsigned(ii)
-                    bank_cmd, airspeed_cmd = commands[0, ii - lo], commands[1, ii - lo]
-                    along_seen = seen_errors[ALONG_TRACK, i]
+                        bank_cmd, airspeed_cmd = law_command(kernels[lo + jj], own_law, own_memory, seen_errors,
+                                                             seen_kinematics, j, dt_s)
+                    commands[0, j], commands[1, j] = bank_cmd, airspeed_cmd
+                for jj in range(hi - lo):
+                    j, i = unsigned(jj), unsigned(lo + jj)
+                    bank_cmd, airspeed_cmd = commands[0, j], commands[1, j]
+                    along_seen = seen_errors[ALONG_TRACK, j]
                     if routed:
                         if schedule.shape[1] > 0:  # a mission's speed changes command the airspeed
                             airspeed_cmd = scheduled_airspeed_at(schedule, path, along_seen)
                         route_record_at(record, entered, max_cross, max_course, max_bank, piece_starts, path, end_arc_m,
-                                        reach_band_m, i, time_s, first, errors[ALONG_TRACK, i], errors[CROSS_TRACK, i],
-                                        errors[COURSE_ERROR, i], state[STATE_BANK, i])
-                    progress_update_at(progress, i, errors[ALONG_TRACK, i], first, period_m)
-                    metrics_update_at(sums, i, time_s, errors[CROSS_TRACK, i], state[STATE_BANK, i], bank_cmd, first,
-                                      last, steady, reach_band_m)
+                                        reach_band_m, i, time_s, first, errors[ALONG_TRACK, j], errors[CROSS_TRACK, j],
+                                        errors[COURSE_ERROR, j], own_state[STATE_BANK, j])
+                    progress_update_at(own_progress, j, errors[ALONG_TRACK, j], first, period_m)
+                    metrics_update_at(own_sums, j, time_s, errors[CROSS_TRACK, j], own_state[STATE_BANK, j], bank_cmd,
+                                      first, last, steady, reach_band_m)
                     if sample >= 0:
-                        record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
+                        record_at(trace, sample, i, own_state, kinematics, errors, j, bank_cmd, altitude_m[i])
                         if path_kind >= CURVE_FRAME:
-                            frame_trace[0, sample, i] = points[0, ii - lo]
-                            frame_trace[1, sample, i] = points[1, ii - lo]
-                            frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, i]
+                            frame_trace[0, sample, i] = points[0, j]
+                            frame_trace[1, sample, i] = points[1, j]
+                            frame_trace[2, sample, i] = errors[ALONG_TRACK_ERROR, j]
                     if has_memory(path_kind):  # the memory goes on from where the frame put its point
-                        arc[i] = along_seen
-                    commands[1, ii - lo] = airspeed_cmd
+                        own_arc[j] = along_seen
+                    commands[1, j] = airspeed_cmd
                 if not last:
-                    for ii in range(lo, hi):
-                        i = unsigned(ii)
-                        bank_cmd, airspeed_cmd = commands[0, ii - lo], commands[1, ii - lo]
-                        gust_n, gust_e = (gusts[0, ii - lo], gusts[1, ii - lo]) if gusty else (0.0, 0.0)
-                        step_at(plant_parameters, plant_scalars, state, i, bank_cmd, airspeed_cmd, gust_n, gust_e, dt_s,
-                                decays)
-                        if gusty:
-                            gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + ii],
-                                         plant_normals[row, 2 * count + ii])
+                    for jj in range(hi - lo):
+                        j = unsigned(jj)
+                        gust_n, gust_e = (gusts[0, j], gusts[1, j]) if gusty else (0.0, 0.0)
+                        advance_at(own_plant, plant_scalars, own_state, j, commands[0, j], commands[1, j], gust_n,
+                                   gust_e, dt_s, decays)
                         if has_memory(path_kind):
-                            arc[i] = arc[i] + rates[ii - lo] * dt_s
+                            own_arc[j] = own_arc[j] + rates[j] * dt_s
+                    # `step_at`'s renewal, in a pass of its own: its branch and calls (taken once in
+                    # RENEW_STEPS steps) kept the step's pass from vectorising.
+                    for jj in range(hi - lo):
+                        renew_if_due_at(own_state, unsigned(jj))
+                    if gusty:
+                        for jj in range(hi - lo):
+                            i = unsigned(lo + jj)
+                            gust_step_at(gust_parameters, gust, i, plant_normals[row, i], plant_normals[row, count + i],
+                                         plant_normals[row, 2 * count + i])
+            put_columns(own_state, state, lo, hi)
+            put_columns(own_memory, memory, lo, hi)
+            put_columns(own_sums, sums, lo, hi)
+            put_columns(own_progress, progress, lo, hi)
+            if noisy:
+                put_columns(own_navigation, navigation, lo, hi)
+            arc[lo:hi] = own_arc
+            interval[lo:hi] = own_interval
 
     return fly
 

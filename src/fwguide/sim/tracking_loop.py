@@ -155,7 +155,7 @@ def fly_tracking(kernel: int, law_parameters: np.ndarray, memory: np.ndarray, we
                     bank_cmd = law_command(kernel, law_parameters, memory, errors, law_kinematics, i, dt_s)[0]
                 was_weaving[i] = weaving
                 if sample >= 0:
-                    record_at(trace, sample, i, state, kinematics, errors, bank_cmd, altitude_m[i])
+                    record_at(trace, sample, i, state, kinematics, errors, i, bank_cmd, altitude_m[i])
                     provider_trace[TARGET_NORTH, sample, i] = t_n
                     provider_trace[TARGET_EAST, sample, i] = t_e
                     provider_trace[ESTIMATE_NORTH, sample, i] = estimate_n
