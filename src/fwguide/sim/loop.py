@@ -131,7 +131,7 @@ def path_errors_at(kind: int, path: np.ndarray, table: np.ndarray, north_m: floa
 def block_columns(source: np.ndarray, lo: int, hi: int) -> np.ndarray:
     """Columns lo … hi − 1 of a (rows, N) block, copied into a (rows, BLOCK) block of their own.
     Called, not inlined by numba: inlined at its and `put_columns`'s thirteen call sites they made
-    a flight's compile 1.6–2.4× as long; called, the passes vectorise as they did (as many AVX-512
+    a flight's compile 1.6–2.7× as long; called, the passes vectorise as they did (as many AVX-512
     instructions in the flight, less the copies') and run as fast."""
     own = np.empty((source.shape[0], BLOCK))
     for r in range(source.shape[0]):
