@@ -138,8 +138,8 @@ def test_atan2_of_is_the_compiled_atan2_over_arrays_and_a_float_for_scalars():
 
 
 WRAP_EDGES = [0.0, -0.0, math.pi, -math.pi, math.nextafter(math.pi, 4.0), math.nextafter(-math.pi, -4.0), 3.0 * math.pi,
-              -3.0 * math.pi, 1e-300, 7.0, -7.0, 1e6, -1e16, 5.8e19, -6e19, 1e300, -1.7e308, math.inf, -math.inf,
-              math.nan]
+              -3.0 * math.pi, 1e-300, 7.0, -7.0, 1e6, -1e16, 5.8e19, -6e19, -2.6377653600520784e32, 1e32, 1e300,
+              -1.7e308, math.inf, -math.inf, math.nan]
 
 
 @pytest.mark.parametrize("angle", WRAP_EDGES)

@@ -187,8 +187,11 @@ def wrap(x: float) -> float:
     # Rounding of the quotient can leave a value a hair outside (−π, π] for large |x|: fold back.
     if w <= -math.pi or w > math.pi:
         w -= TWO_PI * np.ceil((w - math.pi) * (1.0 / TWO_PI))
+        # Beyond |x| ≈ 1e31 that fold can still miss by a turn either way.
         if w <= -math.pi:
             w += TWO_PI
+        elif w > math.pi:
+            w -= TWO_PI
     return w
 
 
@@ -198,7 +201,7 @@ def wrap_by_selects(x: float) -> float:
     vectorise (the plant's step; where a loop stays scalar `wrap`'s early return is the faster)."""
     w = x - TWO_PI * np.ceil((x - math.pi) * (1.0 / TWO_PI))
     folded = w - TWO_PI * np.ceil((w - math.pi) * (1.0 / TWO_PI))
-    folded = folded + TWO_PI if folded <= -math.pi else folded
+    folded = folded + TWO_PI if folded <= -math.pi else (folded - TWO_PI if folded > math.pi else folded)
     w = folded if (w <= -math.pi or w > math.pi) else w
     w = w if abs(x) < math.inf else math.nan  # ±inf and NaN: NaN
     return x if -math.pi < x <= math.pi else w
@@ -270,8 +273,8 @@ def atan2(y: float, x: float) -> float:
 # reduction's error is that of the argument's own last bit (≲ ulp(x)), and every finite x gives a
 # finite, bounded value; NaN for ±inf and NaN. Where a loop cannot vectorise anyway, glibc's sin,
 # cos, tan, asin and acos were as fast or faster in its scalar chain (NPFG's sin by this one:
-# 188 → 203 ns per UAV-step while its loop was scalar; l1's sin, cos and asin 103 → 120 ns), so
-# they stay there. A vectorised loop runs every branch for every UAV and calls libm four times
+# 188 → 203 ns per UAV-step while its loop was scalar; l1's, while its pass was scalar, 103 → 120
+# ns), so they stay there (the sliding-mode laws' surfaces). A vectorised loop runs every branch for every UAV and calls libm four times
 # per vector: there this one is used (the geometric laws' look-ahead point: plos 98 → 77 ns;
 # NPFG's feasibilities, once its loop vectorised: 114 → 101 ns). A call anywhere in a loop keeps
 # it scalar: with this sin and cos, `asin` below and its choices by selects, L1's pass vectorises
@@ -319,9 +322,9 @@ def sin_cos(x: float) -> tuple[float, float]:
 
 @njit
 def asin(x: float) -> float:
-    """arcsin x for |x| ≤ 1, as atan2(x, √((1 − x)(1 + x))) (1 − x and 1 + x exact where they
-    matter, near ±1): no call into libm; within 2 ulps of glibc's (tests/test_compiled.py);
-    asin(±0) = ±0, NaN beyond ±1 and for NaN."""
+    """arcsin x for |x| ≤ 1, as atan2(x, √((1 − x)(1 + x))) (near ±1 the small factor is exact,
+    Sterbenz's lemma, so the root keeps its relative accuracy): no call into libm; within 2 ulps
+    of glibc's (tests/test_compiled.py); asin(±0) = ±0, NaN beyond ±1 and for NaN."""
     return atan2(x, math.sqrt((1.0 - x) * (1.0 + x)))
 
 

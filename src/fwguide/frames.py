@@ -43,6 +43,7 @@ def wrap_angle(angle_rad: ArrayLike) -> np.ndarray | float:
         outside = (wrapped <= -np.pi) | (wrapped > np.pi)
         wrapped[outside] -= TWO_PI * np.ceil((wrapped[outside] - np.pi) * (1.0 / TWO_PI))
         wrapped[wrapped <= -np.pi] += TWO_PI
+        wrapped[wrapped > np.pi] -= TWO_PI  # beyond |x| ≈ 1e31 the fold can miss by a turn either way
     return wrapped
 
 

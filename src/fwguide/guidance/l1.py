@@ -65,7 +65,7 @@ LOOKAHEAD_POINT_M = 100.0  # ArduPilot's update_path: the next waypoint 100 m ah
 @njit
 def may_be_indecisive(nu: float, last_nu: float) -> bool:
     """Both ν beyond 0.9π and the sign flipped: the part of `indecision`'s test that needs no
-    look-ahead bearing (the callers compute that only when this holds)."""
+    look-ahead bearing."""
     return abs(nu) > INDECISION_RAD and abs(last_nu) > INDECISION_RAD and nu * last_nu < 0.0
 
 

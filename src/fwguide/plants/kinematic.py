@@ -70,8 +70,9 @@ CRUISE, PLANT_BANK_LIMIT, PLANT_WIND_NORTH, PLANT_WIND_EAST, PLANT_TAN_BANK_LIMI
 # angle's functions by series: libm's sin, cos and tan were the longest links of the step's chain
 # (`benchmarks/engine.py`; the series are exact to rounding where they are used). Beyond the
 # series' bound the package's own sin and cos (`compiled.sin_cos`, no call into libm) give them,
-# chosen by selects: the step has no branch and no call, so the compiled loop's plant pass
-# vectorises (`sim.loop`; it did not with libm's calls in the rare branches).
+# chosen by selects: the step has no call and no branch that differs between UAVs, so the
+# compiled loop's plant pass vectorises (`sim.loop`; it did not with libm's calls in the rare
+# branches).
 SERIES_BOUND_SQ = 2.5e-3
 """Below this square of the angle (|angle| < 0.05 rad) the series are exact to rounding."""
 
@@ -184,7 +185,8 @@ def advance_at(parameters: np.ndarray, scalars: np.ndarray, state: np.ndarray, i
                airspeed_cmd_mps: float, gust_north_mps: float, gust_east_mps: float, dt_s: float,
                decays: tuple[float, float]) -> None:
     """`step_at` but the renewal of the carried sin ψ, cos ψ, tan φ (it counts the step): no
-    branch and no call, every choice a select, so a loop of it over UAVs vectorises."""
+    call, and no branch that differs between UAVs (those on the scalar parameters are the same
+    for all), every per-UAV choice a select, so a loop of it over UAVs vectorises."""
     bank, heading = state[STATE_BANK, i], state[STATE_HEADING, i]
     airspeed = state[STATE_AIRSPEED, i]
     airspeed_next = airspeed

@@ -218,7 +218,8 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
             # stride is the constant BLOCK, and none is a view of another, so LLVM can tell their
             # rows apart without run-time checks, which the (rows, N) blocks needed too many of to
             # vectorise the plant's step and the metrics. Column j of a block-local array is UAV
-            # lo + j; `i` indexes what stays shared (the gusts, the trace, the route's record).
+            # lo + j; `i` = lo + j indexes what stays shared (the gusts and their normals, the
+            # navigation normals, the trace, the route's record, the altitude, a LawSet's kernels).
             own_state, own_plant = block_columns(state, lo, hi), block_columns(plant_parameters, lo, hi)
             own_law, own_memory = block_columns(law_parameters, lo, hi), block_columns(memory, lo, hi)
             own_sums, own_progress = block_columns(sums, lo, hi), block_columns(progress, lo, hi)
