@@ -179,27 +179,19 @@ def clip(x: float, low: float, high: float) -> float:
 @njit
 def wrap(x: float) -> float:
     """x wrapped to (−π, π] (π and −π both to π), as `frames.wrap_angle`; NaN for ±inf and NaN."""
-    if -math.pi < x <= math.pi:
+    if -math.pi < x <= math.pi:  # most calls: an early return is the faster in a scalar loop
         return x
-    if not math.isfinite(x):
-        return math.nan
-    w = x - TWO_PI * np.ceil((x - math.pi) * (1.0 / TWO_PI))  # np.ceil: a float (math.ceil's int overflows)
-    # Rounding of the quotient can leave a value a hair outside (−π, π] for large |x|: fold back.
-    if w <= -math.pi or w > math.pi:
-        w -= TWO_PI * np.ceil((w - math.pi) * (1.0 / TWO_PI))
-        # Beyond |x| ≈ 1e31 that fold can still miss by a turn either way.
-        if w <= -math.pi:
-            w += TWO_PI
-        elif w > math.pi:
-            w -= TWO_PI
-    return w
+    return wrap_by_selects(x)
 
 
 @njit
 def wrap_by_selects(x: float) -> float:
-    """`wrap` to the bit, every case by selects: no branch, so a loop over UAVs that calls it can
-    vectorise (the plant's step; where a loop stays scalar `wrap`'s early return is the faster)."""
+    """`wrap`, every case by selects: no branch, so a loop over UAVs that calls it can vectorise
+    (the plant's step; where a loop stays scalar `wrap`'s early return is the faster)."""
+    # np.ceil: a float (math.ceil's int overflows beyond |x| ≈ 5.8e19).
     w = x - TWO_PI * np.ceil((x - math.pi) * (1.0 / TWO_PI))
+    # Rounding of the quotient can leave a value a hair outside (−π, π] for large |x|: fold back;
+    # beyond |x| ≈ 1e31 that fold can still miss by a turn either way.
     folded = w - TWO_PI * np.ceil((w - math.pi) * (1.0 / TWO_PI))
     folded = folded + TWO_PI if folded <= -math.pi else (folded - TWO_PI if folded > math.pi else folded)
     w = folded if (w <= -math.pi or w > math.pi) else w

@@ -214,10 +214,10 @@ def _flight(kernel: int, path_kind: int, gusty: bool, noisy: bool, routed: bool)
         for b in numba.prange((count + BLOCK - 1) // BLOCK):
             lo, hi = b * BLOCK, min(b * BLOCK + BLOCK, count)
             # The block's columns of every per-UAV block the passes read and write, copied into
-            # blocks of its own for the stretch (and the changed ones back after it): their row
-            # stride is the constant BLOCK, and none is a view of another, so LLVM can tell their
-            # rows apart without run-time checks, which the (rows, N) blocks needed too many of to
-            # vectorise the plant's step and the metrics. Column j of a block-local array is UAV
+            # blocks of its own for the stretch (and the changed ones back after it): on the (rows,
+            # N) blocks LLVM needed more run-time checks that their rows do not overlap than it
+            # will make ("too many memory checks needed"), and kept the plant's step and the
+            # metrics scalar; on the copies it vectorises them. Column j of a block-local array is UAV
             # lo + j; `i` = lo + j indexes what stays shared (the gusts and their normals, the
             # navigation normals, the trace, the route's record, the altitude, a LawSet's kernels).
             own_state, own_plant = block_columns(state, lo, hi), block_columns(plant_parameters, lo, hi)
